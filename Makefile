@@ -1,0 +1,33 @@
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed
+
+.PHONY: venv demo test lint bench clean
+
+$(STAMP): pyproject.toml requirements-causal-world.txt
+	test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q --upgrade pip
+	$(PY) -m pip install -q torch==2.13.0
+	$(PY) -m pip install -q -e '.[dev]'
+	$(PY) -m pip install -q --no-deps -r requirements-causal-world.txt
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+## Record a small counterfactual dataset into recordings/ and print its summary.
+demo: $(STAMP)
+	$(VENV)/bin/cfdata record --count 20 --workers 2 --seed 0 --out recordings/demo.mcap --force
+	$(VENV)/bin/cfdata info recordings/demo*.mcap
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check . && $(VENV)/bin/ruff format --check .
+
+bench: $(STAMP)
+	$(PY) benchmarks/bench_record.py
+	$(PY) benchmarks/bench_read.py
+
+clean:
+	rm -rf $(VENV) .pytest_cache

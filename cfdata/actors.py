@@ -1,0 +1,110 @@
+"""Actors that drive rollouts: CausalWorld's pretrained PPO actors (in torch), random, or SB3.
+
+The pretrained actors ship in the causal-world wheel as stable-baselines v2 PPO2 zips (TensorFlow
+1). Their policy is a small MLP stored as an npz, loaded here into torch without TensorFlow:
+``tanh(fc0) -> tanh(fc1) -> pi``, the deterministic action being ``pi`` clipped to [-1, 1].
+"""
+
+from __future__ import annotations
+
+import io
+import zipfile
+from pathlib import Path
+from typing import Protocol
+
+import numpy as np
+import torch
+from torch import nn
+
+from cfdata._causalworld import causal_world
+from cfdata.errors import ConfigError
+from cfdata.tasks import task_spec
+
+
+class Actor(Protocol):
+    name: str
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """Action (9,) float32 in [-1, 1] for observation (D,)."""
+        ...
+
+
+class PretrainedActor:
+    """A CausalWorld baseline PPO actor, run in torch (one thread, deterministic)."""
+
+    _LAYERS = ("model/shared_fc0", "model/shared_fc1", "model/pi")
+
+    def __init__(self, task: str) -> None:
+        path = Path(causal_world().__file__).parent / "assets/baseline_actors"
+        path = path / task_spec(task).pretrained_actor
+        self.name = f"pretrained:{task}"
+        try:
+            with zipfile.ZipFile(path) as z:
+                params = np.load(io.BytesIO(z.read("parameters")))
+                weights = {k: params[k] for k in params.files}
+        except (OSError, KeyError, zipfile.BadZipFile) as exc:
+            raise ConfigError(f"cannot load the pretrained actor {path}: {exc}") from None
+        linears = []
+        for layer in self._LAYERS:
+            w, b = weights[f"{layer}/w:0"], weights[f"{layer}/b:0"]
+            lin = nn.Linear(*w.shape)
+            with torch.no_grad():
+                lin.weight.copy_(torch.from_numpy(w.T))
+                lin.bias.copy_(torch.from_numpy(b))
+            linears.append(lin)
+        self.net = nn.Sequential(linears[0], nn.Tanh(), linears[1], nn.Tanh(), linears[2]).double()
+        self.net.eval()
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        x = torch.from_numpy(np.asarray(obs, dtype=np.float64))
+        return self.net(x).clamp_(-1.0, 1.0).numpy().astype(np.float32)
+
+
+class RandomActor:
+    """Uniform actions from its own seeded generator."""
+
+    def __init__(self, seed: int, action_dim: int = 9) -> None:
+        self.name = "random"
+        self.rng = np.random.default_rng(seed)
+        self.action_dim = action_dim
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self.rng.uniform(-1.0, 1.0, self.action_dim).astype(np.float32)
+
+
+class SB3Actor:
+    """Any stable-baselines3 model zip, acting deterministically."""
+
+    def __init__(self, path: str | Path) -> None:
+        from stable_baselines3.common.base_class import BaseAlgorithm
+        from stable_baselines3.common.save_util import load_from_zip_file
+
+        path = Path(path)
+        if not path.is_file():
+            raise ConfigError(f"actor file {path} does not exist")
+        try:
+            data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
+            algo_name = data["policy_class"].__module__.split(".")[1].upper()
+            import stable_baselines3 as sb3
+
+            cls: type[BaseAlgorithm] = getattr(sb3, algo_name)
+            self.model = cls.load(path, device="cpu")
+        except Exception as exc:  # corrupt zip, unknown algorithm, ...
+            raise ConfigError(f"cannot load stable-baselines3 model {path}: {exc}") from None
+        self.name = f"sb3:{path.name}"
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        action, _ = self.model.predict(obs, deterministic=True)
+        return np.asarray(action, dtype=np.float32)
+
+
+def load_actor(spec: str, task: str, seed: int) -> Actor:
+    """``"pretrained"``, ``"random"`` or the path of a stable-baselines3 ``.zip``."""
+    if spec == "pretrained":
+        return PretrainedActor(task)
+    if spec == "random":
+        return RandomActor(seed)
+    if spec.endswith(".zip"):
+        return SB3Actor(spec)
+    raise ConfigError(f"unknown actor {spec!r}: use pretrained, random or a path to an SB3 .zip")

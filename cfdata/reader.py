@@ -1,0 +1,194 @@
+"""Reading cfdata recordings back as episodes and (AB, C, D) triplets.
+
+A finished file is read through its index: only the per-episode EpisodeBlock attachments and the
+metadata records are touched, never the per-step messages. A file whose writer died (no summary)
+is scanned linearly; every complete episode before the tear is returned and the recording says
+it is incomplete.
+"""
+
+from __future__ import annotations
+
+import json
+from collections import Counter
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+
+import numpy as np
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+from mcap.records import Attachment, Metadata
+from mcap.stream_reader import StreamReader
+
+from cfdata import codec, schema
+from cfdata.errors import CorruptRecordingError, RecordingNotFoundError, SchemaVersionError
+from cfdata.records import Episode, Triplet, TripletLink
+
+_MAGIC = b"\x89MCAP0\r\n"
+
+
+@dataclass
+class _Scan:
+    metadata: dict[str, dict[str, str]] = field(default_factory=dict)
+    blocks: list[bytes] = field(default_factory=list)
+    indexed: bool = False
+    torn: bool = False
+
+
+def _scan(path: Path) -> _Scan:
+    out = _Scan()
+    with open(path, "rb") as f:
+        try:
+            reader = make_reader(f)
+            summary = reader.get_summary()
+        except Exception:  # truncated footer, bad magic: fall back to a linear scan
+            summary = None
+        if summary is not None:
+            out.indexed = True
+            try:
+                for m in reader.iter_metadata():
+                    out.metadata[m.name] = dict(m.metadata)
+                for a in reader.iter_attachments():
+                    if a.name.startswith(schema.EPISODE_ATTACHMENT_PREFIX):
+                        out.blocks.append(a.data)
+            except (McapError, ValueError, OSError) as exc:
+                raise CorruptRecordingError(f"{path}: corrupt MCAP index ({exc})") from None
+            return out
+        f.seek(0)
+        try:
+            for record in StreamReader(f, skip_magic=False).records:
+                if isinstance(record, Metadata):
+                    out.metadata[record.name] = dict(record.metadata)
+                elif isinstance(record, Attachment) and record.name.startswith(
+                    schema.EPISODE_ATTACHMENT_PREFIX
+                ):
+                    out.blocks.append(record.data)
+        except (McapError, ValueError, EOFError, OSError, AssertionError):
+            out.torn = True
+    return out
+
+
+class Recording:
+    """One cfdata MCAP file.
+
+    Example:
+        rec = open_recording("recordings/demo.mcap")
+        for t in rec.triplets():
+            t.ab, t.c, t.d  # (T, 56), (56,), (T-1, 56)
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = Path(path)
+        if not self.path.is_file():
+            raise RecordingNotFoundError(f"{self.path}: no such recording")
+        with open(self.path, "rb") as f:
+            if f.read(len(_MAGIC)) != _MAGIC:
+                raise CorruptRecordingError(f"{self.path}: not an MCAP file")
+        scan = _scan(self.path)
+        if schema.RECORDING_METADATA not in scan.metadata:
+            raise CorruptRecordingError(f"{self.path}: not a cfdata recording (no header)")
+        self.header = scan.metadata[schema.RECORDING_METADATA]
+        version = int(self.header.get("schema_version", "-1"))
+        if version != schema.SCHEMA_VERSION:
+            raise SchemaVersionError(
+                f"{self.path}: schema version {version} is not supported "
+                f"(this cfdata reads version {schema.SCHEMA_VERSION})"
+            )
+        self._summary = scan.metadata.get(schema.SUMMARY_METADATA)
+        self._blocks = scan.blocks
+        self.torn = scan.torn
+        self.indexed = scan.indexed
+
+    @property
+    def complete(self) -> bool:
+        """True when the writer finished normally and the file has its final name."""
+        return (
+            self.indexed
+            and self._summary is not None
+            and self._summary.get("complete") == "true"
+            and not self.path.name.endswith(schema.PARTIAL_SUFFIX)
+        )
+
+    @property
+    def task(self) -> str:
+        return self.header["task"]
+
+    @property
+    def mode(self) -> str:
+        return self.header["mode"]
+
+    def header_json(self, key: str):
+        return json.loads(self.header[key])
+
+    @cached_property
+    def _decoded(self) -> tuple[dict[int, Episode], list[TripletLink]]:
+        episodes: dict[int, Episode] = {}
+        links: list[TripletLink] = []
+        for data in self._blocks:
+            try:
+                ep, ls = codec.episode_from_block(data)
+            except Exception as exc:  # a damaged block in an otherwise readable file
+                raise CorruptRecordingError(f"{self.path}: corrupt episode block ({exc})") from None
+            episodes[ep.episode] = ep
+            links.extend(ls)
+        return episodes, links
+
+    def episodes(self) -> Iterator[Episode]:
+        """Every complete episode, in recording order."""
+        yield from self._decoded[0].values()
+
+    def episode(self, index: int) -> Episode:
+        return self._decoded[0][index]
+
+    def triplet_links(self) -> list[TripletLink]:
+        return list(self._decoded[1])
+
+    def triplets(self) -> Iterator[Triplet]:
+        """Every triplet whose episodes are both complete."""
+        episodes, links = self._decoded
+        for link in links:
+            fact = episodes.get(link.factual_episode)
+            cf = episodes.get(link.counterfactual_episode)
+            if fact is None or cf is None:
+                continue
+            ab = fact.observations[link.ab_start : link.ab_start + link.ab_length]
+            d = cf.observations[link.c_index + 1 : link.c_index + 1 + link.d_length]
+            event = next(
+                (e for e in cf.interventions
+                 if e.accepted and e.intervention.target.value == link.intervention_target
+                 and e.episode_step == link.c_index),
+                None,
+            )
+            # C is the intervened start (row c_index), or what a mid-episode intervention produced.
+            c = cf.observations[link.c_index]
+            if event is not None and event.observation is not None:
+                c = np.asarray(event.observation, dtype=np.float32)
+            yield Triplet(
+                index=link.index, seed=link.seed, ab=ab, c=c, d=d, intervention=event,
+                confounders=link.confounders, factual_episode=link.factual_episode,
+                counterfactual_episode=link.counterfactual_episode,
+            )
+
+    def summary(self) -> dict:
+        """Counts and identity of the recording (what ``cfdata info --json`` prints)."""
+        episodes = list(self.episodes())
+        per_target = Counter(
+            e.intervention.target.value for ep in episodes for e in ep.interventions
+        )
+        return {
+            "path": str(self.path),
+            "schema_version": int(self.header["schema_version"]),
+            "task": self.task,
+            "mode": self.mode,
+            "episodes": len(episodes),
+            "triplets": sum(1 for _ in self.triplets()),
+            "steps": sum(len(ep) for ep in episodes),
+            "interventions": dict(sorted(per_target.items())),
+            "complete": self.complete,
+        }
+
+
+def open_recording(path: str | Path) -> Recording:
+    """Open a cfdata recording (finished, or partial after a crash)."""
+    return Recording(path)

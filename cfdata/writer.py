@@ -1,0 +1,188 @@
+"""Crash-safe MCAP writer for cfdata recordings.
+
+The file is written as ``NAME.mcap.partial`` and renamed to ``NAME.mcap`` when finished. Each
+episode is written whole when it ends (its messages, then its EpisodeBlock attachment, which
+closes the chunk and reaches the disk), so a crash loses at most the episode in progress.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from types import TracebackType
+
+import numpy as np
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+from foxglove_schemas_protobuf.JointState_pb2 import JointState
+from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
+from google.protobuf.timestamp_pb2 import Timestamp
+from mcap.writer import CompressionType, Writer
+from mcap_protobuf.schema import build_file_descriptor_set
+
+from cfdata import codec, schema
+from cfdata.errors import ConfigError
+from cfdata.layout import JOINT_NAMES, LAYOUT, TIP_FRAMES
+from cfdata.records import Episode, TripletLink
+
+_NS = 1_000_000_000
+_CHUNK_SIZE = 1 << 20
+
+
+def partial_path(path: Path) -> Path:
+    return path.with_name(path.name + schema.PARTIAL_SUFFIX)
+
+
+class Denormaliser:
+    """Maps normalised observations (N, D) back to physical units with the env's bounds."""
+
+    def __init__(self, low: np.ndarray, high: np.ndarray, normalised: np.ndarray) -> None:
+        self.low, self.high, self.normalised = low, high, normalised.astype(bool)
+
+    def __call__(self, obs: np.ndarray) -> np.ndarray:
+        raw = obs.astype(np.float64)
+        n = self.normalised
+        raw[:, n] = (raw[:, n] + 1.0) / 2.0 * (self.high[n] - self.low[n]) + self.low[n]
+        return raw
+
+
+class RecordingWriter:
+    """Writes episodes and triplets of one recording.
+
+    Example:
+        with RecordingWriter(path, header, denormaliser) as w:
+            w.write_episode(episode, links=[...])
+    """
+
+    def __init__(self, path: str | Path, header: dict[str, str], denormaliser: Denormaliser) -> None:
+        self.path = Path(path)
+        self.partial = partial_path(self.path)
+        try:
+            self.partial.parent.mkdir(parents=True, exist_ok=True)
+            self._stream = open(self.partial, "wb")  # noqa: SIM115 (closed in close())
+        except OSError as exc:
+            raise ConfigError(f"cannot write {self.partial}: {exc.strerror}") from None
+        self._denorm = denormaliser
+        self._w = Writer(self._stream, chunk_size=_CHUNK_SIZE, compression=CompressionType.ZSTD)
+        self._w.start(profile=schema.PROFILE, library="cfdata")
+        self._channels: dict[str, int] = {}
+        for topic, cls in schema.TOPIC_MESSAGES.items():
+            self._register(topic, cls)
+        self._register(schema.TOPIC_TF, FrameTransforms)
+        self._register(schema.TOPIC_JOINTS, JointStates)
+        self._w.add_metadata(schema.RECORDING_METADATA, header)
+        self._clock_ns = 0
+        self.counts = {"episodes": 0, "triplets": 0, "steps": 0, "interventions": 0}
+        self._closed = False
+
+    def _register(self, topic: str, cls: type) -> None:
+        fds = build_file_descriptor_set(cls)
+        sid = self._w.register_schema(
+            name=cls.DESCRIPTOR.full_name, encoding="protobuf", data=fds.SerializeToString()
+        )
+        self._channels[topic] = self._w.register_channel(
+            topic=topic, message_encoding="protobuf", schema_id=sid
+        )
+
+    def _add(self, topic: str, t_ns: int, msg, seq: int = 0) -> None:
+        self._w.add_message(
+            self._channels[topic], log_time=t_ns, data=msg.SerializeToString(),
+            publish_time=t_ns, sequence=seq,
+        )
+
+    def write_episode(self, ep: Episode, links: list[TripletLink] = ()) -> None:
+        """Write one finished episode (and the triplets it completes), then flush it to disk."""
+        base = self._clock_ns
+        t_ns = base + np.round(ep.times * _NS).astype(np.int64)
+        self._add(schema.TOPIC_EPISODE, base, codec.info_to_proto(ep))
+        self._write_steps(ep, t_ns)
+        self._write_scene(ep, t_ns)
+        for ev in ep.interventions:
+            self._add(schema.TOPIC_INTERVENTION, int(t_ns[min(ev.episode_step, len(ep))]),
+                      codec.event_to_proto(ev, ep.episode, ep.triplet))
+        for link in links:
+            self._add(schema.TOPIC_TRIPLET, int(t_ns[-1]), codec.link_to_proto(link))
+        self._w.add_attachment(
+            create_time=0, log_time=int(t_ns[-1]),
+            name=f"{schema.EPISODE_ATTACHMENT_PREFIX}{ep.episode:08d}",
+            media_type=schema.EPISODE_BLOCK_MEDIA_TYPE, data=codec.episode_to_block(ep, links),
+        )  # add_attachment closes the open chunk first
+        self._stream.flush()
+        step = float(ep.times[1] - ep.times[0]) if len(ep) else 0.0
+        self._clock_ns = int(t_ns[-1]) + int(round(step * _NS))
+        self.counts["episodes"] += 1
+        self.counts["steps"] += len(ep)
+        self.counts["triplets"] += len(links)
+        self.counts["interventions"] += len(ep.interventions)
+
+    def _write_steps(self, ep: Episode, t_ns: np.ndarray) -> None:
+        obs, actions = ep.observations.tolist(), ep.actions.tolist()
+        rewards = [0.0, *ep.rewards.tolist()]
+        fs = [0.0, *ep.fractional_success.tolist()]
+        times = ep.times.tolist()
+        for i, t in enumerate(t_ns.tolist()):
+            msg = schema.Step(
+                episode=ep.episode, index=i, time=times[i], observation=obs[i],
+                action=actions[i - 1] if i else (), reward=rewards[i], fractional_success=fs[i],
+            )
+            self._add(schema.TOPIC_STEP, t, msg, seq=i)
+
+    def _write_scene(self, ep: Episode, t_ns: np.ndarray) -> None:
+        raw = self._denorm(ep.observations)
+        poses = {
+            "tool_block": (raw[:, LAYOUT.slice("tool_block.cartesian_position")],
+                           raw[:, LAYOUT.slice("tool_block.orientation")]),
+            "goal_block": (raw[:, LAYOUT.slice("goal_block.cartesian_position")],
+                           raw[:, LAYOUT.slice("goal_block.orientation")]),
+        }
+        tips = raw[:, LAYOUT.slice("robot.end_effector_positions")].reshape(len(raw), -1, 3)
+        q = raw[:, LAYOUT.slice("robot.joint_positions")].tolist()
+        dq = raw[:, LAYOUT.slice("robot.joint_velocities")].tolist()
+        poses = {k: (p.tolist(), r.tolist()) for k, (p, r) in poses.items()}
+        tips = tips.tolist()
+        for i, t in enumerate(t_ns.tolist()):
+            stamp = Timestamp(seconds=t // _NS, nanos=t % _NS)
+            frames = [
+                FrameTransform(
+                    timestamp=stamp, parent_frame_id=schema.WORLD_FRAME, child_frame_id=name,
+                    translation=dict(zip("xyz", p[i], strict=True)),
+                    rotation=dict(zip("xyzw", r[i], strict=True)),
+                )
+                for name, (p, r) in poses.items()
+            ]
+            frames += [
+                FrameTransform(
+                    timestamp=stamp, parent_frame_id=schema.WORLD_FRAME, child_frame_id=name,
+                    translation=dict(zip("xyz", tips[i][k], strict=True)), rotation={"w": 1.0},
+                )
+                for k, name in enumerate(TIP_FRAMES)
+            ]
+            self._add(schema.TOPIC_TF, t, FrameTransforms(transforms=frames), seq=i)
+            joints = [
+                JointState(name=n, position=q[i][j], velocity=dq[i][j])
+                for j, n in enumerate(JOINT_NAMES)
+            ]
+            self._add(schema.TOPIC_JOINTS, t, JointStates(timestamp=stamp, joints=joints), seq=i)
+
+    def close(self, complete: bool = True) -> Path:
+        """Finish the file. ``complete=False`` leaves the indexed file under its partial name."""
+        if self._closed:
+            return self.path if complete else self.partial
+        self._closed = True
+        self._w.add_metadata(
+            schema.SUMMARY_METADATA,
+            {**{k: str(v) for k, v in self.counts.items()}, "complete": str(complete).lower()},
+        )
+        self._w.finish()
+        self._stream.close()
+        if not complete:
+            return self.partial
+        os.replace(self.partial, self.path)
+        return self.path
+
+    def __enter__(self) -> RecordingWriter:
+        return self
+
+    def __exit__(self, exc_type: type | None, exc: BaseException | None, tb: TracebackType | None) -> None:
+        # On an error or Ctrl-C, keep every finished episode in an indexed .partial file.
+        self.close(complete=exc_type is None)
