@@ -1,0 +1,97 @@
+import numpy as np
+import pytest
+from stable_baselines3.common.env_checker import check_env
+
+from cfdata.actors import PretrainedActor, RandomActor
+from cfdata.env import CausalWorldEnv
+from cfdata.errors import InterventionError
+from cfdata.interventions import Intervention, Scope, Target
+from cfdata.layout import LAYOUT
+from cfdata.rollout import rollout
+
+
+@pytest.fixture(scope="module")
+def env():
+    e = CausalWorldEnv("pushing", seed=0)
+    yield e
+    e.close()
+
+
+def test_sb3_check_env_passes_and_observations_are_float32(env):
+    check_env(env, warn=False)
+    obs, info = env.reset(seed=1)
+    assert obs.dtype == np.float32 and obs.shape == (LAYOUT.dim,)
+
+
+def test_time_limit_is_a_truncation_at_834_steps(env):
+    env.reset()
+    actor = RandomActor(0)
+    for i in range(env.max_episode_steps):
+        obs, r, terminated, truncated, info = env.step(actor.act(obs if i else env.reset()[0]))
+        if truncated:
+            break
+    assert i + 1 == 834 and truncated and not terminated
+    assert 0.0 <= info["fractional_success"] <= 1.0
+
+
+def _episode(env, actor, interventions):
+    obs, _ = env.reset(options={"interventions": interventions})
+    return rollout(env, actor, obs, 40).observations
+
+
+def test_fast_reset_is_bit_identical_to_causalworlds_reloading_reset():
+    fast, slow = CausalWorldEnv(seed=0), CausalWorldEnv(seed=0, fast_reset=False)
+    actor = PretrainedActor("pushing")
+    ivs = [Intervention(Target.BLOCK_MASS, 0.04), Intervention(Target.FLOOR_FRICTION, 0.35),
+           Intervention(Target.GOAL_POSE, (0.09, 2.0, 0.0325, 1.0))]
+    for run in range(2):  # the second episode follows a reset of each kind
+        np.testing.assert_array_equal(_episode(fast, actor, ivs), _episode(slow, actor, ivs))
+    fast.close()
+    slow.close()
+
+
+def test_confounders_are_unobserved_but_change_the_dynamics(env):
+    actor = PretrainedActor("pushing")
+    light = _episode(env, actor, [Intervention(Target.BLOCK_MASS, 0.015)])
+    heavy = _episode(env, actor, [Intervention(Target.BLOCK_MASS, 0.045)])
+    np.testing.assert_array_equal(light[0], heavy[0])
+    block = LAYOUT.slice("tool_block.cartesian_position")
+    assert np.abs(light[:, block] - heavy[:, block]).max() > 1e-4
+
+
+def test_out_of_space_intervention_raises_and_changes_nothing(env):
+    obs, _ = env.reset(options={"interventions": []})
+    mass = env.state_variables()["tool_block"]["mass"]
+    with pytest.raises(InterventionError, match="outside space A"):
+        env.latch(Intervention(Target.BLOCK_MASS, 0.09))
+    assert env.state_variables()["tool_block"]["mass"] == mass
+    with pytest.raises(InterventionError, match="step-scope"):
+        env.intervene(Intervention(Target.BLOCK_MASS, 0.02))
+
+
+def test_mid_episode_intervention_moves_the_goal_and_is_recorded(env):
+    obs, _ = env.reset(options={"interventions": []})
+    for _ in range(3):
+        obs, *_ = env.step(np.zeros(9, np.float32))
+    iv = Intervention(Target.GOAL_POSE, (0.1, 0.5, 0.0325, 0.0), scope=Scope.STEP, step=3)
+    after = env.intervene(iv)
+    goal = LAYOUT.slice("goal_block.cartesian_position")
+    assert not np.array_equal(after[goal], obs[goal])
+    ev = env.events[-1]
+    assert ev.accepted and ev.episode_step == 3
+    np.testing.assert_allclose(ev.value_after[:2], iv.value[:2], atol=1e-6)
+
+
+def test_latched_interventions_survive_reset_and_options_replace_them(env):
+    env.reset(options={"interventions": [Intervention(Target.BLOCK_MASS, 0.03)]})
+    env.reset()
+    assert env.state_variables()["tool_block"]["mass"] == pytest.approx(0.03)
+    env.reset(options={"interventions": []})
+    assert env.state_variables()["tool_block"]["mass"] == pytest.approx(0.02)
+
+
+def test_seeded_reset_makes_sampling_reproducible(env):
+    env.reset(seed=5)
+    a = env.sample(Target.GOAL_POSE)
+    env.reset(seed=5)
+    assert env.sample(Target.GOAL_POSE) == a
