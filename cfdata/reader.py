@@ -89,7 +89,10 @@ class Recording:
         if schema.RECORDING_METADATA not in scan.metadata:
             raise CorruptRecordingError(f"{self.path}: not a cfdata recording (no header)")
         self.header = scan.metadata[schema.RECORDING_METADATA]
-        version = int(self.header.get("schema_version", "-1"))
+        try:
+            version = int(self.header["schema_version"])
+        except (KeyError, ValueError):
+            raise CorruptRecordingError(f"{self.path}: header has no schema version") from None
         if version != schema.SCHEMA_VERSION:
             raise SchemaVersionError(
                 f"{self.path}: schema version {version} is not supported "

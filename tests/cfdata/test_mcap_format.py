@@ -1,0 +1,98 @@
+"""The files are plain MCAP: a generic reader decodes them with the embedded schemas."""
+
+import json
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+from cfdata import schema
+from cfdata.errors import CorruptRecordingError, SchemaVersionError
+from cfdata.reader import open_recording
+from cfdata.recover import recover
+from cfdata.writer import Denormaliser, RecordingWriter
+
+
+def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
+    with open(cf_file, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        summary = reader.get_summary()
+        schemas = {s.name for s in summary.schemas.values()}
+        assert {"foxglove.FrameTransforms", "foxglove.JointStates", "cfdata.Step",
+                "cfdata.EpisodeInfo", "cfdata.Intervention", "cfdata.Triplet"} <= schemas
+        assert all(s.encoding == "protobuf" for s in summary.schemas.values())
+        topics = {}
+        for _, channel, _, msg in reader.iter_decoded_messages():
+            topics.setdefault(channel.topic, []).append(msg)
+    steps = topics[schema.TOPIC_STEP]
+    rec = open_recording(cf_file)
+    assert len(steps) == sum(len(e) + 1 for e in rec.episodes())
+    assert len(steps[0].observation) == 56 and len(steps[1].action) == 9
+    tf = topics[schema.TOPIC_TF][0]
+    assert {t.child_frame_id for t in tf.transforms} == {
+        "tool_block", "goal_block", "tip_0", "tip_120", "tip_240"}
+    block = next(t for t in tf.transforms if t.child_frame_id == "tool_block")
+    start = rec.episode(0).initial_state["tool_block"]["cartesian_position"]
+    np.testing.assert_allclose([block.translation.x, block.translation.y, block.translation.z],
+                               start, atol=1e-5)  # physical metres, not normalised values
+    assert len(topics[schema.TOPIC_JOINTS][0].joints) == 9
+    ivs = topics[schema.TOPIC_INTERVENTION]
+    assert {m.target for m in ivs} == {"block_mass", "floor_friction", "goal_pose"}
+    assert len(topics[schema.TOPIC_TRIPLET]) == 3
+
+
+def test_file_metadata_names_the_layout_and_versions(cf_file):
+    rec = open_recording(cf_file)
+    h = rec.header
+    assert h["schema_version"] == str(schema.SCHEMA_VERSION)
+    names = json.loads(h["observation_names"])
+    assert len(names) == 56 and names[0] == "robot.time_left_for_task"
+    assert {"causal-world", "pybullet", "mcap"} <= set(json.loads(h["versions"]))
+    spaces = json.loads(h["spaces"])
+    assert spaces["B"]["tool_block"]["mass"] == [0.045, 0.1]
+
+
+def _write(path, header):
+    d = Denormaliser(np.zeros(56), np.ones(56), np.ones(56, bool))
+    RecordingWriter(path, header, d).close()
+
+
+def test_unknown_schema_version_is_refused(tmp_path, cf_file):
+    header = {**open_recording(cf_file).header, "schema_version": "99"}
+    _write(tmp_path / "v99.mcap", header)
+    with pytest.raises(SchemaVersionError, match="schema version 99 is not supported"):
+        open_recording(tmp_path / "v99.mcap")
+
+
+def test_non_cfdata_and_garbage_files_are_refused(tmp_path):
+    (tmp_path / "junk.mcap").write_bytes(b"hello world" * 10)
+    with pytest.raises(CorruptRecordingError, match="not an MCAP file"):
+        open_recording(tmp_path / "junk.mcap")
+    from mcap.writer import Writer
+
+    with open(tmp_path / "other.mcap", "wb") as f:
+        w = Writer(f)
+        w.start(profile="ros2", library="test")
+        w.finish()
+    with pytest.raises(CorruptRecordingError, match="not a cfdata recording"):
+        open_recording(tmp_path / "other.mcap")
+    _write(tmp_path / "noversion.mcap", {"task": "pushing"})
+    with pytest.raises(CorruptRecordingError, match="no schema version"):
+        open_recording(tmp_path / "noversion.mcap")
+
+
+def test_truncated_file_keeps_complete_episodes_and_recovers(tmp_path, cf_file):
+    data = cf_file.read_bytes()
+    cut = tmp_path / "cut.mcap.partial"
+    cut.write_bytes(data[: int(len(data) * 0.6)])
+    rec = open_recording(cut)
+    n = len(list(rec.episodes()))
+    assert not rec.complete and rec.torn and 0 < n < 6
+    fixed = recover(cut)
+    assert fixed.path == tmp_path / "cut.mcap" and fixed.complete
+    assert len(list(fixed.episodes())) == n
+    for a, b in zip(rec.episodes(), fixed.episodes(), strict=True):
+        np.testing.assert_array_equal(a.observations, b.observations)
+    with open(fixed.path, "rb") as f:  # the recovered file is indexed for any MCAP reader
+        assert make_reader(f).get_summary() is not None
