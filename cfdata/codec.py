@@ -98,9 +98,10 @@ def link_from_proto(m) -> TripletLink:
     )
 
 
-def episode_to_block(ep: Episode, links: list[TripletLink]) -> bytes:
+def episode_to_block(ep: Episode, links: list[TripletLink], info=None) -> bytes:
+    """The EpisodeBlock bytes of ``ep``; ``info`` reuses an already built EpisodeInfo."""
     block = schema.EpisodeBlock(
-        info=info_to_proto(ep),
+        info=info if info is not None else info_to_proto(ep),
         observation_dim=ep.observations.shape[1],
         action_dim=ep.actions.shape[1],
         interventions=[event_to_proto(e, ep.episode, ep.triplet) for e in ep.interventions],

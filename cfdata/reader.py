@@ -9,6 +9,7 @@ it is incomplete.
 from __future__ import annotations
 
 import json
+import struct
 from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -64,8 +65,8 @@ def _scan(path: Path) -> _Scan:
                     schema.EPISODE_ATTACHMENT_PREFIX
                 ):
                     out.blocks.append(record.data)
-        except (McapError, ValueError, EOFError, OSError, AssertionError):
-            out.torn = True
+        except (McapError, ValueError, EOFError, OSError, AssertionError, struct.error):
+            out.torn = True  # the tear: everything before it was read
     return out
 
 

@@ -16,7 +16,6 @@ from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.JointState_pb2 import JointState
 from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
-from google.protobuf.timestamp_pb2 import Timestamp
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
 
@@ -94,7 +93,8 @@ class RecordingWriter:
         """Write one finished episode (and the triplets it completes), then flush it to disk."""
         base = self._clock_ns
         t_ns = base + np.round(ep.times * _NS).astype(np.int64)
-        self._add(schema.TOPIC_EPISODE, base, codec.info_to_proto(ep))
+        info = codec.info_to_proto(ep)
+        self._add(schema.TOPIC_EPISODE, base, info)
         self._write_steps(ep, t_ns)
         self._write_scene(ep, t_ns)
         for ev in ep.interventions:
@@ -105,7 +105,7 @@ class RecordingWriter:
         self._w.add_attachment(
             create_time=0, log_time=int(t_ns[-1]),
             name=f"{schema.EPISODE_ATTACHMENT_PREFIX}{ep.episode:08d}",
-            media_type=schema.EPISODE_BLOCK_MEDIA_TYPE, data=codec.episode_to_block(ep, links),
+            media_type=schema.EPISODE_BLOCK_MEDIA_TYPE, data=codec.episode_to_block(ep, links, info),
         )  # add_attachment closes the open chunk first
         self._stream.flush()
         step = float(ep.times[1] - ep.times[0]) if len(ep) else 0.0
@@ -120,49 +120,61 @@ class RecordingWriter:
         rewards = [0.0, *ep.rewards.tolist()]
         fs = [0.0, *ep.fractional_success.tolist()]
         times = ep.times.tolist()
+        msg = schema.Step(episode=ep.episode)
         for i, t in enumerate(t_ns.tolist()):
-            msg = schema.Step(
-                episode=ep.episode, index=i, time=times[i], observation=obs[i],
-                action=actions[i - 1] if i else (), reward=rewards[i], fractional_success=fs[i],
-            )
+            msg.index, msg.time, msg.reward, msg.fractional_success = i, times[i], rewards[i], fs[i]
+            msg.observation[:] = obs[i]
+            msg.action[:] = actions[i - 1] if i else ()
             self._add(schema.TOPIC_STEP, t, msg, seq=i)
 
     def _write_scene(self, ep: Episode, t_ns: np.ndarray) -> None:
+        """Poses on ``/tf`` and joints on ``/joint_states``, in physical units, one per step.
+
+        One message object of each kind is filled in place per step (much cheaper than
+        building nested messages anew).
+        """
         raw = self._denorm(ep.observations)
-        poses = {
-            "tool_block": (raw[:, LAYOUT.slice("tool_block.cartesian_position")],
-                           raw[:, LAYOUT.slice("tool_block.orientation")]),
-            "goal_block": (raw[:, LAYOUT.slice("goal_block.cartesian_position")],
-                           raw[:, LAYOUT.slice("goal_block.orientation")]),
-        }
-        tips = raw[:, LAYOUT.slice("robot.end_effector_positions")].reshape(len(raw), -1, 3)
+        n = len(raw)
+        translations = np.concatenate(
+            [raw[:, LAYOUT.slice("tool_block.cartesian_position")],
+             raw[:, LAYOUT.slice("goal_block.cartesian_position")],
+             raw[:, LAYOUT.slice("robot.end_effector_positions")]], axis=1,
+        ).reshape(n, -1, 3).tolist()
+        rotations = np.concatenate(
+            [raw[:, LAYOUT.slice("tool_block.orientation")],
+             raw[:, LAYOUT.slice("goal_block.orientation")]], axis=1,
+        ).reshape(n, -1, 4).tolist()
         q = raw[:, LAYOUT.slice("robot.joint_positions")].tolist()
         dq = raw[:, LAYOUT.slice("robot.joint_velocities")].tolist()
-        poses = {k: (p.tolist(), r.tolist()) for k, (p, r) in poses.items()}
-        tips = tips.tolist()
+        tf, frames = self._tf_template()
+        js = JointStates(joints=[JointState(name=name) for name in JOINT_NAMES])
+        joints = list(js.joints)
         for i, t in enumerate(t_ns.tolist()):
-            stamp = Timestamp(seconds=t // _NS, nanos=t % _NS)
-            frames = [
-                FrameTransform(
-                    timestamp=stamp, parent_frame_id=schema.WORLD_FRAME, child_frame_id=name,
-                    translation=dict(zip("xyz", p[i], strict=True)),
-                    rotation=dict(zip("xyzw", r[i], strict=True)),
-                )
-                for name, (p, r) in poses.items()
+            sec, nanos = divmod(t, _NS)
+            for k, f in enumerate(frames):
+                f.timestamp.seconds, f.timestamp.nanos = sec, nanos
+                v = f.translation
+                v.x, v.y, v.z = translations[i][k]
+                if k < len(rotations[i]):
+                    r = f.rotation
+                    r.x, r.y, r.z, r.w = rotations[i][k]
+            self._add(schema.TOPIC_TF, t, tf, seq=i)
+            js.timestamp.seconds, js.timestamp.nanos = sec, nanos
+            for j, joint in enumerate(joints):
+                joint.position, joint.velocity = q[i][j], dq[i][j]
+            self._add(schema.TOPIC_JOINTS, t, js, seq=i)
+
+    @staticmethod
+    def _tf_template() -> tuple[FrameTransforms, list[FrameTransform]]:
+        names = ("tool_block", "goal_block", *TIP_FRAMES)
+        tf = FrameTransforms(
+            transforms=[
+                FrameTransform(parent_frame_id=schema.WORLD_FRAME, child_frame_id=name,
+                               rotation={"w": 1.0})
+                for name in names
             ]
-            frames += [
-                FrameTransform(
-                    timestamp=stamp, parent_frame_id=schema.WORLD_FRAME, child_frame_id=name,
-                    translation=dict(zip("xyz", tips[i][k], strict=True)), rotation={"w": 1.0},
-                )
-                for k, name in enumerate(TIP_FRAMES)
-            ]
-            self._add(schema.TOPIC_TF, t, FrameTransforms(transforms=frames), seq=i)
-            joints = [
-                JointState(name=n, position=q[i][j], velocity=dq[i][j])
-                for j, n in enumerate(JOINT_NAMES)
-            ]
-            self._add(schema.TOPIC_JOINTS, t, JointStates(timestamp=stamp, joints=joints), seq=i)
+        )
+        return tf, list(tf.transforms)
 
     def close(self, complete: bool = True) -> Path:
         """Finish the file. ``complete=False`` leaves the indexed file under its partial name."""

@@ -1,0 +1,68 @@
+"""Recording benchmarks (run by hand: python benchmarks/bench_record.py [--quick]).
+
+1. Recording overhead: `record` of plain episodes against bare stepping of the same
+   environment with the same actor and the same reset interventions. Target <= 1.05.
+2. Counterfactual triplets: ms per default triplet recorded against a bare loop doing the same
+   simulator work. Target: within 5%.
+3. Parallel recording: 2 workers against 1 on 2 cores. Target >= 1.7x.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import tempfile
+from pathlib import Path
+
+import torch
+
+sys.path.insert(0, str(Path(__file__).parent))
+from common import bare_episode, bare_triplet, best_of, seeded  # noqa: E402
+
+from cfdata.actors import PretrainedActor  # noqa: E402
+from cfdata.config import Mode, RecordConfig  # noqa: E402
+from cfdata.env import CausalWorldEnv  # noqa: E402
+from cfdata.interventions import Target  # noqa: E402
+from cfdata.record import record, record_shard  # noqa: E402
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
+    args = ap.parse_args()
+    episodes, triplets, parallel = (2, 20, 40) if args.quick else (6, 100, 400)
+    torch.set_num_threads(1)
+    tmp = Path(tempfile.mkdtemp(prefix="cfdata-bench-"))
+    env, actor = CausalWorldEnv(seed=0), PretrainedActor("pushing")
+    out: dict[str, float] = {}
+
+    goal = dict(confounders=(), intervene=Target.GOAL_POSE)
+    plain = RecordConfig(mode=Mode.PLAIN, count=episodes, out=tmp / "plain.mcap", **goal)
+    bare = best_of(lambda: [bare_episode(seeded(env), actor, 834, [env.sample(Target.GOAL_POSE)])
+                            for _ in range(episodes)])
+    rec = best_of(lambda: record_shard(plain, 0, lambda n: None))
+    steps = episodes * 834
+    out["bare_steps_per_s"] = steps / bare
+    out["record_steps_per_s"] = steps / rec
+    out["record_overhead_ratio"] = rec / bare
+
+    cf = RecordConfig(count=triplets, out=tmp / "cf.mcap")
+    bare = best_of(lambda: [bare_triplet(seeded(env), actor, 30) for _ in range(triplets)])
+    rec = best_of(lambda: record_shard(cf, 0, lambda n: None))
+    out["bare_ms_per_triplet"] = 1000 * bare / triplets
+    out["record_ms_per_triplet"] = 1000 * rec / triplets
+    out["triplet_ratio"] = rec / bare
+
+    one = RecordConfig(count=parallel, out=tmp / "p1.mcap")
+    two = RecordConfig(count=parallel, workers=2, out=tmp / "p2.mcap")
+    t1 = best_of(lambda: record(one, force=True), 1)
+    t2 = best_of(lambda: record(two, force=True), 1)
+    out["triplets_per_s_1_worker"] = parallel / t1
+    out["triplets_per_s_2_workers"] = parallel / t2
+    out["parallel_speedup"] = t1 / t2
+    print(json.dumps({k: round(v, 3) for k, v in out.items()}, indent=2))
+
+
+if __name__ == "__main__":
+    main()

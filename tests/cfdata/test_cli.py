@@ -1,0 +1,91 @@
+"""The cfdata CLI through typer's CliRunner: happy paths and bad input (exit 2, one line)."""
+
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from cfdata.cli import app
+
+runner = CliRunner()
+
+
+def run(*args):
+    return runner.invoke(app, [str(a) for a in args])
+
+
+def test_record_info_validate(tmp_path):
+    out = tmp_path / "r.mcap"
+    r = run("record", "--count", 2, "--horizon", 5, "--seed", 3, "--out", out)
+    assert r.exit_code == 0, r.output
+    info = json.loads(run("info", "--json", out).output)
+    assert {k: info[k] for k in ("schema_version", "task", "mode", "episodes", "triplets",
+                                 "steps", "complete")} == {
+        "schema_version": 1, "task": "pushing", "mode": "counterfactual", "episodes": 4,
+        "triplets": 2, "steps": 16, "complete": True}
+    table = run("info", out)
+    assert table.exit_code == 0 and "counterfactual" in table.output
+    v = run("validate", out, "--resimulate", 2)
+    assert v.exit_code == 0 and "max deviation 0" in v.output
+
+
+def test_plain_mode_defaults_to_no_confounders(tmp_path):
+    out = tmp_path / "p.mcap"
+    r = run("record", "--mode", "plain", "--count", 1, "--episode-steps", 5,
+            "--intervene", "goal_pose", "--out", out)
+    assert r.exit_code == 0, r.output
+    info = json.loads(run("info", "--json", out).output)
+    assert info["interventions"] == {"goal_pose": 1} and info["triplets"] == 0
+
+
+@pytest.mark.parametrize(
+    "args,message",
+    [
+        (["record", "--task", "stacking"], "unknown task 'stacking'"),
+        (["record", "--confounders", "mass"], "unknown intervention target 'mass'"),
+        (["record", "--count", "0"], "--count must be at least 1"),
+        (["record", "--actor", "nope"], "unknown actor"),
+        (["record", "--confounders", "goal_pose"], "both a confounder and the do-intervention"),
+        (["record", "--out", "/proc/cfdata/x.mcap", "--count", "1"], "cannot"),
+        (["record", "--out", "x.txt"], "must end in .mcap"),
+        (["info", "missing.mcap"], "no such recording"),
+        (["validate", "missing.mcap"], "no such recording"),
+        (["recover", "missing.mcap"], "no such recording"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(args, message):
+    r = run(*args)
+    assert r.exit_code == 2, r.output
+    lines = [ln for ln in r.output.splitlines() if ln.strip()]
+    assert len(lines) == 1 and message in lines[0] and "Traceback" not in r.output
+
+
+def test_existing_output_is_never_overwritten_without_force(tmp_path):
+    out = tmp_path / "keep.mcap"
+    assert run("record", "--count", 1, "--horizon", 3, "--out", out).exit_code == 0
+    before = out.read_bytes()
+    r = run("record", "--count", 1, "--horizon", 3, "--seed", 9, "--out", out)
+    assert r.exit_code == 2 and "already exists" in r.output
+    assert out.read_bytes() == before
+    assert run("record", "--count", 1, "--horizon", 3, "--seed", 9, "--out", out,
+               "--force").exit_code == 0
+    assert out.read_bytes() != before
+
+
+def test_corrupt_and_truncated_files_exit_2(tmp_path, cf_file):
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(b"\x00" * 100)
+    r = run("info", bad)
+    assert r.exit_code == 2 and "not an MCAP file" in r.output
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(cf_file.read_bytes()[:20])
+    r = run("info", "--json", cut)
+    assert r.exit_code == 2 and "not a cfdata recording" in r.output
+
+
+def test_validate_flags_an_incomplete_file(tmp_path, cf_file):
+    cut = tmp_path / "half.mcap.partial"
+    data = cf_file.read_bytes()
+    cut.write_bytes(data[: len(data) // 2])
+    r = run("validate", cut)
+    assert r.exit_code == 1 and "incomplete" in r.output
