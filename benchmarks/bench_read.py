@@ -32,8 +32,16 @@ def main() -> None:
     torch.set_num_threads(1)
     tmp = Path(tempfile.mkdtemp(prefix="cfdata-bench-"))
     n = 4 if args.quick else 24
-    path = record(RecordConfig(mode=Mode.PLAIN, count=n, confounders=(), intervene=None,
-                               workers=2, out=tmp / "plain.mcap"))[0]
+    path = record(
+        RecordConfig(
+            mode=Mode.PLAIN,
+            count=n,
+            confounders=(),
+            intervene=None,
+            workers=2,
+            out=tmp / "plain.mcap",
+        )
+    )[0]
     rec = open_recording(path)
     steps = sum(len(e) + 1 for e in rec.episodes())
 
@@ -47,12 +55,17 @@ def main() -> None:
 
     t_blocks = best_of(episodes)
     t_msgs = best_of(triplet_free_steps, 1)
-    print(json.dumps({
-        "steps": steps,
-        "file_mb": round(path.stat().st_size / 1e6, 2),
-        "reader_steps_per_s": round(steps / t_blocks),
-        "per_step_messages_steps_per_s": round(steps / t_msgs),
-    }, indent=2))
+    print(
+        json.dumps(
+            {
+                "steps": steps,
+                "file_mb": round(path.stat().st_size / 1e6, 2),
+                "reader_steps_per_s": round(steps / t_blocks),
+                "per_step_messages_steps_per_s": round(steps / t_msgs),
+            },
+            indent=2,
+        )
+    )
 
 
 if __name__ == "__main__":

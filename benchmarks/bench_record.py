@@ -39,8 +39,12 @@ def main() -> None:
 
     goal = dict(confounders=(), intervene=Target.GOAL_POSE)
     plain = RecordConfig(mode=Mode.PLAIN, count=episodes, out=tmp / "plain.mcap", **goal)
-    bare = best_of(lambda: [bare_episode(seeded(env), actor, 834, [env.sample(Target.GOAL_POSE)])
-                            for _ in range(episodes)])
+    bare = best_of(
+        lambda: [
+            bare_episode(seeded(env), actor, 834, [env.sample(Target.GOAL_POSE)])
+            for _ in range(episodes)
+        ]
+    )
     rec = best_of(lambda: record_shard(plain, 0, lambda n: None))
     steps = episodes * 834
     out["bare_steps_per_s"] = steps / bare

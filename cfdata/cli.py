@@ -40,7 +40,9 @@ def _intervene(mode: Mode, name: str) -> Target | None:
 @app.command()
 def record(
     task: Annotated[str, typer.Option(help="pushing or picking")] = "pushing",
-    mode: Annotated[Mode, typer.Option(help="counterfactual, paper or plain")] = Mode.COUNTERFACTUAL,
+    mode: Annotated[
+        Mode, typer.Option(help="counterfactual, paper or plain")
+    ] = Mode.COUNTERFACTUAL,
     count: Annotated[int, typer.Option(help="triplets, or episodes in plain mode")] = 10,
     horizon: Annotated[int, typer.Option(help="T: observations in AB; D has T-1")] = 30,
     actor: Annotated[str, typer.Option(help="pretrained, random or an SB3 .zip")] = "pretrained",
@@ -56,7 +58,9 @@ def record(
     episode_steps: Annotated[int, typer.Option(help="plain mode: steps per episode")] = 834,
     seed: Annotated[int, typer.Option(help="run seed")] = 0,
     workers: Annotated[int, typer.Option(help="processes, one shard file each")] = 1,
-    out: Annotated[Path, typer.Option(help="output .mcap")] = Path("recordings/counterfactual.mcap"),
+    out: Annotated[Path, typer.Option(help="output .mcap")] = Path(
+        "recordings/counterfactual.mcap"
+    ),
     force: Annotated[bool, typer.Option(help="overwrite existing files")] = False,
 ) -> None:
     """Record CausalWorld rollouts and interventions into MCAP."""
@@ -64,13 +68,27 @@ def record(
 
     try:
         cfg = RecordConfig(
-            task=task, mode=mode, count=count, horizon=horizon, actor=actor,
-            confounders=_confounders(mode, confounders), intervene=_intervene(mode, intervene),
-            space=space, intervene_space=intervene_space, factual=factual, seed=seed,
-            workers=workers, out=out, episode_steps=episode_steps,
+            task=task,
+            mode=mode,
+            count=count,
+            horizon=horizon,
+            actor=actor,
+            confounders=_confounders(mode, confounders),
+            intervene=_intervene(mode, intervene),
+            space=space,
+            intervene_space=intervene_space,
+            factual=factual,
+            seed=seed,
+            workers=workers,
+            out=out,
+            episode_steps=episode_steps,
         ).validate()
-        columns = (*Progress.get_default_columns()[:1], BarColumn(), MofNCompleteColumn(),
-                   TimeRemainingColumn())
+        columns = (
+            *Progress.get_default_columns()[:1],
+            BarColumn(),
+            MofNCompleteColumn(),
+            TimeRemainingColumn(),
+        )
         with Progress(*columns, console=console, disable=not console.is_terminal) as bar:
             job = bar.add_task(f"recording {mode.value}", total=count)
             paths = run(cfg, progress=lambda n: bar.advance(job, n), force=force)
@@ -102,13 +120,30 @@ def info(
     if as_json:
         typer.echo(json.dumps(summaries[0] if len(summaries) == 1 else summaries, indent=2))
         return
-    table = Table("file", "task", "mode", "schema", "episodes", "triplets", "steps",
-                  "interventions", "complete")
+    table = Table(
+        "file",
+        "task",
+        "mode",
+        "schema",
+        "episodes",
+        "triplets",
+        "steps",
+        "interventions",
+        "complete",
+    )
     for s in summaries:
         ivs = ", ".join(f"{k} {v}" for k, v in s["interventions"].items())
-        table.add_row(Path(s["path"]).name, s["task"], s["mode"], str(s["schema_version"]),
-                      str(s["episodes"]), str(s["triplets"]), str(s["steps"]), ivs,
-                      "yes" if s["complete"] else "[red]no[/red]")
+        table.add_row(
+            Path(s["path"]).name,
+            s["task"],
+            s["mode"],
+            str(s["schema_version"]),
+            str(s["episodes"]),
+            str(s["triplets"]),
+            str(s["steps"]),
+            ivs,
+            "yes" if s["complete"] else "[red]no[/red]",
+        )
     out = Console()
     if not out.is_terminal:
         out = Console(width=160)
@@ -144,7 +179,9 @@ def validate(
 @app.command()
 def recover(
     file: Annotated[Path, typer.Argument(help="a .partial (or damaged) recording")],
-    out: Annotated[Path | None, typer.Option(help="output (default: the name without .partial)")] = None,
+    out: Annotated[
+        Path | None, typer.Option(help="output (default: the name without .partial)")
+    ] = None,
     force: Annotated[bool, typer.Option(help="overwrite the output")] = False,
 ) -> None:
     """Rewrite a partial recording as a clean indexed file (and re-read it)."""

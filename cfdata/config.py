@@ -76,7 +76,9 @@ class RecordConfig:
         if self.mode is not Mode.PLAIN and self.intervene is None:
             raise ConfigError(f"{self.mode} mode needs an --intervene target")
         if self.mode is Mode.COUNTERFACTUAL and self.intervene in self.confounders:
-            raise ConfigError(f"{self.intervene} cannot be both a confounder and the do-intervention")
+            raise ConfigError(
+                f"{self.intervene} cannot be both a confounder and the do-intervention"
+            )
         if self.out.suffix != ".mcap":
             raise ConfigError(f"--out must end in .mcap, got {self.out}")
         return self

@@ -154,7 +154,9 @@ class CausalWorldEnv(gym.Env):
         seen = None if latch or obs is None else tuple(np.asarray(obs, np.float32).tolist())
         self.events.append(InterventionEvent(iv, before, after, ok, step, seen))
         if not ok:
-            raise InterventionError(f"CausalWorld refused {iv.target}={list(iv.value)} (infeasible)")
+            raise InterventionError(
+                f"CausalWorld refused {iv.target}={list(iv.value)} (infeasible)"
+            )
         if latch:
             self.step_index = 0
         return np.asarray(obs, dtype=np.float32)

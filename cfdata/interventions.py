@@ -71,8 +71,9 @@ class Intervention:
     """A do-intervention ``do(target = value)``.
 
     Example:
-        >>> Intervention(Target.BLOCK_MASS, (0.03,))
-        Intervention(target=<Target.BLOCK_MASS: 'block_mass'>, value=(0.03,), scope=<Scope.START: 'start'>, step=0, space=<Space.A: 'A'>)
+        >>> iv = Intervention(Target.BLOCK_MASS, 0.03)
+        >>> iv.value, iv.scope.value, iv.space.value
+        ((0.03,), 'start', 'A')
     """
 
     target: Target
@@ -142,8 +143,14 @@ def check_in_space(iv: Intervention, space: dict) -> None:
         )
 
 
-def sample(target: Target, space: dict, rng: np.random.Generator, sp: Space = Space.A,
-           scope: Scope = Scope.START, step: int = 0) -> Intervention:
+def sample(
+    target: Target,
+    space: dict,
+    rng: np.random.Generator,
+    sp: Space = Space.A,
+    scope: Scope = Scope.START,
+    step: int = 0,
+) -> Intervention:
     """Draw a value uniformly from ``target``'s bounds with the project's own generator."""
     lo, hi = bounds(target, space)
     value = rng.uniform(lo, hi)
@@ -201,5 +208,7 @@ def parse_targets(names: str | list[str]) -> list[Target]:
             out.append(Target(name))
         except ValueError:
             known = ", ".join(t.value for t in Target)
-            raise InterventionError(f"unknown intervention target {name!r}; known: {known}") from None
+            raise InterventionError(
+                f"unknown intervention target {name!r}; known: {known}"
+            ) from None
     return out

@@ -103,7 +103,9 @@ class ObservationLayout:
         try:
             return self._slices[variable]
         except KeyError:
-            raise KeyError(f"unknown observation variable {variable!r}; known: {self.variables}")
+            raise KeyError(
+                f"unknown observation variable {variable!r}; known: {self.variables}"
+            ) from None
 
     def names(self) -> tuple[str, ...]:
         """One name per observation value, e.g. ``"robot.joint_positions[3]"``."""
@@ -114,7 +116,10 @@ class ObservationLayout:
         return tuple(out)
 
     def to_json(self) -> dict:
-        return {"variables": [[v, s.start, s.stop] for v, s in self._slices.items()], "dim": self.dim}
+        return {
+            "variables": [[v, s.start, s.stop] for v, s in self._slices.items()],
+            "dim": self.dim,
+        }
 
 
 #: Layout of pushing and picking (one tool block, one goal).
@@ -123,8 +128,6 @@ LAYOUT = ObservationLayout((ROBOT, TOOL_BLOCK, GOAL_BLOCK))
 #: Number of joints of the TriFinger robot (three fingers of three joints).
 N_JOINTS = 9
 JOINT_NAMES = tuple(
-    f"finger_{finger}_{part}"
-    for finger in (0, 120, 240)
-    for part in ("upper", "middle", "lower")
+    f"finger_{finger}_{part}" for finger in (0, 120, 240) for part in ("upper", "middle", "lower")
 )
 TIP_FRAMES = ("tip_0", "tip_120", "tip_240")

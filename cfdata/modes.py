@@ -61,7 +61,9 @@ class Generator:
                 return obs
             except InterventionError:
                 continue
-        raise InterventionError(f"no feasible {', '.join(targets)} in {self.cfg.max_attempts} draws")
+        raise InterventionError(
+            f"no feasible {', '.join(targets)} in {self.cfg.max_attempts} draws"
+        )
 
     def _latch_sampled(self, target: Target) -> np.ndarray:
         for _ in range(self.cfg.max_attempts):
@@ -71,15 +73,32 @@ class Generator:
                 continue
         raise InterventionError(f"no feasible {target} in {self.cfg.max_attempts} draws")
 
-    def _episode(self, index: int, role: Role, seed: int, r: Rollout, triplet: int,
-                 confounders: dict, initial: dict) -> Episode:
+    def _episode(
+        self,
+        index: int,
+        role: Role,
+        seed: int,
+        r: Rollout,
+        triplet: int,
+        confounders: dict,
+        initial: dict,
+    ) -> Episode:
         return Episode(
-            episode=index, role=role, seed=seed, task=self.cfg.task, actor=self.actor.name,
-            observations=r.observations, actions=r.actions, rewards=r.rewards,
+            episode=index,
+            role=role,
+            seed=seed,
+            task=self.cfg.task,
+            actor=self.actor.name,
+            observations=r.observations,
+            actions=r.actions,
+            rewards=r.rewards,
             fractional_success=r.fractional_success,
-            times=np.arange(len(r.observations)) * self.env.dt, triplet=triplet,
-            confounders=confounders, world_params=self.env.world_params(),
-            task_params=self.env.task_params(), initial_state=initial,
+            times=np.arange(len(r.observations)) * self.env.dt,
+            triplet=triplet,
+            confounders=confounders,
+            world_params=self.env.world_params(),
+            task_params=self.env.task_params(),
+            initial_state=initial,
             interventions=tuple(self.env.events),
         )
 
@@ -107,12 +126,20 @@ class Generator:
         obs_c = self._latch_sampled(cfg.intervene)
         cf_initial = env.state_variables()
         cf = rollout(env, self.actor, obs_c, cfg.horizon - 1)
-        cf_ep = self._episode(2 * index + 1, Role.COUNTERFACTUAL, seed, cf, index, values, cf_initial)
+        cf_ep = self._episode(
+            2 * index + 1, Role.COUNTERFACTUAL, seed, cf, index, values, cf_initial
+        )
         env.restore_start(snapshot)
         link = TripletLink(
-            index=index, seed=seed, factual_episode=fact_ep.episode, ab_start=0,
-            ab_length=len(fact.observations), counterfactual_episode=cf_ep.episode, c_index=0,
-            d_length=len(cf.observations) - 1, intervention_target=cfg.intervene.value,
+            index=index,
+            seed=seed,
+            factual_episode=fact_ep.episode,
+            ab_start=0,
+            ab_length=len(fact.observations),
+            counterfactual_episode=cf_ep.episode,
+            c_index=0,
+            d_length=len(cf.observations) - 1,
+            intervention_target=cfg.intervene.value,
             confounders=values,
         )
         return ItemResult([fact_ep, cf_ep], [link])
@@ -145,9 +172,16 @@ class Generator:
         values = self._confounder_values([mass])
         ep = self._episode(index, Role.FACTUAL, seed, first.extend(second), index, values, initial)
         link = TripletLink(
-            index=index, seed=seed, factual_episode=index, ab_start=1, ab_length=t,
-            counterfactual_episode=index, c_index=t, d_length=len(second.actions),
-            intervention_target=cfg.intervene.value, confounders=values,
+            index=index,
+            seed=seed,
+            factual_episode=index,
+            ab_start=1,
+            ab_length=t,
+            counterfactual_episode=index,
+            c_index=t,
+            d_length=len(second.actions),
+            intervention_target=cfg.intervene.value,
+            confounders=values,
         )
         return ItemResult([ep], [link])
 

@@ -159,9 +159,13 @@ class Recording:
             ab = fact.observations[link.ab_start : link.ab_start + link.ab_length]
             d = cf.observations[link.c_index + 1 : link.c_index + 1 + link.d_length]
             event = next(
-                (e for e in cf.interventions
-                 if e.accepted and e.intervention.target.value == link.intervention_target
-                 and e.episode_step == link.c_index),
+                (
+                    e
+                    for e in cf.interventions
+                    if e.accepted
+                    and e.intervention.target.value == link.intervention_target
+                    and e.episode_step == link.c_index
+                ),
                 None,
             )
             # C is the intervened start (row c_index), or what a mid-episode intervention produced.
@@ -169,8 +173,14 @@ class Recording:
             if event is not None and event.observation is not None:
                 c = np.asarray(event.observation, dtype=np.float32)
             yield Triplet(
-                index=link.index, seed=link.seed, ab=ab, c=c, d=d, intervention=event,
-                confounders=link.confounders, factual_episode=link.factual_episode,
+                index=link.index,
+                seed=link.seed,
+                ab=ab,
+                c=c,
+                d=d,
+                intervention=event,
+                confounders=link.confounders,
+                factual_episode=link.factual_episode,
                 counterfactual_episode=link.counterfactual_episode,
             )
 

@@ -58,8 +58,10 @@ def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> dict[str, str]
         "config": json.dumps(cfg.to_json(), sort_keys=True),
         "shard": str(shard),
         "shards": str(cfg.workers),
-        "items": json.dumps(list(shard_items(cfg.count, cfg.workers, shard))[:1]
-                            + [len(shard_items(cfg.count, cfg.workers, shard))]),
+        "items": json.dumps(
+            list(shard_items(cfg.count, cfg.workers, shard))[:1]
+            + [len(shard_items(cfg.count, cfg.workers, shard))]
+        ),
         "versions": json.dumps(_versions(), sort_keys=True),
         "observation_layout": json.dumps(LAYOUT.to_json()),
         "observation_names": json.dumps(LAYOUT.names()),
@@ -116,8 +118,9 @@ def check_outputs(cfg: RecordConfig, force: bool) -> None:
         raise ConfigError(f"cannot write to {parent}")
 
 
-def record(cfg: RecordConfig, progress: Callable[[int], None] = lambda n: None,
-           force: bool = False) -> list[Path]:
+def record(
+    cfg: RecordConfig, progress: Callable[[int], None] = lambda n: None, force: bool = False
+) -> list[Path]:
     """Record ``cfg`` and return the shard paths (one file when ``cfg.workers == 1``)."""
     cfg.validate()
     check_outputs(cfg, force)
@@ -125,8 +128,9 @@ def record(cfg: RecordConfig, progress: Callable[[int], None] = lambda n: None,
         return [record_shard(cfg, 0, progress)]
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
-    procs = [ctx.Process(target=_worker, args=(cfg, k, queue), daemon=True)
-             for k in range(cfg.workers)]
+    procs = [
+        ctx.Process(target=_worker, args=(cfg, k, queue), daemon=True) for k in range(cfg.workers)
+    ]
     for p in procs:
         p.start()
     done, error = 0, None

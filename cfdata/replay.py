@@ -17,7 +17,9 @@ def resimulate(env: CausalWorldEnv, ep: Episode) -> np.ndarray:
     """
     accepted = [e for e in ep.interventions if e.accepted]
     start = [e.intervention for e in accepted if e.intervention.scope is Scope.START]
-    at_step = {e.episode_step: e.intervention for e in accepted if e.intervention.scope is Scope.STEP}
+    at_step = {
+        e.episode_step: e.intervention for e in accepted if e.intervention.scope is Scope.STEP
+    }
     obs, _ = env.reset(options={"interventions": start})
     out = np.empty_like(ep.observations)
     out[0] = obs

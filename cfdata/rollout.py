@@ -12,7 +12,10 @@ from cfdata.env import CausalWorldEnv
 
 @dataclass
 class Rollout:
-    """``observations`` (N+1, D), ``actions`` (N, A), ``rewards`` (N,), ``fractional_success`` (N,)."""
+    """Arrays of one rollout.
+
+    ``observations`` (N+1, D), ``actions`` (N, A), ``rewards`` (N,), ``fractional_success`` (N,).
+    """
 
     observations: np.ndarray
     actions: np.ndarray

@@ -157,7 +157,10 @@ TOPIC_MESSAGES = {
 
 
 def named_values(d: dict[str, tuple[float, ...] | float]) -> list:
-    return [NamedValue(name=k, value=list(v) if isinstance(v, tuple | list) else [v]) for k, v in d.items()]
+    return [
+        NamedValue(name=k, value=list(v) if isinstance(v, tuple | list) else [v])
+        for k, v in d.items()
+    ]
 
 
 def from_named_values(items) -> dict[str, tuple[float, ...]]:

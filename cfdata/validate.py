@@ -19,10 +19,18 @@ from cfdata.replay import max_deviation
 INTERVENED_VARIABLES = {
     Target.GOAL_POSE: ("goal_block.cartesian_position", "goal_block.orientation"),
     Target.BLOCK_POSE: ("tool_block.cartesian_position", "tool_block.orientation"),
-    Target.GOAL_SIZE: ("goal_block.size", "goal_block.cartesian_position",
-                       "tool_block.size", "tool_block.cartesian_position"),
-    Target.BLOCK_SIZE: ("goal_block.size", "goal_block.cartesian_position",
-                        "tool_block.size", "tool_block.cartesian_position"),
+    Target.GOAL_SIZE: (
+        "goal_block.size",
+        "goal_block.cartesian_position",
+        "tool_block.size",
+        "tool_block.cartesian_position",
+    ),
+    Target.BLOCK_SIZE: (
+        "goal_block.size",
+        "goal_block.cartesian_position",
+        "tool_block.size",
+        "tool_block.cartesian_position",
+    ),
 }
 
 
@@ -88,10 +96,12 @@ def _check_steps(rec: Recording, report: Report) -> None:
     step_cls = schema.Step
     n, bad = 0, set()
     with open(rec.path, "rb") as f:
-        for _, channel, message in make_reader(f).iter_messages(topics=[schema.TOPIC_STEP]):
+        for _, _channel, message in make_reader(f).iter_messages(topics=[schema.TOPIC_STEP]):
             msg = step_cls.FromString(message.data)
             ep = rec.episode(msg.episode)
-            if not np.array_equal(np.asarray(msg.observation, np.float32), ep.observations[msg.index]):
+            if not np.array_equal(
+                np.asarray(msg.observation, np.float32), ep.observations[msg.index]
+            ):
                 bad.add(msg.episode)
             n += 1
     expected = sum(len(ep) + 1 for ep in rec.episodes())

@@ -53,7 +53,9 @@ class RecordingWriter:
             w.write_episode(episode, links=[...])
     """
 
-    def __init__(self, path: str | Path, header: dict[str, str], denormaliser: Denormaliser) -> None:
+    def __init__(
+        self, path: str | Path, header: dict[str, str], denormaliser: Denormaliser
+    ) -> None:
         self.path = Path(path)
         self.partial = partial_path(self.path)
         try:
@@ -85,8 +87,11 @@ class RecordingWriter:
 
     def _add(self, topic: str, t_ns: int, msg, seq: int = 0) -> None:
         self._w.add_message(
-            self._channels[topic], log_time=t_ns, data=msg.SerializeToString(),
-            publish_time=t_ns, sequence=seq,
+            self._channels[topic],
+            log_time=t_ns,
+            data=msg.SerializeToString(),
+            publish_time=t_ns,
+            sequence=seq,
         )
 
     def write_episode(self, ep: Episode, links: list[TripletLink] = ()) -> None:
@@ -98,14 +103,19 @@ class RecordingWriter:
         self._write_steps(ep, t_ns)
         self._write_scene(ep, t_ns)
         for ev in ep.interventions:
-            self._add(schema.TOPIC_INTERVENTION, int(t_ns[min(ev.episode_step, len(ep))]),
-                      codec.event_to_proto(ev, ep.episode, ep.triplet))
+            self._add(
+                schema.TOPIC_INTERVENTION,
+                int(t_ns[min(ev.episode_step, len(ep))]),
+                codec.event_to_proto(ev, ep.episode, ep.triplet),
+            )
         for link in links:
             self._add(schema.TOPIC_TRIPLET, int(t_ns[-1]), codec.link_to_proto(link))
         self._w.add_attachment(
-            create_time=0, log_time=int(t_ns[-1]),
+            create_time=0,
+            log_time=int(t_ns[-1]),
             name=f"{schema.EPISODE_ATTACHMENT_PREFIX}{ep.episode:08d}",
-            media_type=schema.EPISODE_BLOCK_MEDIA_TYPE, data=codec.episode_to_block(ep, links, info),
+            media_type=schema.EPISODE_BLOCK_MEDIA_TYPE,
+            data=codec.episode_to_block(ep, links, info),
         )  # add_attachment closes the open chunk first
         self._stream.flush()
         step = float(ep.times[1] - ep.times[0]) if len(ep) else 0.0
@@ -135,15 +145,29 @@ class RecordingWriter:
         """
         raw = self._denorm(ep.observations)
         n = len(raw)
-        translations = np.concatenate(
-            [raw[:, LAYOUT.slice("tool_block.cartesian_position")],
-             raw[:, LAYOUT.slice("goal_block.cartesian_position")],
-             raw[:, LAYOUT.slice("robot.end_effector_positions")]], axis=1,
-        ).reshape(n, -1, 3).tolist()
-        rotations = np.concatenate(
-            [raw[:, LAYOUT.slice("tool_block.orientation")],
-             raw[:, LAYOUT.slice("goal_block.orientation")]], axis=1,
-        ).reshape(n, -1, 4).tolist()
+        translations = (
+            np.concatenate(
+                [
+                    raw[:, LAYOUT.slice("tool_block.cartesian_position")],
+                    raw[:, LAYOUT.slice("goal_block.cartesian_position")],
+                    raw[:, LAYOUT.slice("robot.end_effector_positions")],
+                ],
+                axis=1,
+            )
+            .reshape(n, -1, 3)
+            .tolist()
+        )
+        rotations = (
+            np.concatenate(
+                [
+                    raw[:, LAYOUT.slice("tool_block.orientation")],
+                    raw[:, LAYOUT.slice("goal_block.orientation")],
+                ],
+                axis=1,
+            )
+            .reshape(n, -1, 4)
+            .tolist()
+        )
         q = raw[:, LAYOUT.slice("robot.joint_positions")].tolist()
         dq = raw[:, LAYOUT.slice("robot.joint_velocities")].tolist()
         tf, frames = self._tf_template()
@@ -169,8 +193,9 @@ class RecordingWriter:
         names = ("tool_block", "goal_block", *TIP_FRAMES)
         tf = FrameTransforms(
             transforms=[
-                FrameTransform(parent_frame_id=schema.WORLD_FRAME, child_frame_id=name,
-                               rotation={"w": 1.0})
+                FrameTransform(
+                    parent_frame_id=schema.WORLD_FRAME, child_frame_id=name, rotation={"w": 1.0}
+                )
                 for name in names
             ]
         )
@@ -195,6 +220,8 @@ class RecordingWriter:
     def __enter__(self) -> RecordingWriter:
         return self
 
-    def __exit__(self, exc_type: type | None, exc: BaseException | None, tb: TracebackType | None) -> None:
+    def __exit__(
+        self, exc_type: type | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
         # On an error or Ctrl-C, keep every finished episode in an indexed .partial file.
         self.close(complete=exc_type is None)

@@ -35,5 +35,6 @@ def paper_file(rec_dir) -> Path:
 
 @pytest.fixture(scope="session")
 def plain_file(rec_dir) -> Path:
-    return make(rec_dir, "plain", mode=Mode.PLAIN, count=2, episode_steps=25, confounders=(),
-                intervene=None)
+    return make(
+        rec_dir, "plain", mode=Mode.PLAIN, count=2, episode_steps=25, confounders=(), intervene=None
+    )

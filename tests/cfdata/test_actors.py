@@ -20,13 +20,15 @@ def _numpy_policy(task_file: str, obs: np.ndarray) -> np.ndarray:
     return np.clip(h @ p["model/pi/w:0"] + p["model/pi/b:0"], -1, 1)
 
 
-@pytest.mark.parametrize("task,file", [("pushing", "pushing_ppo_curr1.zip"),
-                                       ("picking", "picking_ppo_curr1.zip")])
+@pytest.mark.parametrize(
+    "task,file", [("pushing", "pushing_ppo_curr1.zip"), ("picking", "picking_ppo_curr1.zip")]
+)
 def test_pretrained_actor_matches_the_stored_network(task, file):
     actor = PretrainedActor(task)
     obs = np.random.default_rng(0).uniform(-1, 1, 56).astype(np.float32)
-    np.testing.assert_allclose(actor.act(obs), _numpy_policy(file, obs.astype(np.float64)),
-                               atol=1e-6)
+    np.testing.assert_allclose(
+        actor.act(obs), _numpy_policy(file, obs.astype(np.float64)), atol=1e-6
+    )
     assert actor.act(obs).shape == (9,)
 
 

@@ -19,10 +19,18 @@ def test_record_info_validate(tmp_path):
     r = run("record", "--count", 2, "--horizon", 5, "--seed", 3, "--out", out)
     assert r.exit_code == 0, r.output
     info = json.loads(run("info", "--json", out).output)
-    assert {k: info[k] for k in ("schema_version", "task", "mode", "episodes", "triplets",
-                                 "steps", "complete")} == {
-        "schema_version": 1, "task": "pushing", "mode": "counterfactual", "episodes": 4,
-        "triplets": 2, "steps": 16, "complete": True}
+    assert {
+        k: info[k]
+        for k in ("schema_version", "task", "mode", "episodes", "triplets", "steps", "complete")
+    } == {
+        "schema_version": 1,
+        "task": "pushing",
+        "mode": "counterfactual",
+        "episodes": 4,
+        "triplets": 2,
+        "steps": 16,
+        "complete": True,
+    }
     table = run("info", out)
     assert table.exit_code == 0 and "counterfactual" in table.output
     v = run("validate", out, "--resimulate", 2)
@@ -31,8 +39,19 @@ def test_record_info_validate(tmp_path):
 
 def test_plain_mode_defaults_to_no_confounders(tmp_path):
     out = tmp_path / "p.mcap"
-    r = run("record", "--mode", "plain", "--count", 1, "--episode-steps", 5,
-            "--intervene", "goal_pose", "--out", out)
+    r = run(
+        "record",
+        "--mode",
+        "plain",
+        "--count",
+        1,
+        "--episode-steps",
+        5,
+        "--intervene",
+        "goal_pose",
+        "--out",
+        out,
+    )
     assert r.exit_code == 0, r.output
     info = json.loads(run("info", "--json", out).output)
     assert info["interventions"] == {"goal_pose": 1} and info["triplets"] == 0
@@ -67,8 +86,10 @@ def test_existing_output_is_never_overwritten_without_force(tmp_path):
     r = run("record", "--count", 1, "--horizon", 3, "--seed", 9, "--out", out)
     assert r.exit_code == 2 and "already exists" in r.output
     assert out.read_bytes() == before
-    assert run("record", "--count", 1, "--horizon", 3, "--seed", 9, "--out", out,
-               "--force").exit_code == 0
+    assert (
+        run("record", "--count", 1, "--horizon", 3, "--seed", 9, "--out", out, "--force").exit_code
+        == 0
+    )
     assert out.read_bytes() != before
 
 

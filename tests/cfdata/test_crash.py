@@ -24,8 +24,18 @@ def _episodes(path):
 def test_kill_9_leaves_a_readable_partial_file_that_recovers(tmp_path):
     out = tmp_path / "crash.mcap"
     partial = tmp_path / "crash.mcap.partial"
-    cmd = [sys.executable, "-m", "cfdata", "record", "--count", "500", "--horizon", "10",
-           "--out", str(out)]
+    cmd = [
+        sys.executable,
+        "-m",
+        "cfdata",
+        "record",
+        "--count",
+        "500",
+        "--horizon",
+        "10",
+        "--out",
+        str(out),
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.time() + 60

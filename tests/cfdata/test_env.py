@@ -24,13 +24,13 @@ def test_sb3_check_env_passes_and_observations_are_float32(env):
 
 
 def test_time_limit_is_a_truncation_at_834_steps(env):
-    env.reset()
+    obs, _ = env.reset()
     actor = RandomActor(0)
-    for i in range(env.max_episode_steps):
-        obs, r, terminated, truncated, info = env.step(actor.act(obs if i else env.reset()[0]))
-        if truncated:
-            break
-    assert i + 1 == 834 and truncated and not terminated
+    steps, truncated = 0, False
+    while not truncated and steps < 2000:
+        obs, r, terminated, truncated, info = env.step(actor.act(obs))
+        steps += 1
+    assert steps == 834 and truncated and not terminated
     assert 0.0 <= info["fractional_success"] <= 1.0
 
 
@@ -42,9 +42,12 @@ def _episode(env, actor, interventions):
 def test_fast_reset_is_bit_identical_to_causalworlds_reloading_reset():
     fast, slow = CausalWorldEnv(seed=0), CausalWorldEnv(seed=0, fast_reset=False)
     actor = PretrainedActor("pushing")
-    ivs = [Intervention(Target.BLOCK_MASS, 0.04), Intervention(Target.FLOOR_FRICTION, 0.35),
-           Intervention(Target.GOAL_POSE, (0.09, 2.0, 0.0325, 1.0))]
-    for run in range(2):  # the second episode follows a reset of each kind
+    ivs = [
+        Intervention(Target.BLOCK_MASS, 0.04),
+        Intervention(Target.FLOOR_FRICTION, 0.35),
+        Intervention(Target.GOAL_POSE, (0.09, 2.0, 0.0325, 1.0)),
+    ]
+    for _ in range(2):  # the second episode follows a reset of each kind
         np.testing.assert_array_equal(_episode(fast, actor, ivs), _episode(slow, actor, ivs))
     fast.close()
     slow.close()

@@ -6,10 +6,12 @@ from cfdata.errors import InterventionError
 from cfdata.interventions import Intervention, Scope, Space, Target
 
 SPACE_A = {
-    "tool_block": {"mass": np.array([0.015, 0.045]),
-                   "size": np.array([[0.055] * 3, [0.075] * 3]),
-                   "cylindrical_position": np.array([[0, -np.pi, 0.0325], [0.11, np.pi, 0.0325]]),
-                   "euler_orientation": np.array([[0, 0, -np.pi], [0, 0, np.pi]])},
+    "tool_block": {
+        "mass": np.array([0.015, 0.045]),
+        "size": np.array([[0.055] * 3, [0.075] * 3]),
+        "cylindrical_position": np.array([[0, -np.pi, 0.0325], [0.11, np.pi, 0.0325]]),
+        "euler_orientation": np.array([[0, 0, -np.pi], [0, 0, np.pi]]),
+    },
     "floor_friction": np.array([0.3, 0.6]),
 }
 
@@ -49,8 +51,10 @@ def test_causal_world_dicts_send_each_variable_separately():
 
 
 def test_parse_targets_rejects_unknown_names():
-    assert ivs.parse_targets("block_mass, floor_friction") == [Target.BLOCK_MASS,
-                                                               Target.FLOOR_FRICTION]
+    assert ivs.parse_targets("block_mass, floor_friction") == [
+        Target.BLOCK_MASS,
+        Target.FLOOR_FRICTION,
+    ]
     with pytest.raises(InterventionError, match="unknown intervention target 'mass'"):
         ivs.parse_targets("mass")
 

@@ -19,8 +19,14 @@ def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         summary = reader.get_summary()
         schemas = {s.name for s in summary.schemas.values()}
-        assert {"foxglove.FrameTransforms", "foxglove.JointStates", "cfdata.Step",
-                "cfdata.EpisodeInfo", "cfdata.Intervention", "cfdata.Triplet"} <= schemas
+        assert {
+            "foxglove.FrameTransforms",
+            "foxglove.JointStates",
+            "cfdata.Step",
+            "cfdata.EpisodeInfo",
+            "cfdata.Intervention",
+            "cfdata.Triplet",
+        } <= schemas
         assert all(s.encoding == "protobuf" for s in summary.schemas.values())
         topics = {}
         for _, channel, _, msg in reader.iter_decoded_messages():
@@ -31,11 +37,17 @@ def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
     assert len(steps[0].observation) == 56 and len(steps[1].action) == 9
     tf = topics[schema.TOPIC_TF][0]
     assert {t.child_frame_id for t in tf.transforms} == {
-        "tool_block", "goal_block", "tip_0", "tip_120", "tip_240"}
+        "tool_block",
+        "goal_block",
+        "tip_0",
+        "tip_120",
+        "tip_240",
+    }
     block = next(t for t in tf.transforms if t.child_frame_id == "tool_block")
     start = rec.episode(0).initial_state["tool_block"]["cartesian_position"]
-    np.testing.assert_allclose([block.translation.x, block.translation.y, block.translation.z],
-                               start, atol=1e-5)  # physical metres, not normalised values
+    np.testing.assert_allclose(
+        [block.translation.x, block.translation.y, block.translation.z], start, atol=1e-5
+    )  # physical metres, not normalised values
     assert len(topics[schema.TOPIC_JOINTS][0].joints) == 9
     ivs = topics[schema.TOPIC_INTERVENTION]
     assert {m.target for m in ivs} == {"block_mass", "floor_friction", "goal_pose"}

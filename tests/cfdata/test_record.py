@@ -6,11 +6,11 @@ import pytest
 from cfdata.actors import load_actor
 from cfdata.config import Factual, Mode, RecordConfig
 from cfdata.env import CausalWorldEnv
+from cfdata.layout import LAYOUT
 from cfdata.modes import Generator
 from cfdata.reader import open_recording
 from cfdata.record import record
 from cfdata.validate import INTERVENED_VARIABLES, validate
-from cfdata.layout import LAYOUT
 from tests.conftest import TINY, make
 
 
@@ -28,7 +28,11 @@ def test_written_equals_read(cf_file):
         np.testing.assert_array_equal(a.rewards, b.rewards)
         np.testing.assert_array_equal(a.fractional_success, b.fractional_success)
         assert (a.role, a.seed, a.confounders, a.interventions) == (
-            b.role, b.seed, b.confounders, b.interventions)
+            b.role,
+            b.seed,
+            b.confounders,
+            b.interventions,
+        )
         assert a.initial_state.keys() == b.initial_state.keys()
 
 
@@ -56,8 +60,11 @@ def test_confounders_differ_between_triplets_and_stay_fixed_within(cf_file):
         fact, cf = rec.episode(t.factual_episode), rec.episode(t.counterfactual_episode)
         assert fact.confounders == cf.confounders == t.confounders
         for ep in (fact, cf):
-            latched = {e.intervention.target.value: e.value_after for e in ep.interventions
-                       if e.intervention.target.value in t.confounders}
+            latched = {
+                e.intervention.target.value: e.value_after
+                for e in ep.interventions
+                if e.intervention.target.value in t.confounders
+            }
             assert latched == t.confounders
 
 
@@ -123,8 +130,9 @@ def test_plain_mode_has_episodes_and_no_triplets(plain_file):
 
 
 def test_plain_mode_new_goal_every_episode(tmp_path):
-    rec = open_recording(make(tmp_path, "goals", mode=Mode.PLAIN, count=2, episode_steps=3,
-                              confounders=()))
+    rec = open_recording(
+        make(tmp_path, "goals", mode=Mode.PLAIN, count=2, episode_steps=3, confounders=())
+    )
     goals = [e.interventions[0].value_after for e in rec.episodes()]
     assert goals[0] != goals[1]
 

@@ -1,0 +1,1 @@
+"""cfmodels: the counterfactual (CF) model fitted from cfdata recordings."""

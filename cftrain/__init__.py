@@ -1,0 +1,1 @@
+"""cftrain: SAC with the causal representation, the paper's variants and the evaluation."""
