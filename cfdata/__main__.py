@@ -1,3 +1,3 @@
-from cfdata.cli import main
+from cfdata._entry import cfdata
 
-main()
+cfdata()

@@ -20,3 +20,10 @@ def test_unknown_variable_lists_known_names():
 
     with pytest.raises(KeyError, match="known"):
         LAYOUT.slice("tool_block.mass")
+
+
+def test_package_exports_resolve():
+    import cfdata
+
+    assert cfdata.LAYOUT is LAYOUT
+    assert callable(cfdata.open_recording) and cfdata.Target.BLOCK_MASS.value == "block_mass"
