@@ -6,6 +6,7 @@ Both directions live here so that the writer and the reader cannot drift apart.
 from __future__ import annotations
 
 import json
+from dataclasses import fields
 
 import numpy as np
 
@@ -68,34 +69,18 @@ def info_to_proto(ep: Episode):
     )
 
 
+#: TripletLink fields that map one to one onto the Triplet message.
+_LINK_SCALARS = tuple(f.name for f in fields(TripletLink) if f.name != "confounders")
+
+
 def link_to_proto(t: TripletLink):
-    return schema.Triplet(
-        index=t.index,
-        seed=t.seed,
-        factual_episode=t.factual_episode,
-        ab_start=t.ab_start,
-        ab_length=t.ab_length,
-        counterfactual_episode=t.counterfactual_episode,
-        c_index=t.c_index,
-        d_length=t.d_length,
-        intervention_target=t.intervention_target,
-        confounders=schema.named_values(t.confounders),
-    )
+    scalars = {name: getattr(t, name) for name in _LINK_SCALARS}
+    return schema.Triplet(**scalars, confounders=schema.named_values(t.confounders))
 
 
 def link_from_proto(m) -> TripletLink:
-    return TripletLink(
-        index=m.index,
-        seed=m.seed,
-        factual_episode=m.factual_episode,
-        ab_start=m.ab_start,
-        ab_length=m.ab_length,
-        counterfactual_episode=m.counterfactual_episode,
-        c_index=m.c_index,
-        d_length=m.d_length,
-        intervention_target=m.intervention_target,
-        confounders=schema.from_named_values(m.confounders),
-    )
+    scalars = {name: getattr(m, name) for name in _LINK_SCALARS}
+    return TripletLink(**scalars, confounders=schema.from_named_values(m.confounders))
 
 
 def episode_to_block(ep: Episode, links: list[TripletLink], info=None) -> bytes:
