@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from enum import StrEnum
 from pathlib import Path
 
@@ -60,8 +60,8 @@ class RecordConfig:
     episode_steps: int = 834
     #: Paper mode: triplets per "epoch" sharing one block mass (the reference's 40 iterations).
     paper_epoch: int = 40
+    #: Draws of a sampled intervention before giving up when CausalWorld refuses them.
     max_attempts: int = 20
-    extra: dict = field(default_factory=dict)
 
     def validate(self) -> RecordConfig:
         task_spec(self.task)

@@ -10,6 +10,7 @@ import importlib.metadata as md
 import json
 import multiprocessing as mp
 import os
+import queue as queue_module
 from collections.abc import Callable
 from pathlib import Path
 
@@ -22,7 +23,7 @@ from cfdata.errors import CfdataError, ConfigError
 from cfdata.interventions import Space
 from cfdata.layout import LAYOUT
 from cfdata.modes import Generator
-from cfdata.writer import Denormaliser, RecordingWriter, partial_path
+from cfdata.writer import Denormaliser, RecordingWriter
 
 _VERSIONED = ("causalcf", "causal-world", "pybullet", "numpy", "torch", "mcap", "protobuf")
 
@@ -51,6 +52,7 @@ def _versions() -> dict[str, str]:
 def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> dict[str, str]:
     """The file-level metadata record: everything needed to interpret (and redo) the file."""
     low, high, normalised = env.observation_bounds()
+    items = shard_items(cfg.count, cfg.workers, shard)
     return {
         "schema_version": str(schema.SCHEMA_VERSION),
         "task": cfg.task,
@@ -58,10 +60,8 @@ def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> dict[str, str]
         "config": json.dumps(cfg.to_json(), sort_keys=True),
         "shard": str(shard),
         "shards": str(cfg.workers),
-        "items": json.dumps(
-            list(shard_items(cfg.count, cfg.workers, shard))[:1]
-            + [len(shard_items(cfg.count, cfg.workers, shard))]
-        ),
+        "first_item": str(items.start),
+        "item_count": str(len(items)),
         "versions": json.dumps(_versions(), sort_keys=True),
         "observation_layout": json.dumps(LAYOUT.to_json()),
         "observation_names": json.dumps(LAYOUT.names()),
@@ -136,7 +136,13 @@ def record(
     done, error = 0, None
     try:
         while done < cfg.workers and error is None:
-            kind, value = queue.get()
+            try:
+                kind, value = queue.get(timeout=1.0)
+            except queue_module.Empty:
+                dead = [p for p in procs if p.exitcode not in (None, 0)]
+                if dead:  # killed without reporting (out of memory, a signal)
+                    error = f"a recording worker died with exit code {dead[0].exitcode}"
+                continue
             if kind == "progress":
                 progress(value)
             elif kind == "done":
@@ -154,4 +160,4 @@ def record(
     return shard_paths(cfg)
 
 
-__all__ = ["record", "record_shard", "shard_paths", "partial_path"]
+__all__ = ["record", "record_shard", "shard_paths"]

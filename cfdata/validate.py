@@ -77,7 +77,7 @@ def _check_triplets(rec: Recording, report: Report) -> None:
         if t.intervention is None:
             report.problems.append(f"triplet {t.index}: no accepted do-intervention recorded")
             continue
-        if len(t.d) != len(t.ab) - 1 and rec.mode != Mode.PLAIN.value:
+        if len(t.d) != len(t.ab) - 1:
             report.problems.append(f"triplet {t.index}: |D| = {len(t.d)} but |AB| = {len(t.ab)}")
         if rec.mode == Mode.COUNTERFACTUAL.value:
             free = _free_dims(t.intervention.intervention.target)
