@@ -117,12 +117,11 @@ class Generator:
         obs_a = self._sampled_reset(conf, start)
         initial = env.state_variables()
         snapshot = env.snapshot_start()
-        latched = list(env.events)
         values = self._confounder_values(conf)
         fact = rollout(env, self.actor, obs_a, cfg.horizon - 1)
         fact_ep = self._episode(2 * index, Role.FACTUAL, seed, fact, index, values, initial)
 
-        env.events = list(latched)  # C shares A's latched start, plus the do-intervention
+        # C: A's latched start (its events are still in env.events) plus the do-intervention.
         obs_c = self._latch_sampled(cfg.intervene)
         cf_initial = env.state_variables()
         cf = rollout(env, self.actor, obs_c, cfg.horizon - 1)
