@@ -48,13 +48,13 @@ def main() -> None:
     def episodes():
         return [e.observations for e in open_recording(path).episodes()]
 
-    def triplet_free_steps():
+    def decode_step_messages():
         with open(path, "rb") as f:
             for _, _, m in make_reader(f).iter_messages(topics=[schema.TOPIC_STEP]):
                 schema.Step.FromString(m.data)
 
     t_blocks = best_of(episodes)
-    t_msgs = best_of(triplet_free_steps, 1)
+    t_msgs = best_of(decode_step_messages, 1)
     print(
         json.dumps(
             {

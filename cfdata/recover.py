@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
-
-import numpy as np
 
 from cfdata import schema
 from cfdata.errors import ConfigError, CorruptRecordingError
@@ -29,11 +26,7 @@ def recover(path: str | Path, out: str | Path | None = None, force: bool = False
     if dst.exists() and not force:
         raise ConfigError(f"{dst} already exists (use --force to overwrite)")
     h = src.header
-    denorm = Denormaliser(
-        np.asarray(json.loads(h["observation_low"])),
-        np.asarray(json.loads(h["observation_high"])),
-        np.asarray(json.loads(h["observation_normalised"])),
-    )
+    denorm = Denormaliser.from_header(h)
     episodes = list(src.episodes())
     links = {}
     for link in src.triplet_links():

@@ -23,12 +23,10 @@ def resimulate(env: CausalWorldEnv, ep: Episode) -> np.ndarray:
     obs, _ = env.reset(options={"interventions": start})
     out = np.empty_like(ep.observations)
     out[0] = obs
-    current = obs
     for i, action in enumerate(ep.actions):
         if i in at_step:
-            current = env.intervene(at_step[i])
-        current, *_ = env.step(action)
-        out[i + 1] = current
+            env.intervene(at_step[i])
+        out[i + 1], *_ = env.step(action)
     return out
 
 

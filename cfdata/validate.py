@@ -15,22 +15,19 @@ from cfdata.layout import LAYOUT
 from cfdata.reader import Recording
 from cfdata.replay import max_deviation
 
+#: Pushing couples block and goal size and re-centres both at z = h/2.
+_SIZE_VARIABLES = (
+    "goal_block.size",
+    "goal_block.cartesian_position",
+    "tool_block.size",
+    "tool_block.cartesian_position",
+)
 #: Observation variables a do-intervention on each target may change in C.
 INTERVENED_VARIABLES = {
     Target.GOAL_POSE: ("goal_block.cartesian_position", "goal_block.orientation"),
     Target.BLOCK_POSE: ("tool_block.cartesian_position", "tool_block.orientation"),
-    Target.GOAL_SIZE: (
-        "goal_block.size",
-        "goal_block.cartesian_position",
-        "tool_block.size",
-        "tool_block.cartesian_position",
-    ),
-    Target.BLOCK_SIZE: (
-        "goal_block.size",
-        "goal_block.cartesian_position",
-        "tool_block.size",
-        "tool_block.cartesian_position",
-    ),
+    Target.GOAL_SIZE: _SIZE_VARIABLES,
+    Target.BLOCK_SIZE: _SIZE_VARIABLES,
 }
 
 

@@ -7,6 +7,7 @@ closes the chunk and reaches the disk), so a crash loses at most the episode in 
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 from types import TracebackType
@@ -37,6 +38,16 @@ class Denormaliser:
 
     def __init__(self, low: np.ndarray, high: np.ndarray, normalised: np.ndarray) -> None:
         self.low, self.high, self.normalised = low, high, normalised.astype(bool)
+
+    @classmethod
+    def from_header(cls, header: dict[str, str]) -> Denormaliser:
+        """The denormaliser a recording's ``cfdata.recording`` metadata describes."""
+        return cls(
+            *(
+                np.asarray(json.loads(header[f"observation_{k}"]))
+                for k in ("low", "high", "normalised")
+            )
+        )
 
     def __call__(self, obs: np.ndarray) -> np.ndarray:
         raw = obs.astype(np.float64)

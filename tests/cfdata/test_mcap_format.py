@@ -108,3 +108,13 @@ def test_truncated_file_keeps_complete_episodes_and_recovers(tmp_path, cf_file):
         np.testing.assert_array_equal(a.observations, b.observations)
     with open(fixed.path, "rb") as f:  # the recovered file is indexed for any MCAP reader
         assert make_reader(f).get_summary() is not None
+
+
+def test_header_bounds_map_observations_back_to_metres(cf_file):
+    from cfdata.layout import LAYOUT
+
+    rec = open_recording(cf_file)
+    ep = rec.episode(0)
+    raw = Denormaliser.from_header(rec.header)(ep.observations[:1])
+    pos = raw[0, LAYOUT.slice("tool_block.cartesian_position")]
+    np.testing.assert_allclose(pos, ep.initial_state["tool_block"]["cartesian_position"], atol=1e-5)
