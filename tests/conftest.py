@@ -38,3 +38,9 @@ def plain_file(rec_dir) -> Path:
     return make(
         rec_dir, "plain", mode=Mode.PLAIN, count=2, episode_steps=25, confounders=(), intervene=None
     )
+
+
+@pytest.fixture(autouse=True)
+def _triplet_cache(tmp_path_factory, monkeypatch):
+    """Point cfmodels' triplet cache at a per-session temporary folder."""
+    monkeypatch.setenv("CFMODELS_CACHE", str(tmp_path_factory.getbasetemp() / "triplet-cache"))

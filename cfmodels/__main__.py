@@ -1,0 +1,5 @@
+"""``python -m cfmodels``: the ``cfmodels`` command."""
+
+from cfdata._entry import cfmodels
+
+cfmodels()

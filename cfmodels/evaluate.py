@@ -1,0 +1,115 @@
+"""Everything ``metrics.json`` reports: prediction against copy-C, and probes of U."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cfmodels import checkpoint, predict, probes
+from cfmodels.dataset import Split, TripletSet
+from cfmodels.metrics import prediction_metrics
+from cfmodels.model import CFModel
+
+if TYPE_CHECKING:
+    from cfmodels.fit import Trainer
+
+
+def flat_u(model: CFModel, ab: np.ndarray) -> np.ndarray:
+    """U of every window, flattened: (N, K*H)."""
+    u = predict.infer_u(model, ab)
+    return u.reshape(len(u), -1)
+
+
+def probe_cv(x: np.ndarray, labels: dict[str, np.ndarray], folds: int = 5) -> dict[str, float]:
+    """Ridge R^2 per label from out-of-fold predictions (for sets without a training split)."""
+    fold = np.arange(len(x)) % folds
+    out = {}
+    for name, y in labels.items():
+        pred = np.zeros(len(y))
+        for k in range(folds):
+            test, train = fold == k, fold != k
+            pred[test] = _ridge_predict(x[train], y[train], x[test])
+        out[name] = probes.r2(pred, y)
+    return out
+
+
+def _ridge_predict(x_train, y_train, x_test) -> np.ndarray:
+    xt, xs = probes._standardise(x_train.astype(np.float64), x_test.astype(np.float64))
+    w, b = probes._ridge_fit(xt, y_train, 1e-2)
+    return xs @ w + b
+
+
+def evaluate(model: CFModel, data: TripletSet, seed: int) -> dict:
+    """``cfmodels eval``: prediction metrics, and cross-validated U probes, on ``data``."""
+    out = prediction_metrics(model, data, seed)
+    labels = data.labels()
+    if labels and len(data) >= 10:
+        out["u_probe_r2_cv"] = probe_cv(flat_u(model, data.ab), labels)
+    return out
+
+
+def probe_figures(
+    trained: CFModel, initial: CFModel, train: TripletSet, test: TripletSet, seed: int
+) -> dict:
+    """The U probes and the two reference probes, fitted on ``train`` and scored on ``test``."""
+    lt, lv = train.labels(), test.labels()
+    if not lt:
+        return {}
+    return {
+        "u_probe_r2": probes.probe(flat_u(trained, train.ab), lt, flat_u(trained, test.ab), lv),
+        "u_probe_r2_random_init": probes.probe(
+            flat_u(initial, train.ab), lt, flat_u(initial, test.ab), lv
+        ),
+        "ab_stats_probe_r2": probes.probe(
+            probes.ab_statistics(train.ab), lt, probes.ab_statistics(test.ab), lv
+        ),
+        "ab_regressor_r2": probes.supervised_ceiling(train.ab, lt, test.ab, lv, seed),
+    }
+
+
+def evaluate_fit(trainer: Trainer, data: TripletSet, sp: Split, out: Path) -> dict:
+    """Metrics of the selected model on the validation and held-out triplets; writes
+    ``metrics.json``, ``curves.png`` and ``causal_rep.npy`` into ``out``."""
+    from cfmodels.fit import build
+    from cfmodels.plot import plot_history
+
+    cfg, model = trainer.cfg, trainer.model
+    train, val, held = data.subset(sp.train), data.subset(sp.val), data.subset(sp.heldout)
+    initial = build(cfg, train)[0].to(trainer.device)
+    metrics: dict = {
+        "preset": cfg.preset,
+        "data": {
+            "files": list(data.files),
+            "task": data.task,
+            "mode": data.mode,
+            "factual": data.factual,
+            "horizon": data.horizon,
+            "triplets": len(data),
+            "train": len(train),
+            "val": len(val),
+            "heldout": len(held),
+            "holdout": sp.holdout,
+        },
+        "epochs": trainer.epoch,
+        "best_epoch": trainer.best_epoch,
+        "train_seconds": sum(h["seconds"] for h in trainer.history),
+        **prediction_metrics(model, val, cfg.seed),
+        **probe_figures(model, initial, train, val, cfg.seed),
+    }
+    if len(held):
+        labels = held.labels()
+        metrics["data"]["holdout_min"] = float(labels[sp.holdout].min())
+        metrics["heldout"] = {
+            **prediction_metrics(model, held, cfg.seed),
+            "u_probe_r2": probes.probe(
+                flat_u(model, train.ab), train.labels(), flat_u(model, held.ab), labels
+            ),
+        }
+    metrics["history"] = trainer.history
+    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
+    checkpoint.save_rep(out, flat_u(model, train.ab).mean(axis=0))
+    plot_history(trainer.history, out / "curves.png")
+    return metrics

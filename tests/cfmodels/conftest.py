@@ -1,0 +1,32 @@
+"""Recordings with enough triplets to split and fit on, still tiny."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from cfdata.config import Factual
+from tests.conftest import make
+
+
+@pytest.fixture(scope="session")
+def fit_file(rec_dir) -> Path:
+    """12 counterfactual pushing triplets, T = 6."""
+    return make(rec_dir, "fit", count=12, horizon=6, seed=3)
+
+
+@pytest.fixture(scope="session")
+def canonical_file(rec_dir) -> Path:
+    return make(rec_dir, "canonical", count=4, horizon=6, seed=4, factual=Factual.CANONICAL)
+
+
+@pytest.fixture(scope="session")
+def picking_file(rec_dir) -> Path:
+    return make(rec_dir, "picking", count=2, horizon=6, task="picking")
+
+
+@pytest.fixture(scope="session")
+def long_file(rec_dir) -> Path:
+    """Another horizon than ``fit_file``."""
+    return make(rec_dir, "long", count=2, horizon=9)
