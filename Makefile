@@ -14,10 +14,11 @@ $(STAMP): pyproject.toml requirements-causal-world.txt
 
 venv: $(STAMP)
 
-## Record a small counterfactual dataset into recordings/ and print its summary.
+## Record a small counterfactual dataset into recordings/, print its summary, fit the CF model.
 demo: $(STAMP)
-	$(VENV)/bin/cfdata record --count 20 --workers 2 --seed 0 --out recordings/demo.mcap --force
+	$(VENV)/bin/cfdata record --count 200 --workers 2 --seed 0 --out recordings/demo.mcap --force
 	$(VENV)/bin/cfdata info recordings/demo*.mcap
+	$(VENV)/bin/cfmodels fit recordings/demo*.mcap --epochs 10 --seed 0 --out runs/cf/demo --force
 
 test: $(STAMP)
 	$(PY) -m pytest
@@ -28,6 +29,7 @@ lint: $(STAMP)
 bench: $(STAMP)
 	$(PY) benchmarks/bench_record.py
 	$(PY) benchmarks/bench_read.py
+	$(PY) benchmarks/bench_fit.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -27,6 +27,9 @@ class ModelConfig:
     normalise: bool = False
     #: Predict only the dims that move in the training data (else all, constants included).
     moving_only: bool = False
+    #: Feed the encoder GRU the z-scored token beside the interaction network's output, so that
+    #: small differences between windows reach U linearly.
+    skip: bool = False
 
 
 @dataclass(frozen=True)

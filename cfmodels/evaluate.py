@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import json
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -30,16 +31,25 @@ def probe_cv(x: np.ndarray, labels: dict[str, np.ndarray], folds: int = 5) -> di
     for name, y in labels.items():
         pred = np.zeros(len(y))
         for k in range(folds):
-            test, train = fold == k, fold != k
-            pred[test] = _ridge_predict(x[train], y[train], x[test])
+            pred[fold == k] = probes.ridge_predict(x[fold != k], y[fold != k], x[fold == k])
         out[name] = probes.r2(pred, y)
     return out
 
 
-def _ridge_predict(x_train, y_train, x_test) -> np.ndarray:
-    xt, xs = probes._standardise(x_train.astype(np.float64), x_test.astype(np.float64))
-    w, b = probes._ridge_fit(xt, y_train, 1e-2)
-    return xs @ w + b
+def heldout_probe(u_train: np.ndarray, train: dict, u_held: np.ndarray, held: dict) -> dict:
+    """Ridge probes fitted on the training U, applied to U of confounder values never trained
+    on: mean absolute error, mean prediction against the true mean, and the training maximum
+    (an R^2 inside the narrow held-out range says little)."""
+    out = {}
+    for name, y in held.items():
+        pred = probes.ridge_predict(u_train, train[name], u_held)
+        out[name] = {
+            "mae": float(np.abs(pred - y).mean()),
+            "pred_mean": float(pred.mean()),
+            "true_mean": float(y.mean()),
+            "train_max": float(train[name].max()),
+        }
+    return out
 
 
 def evaluate(model: CFModel, data: TripletSet, seed: int) -> dict:
@@ -58,6 +68,7 @@ def probe_figures(
     lt, lv = train.labels(), test.labels()
     if not lt:
         return {}
+    width = initial.objects * initial.cfg.hidden
     return {
         "u_probe_r2": probes.probe(flat_u(trained, train.ab), lt, flat_u(trained, test.ab), lv),
         "u_probe_r2_random_init": probes.probe(
@@ -66,7 +77,9 @@ def probe_figures(
         "ab_stats_probe_r2": probes.probe(
             probes.ab_statistics(train.ab), lt, probes.ab_statistics(test.ab), lv
         ),
-        "ab_regressor_r2": probes.supervised_ceiling(train.ab, lt, test.ab, lv, seed),
+        "ab_regressor_r2": probes.supervised_ceiling(
+            copy.deepcopy(initial).cpu(), width, train.ab, lt, test.ab, lv, seed
+        ),
     }
 
 
@@ -104,7 +117,7 @@ def evaluate_fit(trainer: Trainer, data: TripletSet, sp: Split, out: Path) -> di
         metrics["data"]["holdout_min"] = float(labels[sp.holdout].min())
         metrics["heldout"] = {
             **prediction_metrics(model, held, cfg.seed),
-            "u_probe_r2": probes.probe(
+            "u_probe": heldout_probe(
                 flat_u(model, train.ab), train.labels(), flat_u(model, held.ab), labels
             ),
         }

@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from cfdata.errors import ConfigError
 from cfmodels import checkpoint, dataset
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError
@@ -34,9 +35,16 @@ class FitResult:
 
 
 def device_for(name: str) -> torch.device:
+    """``auto`` (CUDA when available), ``cpu``, ``cuda`` or ``cuda:N``."""
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
+    try:
+        device = torch.device(name)
+    except RuntimeError:
+        raise ConfigError(f"unknown device {name!r}; use auto, cpu or cuda") from None
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise ConfigError("--device cuda was asked for, but CUDA is not available here")
+    return device
 
 
 def fingerprint(data: dataset.TripletSet) -> str:
@@ -175,7 +183,6 @@ def prepare_out(out: Path, resume: bool, force: bool) -> None:
         )
     if resume and not state.exists():
         raise CheckpointError(f"{out}: nothing to resume (no {checkpoint.STATE_FILE})")
-    out.mkdir(parents=True, exist_ok=True)
 
 
 def fit(
@@ -189,7 +196,8 @@ def fit(
     progress: Progress | None = None,
     on_start: Callable[[int], None] | None = None,
 ) -> FitResult:
-    """Fit on the triplets of ``files``; write the model folder ``out``.
+    """Fit on the triplets of ``files``; write the model folder ``out`` (created once the data
+    has loaded, so bad input leaves nothing behind).
 
     ``on_start(total_batches)`` is called once the data is loaded, before the first batch.
     """
@@ -201,6 +209,7 @@ def fit(
     train, val = data.subset(sp.train), data.subset(sp.val)
     trainer = Trainer(cfg, train, val)
     key = fingerprint(data)
+    out.mkdir(parents=True, exist_ok=True)
     if resume:
         trainer.restore(checkpoint.read(out / checkpoint.STATE_FILE), key)
     (out / "config.json").write_text(json.dumps(cfg.to_json(), indent=2))

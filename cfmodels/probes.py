@@ -32,11 +32,9 @@ def _ridge_fit(x: np.ndarray, y: np.ndarray, alpha: float) -> tuple[np.ndarray, 
     return w, float(ym - xm @ w)
 
 
-def ridge_r2(
-    x_train: np.ndarray, y_train: np.ndarray, x_test: np.ndarray, y_test: np.ndarray
-) -> float:
-    """Ridge regression on standardised features, alpha by 5-fold CV on the training rows,
-    scored by R^2 on the test rows. x (N, F), y (N,)."""
+def ridge_predict(x_train: np.ndarray, y_train: np.ndarray, x_test: np.ndarray) -> np.ndarray:
+    """Ridge regression on standardised features, alpha by 5-fold CV on the training rows;
+    predictions for the test rows. x (N, F), y (N,)."""
     x_train, x_test = _standardise(x_train.astype(np.float64), x_test.astype(np.float64))
     folds = np.arange(len(x_train)) % FOLDS
 
@@ -49,7 +47,14 @@ def ridge_r2(
 
     alpha = min(RIDGE_ALPHAS, key=cv) if len(x_train) >= 2 * FOLDS else 1.0
     w, b = _ridge_fit(x_train, y_train, alpha)
-    return r2(x_test @ w + b, y_test)
+    return x_test @ w + b
+
+
+def ridge_r2(
+    x_train: np.ndarray, y_train: np.ndarray, x_test: np.ndarray, y_test: np.ndarray
+) -> float:
+    """R^2 on the test rows of :func:`ridge_predict`."""
+    return r2(ridge_predict(x_train, y_train, x_test), y_test)
 
 
 def probe(
@@ -65,18 +70,20 @@ def ab_statistics(ab: np.ndarray) -> np.ndarray:
 
 
 class _Regressor(nn.Module):
-    """GRU over z-scored AB (N, T, D) -> the standardised confounders (N, C)."""
+    """A CF model's encoder (AB (N, T, D) -> U (N, K, H)) and a linear head to the labels."""
 
-    def __init__(self, dim: int, out: int, hidden: int = 64) -> None:
+    def __init__(self, model: nn.Module, width: int, out: int) -> None:
         super().__init__()
-        self.gru = nn.GRU(dim, hidden, batch_first=True)
-        self.out = nn.Linear(hidden, out)
+        self.model = model
+        self.out = nn.Linear(width, out)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.out(self.gru(x)[1][0])
+        return self.out(self.model.encode(x).flatten(1))
 
 
 def supervised_ceiling(
+    model: nn.Module,
+    width: int,
     ab_train: np.ndarray,
     labels_train: dict,
     ab_test: np.ndarray,
@@ -84,7 +91,8 @@ def supervised_ceiling(
     seed: int,
     epochs: int = 60,
 ) -> dict[str, float]:
-    """R^2 of a small GRU regressor trained on AB for the labels themselves: what AB holds.
+    """R^2 of the encoder of ``model`` (an untrained CF model whose U has ``width`` values) and a
+    linear head, trained on AB for the labels themselves: what this architecture can extract.
 
     The last 10% of the training rows pick the epoch (early stopping)."""
     names = list(labels_train)
@@ -93,12 +101,10 @@ def supervised_ceiling(
     torch.manual_seed(seed)
     y = np.stack([labels_train[k] for k in names], axis=1)
     ym, ys = y.mean(axis=0), np.where(y.std(axis=0) > 0, y.std(axis=0), 1.0)
-    flat = ab_train.reshape(-1, ab_train.shape[-1])
-    xm, xs = flat.mean(axis=0), np.where(flat.std(axis=0) > 1e-6, flat.std(axis=0), 1.0)
-    x = torch.as_tensor((ab_train - xm) / xs, dtype=torch.float32)
+    x = torch.as_tensor(ab_train, dtype=torch.float32)
     yt = torch.as_tensor((y - ym) / ys, dtype=torch.float32)
     n_fit = max(1, int(0.9 * len(x)))
-    model = _Regressor(x.shape[-1], len(names))
+    model = _Regressor(model, width, len(names))
     opt = torch.optim.Adam(model.parameters(), lr=1e-3)
     gen = torch.Generator().manual_seed(seed)
     best, best_state = float("inf"), None
@@ -117,5 +123,5 @@ def supervised_ceiling(
             best, best_state = loss, {k: v.clone() for k, v in model.state_dict().items()}
     model.load_state_dict(best_state)
     with torch.no_grad():
-        pred = model(torch.as_tensor((ab_test - xm) / xs, dtype=torch.float32)).numpy() * ys + ym
+        pred = model(torch.as_tensor(ab_test, dtype=torch.float32)).numpy() * ys + ym
     return {k: r2(pred[:, i], labels_test[k]) for i, k in enumerate(names)}

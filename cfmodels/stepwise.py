@@ -27,7 +27,10 @@ def encode(model: CFModel, ab: torch.Tensor) -> torch.Tensor:
     """One raw window (T, D) -> U (1, K, H), one time step at a time."""
     h = ab.new_zeros(model.objects, model.cfg.hidden)
     for x in ab:
-        e = model.encoder(model.tok(model.normalise(x)))  # (K, H)
+        tokens = model.tok(model.normalise(x))  # (K, Dt)
+        e = model.encoder(tokens)  # (K, H)
+        if model.cfg.skip:
+            e = torch.cat([e, tokens], dim=-1)
         h = gru_cell(model.confounder, e, h)
     return h[None]
 

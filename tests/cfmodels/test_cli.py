@@ -2,6 +2,7 @@ import json
 
 import numpy as np
 import pytest
+import torch
 from typer.testing import CliRunner
 
 from cfmodels.cli import app
@@ -84,4 +85,7 @@ def test_bad_input_gives_one_line_and_exit_2(
     broken = tmp_path / "broken.mcap"
     broken.write_bytes(b"\x89MCAP0\r\n garbage")
     assert _one_line_error(run("eval", broken, "--model", model_dir))
-    assert not (tmp_path / "m").exists() or not any((tmp_path / "m").iterdir())
+    if not torch.cuda.is_available():
+        r = run("fit", fit_file, "--device", "cuda", "--out", tmp_path / "m")
+        assert "CUDA is not available" in _one_line_error(r)
+    assert not (tmp_path / "m").exists()

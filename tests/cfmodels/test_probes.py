@@ -1,5 +1,10 @@
 import numpy as np
+import torch
 
+from cfdata.layout import LAYOUT
+from cfmodels.config import DEFAULT
+from cfmodels.model import CFModel
+from cfmodels.normaliser import Normaliser
 from cfmodels.probes import ab_statistics, r2, ridge_r2, supervised_ceiling
 
 
@@ -21,8 +26,12 @@ def test_r2_of_the_mean_is_zero_and_of_the_truth_is_one():
 def test_supervised_ceiling_learns_a_label_written_in_the_windows():
     rng = np.random.default_rng(1)
     label = rng.uniform(0, 1, size=240)
-    ab = rng.normal(size=(240, 5, 4)).astype(np.float32) * 0.1
-    ab[:, :, 2] += label[:, None]
-    out = supervised_ceiling(ab[:200], {"m": label[:200]}, ab[200:], {"m": label[200:]}, seed=0)
+    ab = rng.normal(size=(240, 5, LAYOUT.dim)).astype(np.float32) * 0.1
+    ab[:, :, LAYOUT.slice("tool_block.cartesian_position")] += label[:, None, None]
+    torch.manual_seed(0)
+    model = CFModel(DEFAULT.model, Normaliser.fit(ab[:200], ab[:200, 0], ab[:200, 1:]))
+    out = supervised_ceiling(
+        model, 32, ab[:200], {"m": label[:200]}, ab[200:], {"m": label[200:]}, seed=0, epochs=20
+    )
     assert out["m"] > 0.8
-    assert ab_statistics(ab).shape == (240, 12)
+    assert ab_statistics(ab).shape == (240, 3 * LAYOUT.dim)
