@@ -27,9 +27,6 @@ class ModelConfig:
     normalise: bool = False
     #: Predict only the dims that move in the training data (else all, constants included).
     moving_only: bool = False
-    #: Feed the encoder GRU the z-scored token beside the interaction network's output, so that
-    #: small differences between windows reach U linearly.
-    skip: bool = False
 
 
 @dataclass(frozen=True)
@@ -97,11 +94,11 @@ PAPER = FitConfig(
     loss=LossConfig(dims="all"),
 )
 
-#: This toolkit's design: z-scored inputs, deltas and loss on the moving dims only, no
+#: This toolkit's design: H = 64, z-scored inputs, deltas and loss on the moving dims only, no
 #: stability head, reconstruction of B from (A, U) and InfoNCE between U(AB) and U(CD).
 DEFAULT = FitConfig(
     preset="default",
-    model=ModelConfig(hidden=32, stability=Stability.NONE, normalise=True, moving_only=True),
+    model=ModelConfig(hidden=64, stability=Stability.NONE, normalise=True, moving_only=True),
     loss=LossConfig(dims="moving", reconstruct_b=1.0, contrastive=1.0),
 )
 

@@ -6,8 +6,7 @@ On the way it infers the confounder U from AB: the causal representation.
 Shapes (B batch, T window length, K objects, Dt token width, D flat width, H hidden):
 
 - ``encode``: AB (B, T, D) -> tokens (B, T, K, Dt) -> interaction network (B, T, K, H), all time
-  steps at once (with ``skip``, the tokens concatenated: H + Dt) -> one GRU over time per
-  object -> U = its last state (B, K, H).
+  steps at once -> one GRU over time per object -> U = its last state (B, K, H).
 - ``rollout``: from a start (B, D) and U, T-1 autoregressive steps: [x_t, U] -> interaction
   network -> GRU cell -> linear -> delta (B, K, Dt) -> x_{t+1} = x_t + gate * delta on the
   predicted dims. ``gate`` is the reference's unsupervised stability head, or 1 without one.
@@ -41,7 +40,7 @@ class CFModel(nn.Module):
         self.tok = Tokenizer(layout)
         h, dt = cfg.hidden, self.tok.token_dim
         self.encoder = InteractionNetwork(dt, h)
-        self.confounder = nn.GRU(h + dt * cfg.skip, h, batch_first=True)
+        self.confounder = nn.GRU(h, h, batch_first=True)
         self.dynamics = InteractionNetwork(dt + h, h)
         self.cell = nn.GRUCell(h, h)
         self.delta = nn.Linear(h, dt)
@@ -67,11 +66,8 @@ class CFModel(nn.Module):
     def encode(self, window: torch.Tensor) -> torch.Tensor:
         """Raw window (B, T, D) -> U (B, K, H)."""
         b, t, _ = window.shape
-        tokens = self.tok(self.normalise(window))  # (B, T, K, Dt)
-        e = self.encoder(tokens)  # (B, T, K, H)
-        if self.cfg.skip:
-            e = torch.cat([e, tokens], dim=-1)  # (B, T, K, H + Dt)
-        e = e.transpose(1, 2).reshape(b * self.objects, t, -1)  # (B*K, T, H [+ Dt])
+        e = self.encoder(self.tok(self.normalise(window)))  # (B, T, K, H)
+        e = e.transpose(1, 2).reshape(b * self.objects, t, -1)  # (B*K, T, H)
         _, last = self.confounder(e)  # (1, B*K, H)
         return last[0].view(b, self.objects, -1)
 

@@ -27,10 +27,7 @@ def encode(model: CFModel, ab: torch.Tensor) -> torch.Tensor:
     """One raw window (T, D) -> U (1, K, H), one time step at a time."""
     h = ab.new_zeros(model.objects, model.cfg.hidden)
     for x in ab:
-        tokens = model.tok(model.normalise(x))  # (K, Dt)
-        e = model.encoder(tokens)  # (K, H)
-        if model.cfg.skip:
-            e = torch.cat([e, tokens], dim=-1)
+        e = model.encoder(model.tok(model.normalise(x)))  # (K, H)
         h = gru_cell(model.confounder, e, h)
     return h[None]
 

@@ -6,6 +6,7 @@ import torch
 from typer.testing import CliRunner
 
 from cfmodels.cli import app
+from cfmodels.config import DEFAULT
 
 SPLIT = ["--batch-size", 4, "--val-fraction", 0.25, "--holdout-fraction", 0.25]
 FAST = ["--epochs", 2, *SPLIT]
@@ -43,7 +44,7 @@ def test_fit_then_eval_and_rep(model_dir, fit_file, tmp_path):
     out = tmp_path / "reps.npy"
     r = run("rep", fit_file, "--model", model_dir, "--out", out)
     assert r.exit_code == 0, r.output
-    assert np.load(out).shape == (12, 32)
+    assert np.load(out).shape == (12, DEFAULT.model.hidden)
     assert run("rep", fit_file, "--model", model_dir, "--out", out).exit_code == 2
 
 

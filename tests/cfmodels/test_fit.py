@@ -11,7 +11,7 @@ import pytest
 import torch
 
 from cfmodels import checkpoint
-from cfmodels.config import preset
+from cfmodels.config import DEFAULT, preset
 from cfmodels.errors import CheckpointError
 from cfmodels.fit import fit
 
@@ -48,8 +48,8 @@ def test_output_folder_holds_model_metrics_plot_and_rep(fit_file, tmp_path):
     assert m["data"]["train"] + m["data"]["val"] + m["data"]["heldout"] == 12
     assert m["heldout"]["triplets"] == 3 and m["data"]["holdout"] == "block_mass"
     assert (out / "curves.png").read_bytes()[:4] == b"\x89PNG"
-    assert np.load(out / "causal_rep.npy").shape == (32,)
-    assert checkpoint.load_model(out).model.cfg.hidden == 32
+    assert np.load(out / "causal_rep.npy").shape == (DEFAULT.model.hidden,)
+    assert checkpoint.load_model(out).model.cfg.hidden == DEFAULT.model.hidden == 64
 
 
 def _weights(folder):

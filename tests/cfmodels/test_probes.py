@@ -31,7 +31,14 @@ def test_supervised_ceiling_learns_a_label_written_in_the_windows():
     torch.manual_seed(0)
     model = CFModel(DEFAULT.model, Normaliser.fit(ab[:200], ab[:200, 0], ab[:200, 1:]))
     out = supervised_ceiling(
-        model, 32, ab[:200], {"m": label[:200]}, ab[200:], {"m": label[200:]}, seed=0, epochs=20
+        model,
+        DEFAULT.model.hidden,
+        ab[:200],
+        {"m": label[:200]},
+        ab[200:],
+        {"m": label[200:]},
+        seed=0,
+        epochs=20,
     )
     assert out["m"] > 0.8
     assert ab_statistics(ab).shape == (240, 3 * LAYOUT.dim)
