@@ -8,7 +8,7 @@ from cfdata.layout import LAYOUT
 from cfmodels import predict
 from cfmodels.dataset import TripletSet
 from cfmodels.model import CFModel
-from cfmodels.normaliser import moving_dims
+from cfmodels.normaliser import Normaliser, moving_dims
 
 
 def _mse(pred: np.ndarray, target: np.ndarray, mask: np.ndarray | None = None) -> float:
@@ -20,7 +20,8 @@ def prediction_metrics(model: CFModel, data: TripletSet, seed: int) -> dict:
     """MSE of the predicted D against the recorded D, in raw observation units, averaged over
     every (triplet, step, dim) or over the ``moving`` dims (those that change within D in
     ``data``); the same for copy-C (D = C at every step), for U zeroed and for U shuffled across
-    triplets; ``*_z`` variants in the model's z-units; per-dim MSE by observation name."""
+    triplets; ``*_z`` variants in z-units of ``data``'s own per-dim statistics (the same for
+    every model, so presets compare); per-dim MSE by observation name."""
     steps = data.horizon - 1
     u = predict.infer_u(model, data.ab)
     pred = predict.rollout(model, data.c, u, steps)
@@ -30,8 +31,8 @@ def prediction_metrics(model: CFModel, data: TripletSet, seed: int) -> dict:
         model, data.c, u[np.random.default_rng(seed).permutation(len(u))], steps
     )
     moving = moving_dims(data.d)
-    mean, std = (model.mean.cpu().numpy(), model.std.cpu().numpy())
-    z = lambda x: (x - mean) / std  # noqa: E731
+    stats = Normaliser.fit(data.ab, data.c, data.d)
+    z = lambda x: (x - stats.mean) / stats.std  # noqa: E731
     names = LAYOUT.names()
     per_dim = np.square(pred.astype(np.float64) - data.d).mean(axis=(0, 1))
     per_dim_copy = np.square(copy_c.astype(np.float64) - data.d).mean(axis=(0, 1))
