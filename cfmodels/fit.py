@@ -24,7 +24,6 @@ from cfmodels.objectives import Objective
 
 #: ``progress(batches_done, running_terms)`` after every batch.
 Progress = Callable[[int, dict[str, float]], None]
-EVAL_BATCH = 512
 
 
 @dataclass
@@ -124,12 +123,13 @@ class Trainer:
 
     @torch.no_grad()
     def validate(self) -> dict[str, float]:
-        """The training objective on the validation triplets (fixed batches, label-free)."""
+        """The training objective on the validation triplets (label-free), in fixed batches of the
+        training batch size so that contrastive terms compare with the training ones."""
         self.model.eval()
         sums: dict[str, float] = {}
-        n = len(self.val[0])
-        for start in range(0, n, EVAL_BATCH):
-            part = [a[start : start + EVAL_BATCH] for a in self.val]
+        n, size = len(self.val[0]), self.cfg.batch_size
+        for start in range(0, n, size):
+            part = [a[start : start + size] for a in self.val]
             loss, terms = self.objective(self.model, *part)
             for k, v in {"loss": float(loss.detach()), **terms}.items():
                 sums[k] = sums.get(k, 0.0) + v * len(part[0])
