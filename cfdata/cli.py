@@ -9,20 +9,14 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeRemainingColumn
 from rich.table import Table
 
+from cfdata._cli import console, fail, progress_bar
 from cfdata.config import DEFAULT_CONFOUNDERS, Factual, Mode, RecordConfig
 from cfdata.errors import CfdataError
 from cfdata.interventions import Space, Target, parse_targets
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
-console = Console(stderr=True)
-
-
-def _fail(exc: CfdataError) -> typer.Exit:
-    console.print(f"[red]error:[/red] {exc}", highlight=False, soft_wrap=True)
-    return typer.Exit(code=2)
 
 
 def _confounders(mode: Mode, names: str) -> tuple[Target, ...]:
@@ -83,17 +77,11 @@ def record(
             out=out,
             episode_steps=episode_steps,
         ).validate()
-        columns = (
-            *Progress.get_default_columns()[:1],
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeRemainingColumn(),
-        )
-        with Progress(*columns, console=console, disable=not console.is_terminal) as bar:
+        with progress_bar() as bar:
             job = bar.add_task(f"recording {mode.value}", total=count)
             paths = run(cfg, progress=lambda n: bar.advance(job, n), force=force)
     except CfdataError as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     except KeyboardInterrupt:
         console.print("interrupted: finished episodes are kept in the .partial file(s)")
         raise typer.Exit(code=130) from None
@@ -116,7 +104,7 @@ def info(
     try:
         summaries = [_open(f).summary() for f in files]
     except CfdataError as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     if as_json:
         typer.echo(json.dumps(summaries[0] if len(summaries) == 1 else summaries, indent=2))
         return
@@ -171,7 +159,7 @@ def validate(
                 typer.echo(f"  - {p}")
             failed |= not r.ok
     except CfdataError as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     if failed:
         raise typer.Exit(code=1)
 
@@ -190,7 +178,7 @@ def recover(
     try:
         rec = run(file, out, force=force)
     except CfdataError as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     s = rec.summary()
     typer.echo(f"{rec.path}: {s['episodes']} episodes, {s['triplets']} triplets recovered")
 

@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from cfdata import schema
-from cfdata.actors import load_actor
+from cfdata.actors import Actor, load_actor
 from cfdata.codec import to_json
 from cfdata.config import RecordConfig
 from cfdata.env import CausalWorldEnv
@@ -74,13 +74,20 @@ def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> dict[str, str]
     }
 
 
-def record_shard(cfg: RecordConfig, shard: int, progress: Callable[[int], None]) -> Path:
-    """Record shard ``shard`` of ``cfg`` into its file; ``progress(1)`` after every item."""
+def record_shard(
+    cfg: RecordConfig,
+    shard: int,
+    progress: Callable[[int], None],
+    actor: Actor | None = None,
+) -> Path:
+    """Record shard ``shard`` of ``cfg`` into its file; ``progress(1)`` after every item.
+
+    ``actor`` replaces the one ``cfg.actor`` names (an agent being trained, in-process)."""
     import torch
 
     torch.set_num_threads(1)
     env = CausalWorldEnv(cfg.task, space=cfg.intervene_space, seed=cfg.seed)
-    actor = load_actor(cfg.actor, cfg.task, cfg.seed)
+    actor = actor or load_actor(cfg.actor, cfg.task, cfg.seed)
     gen = Generator(cfg, env, actor)
     path = shard_paths(cfg)[shard]
     low, high, normalised = env.observation_bounds()

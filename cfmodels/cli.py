@@ -8,24 +8,18 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+from rich.progress import TextColumn
 
+from cfdata._cli import console, fail, progress_bar
 from cfdata.errors import CfdataError
 from cfdata.layout import LAYOUT
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
-console = Console(stderr=True)
 
 Files = Annotated[list[str], typer.Argument(help="recordings: files, folders or globs")]
 CacheDir = Annotated[
     Path | None, typer.Option(help="triplet cache (default $CFMODELS_CACHE or ~/.cache/causalcf)")
 ]
-
-
-def _fail(exc: CfdataError) -> typer.Exit:
-    console.print(f"[red]error:[/red] {exc}", highlight=False, soft_wrap=True)
-    return typer.Exit(code=2)
 
 
 @app.callback()
@@ -80,14 +74,7 @@ def fit(
         cfg = replace(
             cfg, loss=replace(cfg.loss, **{k: v for k, v in loss.items() if v is not None})
         )
-        columns = (
-            TextColumn("{task.description}"),
-            BarColumn(),
-            MofNCompleteColumn(),
-            TimeRemainingColumn(),
-            TextColumn("{task.fields[losses]}"),
-        )
-        with Progress(*columns, console=console, disable=not console.is_terminal) as bar:
+        with progress_bar(TextColumn("{task.fields[losses]}")) as bar:
             job = bar.add_task("fitting", total=None, losses="")
 
             def advance(n: int, terms: dict[str, float]) -> None:
@@ -106,7 +93,7 @@ def fit(
                 on_start=lambda total: bar.update(job, total=total),
             )
     except CfdataError as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     except KeyboardInterrupt:
         console.print(f"interrupted: finished epochs are kept; continue with --resume --out {out}")
         raise typer.Exit(code=130) from None
@@ -144,7 +131,7 @@ def evaluate(
         checkpoint.check_layout(loaded, data.layout)
         metrics = run(loaded.model, data, seed)
     except CfdataError as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     if as_json:
         typer.echo(json.dumps(metrics, indent=2))
         return
@@ -181,7 +168,7 @@ def rep(
         out.parent.mkdir(parents=True, exist_ok=True)
         np.save(out, u)
     except CfdataError as exc:
-        raise _fail(exc) from None
+        raise fail(exc) from None
     typer.echo(f"{out}: {u.shape[0]} representations of {u.shape[1]} values")
 
 

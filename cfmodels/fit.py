@@ -152,6 +152,13 @@ class Trainer:
             "best_model": self.best_model,
         }
 
+    def start_from(self, loaded: checkpoint.LoadedModel) -> None:
+        """Start from a fitted model's weights and statistics (same architecture)."""
+        if loaded.config.model != self.cfg.model:
+            raise CheckpointError("the initial model has another architecture than this fit")
+        self.model.load_state_dict(loaded.model.state_dict())
+        self.best_model = copy.deepcopy(self.model.state_dict())
+
     def restore(self, state: dict, data_key: str) -> None:
         saved = FitConfig.from_json(json.loads(state["config"]))
         if _resumable(saved) != _resumable(self.cfg):
@@ -195,11 +202,14 @@ def fit(
     cache_dir: Path | None = None,
     progress: Progress | None = None,
     on_start: Callable[[int], None] | None = None,
+    init: Path | None = None,
 ) -> FitResult:
     """Fit on the triplets of ``files``; write the model folder ``out`` (created once the data
     has loaded, so bad input leaves nothing behind).
 
     ``on_start(total_batches)`` is called once the data is loaded, before the first batch.
+    ``init``: a model folder to start from (its weights and training statistics; the same
+    architecture), e.g. to refit on new triplets.
     """
     cfg = cfg.validate()
     out = Path(out)
@@ -212,6 +222,8 @@ def fit(
     out.mkdir(parents=True, exist_ok=True)
     if resume:
         trainer.restore(checkpoint.read(out / checkpoint.STATE_FILE), key)
+    elif init is not None:
+        trainer.start_from(checkpoint.load_model(init))
     (out / "config.json").write_text(json.dumps(cfg.to_json(), indent=2))
     per_epoch = batches_per_epoch(len(train), cfg.batch_size)
     if on_start:

@@ -40,7 +40,40 @@ def plain_file(rec_dir) -> Path:
     )
 
 
-@pytest.fixture(autouse=True)
-def _triplet_cache(tmp_path_factory, monkeypatch):
-    """Point cfmodels' triplet cache at a per-session temporary folder."""
-    monkeypatch.setenv("CFMODELS_CACHE", str(tmp_path_factory.getbasetemp() / "triplet-cache"))
+@pytest.fixture(scope="session")
+def fit_file(rec_dir) -> Path:
+    """12 counterfactual pushing triplets, T = 6: enough to split and fit on."""
+    return make(rec_dir, "fit", count=12, horizon=6, seed=3)
+
+
+@pytest.fixture(scope="session")
+def picking_file(rec_dir) -> Path:
+    return make(rec_dir, "picking", count=4, horizon=6, task="picking")
+
+
+def fit_model(files: list[Path], out: Path) -> Path:
+    """A CF model folder fitted for one epoch (the default preset, tiny batches)."""
+    from cfmodels.config import preset
+    from cfmodels.fit import fit
+
+    cfg = preset("default", epochs=1, batch_size=4, val_fraction=0.25, holdout="none")
+    return fit(files, cfg, out).out
+
+
+@pytest.fixture(scope="session")
+def cf_model(fit_file, tmp_path_factory) -> Path:
+    """A pushing CF model folder."""
+    return fit_model([fit_file], tmp_path_factory.mktemp("cf-model") / "pushing")
+
+
+@pytest.fixture(scope="session")
+def picking_cf_model(picking_file, tmp_path_factory) -> Path:
+    return fit_model([picking_file], tmp_path_factory.mktemp("cf-model") / "picking")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _triplet_cache(tmp_path_factory):
+    """Point cfmodels' triplet cache at a temporary folder for the whole session."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("CFMODELS_CACHE", str(tmp_path_factory.mktemp("triplet-cache")))
+        yield

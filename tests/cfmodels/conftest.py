@@ -11,19 +11,8 @@ from tests.conftest import make
 
 
 @pytest.fixture(scope="session")
-def fit_file(rec_dir) -> Path:
-    """12 counterfactual pushing triplets, T = 6."""
-    return make(rec_dir, "fit", count=12, horizon=6, seed=3)
-
-
-@pytest.fixture(scope="session")
 def canonical_file(rec_dir) -> Path:
     return make(rec_dir, "canonical", count=4, horizon=6, seed=4, factual=Factual.CANONICAL)
-
-
-@pytest.fixture(scope="session")
-def picking_file(rec_dir) -> Path:
-    return make(rec_dir, "picking", count=2, horizon=6, task="picking")
 
 
 @pytest.fixture(scope="session")

@@ -1,0 +1,5 @@
+"""``python -m cftrain``: the ``cftrain`` command."""
+
+from cfdata._entry import cftrain
+
+cftrain()

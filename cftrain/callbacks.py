@@ -1,0 +1,77 @@
+"""SB3 callbacks of a training run: checkpoints, progress, CF-model iteration."""
+
+from __future__ import annotations
+
+import shutil
+import time
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from cftrain.runfolder import RunFolder
+
+#: ``progress(steps_done, recent_success)`` now and then.
+Progress = Callable[[int, float | None], None]
+
+
+class Checkpoints(BaseCallback):
+    """Every ``every`` steps: the SAC model, the representation active then, the replay buffer
+    (optional) and the current CF model (when it is refitted during the run); then latest.json."""
+
+    def __init__(self, run: RunFolder, every: int, state, replay: bool) -> None:
+        super().__init__()
+        self.run, self.every, self.state, self.replay = run, every, state, replay
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps % self.every == 0:
+            self.save()
+        return True
+
+    def save(self) -> None:
+        step = self.num_timesteps
+        folder = self.run.checkpoint(step)
+        folder.mkdir(parents=True, exist_ok=True)
+        self.model.save(folder / "sac.zip")
+        if self.state.rep is not None:
+            np.save(folder / "rep.npy", self.state.rep)
+        if self.replay:
+            self.model.save_replay_buffer(folder / "replay.pkl")
+        if self.state.cf_dir is not None:
+            shutil.copytree(self.state.cf_dir, folder / "cf", dirs_exist_ok=True)
+        self.run.mark_latest(step)
+
+
+class ProgressReport(BaseCallback):
+    """Calls ``progress`` every ``every`` steps with the mean fractional success of the last 100
+    finished episodes."""
+
+    def __init__(self, progress: Progress, every: int = 100) -> None:
+        super().__init__()
+        self.progress, self.every = progress, every
+        self.recent: deque[float] = deque(maxlen=100)
+        self.t0 = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        for info in self.locals.get("infos", []):
+            if "episode" in info:
+                self.recent.append(float(info.get("fractional_success", np.nan)))
+        if self.num_timesteps % self.every == 0:
+            self.progress(self.num_timesteps, float(np.mean(self.recent)) if self.recent else None)
+        return True
+
+
+class Iteration(BaseCallback):
+    """causalcf-iter: at ``start`` steps and every ``every`` after, ``refit(model)`` records
+    triplets with the current agent, refits the CF model and returns the new representation."""
+
+    def __init__(self, start: int, every: int, refit: Callable) -> None:
+        super().__init__()
+        self.start, self.every, self.refit = start, every, refit
+
+    def _on_step(self) -> bool:
+        n = self.num_timesteps
+        if n >= self.start and (n - self.start) % self.every == 0:
+            self.refit(self.model, n)
+        return True
