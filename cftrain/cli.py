@@ -11,7 +11,7 @@ import typer
 from rich.progress import TextColumn
 
 from cfdata._cli import console, fail, progress_bar
-from cfdata.errors import CfdataError
+from cfdata.errors import CfdataError, ConfigError
 from cfdata.tasks import SKIP_FRAME, TASKS
 from cftrain.config import RepMode, SACConfig, TrainConfig, Variant
 
@@ -118,6 +118,88 @@ def sac(
         console.print(f"interrupted: checkpoints are kept; continue with --resume --out {out}")
         raise typer.Exit(code=130) from None
     typer.echo(f"{result.run.root}: {result.steps} steps, {result.iterations} CF refits")
+
+
+@app.command("eval")
+def evaluate(
+    run: Annotated[Path | None, typer.Argument(help="a `cftrain sac` run folder")] = None,
+    checkpoint: Annotated[
+        int | None, typer.Option(help="checkpoint step (default: the latest)")
+    ] = None,
+    actor: Annotated[
+        str | None, typer.Option(help="evaluate `pretrained` (CausalWorld's actor) instead")
+    ] = None,
+    task: Annotated[str, typer.Option(help="task, with --actor")] = "pushing",
+    protocols: Annotated[str, typer.Option(help="comma-separated, e.g. P0,P5")] = ",".join(
+        f"P{i}" for i in range(12)
+    ),
+    episodes: Annotated[int, typer.Option(help="episodes per protocol")] = 200,
+    seed: Annotated[int, typer.Option(help="seed of the pipeline and protocols")] = 0,
+    out: Annotated[Path | None, typer.Option(help="output folder")] = None,
+) -> None:
+    """Evaluate a run's checkpoint (or the pretrained actor) on the protocols P0-P11."""
+    from cftrain import evaluate as ev
+    from cftrain.runfolder import RunFolder
+
+    try:
+        if (run is None) == (actor is None):
+            raise ConfigError("give a run folder or --actor pretrained")
+        if actor is not None:
+            if actor != "pretrained":
+                raise ConfigError(f"unknown actor {actor!r}; only 'pretrained'")
+            policy, label = ev.pretrained_policy(task), f"pretrained {task}"
+            out = out or Path("runs/eval") / f"pretrained-{task}"
+        else:
+            folder = RunFolder(run)
+            if not folder.config.is_file():
+                raise ConfigError(f"{run}: not a cftrain run folder")
+            config = json.loads(folder.config.read_text())
+            task = config["task"]
+            latest = folder.latest()
+            if latest is None:
+                raise ConfigError(f"{run}: no checkpoint yet")
+            step = checkpoint if checkpoint is not None else latest[0]
+            path = folder.checkpoint(step)
+            if not (path / "sac.zip").is_file():
+                raise ConfigError(f"{run}: no checkpoint at step {step}")
+            if config["rep_mode"] == "episode":
+                raise ConfigError(
+                    "evaluating an episode-mode run needs per-episode probing inside the "
+                    "pipeline, which is not supported yet"
+                )
+            policy, label = ev.agent_policy(path), config["variant"]
+            out = out or folder.root / "eval" / path.name
+        cfg = ev.EvalConfig(
+            task=task, protocols=tuple(protocols.split(",")), episodes=episodes, seed=seed
+        )
+        scores = ev.evaluate_policy(policy, cfg)
+        meta = {"label": label, "task": task, "seed": seed, "run": str(run) if run else None}
+        ev.write_scores(scores, meta, out)
+    except CfdataError as exc:
+        raise fail(exc) from None
+    for name, s in scores.items():
+        fi = s["full_integrated"]
+        typer.echo(f"{name}: full-integrated {fi['mean']:.3f} +- {fi['std']:.3f}")
+    typer.echo(str(out / "scores.json"))
+
+
+@app.command()
+def report(
+    runs: Annotated[list[Path], typer.Argument(help="run folders or scores.json files")],
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/report"),
+    metric: Annotated[
+        str, typer.Option(help="full_integrated, last or last_integrated")
+    ] = "full_integrated",
+) -> None:
+    """Aggregate evaluations by variant across seeds (mean +- std): Markdown, JSON, chart."""
+    from cftrain.report import aggregate, load_scores, markdown, write_report
+
+    try:
+        table = aggregate(load_scores(runs), metric)
+        write_report(table, out)
+    except CfdataError as exc:
+        raise fail(exc) from None
+    typer.echo(markdown(table))
 
 
 def main() -> None:

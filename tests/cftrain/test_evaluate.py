@@ -1,0 +1,81 @@
+import json
+
+import pytest
+from typer.testing import CliRunner
+
+from cftrain.cli import app
+from cftrain.evaluate import PROTOCOLS
+
+TRAIN = [
+    "--steps",
+    "40",
+    "--learning-starts",
+    "20",
+    "--batch-size",
+    "8",
+    "--checkpoint-every",
+    "20",
+]
+EVAL = ["--protocols", "P0,P4", "--episodes", "1"]
+
+
+def invoke(*args):
+    r = CliRunner().invoke(app, [str(a) for a in args])
+    return r
+
+
+@pytest.fixture(scope="module")
+def evaluated(cf_model, tmp_path_factory):
+    root = tmp_path_factory.mktemp("runs")
+    runs = []
+    for seed in (0, 1):
+        run = root / f"cf-{seed}"
+        args = ["--variant", "cf-intervene", "--cf-model", cf_model, "--seed", seed]
+        assert invoke("sac", "--out", run, *args, *TRAIN).exit_code == 0
+        r = invoke("eval", run, *EVAL)
+        assert r.exit_code == 0, r.output
+        runs.append(run)
+    return runs
+
+
+def test_scores_hold_every_metric_for_the_protocols(evaluated):
+    scores = json.loads((evaluated[0] / "eval/step-000000040/scores.json").read_text())
+    assert scores["label"] == "cf-intervene"
+    assert list(scores["protocols"]) == ["P0", "P4"]
+    for s in scores["protocols"].values():
+        assert set(s) == {"full_integrated", "last", "last_integrated", "episodes"}
+        assert 0.0 <= s["full_integrated"]["mean"] <= 1.0
+    assert (evaluated[0] / "eval/step-000000040/scores.png").is_file()
+
+
+def test_report_aggregates_seeds(evaluated, tmp_path):
+    r = invoke("report", *evaluated, "--out", tmp_path)
+    assert r.exit_code == 0, r.output
+    table = json.loads((tmp_path / "report.json").read_text())
+    row = table["cf-intervene"]["P0"]
+    values = [
+        json.loads((run / "eval/step-000000040/scores.json").read_text())["protocols"]["P0"]
+        for run in evaluated
+    ]
+    means = [v["full_integrated"]["mean"] for v in values]
+    assert row["seeds"] == 2
+    assert row["mean"] == pytest.approx(sum(means) / 2)
+    assert "| cf-intervene | 2 |" in (tmp_path / "report.md").read_text()
+    assert (tmp_path / "report.png").is_file()
+
+
+def test_pretrained_actor_reference_row(tmp_path):
+    r = invoke(
+        "eval", "--actor", "pretrained", "--protocols", "P0", "--episodes", 1, "--out", tmp_path
+    )
+    assert r.exit_code == 0, r.output
+    scores = json.loads((tmp_path / "scores.json").read_text())["protocols"]["P0"]
+    assert scores["full_integrated"]["mean"] > 0.5  # the shipped actor solves the default task
+
+
+def test_eval_bad_input(tmp_path):
+    assert len(PROTOCOLS) == 12
+    assert invoke("eval", tmp_path).exit_code == 2
+    assert invoke("eval", "--actor", "pretrained", "--protocols", "P13").exit_code == 2
+    assert invoke("eval").exit_code == 2
+    assert invoke("report", tmp_path).exit_code == 2
