@@ -30,6 +30,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_record.py
 	$(PY) benchmarks/bench_read.py
 	$(PY) benchmarks/bench_fit.py
+	$(PY) benchmarks/bench_sac.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -51,6 +51,9 @@ def fit(
     device: Annotated[str, typer.Option(help="auto, cpu or cuda")] = "auto",
     resume: Annotated[bool, typer.Option(help="continue the fit in --out")] = False,
     force: Annotated[bool, typer.Option(help="start over in a folder that holds a fit")] = False,
+    init: Annotated[
+        Path | None, typer.Option(help="start from this model folder's weights (same preset)")
+    ] = None,
     cache_dir: CacheDir = None,
 ) -> None:
     """Fit the CF model on recorded triplets; writes model, metrics, curves, causal_rep.npy."""
@@ -91,6 +94,7 @@ def fit(
                 cache_dir=cache_dir,
                 progress=advance,
                 on_start=lambda total: bar.update(job, total=total),
+                init=init,
             )
     except CfdataError as exc:
         raise fail(exc) from None

@@ -108,3 +108,13 @@ def test_a_killed_fit_keeps_its_finished_epochs_and_resumes(fit_file, tmp_path):
     run = subprocess.run([*cmd, "--epochs", str(done + 1), "--resume"], capture_output=True)
     assert run.returncode == 0, run.stderr.decode()
     assert json.loads((out / "metrics.json").read_text())["epochs"] == done + 1
+
+
+def test_a_fit_can_start_from_another_models_weights(fit_file, tmp_path):
+    cfg = preset("default", **{**TINY_FIT, "epochs": 6})
+    first = fit([fit_file], cfg, tmp_path / "first")
+    fresh = fit([fit_file], replace(cfg, epochs=1), tmp_path / "fresh").metrics["history"][0]
+    warm = fit([fit_file], replace(cfg, epochs=1), tmp_path / "warm", init=first.out)
+    assert warm.metrics["history"][0]["train"]["d"] < fresh["train"]["d"]
+    with pytest.raises(CheckpointError, match="another architecture"):
+        fit([fit_file], preset("paper", **TINY_FIT), tmp_path / "other", init=first.out)
