@@ -2,9 +2,10 @@
 
 SAC steps per second (the paper's settings, one torch thread) on the intervene environment with
 the constant representation appended by the wrapper, against plain SB3 SAC on the same
-environment without it, alternated and best of 2. Target: at most 3% slower. Also the extra cost
-of one ``episode``-mode reset (probing rollout of T-1 steps, encoder, restart) against a plain
-reset.
+environment without it, alternated and best of 2. Target: at most 3% slower. The SAC figure
+includes the wider input layers (56 + R inputs); environment steps per second with and without
+the wrapper (random actions, no learning) isolate the wrapper itself. Also the extra cost of one
+``episode``-mode reset (probing rollout of T-1 steps, encoder, restart) against a plain reset.
 """
 
 from __future__ import annotations
@@ -48,6 +49,17 @@ def sac_speed(cfg: TrainConfig, rep, steps: int) -> float:
     return speed
 
 
+def env_speed(env, steps: int = 2000) -> float:
+    """Environment steps per second under random actions (no learning)."""
+    env.reset(seed=0)
+    t = time.perf_counter()
+    for _ in range(steps):
+        _, _, terminated, truncated, _ = env.step(env.action_space.sample())
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - t)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--cf-model", type=Path)
@@ -65,6 +77,8 @@ def main() -> None:
         speeds["plain"].append(sac_speed(plain, None, args.steps))
         speeds["rep"].append(sac_speed(with_rep, rep, args.steps))
     env_plain, _ = make_env(plain)
+    env_rep, _ = make_env(with_rep, rep)
+    env_speeds = [(env_speed(env_plain), env_speed(env_rep)) for _ in range(2)]
     env_episode, _ = make_env(replace(with_rep, rep_mode=RepMode.EPISODE), rep)
     env_plain.reset(seed=0)
     env_episode.reset(seed=0)
@@ -80,6 +94,8 @@ def main() -> None:
                 "slowdown": round(1 - rep_s / plain_s, 4),
                 "target_slowdown": 0.03,
                 "rep_width": int(rep.dim),
+                "env_plain_steps_per_s": round(max(e[0] for e in env_speeds), 1),
+                "env_with_rep_wrapper_steps_per_s": round(max(e[1] for e in env_speeds), 1),
                 "plain_reset_ms": round(1000 * t_plain, 2),
                 "episode_mode_reset_ms": round(1000 * t_episode, 2),
                 "episode_mode_extra_ms_per_episode": round(1000 * (t_episode - t_plain), 2),

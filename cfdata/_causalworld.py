@@ -61,3 +61,12 @@ def causal_world() -> ModuleType:
     # CausalWorld logs a warning for every refused intervention; we raise typed errors instead.
     logging.getLogger().setLevel(max(logging.getLogger().level, logging.ERROR))
     return module
+
+
+def import_gym_quietly() -> None:
+    """Import gym, when installed, with its banner silenced: stable-baselines3 probes for it."""
+    if "gym" in sys.modules:
+        return
+    with warnings.catch_warnings(), _quiet_fds(), contextlib.suppress(ImportError):
+        warnings.simplefilter("ignore")
+        import gym  # noqa: F401

@@ -1,1 +1,5 @@
-"""cftrain: SAC with the causal representation, the paper's variants and the evaluation."""
+"""cftrain: SAC agents reading the causal representation, and their evaluation."""
+
+from cfdata._causalworld import import_gym_quietly
+
+import_gym_quietly()
