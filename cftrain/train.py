@@ -10,7 +10,7 @@ import torch
 from stable_baselines3 import SAC
 from stable_baselines3.common.callbacks import CallbackList
 
-from cfdata.errors import ConfigError
+from cfmodels.fit import device_for
 from cftrain.callbacks import Checkpoints, Iteration, Progress, ProgressReport
 from cftrain.config import RepMode, TrainConfig, Variant
 from cftrain.curve import plot_curve
@@ -37,15 +37,7 @@ class TrainResult:
     iterations: int
 
 
-def device_for(name: str) -> str:
-    if name == "auto":
-        return "cuda" if torch.cuda.is_available() else "cpu"
-    if name.startswith("cuda") and not torch.cuda.is_available():
-        raise ConfigError("--device cuda was asked for, but CUDA is not available here")
-    return name
-
-
-def new_sac(cfg: TrainConfig, env, device: str) -> SAC:
+def new_sac(cfg: TrainConfig, env, device) -> SAC:
     s = cfg.sac
     return SAC(
         "MlpPolicy",
