@@ -9,6 +9,8 @@
                                     replay.pkl (with --save-replay-buffer), cf/ (causalcf-iter)
     RUN/checkpoints/latest.json     {"step": N, "dir": "step-..."}, written last
     RUN/iterations/iter-K.mcap      triplets recorded with the agent (causalcf-iter)
+    RUN/iterations/history.json     one entry per refit: step, files, CF-model metrics
+    RUN/cf/iter-K/                  the refitted CF model
 """
 
 from __future__ import annotations

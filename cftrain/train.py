@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -162,6 +163,16 @@ def _refitter(cfg: TrainConfig, run: RunFolder, state: RunState, wrapper):
             if cfg.rep_mode is RepMode.EPISODE:
                 wrapper.encoder = new.infer
             wrapper.set_representation(new.constant)
-        state.history.append({"step": step, "iteration": k, "val_mse": result.metrics["val_mse"]})
+        state.history.append(
+            {
+                "step": step,
+                "iteration": k,
+                "triplets": str(path),
+                "model": str(out),
+                "val_mse_moving": result.metrics["val_mse_moving"],
+                "copy_c_mse_moving": result.metrics["copy_c_mse_moving"],
+            }
+        )
+        (run.iterations / "history.json").write_text(json.dumps(state.history, indent=2))
 
     return refit

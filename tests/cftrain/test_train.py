@@ -66,6 +66,8 @@ def test_causalcf_iter_records_refits_and_updates_the_representation(cf_model, t
     result = train(cfg, tmp_path / "run")
     assert result.iterations == 1
     assert (tmp_path / "run/iterations/iter-001.mcap").is_file()
+    (refit,) = json.loads((tmp_path / "run/iterations/history.json").read_text())
+    assert refit["step"] == 100 and refit["copy_c_mse_moving"] > 0
     folder = tmp_path / "run/checkpoints/step-000000150"
     assert (folder / "cf/model.pt").is_file()
     assert np.array_equal(np.load(folder / "rep.npy"), np.load(folder / "cf/causal_rep.npy"))
