@@ -162,18 +162,20 @@ def evaluate(
             path = folder.checkpoint(step)
             if not (path / "sac.zip").is_file():
                 raise ConfigError(f"{run}: no checkpoint at step {step}")
-            if config["rep_mode"] == "episode":
-                raise ConfigError(
-                    "evaluating an episode-mode run needs per-episode probing inside the "
-                    "pipeline, which is not supported yet"
-                )
-            policy, label = ev.agent_policy(path), config["variant"]
+            label = config["variant"] + (" episode" if config["rep_mode"] == "episode" else "")
             out = out or folder.root / "eval" / path.name
         cfg = ev.EvalConfig(
             task=task, protocols=tuple(protocols.split(",")), episodes=episodes, seed=seed
         )
-        scores = ev.evaluate_policy(policy, cfg)
         meta = {"label": label, "task": task, "seed": seed, "run": str(run) if run else None}
+        if actor is not None:
+            scores = ev.evaluate_policy(policy, cfg)
+        elif config["rep_mode"] == "episode":
+            cf_dir = path / "cf" if (path / "cf").is_dir() else Path(config["cf_model"])
+            scores, deviation = ev.evaluate_episode_agent(path, cf_dir, cfg)
+            meta["probe_start_deviation"] = deviation
+        else:
+            scores = ev.evaluate_policy(ev.agent_policy(path), cfg)
         ev.write_scores(scores, meta, out)
     except CfdataError as exc:
         raise fail(exc) from None

@@ -14,6 +14,7 @@ import numpy as np
 
 from cfdata._causalworld import causal_world
 from cfdata.errors import ConfigError
+from cfdata.layout import LAYOUT
 from cfdata.tasks import SKIP_FRAME, task_spec
 
 PROTOCOLS = tuple(f"P{i}" for i in range(12))
@@ -51,30 +52,42 @@ def _benchmark(task: str):
     return {"pushing": PUSHING_BENCHMARK, "picking": PICKING_BENCHMARK}[task]
 
 
-def evaluate_policy(policy, cfg: EvalConfig) -> dict:
-    """Run ``policy(obs (56,)) -> action (9,)`` through the pipeline; returns, per protocol,
-    ``{metric: {"mean", "std"}}`` for the three fractional-success metrics and the episodes."""
-    cfg = cfg.validate()
-    from causal_world.evaluation import EvaluationPipeline
+#: The world the agents were trained in (CausalWorld's defaults for the shipped actors too).
+WORLD_PARAMS = {
+    "skip_frame": SKIP_FRAME,
+    "action_mode": "joint_positions",
+    "observation_mode": "structured",
+    "normalize_observations": True,
+    "normalize_actions": True,
+}
 
+
+def pipeline_kwargs(cfg: EvalConfig) -> dict:
+    """Arguments of CausalWorld's EvaluationPipeline for ``cfg``."""
     bench = _benchmark(cfg.task)
-    protocols = [p for p in bench["evaluation_protocols"] if p.get_name() in cfg.protocols]
-    pipeline = EvaluationPipeline(
-        evaluation_protocols=protocols,
-        task_params={
+    return {
+        "evaluation_protocols": [
+            p for p in bench["evaluation_protocols"] if p.get_name() in cfg.protocols
+        ],
+        "task_params": {
             "task_generator_id": cfg.task,
             "dense_reward_weights": np.array(task_spec(cfg.task).dense_reward_weights),
             "fractional_reward_weight": 1,
         },
-        world_params={
-            "skip_frame": SKIP_FRAME,
-            "action_mode": "joint_positions",
-            "observation_mode": "structured",
-            "normalize_observations": True,
-            "normalize_actions": True,
-        },
-        initial_seed=cfg.seed,
-    )
+        "world_params": dict(WORLD_PARAMS),
+        "initial_seed": cfg.seed,
+    }
+
+
+def evaluate_policy(policy, cfg: EvalConfig, pipeline=None) -> dict:
+    """Run ``policy(obs (56,)) -> action (9,)`` through the pipeline (CausalWorld's own unless
+    given); returns, per protocol, ``{metric: {"mean", "std"}}`` for the three
+    fractional-success metrics and the number of episodes."""
+    cfg = cfg.validate()
+    if pipeline is None:
+        from causal_world.evaluation import EvaluationPipeline
+
+        pipeline = EvaluationPipeline(**pipeline_kwargs(cfg))
     np.random.seed(cfg.seed)  # the protocols sample their interventions from the global numpy
     raw = pipeline.evaluate_policy(policy, fraction=cfg.episodes / DEFAULT_EPISODES)
     out = {}
@@ -87,27 +100,54 @@ def evaluate_policy(policy, cfg: EvalConfig) -> dict:
     return out
 
 
-def agent_policy(checkpoint: Path):
-    """``obs -> action`` of a run checkpoint folder, with its stored representation."""
+def _agent(checkpoint: Path, rep: np.ndarray):
     from stable_baselines3 import SAC
 
     model = SAC.load(checkpoint / "sac.zip", device="cpu")
-    rep_path = checkpoint / "rep.npy"
-    rep = np.load(rep_path).astype(np.float32) if rep_path.is_file() else np.zeros(0, np.float32)
     width = model.observation_space.shape[0]
-    from cfdata.layout import LAYOUT
-
     if LAYOUT.dim + len(rep) != width:
         raise ConfigError(
             f"{checkpoint}: the agent reads {width} values, the observation and representation "
             f"give {LAYOUT.dim + len(rep)}"
         )
+    return model
+
+
+def agent_policy(checkpoint: Path):
+    """``obs -> action`` of a run checkpoint folder, with its stored representation."""
+    rep_path = checkpoint / "rep.npy"
+    rep = np.load(rep_path).astype(np.float32) if rep_path.is_file() else np.zeros(0, np.float32)
+    model = _agent(checkpoint, rep)
 
     def policy(obs: np.ndarray) -> np.ndarray:
         x = np.concatenate([np.asarray(obs, dtype=np.float32), rep])
         return model.predict(x, deterministic=True)[0]
 
     return policy
+
+
+def evaluate_episode_agent(checkpoint: Path, cf_model: Path, cfg: EvalConfig) -> tuple[dict, float]:
+    """Evaluate an ``--rep-mode episode`` checkpoint: U inferred at the start of every
+    evaluation episode by probing a twin of it (:mod:`cftrain.probing`) with ``cf_model``, the CF
+    model active at that checkpoint. Returns the scores and the largest difference between the
+    twin's start observation and the pipeline's."""
+    from cfmodels.rep import CausalRepresentation
+    from cftrain.probing import EpisodeProbe, probing_pipeline
+
+    cfg = cfg.validate()
+    rep = CausalRepresentation.load(cf_model)
+    model = _agent(checkpoint, rep.constant)
+    current = {"u": rep.constant}
+    probe = EpisodeProbe(cfg.task, WORLD_PARAMS, cfg.seed, rep.infer, rep.horizon)
+
+    def policy(obs: np.ndarray) -> np.ndarray:
+        x = np.concatenate([np.asarray(obs, dtype=np.float32), current["u"]])
+        return model.predict(x, deterministic=True)[0]
+
+    pipeline = probing_pipeline(
+        probe, on_start=lambda u: current.update(u=u), **pipeline_kwargs(cfg)
+    )
+    return evaluate_policy(policy, cfg, pipeline), probe.deviation
 
 
 def pretrained_policy(task: str):

@@ -79,3 +79,15 @@ def test_eval_bad_input(tmp_path):
     assert invoke("eval", "--actor", "pretrained", "--protocols", "P13").exit_code == 2
     assert invoke("eval").exit_code == 2
     assert invoke("report", tmp_path).exit_code == 2
+
+
+def test_episode_mode_runs_probe_a_twin_of_every_evaluation_episode(cf_model, tmp_path):
+    run = tmp_path / "episode"
+    args = ["--variant", "cf-intervene", "--cf-model", cf_model, "--rep-mode", "episode"]
+    assert invoke("sac", "--out", run, *args, *TRAIN).exit_code == 0
+    r = invoke("eval", run, *EVAL)
+    assert r.exit_code == 0, r.output
+    scores = json.loads((run / "eval/step-000000040/scores.json").read_text())
+    assert scores["label"] == "cf-intervene episode"
+    assert list(scores["protocols"]) == ["P0", "P4"]
+    assert scores["probe_start_deviation"] == 0.0  # the twin starts exactly where the episode does

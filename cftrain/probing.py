@@ -1,0 +1,103 @@
+"""Per-episode representations inside CausalWorld's evaluation pipeline (``--rep-mode episode``).
+
+The pipeline gives no hook to probe and restart inside its episodes, so the probe runs in a twin
+CausalWorld: every protocol is wrapped so that the interventions it hands the pipeline at an
+episode's start are kept; at the start of each episode the twin resets to the same default
+start, applies the same interventions, and the pretrained actor probes it for T-1 steps. The
+pipeline's own episode is untouched. Both extension points are the pipeline's own: protocol
+objects, and ``run_episode`` in a subclass.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cfdata._causalworld import causal_world
+from cfdata.actors import PretrainedActor
+from cfdata.tasks import task_spec
+
+_FAST_RESET_PERIOD = 2**62
+
+
+def _base():
+    causal_world()
+    from causal_world.evaluation import EvaluationPipeline
+    from causal_world.evaluation.protocols.protocol import ProtocolBase
+
+    return EvaluationPipeline, ProtocolBase
+
+
+def keeping_protocol(inner):
+    """``inner`` (a benchmark protocol) that remembers its start-of-episode interventions."""
+    _, protocol_base = _base()
+
+    class KeepingProtocol(protocol_base):
+        def __init__(self) -> None:
+            super().__init__(inner.get_name())
+            self.inner = inner
+            self.last: dict | None = None
+
+        def init_protocol(self, env, tracker, fraction=1):
+            self.inner.init_protocol(env=env, tracker=tracker, fraction=fraction)
+
+        def get_num_episodes(self):
+            return self.inner.get_num_episodes()
+
+        def get_intervention(self, episode, timestep):
+            interventions = self.inner.get_intervention(episode=episode, timestep=timestep)
+            if timestep == 0:
+                self.last = interventions
+            return interventions
+
+    return KeepingProtocol()
+
+
+class EpisodeProbe:
+    """Probes a twin of the evaluation world and infers U; ``policy`` then acts with it.
+
+    ``encoder(window (T, D)) -> (R,)``; ``deviation``: the largest difference seen between the
+    twin's start observation and the pipeline's (0 when the twin replicates it exactly).
+    """
+
+    def __init__(self, task: str, world_params: dict, seed: int, encoder, horizon: int) -> None:
+        cw = causal_world()
+        generated = cw.task_generators.generate_task(
+            task_generator_id=task,
+            variables_space="space_a_b",
+            dense_reward_weights=np.array(task_spec(task).dense_reward_weights),
+            fractional_reward_weight=1,
+        )
+        self.twin = cw.envs.CausalWorld(task=generated, **world_params, seed=seed)
+        self.twin.get_task()._period_to_clear_memory = _FAST_RESET_PERIOD
+        self.twin.set_intervention_space(variables_space="space_a_b")
+        self.actor = PretrainedActor(task)
+        self.encoder, self.horizon = encoder, horizon
+        self.deviation = 0.0
+
+    def infer(self, first_obs: np.ndarray, interventions: dict | None) -> np.ndarray:
+        obs = self.twin.reset()
+        if interventions:
+            _, obs = self.twin.do_intervention(interventions)
+        self.deviation = max(self.deviation, float(np.max(np.abs(obs - first_obs))))
+        window = [np.asarray(obs, dtype=np.float32)]
+        for _ in range(self.horizon - 1):
+            obs, *_ = self.twin.step(self.actor.act(window[-1]).astype(np.float64))
+            window.append(np.asarray(obs, dtype=np.float32))
+        return np.asarray(self.encoder(np.stack(window)), dtype=np.float32)
+
+
+def probing_pipeline(probe: EpisodeProbe, on_start, **kwargs):
+    """An EvaluationPipeline whose episodes start with ``on_start(probe.infer(...))``."""
+    pipeline_base, _ = _base()
+
+    class ProbingPipeline(pipeline_base):
+        def run_episode(self, policy_fn):
+            obs = self.evaluation_env.reset()
+            on_start(probe.infer(obs, self.evaluation_env.protocol.last))
+            done = False
+            while not done:
+                obs, _, done, _ = self.evaluation_env.step(policy_fn(obs))
+            return self.data_recorder.get_current_episode()
+
+    kwargs["evaluation_protocols"] = [keeping_protocol(p) for p in kwargs["evaluation_protocols"]]
+    return ProbingPipeline(**kwargs)
