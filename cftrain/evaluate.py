@@ -85,9 +85,10 @@ def evaluate_policy(policy, cfg: EvalConfig, pipeline=None) -> dict:
     fractional-success metrics and the number of episodes."""
     cfg = cfg.validate()
     if pipeline is None:
+        kwargs = pipeline_kwargs(cfg)  # imports CausalWorld with its shim first
         from causal_world.evaluation import EvaluationPipeline
 
-        pipeline = EvaluationPipeline(**pipeline_kwargs(cfg))
+        pipeline = EvaluationPipeline(**kwargs)
     np.random.seed(cfg.seed)  # the protocols sample their interventions from the global numpy
     raw = pipeline.evaluate_policy(policy, fraction=cfg.episodes / DEFAULT_EPISODES)
     out = {}

@@ -1,4 +1,6 @@
 import json
+import subprocess
+import sys
 
 import pytest
 from typer.testing import CliRunner
@@ -91,3 +93,11 @@ def test_episode_mode_runs_probe_a_twin_of_every_evaluation_episode(cf_model, tm
     assert scores["label"] == "cf-intervene episode"
     assert list(scores["protocols"]) == ["P0", "P4"]
     assert scores["probe_start_deviation"] == 0.0  # the twin starts exactly where the episode does
+
+
+def test_eval_in_a_fresh_process(evaluated, tmp_path):
+    """The command as a user runs it: nothing imported beforehand by other tests."""
+    cmd = [sys.executable, "-m", "cftrain", "eval", str(evaluated[0]), "--protocols", "P0"]
+    r = subprocess.run([*cmd, "--episodes", "1", "--out", str(tmp_path)], capture_output=True)
+    assert r.returncode == 0, r.stderr.decode()[-2000:]
+    assert list(json.loads((tmp_path / "scores.json").read_text())["protocols"]) == ["P0"]
