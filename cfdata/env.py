@@ -22,7 +22,7 @@ from cfdata.tasks import SKIP_FRAME, task_spec
 
 #: CausalWorld reloads every URDF on every reset (its memory-clearing period is 1). Restoring the
 #: saved empty stage instead is about 30x faster and gives bit-identical trajectories.
-_FAST_RESET_PERIOD = 2**62
+FAST_RESET_PERIOD = 2**62
 
 
 class CausalWorldEnv(gym.Env):
@@ -69,7 +69,7 @@ class CausalWorldEnv(gym.Env):
         )
         self._task = self._cw.get_task()
         if fast_reset:
-            self._task._period_to_clear_memory = _FAST_RESET_PERIOD
+            self._task._period_to_clear_memory = FAST_RESET_PERIOD
         if self._cw.observation_space.shape != (LAYOUT.dim,):
             raise RuntimeError(f"unexpected observation shape {self._cw.observation_space.shape}")
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (LAYOUT.dim,), np.float32)

@@ -20,6 +20,7 @@ import numpy as np
 import pyarrow as pa
 
 from cfdata import schema
+from cfdata.errors import RecordingNotFoundError
 from cfmodels.errors import DatasetError
 
 #: Bumped whenever the columns change; part of every key.
@@ -131,8 +132,6 @@ def load(path: str | Path, cache_dir: Path | None = None) -> TripletArrays:
     """The triplets of ``path``, decoded once and memory-mapped afterwards."""
     path = Path(path)
     cache_dir = cache_dir or default_cache_dir()
-    from cfdata.errors import RecordingNotFoundError
-
     if not path.is_file():
         raise RecordingNotFoundError(f"{path}: no such recording")
     entry = cache_dir / f"{content_key(path)}.arrow"

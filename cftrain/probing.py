@@ -14,9 +14,8 @@ import numpy as np
 
 from cfdata._causalworld import causal_world
 from cfdata.actors import PretrainedActor
+from cfdata.env import FAST_RESET_PERIOD
 from cfdata.tasks import task_spec
-
-_FAST_RESET_PERIOD = 2**62
 
 
 def _base():
@@ -68,7 +67,7 @@ class EpisodeProbe:
             fractional_reward_weight=1,
         )
         self.twin = cw.envs.CausalWorld(task=generated, **world_params, seed=seed)
-        self.twin.get_task()._period_to_clear_memory = _FAST_RESET_PERIOD
+        self.twin.get_task()._period_to_clear_memory = FAST_RESET_PERIOD
         self.twin.set_intervention_space(variables_space="space_a_b")
         self.actor = PretrainedActor(task)
         self.encoder, self.horizon = encoder, horizon
