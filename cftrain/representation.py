@@ -4,8 +4,6 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
-
 from cfdata.errors import ConfigError
 from cftrain.config import TrainConfig, Variant
 
@@ -34,11 +32,4 @@ def load_representation(cfg: TrainConfig):
             f"{cfg.cf_model}/causal_rep.npy has shape {rep.constant.shape}, the model gives "
             f"({rep.dim},)"
         )
-    return rep
-
-
-def check_width(rep: np.ndarray, width: int, where: str) -> np.ndarray:
-    rep = np.asarray(rep, dtype=np.float32)
-    if rep.shape != (width,):
-        raise ConfigError(f"{where}: representation of shape {rep.shape}, expected ({width},)")
     return rep

@@ -16,7 +16,7 @@ from cftrain.callbacks import Checkpoints, Iteration, Progress, ProgressReport
 from cftrain.config import RepMode, TrainConfig, Variant
 from cftrain.curve import plot_curve
 from cftrain.envs import make_env
-from cftrain.representation import check_width, load_representation
+from cftrain.representation import load_representation
 from cftrain.runfolder import RunFolder
 
 
@@ -82,8 +82,8 @@ def train(
             from cfmodels.rep import CausalRepresentation
 
             state.cf_dir, rep = folder / "cf", CausalRepresentation.load(folder / "cf")
-        if state.rep is not None:
-            state.rep = check_width(np.load(folder / "rep.npy"), len(state.rep), str(folder))
+        if state.rep is not None:  # checked against the model's width by the wrapper below
+            state.rep = np.load(folder / "rep.npy")
         run.truncate_monitor(step)
     env, wrapper = make_env(cfg, rep, run.monitor, append=latest is not None)
     if wrapper is not None:
