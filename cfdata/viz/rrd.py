@@ -1,0 +1,107 @@
+"""Writing an ``.rrd`` file safely, picking windows to show, and opening the viewer."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import shutil
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+from cfdata.errors import ConfigError
+from cfdata.interventions import InterventionEvent
+from cfdata.viz import require_rerun
+
+APP_ID = "causalcf"
+PARTIAL_SUFFIX = ".partial"
+
+
+@contextlib.contextmanager
+def rrd_stream(out: Path, recording_id: str, blueprint_fn, force: bool = False) -> Iterator:
+    """Yield ``(rr, rec)``: a recording stream saved to ``out`` with the blueprint
+    ``blueprint_fn(rrb)``. The file is written as ``out.partial`` and renamed when complete, so
+    an interrupted export never leaves a half-written ``out`` (an existing one is kept)."""
+    rr = require_rerun()
+    import rerun.blueprint as rrb
+
+    out = Path(out)
+    if out.suffix != ".rrd":
+        raise ConfigError(f"{out}: the output must be an .rrd file")
+    if out.exists() and not force:
+        raise ConfigError(f"{out} exists; pass --force to overwrite it")
+    partial = out.with_name(out.name + PARTIAL_SUFFIX)
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot write {out}: {exc.strerror}") from None
+    rec = rr.RecordingStream(APP_ID, recording_id=recording_id)
+    rec.save(partial, default_blueprint=blueprint_fn(rrb))
+    try:
+        rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        yield rr, rec
+        rec.flush()
+        rec.disconnect()
+    except BaseException:
+        rec.disconnect()
+        partial.unlink(missing_ok=True)
+        raise
+    os.replace(partial, out)
+
+
+def pick(count: int, wanted: list[int] | None, limit: int, what: str, source: Path) -> list[int]:
+    """Positions to show: ``wanted`` (checked against ``count``), else the first ``limit``."""
+    if count == 0:
+        raise ConfigError(f"{source}: no {what}s to show")
+    if not wanted:
+        return list(range(min(count, limit)))
+    bad = [i for i in wanted if not 0 <= i < count]
+    if bad:
+        raise ConfigError(
+            f"{what} {bad[0]} is out of range: {source} has {count} {what}s (0-{count - 1})"
+        )
+    return list(dict.fromkeys(wanted))
+
+
+def parse_indices(text: str | None) -> list[int] | None:
+    """``"0,3,7"`` or ``"2-5"`` -> positions; None or empty -> None.
+
+    Example:
+        >>> parse_indices("0,3-5")
+        [0, 3, 4, 5]
+    """
+    if not text:
+        return None
+    out: list[int] = []
+    try:
+        for part in text.split(","):
+            a, _, b = part.strip().partition("-")
+            out.extend(range(int(a), int(b) + 1) if b else [int(a)])
+    except ValueError:
+        raise ConfigError(f"cannot read the indices {text!r}; give e.g. 0,3,7 or 2-5") from None
+    return out
+
+
+def describe(ev: InterventionEvent) -> str:
+    """``do(goal_pose = 0.05, 0.02, 0.03)`` (with ``refused`` when it was)."""
+    iv = ev.intervention
+    text = f"do({iv.target.value} = {', '.join(f'{v:.4g}' for v in iv.value)})"
+    return text if ev.accepted else text + " refused"
+
+
+def describe_confounders(confounders: dict[str, tuple[float, ...]]) -> str:
+    return ", ".join(f"{k} {', '.join(f'{v:.4g}' for v in vs)}" for k, vs in confounders.items())
+
+
+def open_viewer(path: Path) -> None:
+    """Start the Rerun viewer on ``path`` in the background, where a display exists."""
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise ConfigError(f"no display to open the viewer on; {path} is written: rerun {path}")
+    exe = shutil.which("rerun") or shutil.which("rerun", path=str(Path(sys.executable).parent))
+    cmd = [exe, str(path)] if exe else [sys.executable, "-m", "rerun", str(path)]
+    subprocess.Popen(
+        cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
