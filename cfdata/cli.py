@@ -183,6 +183,34 @@ def recover(
     typer.echo(f"{rec.path}: {s['episodes']} episodes, {s['triplets']} triplets recovered")
 
 
+@app.command()
+def view(
+    file: Annotated[Path, typer.Argument(help="a recording")],
+    out: Annotated[Path | None, typer.Option(help="output .rrd (default: FILE with .rrd)")] = None,
+    triplets: Annotated[
+        str | None, typer.Option(help="positions to show, e.g. 0,3,7 or 2-5 (episodes if plain)")
+    ] = None,
+    limit: Annotated[int, typer.Option(help="without --triplets: how many to show")] = 20,
+    seed: Annotated[
+        int | None, typer.Option(help="without --triplets: draw --limit at random with this seed")
+    ] = None,
+    spawn: Annotated[bool, typer.Option(help="open the Rerun viewer on the file")] = False,
+    force: Annotated[bool, typer.Option(help="overwrite --out")] = False,
+) -> None:
+    """Write a Rerun recording of FILE: factual and counterfactual windows side by side."""
+    from cfdata.viz.rrd import open_viewer, parse_indices
+    from cfdata.viz.view import view as run
+
+    out = out or file.with_suffix(".rrd")
+    try:
+        r = run(file, out, parse_indices(triplets), limit, force, seed)
+        typer.echo(f"{r.out}: {r.windows} windows, {r.steps} steps; open it with: rerun {r.out}")
+        if spawn:
+            open_viewer(r.out)
+    except CfdataError as exc:
+        raise fail(exc) from None
+
+
 def main() -> None:
     try:
         app()

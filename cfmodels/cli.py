@@ -177,6 +177,43 @@ def rep(
 
 
 @app.command()
+def viz(
+    file: Annotated[Path, typer.Argument(help="a recording with triplets")],
+    model: Annotated[Path, typer.Option(help="model folder made by `cfmodels fit`")],
+    out: Annotated[Path, typer.Option(help="output .rrd")] = Path("viz.rrd"),
+    triplets: Annotated[
+        str | None, typer.Option(help="triplet positions, e.g. 0,3,7 or 2-5")
+    ] = None,
+    limit: Annotated[int, typer.Option(help="without --triplets: how many to show")] = 20,
+    seed: Annotated[
+        int | None, typer.Option(help="without --triplets: draw --limit at random with this seed")
+    ] = None,
+    png: Annotated[
+        Path | None, typer.Option(help="trajectory figure (default: --out with .png)")
+    ] = None,
+    no_png: Annotated[bool, typer.Option("--no-png", help="do not write the figure")] = False,
+    spawn: Annotated[bool, typer.Option(help="open the Rerun viewer on the file")] = False,
+    force: Annotated[bool, typer.Option(help="overwrite --out and the figure")] = False,
+) -> None:
+    """Write a Rerun recording of the model's counterfactual predictions against the truth."""
+    from cfdata.viz.rrd import open_viewer, parse_indices
+    from cfmodels.viz import viz as run
+
+    figure = None if no_png else (png or out.with_suffix(".png"))
+    try:
+        r = run(model, file, out, parse_indices(triplets), limit, figure, force, seed)
+        typer.echo(
+            f"{r.out}: {r.triplets} triplets, mean per-step MSE {r.mean_error_z:.4g} (z-units)"
+            + (f"; figure {r.png}" if r.png else "")
+        )
+        typer.echo(f"open it with: rerun {r.out}")
+        if spawn:
+            open_viewer(r.out)
+    except CfdataError as exc:
+        raise fail(exc) from None
+
+
+@app.command()
 def layout(as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False) -> None:
     """The observation layout the CF model's tokenizer reads (variables and index ranges)."""
     if as_json:

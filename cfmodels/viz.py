@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cfdata.errors import ConfigError
 from cfdata.layout import LAYOUT
 from cfdata.reader import open_recording
 from cfdata.viz import blueprint, rrd, scene
@@ -46,7 +47,11 @@ class Predictions:
 
 
 def predictions(
-    model_dir: Path, path: Path, wanted: list[int] | None = None, limit: int = 100
+    model_dir: Path,
+    path: Path,
+    wanted: list[int] | None = None,
+    limit: int = 100,
+    seed: int | None = None,
 ) -> tuple[Predictions, object]:
     """The model's rollouts for the chosen triplets of ``path`` (and the opened recording)."""
     loaded = checkpoint.load_model(model_dir)
@@ -58,7 +63,7 @@ def predictions(
             f"{path}: no triplets to predict (a {recording.mode} recording); "
             "record one with `cfdata record` in counterfactual or paper mode"
         )
-    chosen = rrd.pick(len(triplets), wanted, limit, "triplet", path)
+    chosen = rrd.pick(len(triplets), wanted, limit, "triplet", path, seed)
     ts = [triplets[i] for i in chosen]
     if len({len(t.ab) for t in ts}) > 1 or len({len(t.d) for t in ts}) > 1:
         raise DatasetError(f"{path}: the chosen triplets have different horizons")
@@ -108,9 +113,12 @@ def viz(
     limit: int = 100,
     png: Path | None = None,
     force: bool = False,
+    seed: int | None = None,
 ) -> VizResult:
     """Write ``out`` (.rrd) and, when ``png`` is given, the trajectory figure."""
-    p, recording = predictions(model_dir, path, wanted, limit)
+    if png is not None and png.exists() and not force:
+        raise ConfigError(f"{png} exists; pass --force to overwrite it")
+    p, recording = predictions(model_dir, path, wanted, limit, seed)
     denorm = Denormaliser.from_header(recording.header)
     dt = step_period(recording)
     starts, gaps = scene.place([p.truth.shape[1]] * len(p.indices))

@@ -10,6 +10,8 @@ import sys
 from collections.abc import Iterator
 from pathlib import Path
 
+import numpy as np
+
 from cfdata.errors import ConfigError
 from cfdata.interventions import InterventionEvent
 from cfdata.viz import require_rerun
@@ -50,12 +52,25 @@ def rrd_stream(out: Path, recording_id: str, blueprint_fn, force: bool = False) 
     os.replace(partial, out)
 
 
-def pick(count: int, wanted: list[int] | None, limit: int, what: str, source: Path) -> list[int]:
-    """Positions to show: ``wanted`` (checked against ``count``), else the first ``limit``."""
+def pick(
+    count: int,
+    wanted: list[int] | None,
+    limit: int,
+    what: str,
+    source: Path,
+    seed: int | None = None,
+) -> list[int]:
+    """Positions to show: ``wanted`` (checked against ``count``), else the first ``limit``, or
+    ``limit`` drawn at random (in recording order) when ``seed`` is given."""
     if count == 0:
         raise ConfigError(f"{source}: no {what}s to show")
+    if limit < 1:
+        raise ConfigError(f"--limit must be at least 1, got {limit}")
     if not wanted:
-        return list(range(min(count, limit)))
+        if seed is None:
+            return list(range(min(count, limit)))
+        rng = np.random.default_rng(seed)
+        return sorted(rng.choice(count, size=min(count, limit), replace=False).tolist())
     bad = [i for i in wanted if not 0 <= i < count]
     if bad:
         raise ConfigError(

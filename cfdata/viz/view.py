@@ -25,7 +25,7 @@ MOVING_EPS = 1e-6
 class ViewResult:
     out: Path
     windows: int
-    steps: int
+    steps: int  # on the ``step`` timeline, the gaps between windows included
 
 
 def changing_dims(windows: list[np.ndarray]) -> np.ndarray:
@@ -51,6 +51,7 @@ def view(
     triplets: list[int] | None = None,
     limit: int = 100,
     force: bool = False,
+    seed: int | None = None,
 ) -> ViewResult:
     """Write ``out`` (.rrd) showing the chosen triplets (or plain episodes) of ``path``."""
     rec_file = open_recording(path)
@@ -59,7 +60,8 @@ def view(
     all_triplets = list(rec_file.triplets())
     if all_triplets:
         chosen = [
-            all_triplets[i] for i in rrd.pick(len(all_triplets), triplets, limit, "triplet", path)
+            all_triplets[i]
+            for i in rrd.pick(len(all_triplets), triplets, limit, "triplet", path, seed)
         ]
         scenes = {
             "factual": [t.ab for t in chosen],
@@ -77,7 +79,9 @@ def view(
         ]
     else:
         episodes = list(rec_file.episodes())
-        chosen = [episodes[i] for i in rrd.pick(len(episodes), triplets, limit, "episode", path)]
+        chosen = [
+            episodes[i] for i in rrd.pick(len(episodes), triplets, limit, "episode", path, seed)
+        ]
         scenes = {"episode": [ep.observations for ep in chosen]}
         starts, gaps = scene.place([len(ep.observations) for ep in chosen])
         events = [
@@ -108,4 +112,4 @@ def view(
             scene.log_series(rr, rec, track, dims, dt)
         scene.clear_plots(rr, rec, gaps, dt)
         scene.log_events(rr, rec, "/events", [s for s, _ in events], [e for _, e in events], dt)
-    return ViewResult(Path(out), len(starts), int(sum(len(w) for w in windows)))
+    return ViewResult(Path(out), len(starts), int(gaps[-1]) if len(gaps) else 0)

@@ -1,0 +1,134 @@
+"""``cfdata view``: the .rrd read back with rerun's own reader matches the recording."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from cfdata.cli import app
+from cfdata.layout import LAYOUT
+from cfdata.reader import open_recording
+from cfdata.viz import require_rerun
+from cfdata.viz.rrd import parse_indices, pick
+from cfdata.viz.scene import URDF_JOINTS, place
+from cfdata.writer import Denormaliser
+from tests import rrd
+from tests.cli import one_line_error
+
+POS = LAYOUT.slice("tool_block.cartesian_position")
+
+
+def run(*args):
+    return CliRunner().invoke(app, [str(a) for a in args])
+
+
+@pytest.fixture(scope="module")
+def cf_view(cf_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("view") / "cf.rrd"
+    r = run("view", cf_file, "--out", out)
+    assert r.exit_code == 0, r.output
+    return out
+
+
+def test_view_logs_factual_and_counterfactual_windows_as_recorded(cf_file, cf_view):
+    rec = open_recording(cf_file)
+    denorm = Denormaliser.from_header(rec.header)
+    triplets = list(rec.triplets())
+    starts, gaps = place([len(t.ab) for t in triplets])
+    store = rrd.recording(cf_view)
+    for role, windows in (
+        ("factual", [t.ab for t in triplets]),
+        ("counterfactual", [np.concatenate([t.c[None], t.d]) for t in triplets]),
+    ):
+        steps, values = rrd.series(store, f"/plots/tool_block/cartesian_position/{role}")
+        want = np.concatenate([denorm(w)[:, POS] for w in windows])
+        want_steps = np.concatenate(
+            [s + np.arange(len(w)) for s, w in zip(starts, windows, strict=True)]
+        )
+        np.testing.assert_array_equal(steps, want_steps)
+        np.testing.assert_allclose(values, want, rtol=0, atol=1e-12)
+        assert not set(steps) & set(gaps.tolist())
+        # the robot is posed by the recorded joint positions: one transform per step and joint
+        df, child = rrd.column(
+            store, f"/{role}/robot/joints/{URDF_JOINTS[4]}", "Transform3D:child_frame"
+        )
+        assert len(df) == len(want) and child.iloc[0][0] == f"{role}/finger_middle_link_120"
+        # the block boxes are centred on the recorded positions
+        df, centers = rrd.column(store, f"/{role}/block", "Boxes3D:centers")
+        np.testing.assert_allclose(np.stack([c[0] for c in centers]), want, atol=1e-6)
+    # the counterfactual start differs from the factual one where the intervention acted
+    goal = LAYOUT.slice("goal_block.cartesian_position")
+    assert any(not np.allclose(t.ab[0, goal], t.c[goal]) for t in triplets)
+    df, text = rrd.column(store, "/events", "TextLog:text")
+    assert len(df) == len(triplets) and all("do(goal_pose" in t[0] for t in text)
+    assert rrd.views(cf_view) == {
+        "/factual": "3D",
+        "/counterfactual": "3D",
+        "/events": "TextLog",
+        "/plots/robot": "TimeSeries",
+        "/plots/tool_block": "TimeSeries",
+    }
+
+
+def test_the_rrd_passes_rerun_verify_and_the_same_seed_gives_the_same_recording(fit_file, tmp_path):
+    outs = [tmp_path / f"{k}.rrd" for k in "abc"]
+    for out, seed in zip(outs, (4, 4, 5), strict=True):
+        r = run("view", fit_file, "--out", out, "--limit", 3, "--seed", seed)
+        assert r.exit_code == 0, r.output
+    cli = [sys.executable, "-m", "rerun", "rrd"]
+    assert subprocess.run([*cli, "verify", outs[0]], capture_output=True).returncode == 0
+    assert subprocess.run([*cli, "compare", outs[0], outs[1]], capture_output=True).returncode == 0
+    assert subprocess.run([*cli, "compare", outs[0], outs[2]], capture_output=True).returncode != 0
+
+
+def test_plain_recordings_show_their_episodes(plain_file, tmp_path):
+    out = tmp_path / "plain.rrd"
+    r = run("view", plain_file, "--out", out, "--triplets", "1")
+    assert r.exit_code == 0, r.output
+    ep = list(open_recording(plain_file).episodes())[1]
+    denorm = Denormaliser.from_header(open_recording(plain_file).header)
+    steps, values = rrd.series(rrd.recording(out), "/plots/tool_block/cartesian_position/episode")
+    np.testing.assert_array_equal(steps, np.arange(len(ep.observations)))
+    np.testing.assert_allclose(values, denorm(ep.observations)[:, POS], atol=1e-12)
+    assert rrd.views(out)["/episode"] == "3D"
+
+
+def test_bad_input_gives_one_line_and_keeps_existing_files(cf_file, cf_view, tmp_path):
+    before = cf_view.read_bytes()
+    assert "exists" in one_line_error(run("view", cf_file, "--out", cf_view))
+    assert cf_view.read_bytes() == before
+    assert "out of range" in one_line_error(
+        run("view", cf_file, "--out", tmp_path / "x.rrd", "--triplets", "0,9")
+    )
+    assert "cannot read the indices" in one_line_error(
+        run("view", cf_file, "--out", tmp_path / "x.rrd", "--triplets", "a")
+    )
+    assert ".rrd" in one_line_error(run("view", cf_file, "--out", tmp_path / "x.txt"))
+    assert "no such recording" in one_line_error(run("view", tmp_path / "none.mcap"))
+    assert not list(tmp_path.iterdir())
+
+
+def test_spawn_without_a_display_says_so_after_writing(cf_file, tmp_path, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    out = tmp_path / "s.rrd"
+    r = run("view", cf_file, "--out", out, "--spawn")
+    assert r.exit_code == 2 and "Traceback" not in r.output
+    assert r.output.splitlines()[-1].startswith("error: no display to open the viewer on")
+    assert out.is_file() and rrd.recording(out) is not None
+
+
+def test_selection_helpers():
+    assert parse_indices("2-4,7") == [2, 3, 4, 7]
+    assert pick(10, None, 3, "triplet", "f") == [0, 1, 2]
+    drawn = pick(10, None, 3, "triplet", "f", seed=1)
+    assert drawn == pick(10, None, 3, "triplet", "f", seed=1) and drawn == sorted(drawn)
+    assert pick(10, [3, 3, 1], 3, "triplet", "f") == [3, 1]
+
+
+def test_a_missing_rerun_gives_one_line_with_what_to_install(monkeypatch):
+    monkeypatch.setitem(sys.modules, "rerun", None)  # what Python does for an absent package
+    with pytest.raises(Exception, match=r"pip install -e '\.\[viz\]'"):
+        require_rerun()

@@ -1,0 +1,10 @@
+"""Helpers for CLI tests."""
+
+
+def one_line_error(r) -> str:
+    """The single ``error: ...`` line of a failed command (exit 2, no traceback)."""
+    assert r.exit_code == 2, r.output
+    assert "Traceback" not in r.output
+    lines = [line for line in r.output.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error:"), r.output
+    return lines[0]
