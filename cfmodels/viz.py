@@ -131,12 +131,13 @@ def viz(
         )
     ]
     truth, prediction, _ = tracks
-    groups = [v.split(".")[0] for v, _ in scene.series_groups(p.dims)] + list(ERROR_PLOTS)
+    plots = [v.replace(".", "/") for v, _ in scene.series_groups(p.dims)] + list(ERROR_PLOTS)
+    window = p.truth.shape[1] + 1
     rid = recording_id("viz", str(model_dir), str(path), p.indices)
     with rrd.rrd_stream(
         out,
         rid,
-        lambda rrb: blueprint.blueprint(rrb, [("/world", "counterfactual")], groups),
+        lambda rrb: blueprint.blueprint(rrb, [("/world", "counterfactual")], plots, window),
         force,
     ) as (rr, rec):
         scene.log_robot(rr, rec, "/world", truth, dt)

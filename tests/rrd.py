@@ -36,8 +36,13 @@ def views(path: Path) -> dict[str, str]:
 
     reader = RrdReader(path)
     (entry,) = reader.blueprints()
-    df = reader.stream(store=entry).collect().reader(index="blueprint", contents="/view/**")
-    df = df.to_pandas()
+    store = reader.stream(store=entry).collect()
+    wanted = [
+        c.name
+        for c in store.schema()
+        if c.name.endswith((":ViewBlueprint:space_origin", ":ViewBlueprint:class_identifier"))
+    ]
+    df = store.reader(index="blueprint", contents="/view/**").select(*wanted).to_pandas()
     out = {}
     for col in df.columns:
         if col.endswith(":ViewBlueprint:space_origin"):

@@ -4,35 +4,52 @@ from __future__ import annotations
 
 from cfdata.layout import LAYOUT
 
-ROBOT_NAME = "trifingeredu"  # the URDF's robot name: its entities lie under ROOT/robot/<name>
+ROBOT_NAME = "trifingeredu"  # the URDF's robot name: its meshes lie under ROOT/<name>
+#: The tab each block's plots open on (when that variable is plotted).
+FIRST_TAB = ("end_effector_positions", "cartesian_position")
 
 
-def blueprint(rrb, scenes: list[tuple[str, str]], plots: list[str]):
-    """``scenes``: (root entity, title) of each 3D view, side by side. ``plots``: the entity
-    roots under ``/plots`` that hold series: layout blocks (``tool_block``) first, then others
-    (``error/z``) in the order given."""
+def blueprint(rrb, scenes: list[tuple[str, str]], plots: list[str], window: int):
+    """``scenes``: (root entity, title) of each 3D view, side by side. ``plots``: the series
+    roots under ``/plots``, e.g. ``tool_block/cartesian_position`` or ``error/z``: variables
+    are grouped in one tab set per layout block, anything else gets a view of its own. The
+    plots show ``window`` steps either side of the time cursor (about one window)."""
     views = [
         rrb.Spatial3DView(
             origin=root,
             name=title,
             overrides={
-                f"{root}/robot/{ROBOT_NAME}/collision_geometries": rrb.EntityBehavior(visible=False)
+                f"{root}/{ROBOT_NAME}/collision_geometries": rrb.EntityBehavior(visible=False)
             },
         )
         for root, title in scenes
     ]
-    order = [b.prefix for b in LAYOUT.blocks]
-    first = {p: (order.index(p) if p in order else len(order), i) for i, p in enumerate(plots)}
-    series = [
-        rrb.TimeSeriesView(origin=f"/plots/{p}", name=p.replace("_", " ").replace("/", ": "))
-        for p in sorted(dict.fromkeys(plots), key=first.get)
-    ]
+    around = rrb.VisibleTimeRange(
+        "step",
+        start=rrb.TimeRangeBoundary.cursor_relative(seq=-window),
+        end=rrb.TimeRangeBoundary.cursor_relative(seq=window),
+    )
+
+    def series(p: str):
+        name = p.split("/", 1)[-1].replace("_", " ") if "/" in p else p
+        if p.startswith("error/"):
+            name = "error: " + name
+        return rrb.TimeSeriesView(origin=f"/plots/{p}", name=name, time_ranges=around)
+
+    blocks = [b.prefix for b in LAYOUT.blocks]
+    right = []
+    for block in blocks:
+        mine = [p for p in plots if p.split("/")[0] == block]
+        if mine:
+            first = next((i for i, p in enumerate(mine) if p.endswith(FIRST_TAB)), 0)
+            right.append(rrb.Tabs(*map(series, mine), name=block, active_tab=first))
+    right += [series(p) for p in plots if p.split("/")[0] not in blocks]
     left = rrb.Vertical(
         rrb.Horizontal(*views),
         rrb.TextLogView(origin="/events", name="events"),
         row_shares=[5, 1],
     )
     return rrb.Blueprint(
-        rrb.Horizontal(left, rrb.Vertical(*series), column_shares=[3, 2]),
+        rrb.Horizontal(left, rrb.Vertical(*right), column_shares=[3, 2]),
         collapse_panels=True,
     )

@@ -6,7 +6,8 @@ recording of a few hundred windows is a few dozen calls, not one call per value.
 
 Entity layout under a scene root ``R`` (``/world`` for one scene):
 
-- ``R/robot/...``: the TriFinger URDF with its meshes, joints posed from ``robot.joint_positions``
+- ``R/trifingeredu/...``: the TriFinger URDF's meshes; ``R/robot/joints/<joint>``: the joint
+  transforms from ``robot.joint_positions``
 - ``P/block``, ``P/goal``: boxes; ``P/tips``: fingertip points, where ``P`` is the track's path
   (``R`` itself, or ``R/<track>`` when a scene shows several tracks)
 - ``P/trail/block``, ``P/trail/tips``: each window's trajectories as line strips
@@ -114,11 +115,15 @@ def urdf_path() -> str:
 
 
 def log_robot(rr, rec, root: str, track: Track, dt: float) -> None:
-    """The robot (static URDF, visual meshes) under ``root/robot``, posed by ``track``."""
-    prefix = root.strip("/") + "/"
+    """The robot (static URDF with its meshes) under ``root``, posed by ``track``; ``root`` is
+    one entity below ``/`` (``/world``)."""
+    name = root.strip("/")
+    if not name or "/" in name:
+        raise ValueError(f"a scene root is one entity below /, got {root!r}")
+    prefix = name + "/"
     tree = rr.urdf.UrdfTree.from_file_path(
         urdf_path(),
-        f"{root}/robot",
+        name,  # one path part: the geometry goes to ROOT/<robot name>/...
         frame_prefix=prefix,
         static_transform_entity_path=f"{root}/robot/tf_static",
     )

@@ -91,7 +91,8 @@ def view(
         ]
     windows = [w for ws in scenes.values() for w in ws]
     dims = changing_dims(windows)
-    groups = sorted({var.split(".")[0] for var, _ in scene.series_groups(dims)})
+    plots = [var.replace(".", "/") for var, _ in scene.series_groups(dims)]
+    window = int(max(np.diff(starts, append=gaps[-1] + 1)))
     colors = {
         "factual": scene.FACTUAL[:3] + (255,),
         "counterfactual": scene.COUNTERFACTUAL,
@@ -99,7 +100,9 @@ def view(
     }
     roots = [(f"/{name}", name) for name in scenes]
     rid = recording_id("view", str(path), [int(s) for s in starts])
-    with rrd.rrd_stream(out, rid, lambda rrb: blueprint.blueprint(rrb, roots, groups), force) as (
+    with rrd.rrd_stream(
+        out, rid, lambda rrb: blueprint.blueprint(rrb, roots, plots, window), force
+    ) as (
         rr,
         rec,
     ):

@@ -55,6 +55,10 @@ def test_view_logs_factual_and_counterfactual_windows_as_recorded(cf_file, cf_vi
             store, f"/{role}/robot/joints/{URDF_JOINTS[4]}", "Transform3D:child_frame"
         )
         assert len(df) == len(want) and child.iloc[0][0] == f"{role}/finger_middle_link_120"
+        # the URDF's meshes are in the scene, in the robot's link frames
+        mesh = f"/{role}/trifingeredu/visual_geometries/finger_upper_link_0/visual_0"
+        _, frame = rrd.column(store, mesh, "CoordinateFrame:frame", index=None)
+        assert frame.iloc[0][0] == f"{role}/finger_upper_link_0"
         # the block boxes are centred on the recorded positions
         df, centers = rrd.column(store, f"/{role}/block", "Boxes3D:centers")
         np.testing.assert_allclose(np.stack([c[0] for c in centers]), want, atol=1e-6)
@@ -63,13 +67,17 @@ def test_view_logs_factual_and_counterfactual_windows_as_recorded(cf_file, cf_vi
     assert any(not np.allclose(t.ab[0, goal], t.c[goal]) for t in triplets)
     df, text = rrd.column(store, "/events", "TextLog:text")
     assert len(df) == len(triplets) and all("do(goal_pose" in t[0] for t in text)
-    assert rrd.views(cf_view) == {
+    views = rrd.views(cf_view)
+    assert {k: views.pop(k) for k in ("/factual", "/counterfactual", "/events")} == {
         "/factual": "3D",
         "/counterfactual": "3D",
         "/events": "TextLog",
-        "/plots/robot": "TimeSeries",
-        "/plots/tool_block": "TimeSeries",
     }
+    # one plot per variable that moves, and only those
+    plotted = {c.name.split(":")[0].rsplit("/", 1)[0] for c in store.schema()}
+    plotted = {p for p in plotted if p.startswith("/plots/")}
+    assert "/plots/tool_block/cartesian_position" in plotted
+    assert views == dict.fromkeys(plotted, "TimeSeries")
 
 
 def test_the_rrd_passes_rerun_verify_and_the_same_seed_gives_the_same_recording(fit_file, tmp_path):

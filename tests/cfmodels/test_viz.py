@@ -76,7 +76,7 @@ def test_logged_truth_and_prediction_match_the_recording_and_the_model(cf_model,
     assert df["step"].tolist() == starts and all("do(goal_pose" in t[0] for t in text)
     views = rrd.views(viz_out)
     assert views["/world"] == "3D" and views["/events"] == "TextLog"
-    assert views["/plots/tool_block"] == views["/plots/error/z"] == "TimeSeries"
+    assert views["/plots/tool_block/cartesian_position"] == views["/plots/error/z"] == "TimeSeries"
 
 
 def test_the_figure_is_written_beside_the_rrd(viz_out):
