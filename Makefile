@@ -31,6 +31,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_read.py
 	$(PY) benchmarks/bench_fit.py
 	$(PY) benchmarks/bench_sac.py
+	$(PY) benchmarks/bench_viz.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache
