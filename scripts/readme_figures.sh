@@ -7,7 +7,7 @@ cd "$(dirname "$0")/.."
 MODEL=${MODEL:-runs/cf/default}
 BIN=.venv/bin
 TMP=$(mktemp -d)
-export RERUN_ANALYTICS=0 XDG_RUNTIME_DIR=$TMP
+export XDG_RUNTIME_DIR=$TMP
 $BIN/cfdata record --count 20 --seed 11 --out "$TMP/heldout.mcap"
 $BIN/cfmodels viz "$TMP/heldout.mcap" --model "$MODEL" --out "$TMP/pred.rrd" --limit 20 \
   --png "$TMP/trajectories.png"

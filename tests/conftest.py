@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -76,4 +78,19 @@ def _triplet_cache(tmp_path_factory):
     """Point cfmodels' triplet cache at a temporary folder for the whole session."""
     with pytest.MonkeyPatch.context() as mp:
         mp.setenv("CFMODELS_CACHE", str(tmp_path_factory.mktemp("triplet-cache")))
+        yield
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _rerun_analytics_off(tmp_path_factory):
+    """Rerun's SDK and CLI keep their analytics switch in $XDG_CONFIG_HOME/rerun: the tests use
+    a temporary one, switched off with rerun's own command, and never touch the user's."""
+    config, data = tmp_path_factory.mktemp("xdg-config"), tmp_path_factory.mktemp("xdg-data")
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("XDG_CONFIG_HOME", str(config))
+        mp.setenv("XDG_DATA_HOME", str(data))
+        subprocess.run(
+            [sys.executable, "-m", "rerun", "analytics", "disable"], check=True, capture_output=True
+        )
+        assert '"analytics_enabled":false' in (config / "rerun" / "analytics.json").read_text()
         yield

@@ -7,16 +7,13 @@ write an ``.rrd`` file through the same scene code. rerun-sdk is an optional ext
 
 from __future__ import annotations
 
-import os
-
 from cfdata.errors import MissingDependencyError
 
 RERUN_VERSION = "0.41"
 
 
 def require_rerun():
-    """Import rerun with its analytics off, or raise a one-line MissingDependencyError."""
-    os.environ.setdefault("RERUN_ANALYTICS", "0")
+    """Import rerun, or raise a one-line MissingDependencyError saying what to install."""
     try:
         import rerun
     except ImportError:
