@@ -5,6 +5,9 @@ from __future__ import annotations
 from cfdata.layout import LAYOUT
 
 ROBOT_NAME = "trifingeredu"  # the URDF's robot name: its meshes lie under ROOT/<name>
+#: Where the 3D views' camera starts (metres, z up): above the arena, looking at its centre.
+EYE = (0.42, -0.52, 0.48)
+LOOK_AT = (0.0, 0.0, 0.12)
 #: The tab each block's plots open on (when that variable is plotted).
 FIRST_TAB = ("end_effector_positions", "cartesian_position")
 
@@ -21,6 +24,9 @@ def blueprint(rrb, scenes: list[tuple[str, str]], plots: list[str], window: int)
             overrides={
                 f"{root}/{ROBOT_NAME}/collision_geometries": rrb.EntityBehavior(visible=False)
             },
+            eye_controls=rrb.EyeControls3D(
+                position=EYE, look_target=LOOK_AT, eye_up=(0.0, 0.0, 1.0)
+            ),
         )
         for root, title in scenes
     ]

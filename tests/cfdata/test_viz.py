@@ -8,6 +8,7 @@ import pytest
 from typer.testing import CliRunner
 
 from cfdata.cli import app
+from cfdata.errors import MissingDependencyError
 from cfdata.layout import LAYOUT
 from cfdata.reader import open_recording
 from cfdata.viz import require_rerun
@@ -136,7 +137,10 @@ def test_selection_helpers():
     assert pick(10, [3, 3, 1], 3, "triplet", "f") == [3, 1]
 
 
-def test_a_missing_rerun_gives_one_line_with_what_to_install(monkeypatch):
+def test_a_missing_rerun_gives_one_line_with_what_to_install(cf_file, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "rerun", None)  # what Python does for an absent package
-    with pytest.raises(Exception, match=r"pip install -e '\.\[viz\]'"):
+    with pytest.raises(MissingDependencyError, match=r"pip install -e '\.\[viz\]'"):
         require_rerun()
+    line = one_line_error(run("view", cf_file, "--out", tmp_path / "x.rrd"))
+    assert "rerun-sdk 0.41 is not installed" in line
+    assert not list(tmp_path.iterdir())
