@@ -14,11 +14,13 @@ $(STAMP): pyproject.toml requirements-causal-world.txt
 
 venv: $(STAMP)
 
-## Record a small counterfactual dataset into recordings/, print its summary, fit the CF model.
+## Record a small counterfactual dataset into recordings/, print its summary, fit the CF model,
+## write its predictions as a Rerun recording (open it with: rerun runs/cf/demo/viz.rrd).
 demo: $(STAMP)
 	$(VENV)/bin/cfdata record --count 200 --workers 2 --seed 0 --out recordings/demo.mcap --force
 	$(VENV)/bin/cfdata info recordings/demo*.mcap
 	$(VENV)/bin/cfmodels fit recordings/demo*.mcap --epochs 10 --seed 0 --out runs/cf/demo --force
+	$(VENV)/bin/cfmodels viz recordings/demo-01of02.mcap --model runs/cf/demo --out runs/cf/demo/viz.rrd --force
 
 test: $(STAMP)
 	$(PY) -m pytest
