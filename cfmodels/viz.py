@@ -18,7 +18,6 @@ from cfdata.errors import ConfigError
 from cfdata.layout import LAYOUT
 from cfdata.reader import open_recording
 from cfdata.viz import blueprint, rrd, scene
-from cfdata.viz.view import recording_id, step_period
 from cfdata.writer import Denormaliser
 from cfmodels import checkpoint, predict
 from cfmodels.errors import DatasetError
@@ -78,11 +77,7 @@ def predictions(
     )
     std = model.std.cpu().numpy()
     err = (((pred - d) / std)[..., dims] ** 2).mean(axis=-1)
-    labels = [
-        f"triplet {t.index}: {rrd.describe(t.intervention) if t.intervention else 'C'}; "
-        f"confounders {rrd.describe_confounders(t.confounders)}"
-        for t in ts
-    ]
+    labels = [rrd.describe_triplet(t) for t in ts]
     return (
         Predictions(
             indices=chosen,
@@ -120,7 +115,7 @@ def viz(
         raise ConfigError(f"{png} exists; pass --force to overwrite it")
     p, recording = predictions(model_dir, path, wanted, limit, seed)
     denorm = Denormaliser.from_header(recording.header)
-    dt = step_period(recording)
+    dt = rrd.step_period(recording)
     starts, gaps = scene.place([p.truth.shape[1]] * len(p.indices))
     tracks = [
         scene.Track.from_windows(name, color, starts, [denorm(w) for w in windows])
@@ -133,13 +128,12 @@ def viz(
     truth, prediction, _ = tracks
     plots = [v.replace(".", "/") for v, _ in scene.series_groups(p.dims)] + list(ERROR_PLOTS)
     window = p.truth.shape[1] + 1
-    rid = recording_id("viz", str(model_dir), str(path), p.indices)
-    with rrd.rrd_stream(
-        out,
-        rid,
-        lambda rrb: blueprint.blueprint(rrb, [("/world", "counterfactual")], plots, window),
-        force,
-    ) as (rr, rec):
+    rid = rrd.recording_id("viz", str(model_dir), str(path), p.indices)
+
+    def layout(rrb):
+        return blueprint.blueprint(rrb, [("/world", "counterfactual")], plots, window)
+
+    with rrd.rrd_stream(out, rid, layout, force) as (rr, rec):
         scene.log_robot(rr, rec, "/world", truth, dt)
         for track in tracks:
             base = f"/world/{track.name}"

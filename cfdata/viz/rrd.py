@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import os
 import shutil
 import subprocess
@@ -14,6 +15,7 @@ import numpy as np
 
 from cfdata.errors import ConfigError
 from cfdata.interventions import InterventionEvent
+from cfdata.records import Triplet
 from cfdata.viz import require_rerun
 
 APP_ID = "causalcf"
@@ -109,14 +111,33 @@ def describe_confounders(confounders: dict[str, tuple[float, ...]]) -> str:
     return ", ".join(f"{k} {', '.join(f'{v:.4g}' for v in vs)}" for k, vs in confounders.items())
 
 
+def describe_triplet(t: Triplet) -> str:
+    """``triplet 3: do(goal_pose = ...); confounders block_mass 0.02, floor_friction 0.4``."""
+    what = describe(t.intervention) if t.intervention else "C"
+    return f"triplet {t.index}: {what}; confounders {describe_confounders(t.confounders)}"
+
+
 def open_viewer(path: Path) -> None:
     """Start the Rerun viewer on ``path`` in the background, where a display exists."""
     if sys.platform.startswith("linux") and not (
         os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
     ):
         raise ConfigError(f"no display to open the viewer on; {path} is written: rerun {path}")
-    exe = shutil.which("rerun") or shutil.which("rerun", path=str(Path(sys.executable).parent))
+    # the viewer of the rerun-sdk this Python imports (its console script), else rerun's module
+    exe = shutil.which("rerun", path=str(Path(sys.executable).parent))
     cmd = [exe, str(path)] if exe else [sys.executable, "-m", "rerun", str(path)]
     subprocess.Popen(
         cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
+
+
+def step_period(recording) -> float:
+    """Seconds between two recorded steps (from the first episode)."""
+    for ep in recording.episodes():
+        if len(ep.times) > 1:
+            return float(ep.times[1] - ep.times[0])
+    return 1.0
+
+
+def recording_id(*parts: object) -> str:
+    return hashlib.blake2b(repr(parts).encode(), digest_size=8).hexdigest()

@@ -7,7 +7,6 @@ shows its episodes in ``/episode``.
 
 from __future__ import annotations
 
-import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -33,16 +32,34 @@ def changing_dims(windows: list[np.ndarray]) -> np.ndarray:
     return np.logical_or.reduce([np.ptp(w, axis=0) > MOVING_EPS for w in windows if len(w) > 1])
 
 
-def step_period(recording) -> float:
-    """Seconds between two recorded steps (from the first episode)."""
-    for ep in recording.episodes():
-        if len(ep.times) > 1:
-            return float(ep.times[1] - ep.times[0])
-    return 1.0
+def _triplet_scenes(chosen: list) -> tuple[dict, list[int], np.ndarray, list]:
+    """Factual AB and counterfactual (C, D) windows of each triplet, on the same steps."""
+    scenes = {
+        "factual": [t.ab for t in chosen],
+        "counterfactual": [np.concatenate([t.c[None], t.d]) for t in chosen],
+    }
+    starts, gaps = scene.place([max(len(t.ab), len(t.d) + 1) for t in chosen])
+    events = [(s, rrd.describe_triplet(t)) for s, t in zip(starts, chosen, strict=True)]
+    return scenes, starts, gaps, events
 
 
-def recording_id(*parts: object) -> str:
-    return hashlib.blake2b(repr(parts).encode(), digest_size=8).hexdigest()
+def _episode_scenes(chosen: list) -> tuple[dict, list[int], np.ndarray, list]:
+    """Plain episodes one after another, their interventions at the steps they happened."""
+    starts, gaps = scene.place([len(ep.observations) for ep in chosen])
+    events = [
+        (s + ev.episode_step, f"episode {ep.episode}: {rrd.describe(ev)}")
+        for s, ep in zip(starts, chosen, strict=True)
+        for ev in ep.interventions
+    ]
+    return {"episode": [ep.observations for ep in chosen]}, starts, gaps, events
+
+
+#: Colour of each scene's track.
+COLORS = {
+    "factual": scene.FACTUAL[:3] + (255,),
+    "counterfactual": scene.COUNTERFACTUAL,
+    "episode": scene.TRUTH,
+}
 
 
 def view(
@@ -54,60 +71,29 @@ def view(
     seed: int | None = None,
 ) -> ViewResult:
     """Write ``out`` (.rrd) showing the chosen triplets (or plain episodes) of ``path``."""
-    rec_file = open_recording(path)
-    denorm = Denormaliser.from_header(rec_file.header)
-    dt = step_period(rec_file)
-    all_triplets = list(rec_file.triplets())
-    if all_triplets:
-        chosen = [
-            all_triplets[i]
-            for i in rrd.pick(len(all_triplets), triplets, limit, "triplet", path, seed)
-        ]
-        scenes = {
-            "factual": [t.ab for t in chosen],
-            "counterfactual": [np.concatenate([t.c[None], t.d]) for t in chosen],
-        }
-        lengths = [max(len(t.ab), len(t.d) + 1) for t in chosen]
-        starts, gaps = scene.place(lengths)
-        events = [
-            (
-                s,
-                f"triplet {t.index}: {rrd.describe(t.intervention) if t.intervention else 'C'}"
-                f"; confounders {rrd.describe_confounders(t.confounders)}",
-            )
-            for s, t in zip(starts, chosen, strict=True)
-        ]
+    recording = open_recording(path)
+    denorm = Denormaliser.from_header(recording.header)
+    dt = rrd.step_period(recording)
+    items = list(recording.triplets())
+    if items:
+        picked = rrd.pick(len(items), triplets, limit, "triplet", path, seed)
+        scenes, starts, gaps, events = _triplet_scenes([items[i] for i in picked])
     else:
-        episodes = list(rec_file.episodes())
-        chosen = [
-            episodes[i] for i in rrd.pick(len(episodes), triplets, limit, "episode", path, seed)
-        ]
-        scenes = {"episode": [ep.observations for ep in chosen]}
-        starts, gaps = scene.place([len(ep.observations) for ep in chosen])
-        events = [
-            (s + ev.episode_step, f"episode {ep.episode}: {rrd.describe(ev)}")
-            for s, ep in zip(starts, chosen, strict=True)
-            for ev in ep.interventions
-        ]
-    windows = [w for ws in scenes.values() for w in ws]
-    dims = changing_dims(windows)
+        items = list(recording.episodes())
+        picked = rrd.pick(len(items), triplets, limit, "episode", path, seed)
+        scenes, starts, gaps, events = _episode_scenes([items[i] for i in picked])
+    dims = changing_dims([w for ws in scenes.values() for w in ws])
     plots = [var.replace(".", "/") for var, _ in scene.series_groups(dims)]
     window = int(max(np.diff(starts, append=gaps[-1] + 1)))
-    colors = {
-        "factual": scene.FACTUAL[:3] + (255,),
-        "counterfactual": scene.COUNTERFACTUAL,
-        "episode": scene.TRUTH,
-    }
     roots = [(f"/{name}", name) for name in scenes]
-    rid = recording_id("view", str(path), [int(s) for s in starts])
-    with rrd.rrd_stream(
-        out, rid, lambda rrb: blueprint.blueprint(rrb, roots, plots, window), force
-    ) as (
-        rr,
-        rec,
-    ):
+
+    def layout(rrb):
+        return blueprint.blueprint(rrb, roots, plots, window)
+
+    rid = rrd.recording_id("view", str(path), picked)
+    with rrd.rrd_stream(out, rid, layout, force) as (rr, rec):
         for name, raws in scenes.items():
-            track = scene.Track.from_windows(name, colors[name], starts, [denorm(w) for w in raws])
+            track = scene.Track.from_windows(name, COLORS[name], starts, [denorm(w) for w in raws])
             root = f"/{name}"
             scene.log_robot(rr, rec, root, track, dt)
             scene.log_bodies(rr, rec, root, track, dt)
@@ -115,4 +101,4 @@ def view(
             scene.log_series(rr, rec, track, dims, dt)
         scene.clear_plots(rr, rec, gaps, dt)
         scene.log_events(rr, rec, "/events", [s for s, _ in events], [e for _, e in events], dt)
-    return ViewResult(Path(out), len(starts), int(gaps[-1]) if len(gaps) else 0)
+    return ViewResult(Path(out), len(starts), int(gaps[-1]))
