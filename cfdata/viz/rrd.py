@@ -125,7 +125,9 @@ def open_viewer(path: Path) -> None:
         raise ConfigError(f"no display to open the viewer on; {path} is written: rerun {path}")
     # the viewer of the rerun-sdk this Python imports (its console script), else rerun's module
     exe = shutil.which("rerun", path=str(Path(sys.executable).parent))
-    cmd = [exe, str(path)] if exe else [sys.executable, "-m", "rerun", str(path)]
+    cmd = [exe] if exe else [sys.executable, "-m", "rerun"]
+    # its own viewer (not one already running), serving on loopback only
+    cmd += [str(path), "--bind", "127.0.0.1", "--port", "auto"]
     subprocess.Popen(
         cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
