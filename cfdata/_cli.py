@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import typer
 from rich.console import Console
 from rich.progress import (
@@ -16,6 +18,17 @@ from rich.progress import (
 from cfdata.errors import CfdataError
 
 console = Console(stderr=True)
+
+# Options of the two Rerun views (`cfdata view`, `cfmodels viz`).
+Triplets = Annotated[
+    str | None,
+    typer.Option(help="positions to show, e.g. 0,3,7 or 2-5 (episodes of a plain recording)"),
+]
+Limit = Annotated[int, typer.Option(help="without --triplets: how many to show")]
+PickSeed = Annotated[
+    int | None, typer.Option(help="without --triplets: draw --limit at random with this seed")
+]
+Spawn = Annotated[bool, typer.Option(help="open the Rerun viewer on the file")]
 
 
 def fail(exc: CfdataError) -> typer.Exit:

@@ -11,7 +11,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from cfdata._cli import console, fail, progress_bar
+from cfdata._cli import Limit, PickSeed, Spawn, Triplets, console, fail, progress_bar
 from cfdata.config import DEFAULT_CONFOUNDERS, Factual, Mode, RecordConfig
 from cfdata.errors import CfdataError
 from cfdata.interventions import Space, Target, parse_targets
@@ -187,14 +187,10 @@ def recover(
 def view(
     file: Annotated[Path, typer.Argument(help="a recording")],
     out: Annotated[Path | None, typer.Option(help="output .rrd (default: FILE with .rrd)")] = None,
-    triplets: Annotated[
-        str | None, typer.Option(help="positions to show, e.g. 0,3,7 or 2-5 (episodes if plain)")
-    ] = None,
-    limit: Annotated[int, typer.Option(help="without --triplets: how many to show")] = 20,
-    seed: Annotated[
-        int | None, typer.Option(help="without --triplets: draw --limit at random with this seed")
-    ] = None,
-    spawn: Annotated[bool, typer.Option(help="open the Rerun viewer on the file")] = False,
+    triplets: Triplets = None,
+    limit: Limit = 20,
+    seed: PickSeed = None,
+    spawn: Spawn = False,
     force: Annotated[bool, typer.Option(help="overwrite --out")] = False,
 ) -> None:
     """Write a Rerun recording of FILE: factual and counterfactual windows side by side."""

@@ -10,7 +10,7 @@ from typing import Annotated
 import typer
 from rich.progress import TextColumn
 
-from cfdata._cli import console, fail, progress_bar
+from cfdata._cli import Limit, PickSeed, Spawn, Triplets, console, fail, progress_bar
 from cfdata.errors import CfdataError
 from cfdata.layout import LAYOUT
 
@@ -181,18 +181,14 @@ def viz(
     file: Annotated[Path, typer.Argument(help="a recording with triplets")],
     model: Annotated[Path, typer.Option(help="model folder made by `cfmodels fit`")],
     out: Annotated[Path, typer.Option(help="output .rrd")] = Path("viz.rrd"),
-    triplets: Annotated[
-        str | None, typer.Option(help="triplet positions, e.g. 0,3,7 or 2-5")
-    ] = None,
-    limit: Annotated[int, typer.Option(help="without --triplets: how many to show")] = 20,
-    seed: Annotated[
-        int | None, typer.Option(help="without --triplets: draw --limit at random with this seed")
-    ] = None,
+    triplets: Triplets = None,
+    limit: Limit = 20,
+    seed: PickSeed = None,
     png: Annotated[
         Path | None, typer.Option(help="trajectory figure (default: --out with .png)")
     ] = None,
     no_png: Annotated[bool, typer.Option("--no-png", help="do not write the figure")] = False,
-    spawn: Annotated[bool, typer.Option(help="open the Rerun viewer on the file")] = False,
+    spawn: Spawn = False,
     force: Annotated[bool, typer.Option(help="overwrite --out and the figure")] = False,
 ) -> None:
     """Write a Rerun recording of the model's counterfactual predictions against the truth."""

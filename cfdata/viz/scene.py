@@ -145,40 +145,31 @@ def log_robot(rr, rec, root: str, track: Track, dt: float) -> None:
         )
 
 
+def _log_boxes(rr, rec, path: str, track: Track, index: list, fill, pos, rot, size) -> None:
+    """Boxes at ``path`` from the ``pos``, ``rot`` (quaternion) and ``size`` slices of a track."""
+    rec.log(path, rr.Boxes3D.from_fields(colors=[track.color], fill_mode=fill), static=True)
+    raw = track.raw
+    rec.send_columns(
+        path,
+        indexes=index,
+        columns=rr.Boxes3D.columns(
+            centers=raw[:, pos], quaternions=raw[:, rot], half_sizes=raw[:, size] / 2
+        ),
+    )
+
+
 def log_bodies(rr, rec, path: str, track: Track, dt: float, solid: bool = True) -> None:
     """Block (solid, or wireframe) and goal (wireframe) boxes and fingertip points under
     ``path``."""
     index = time_columns(rr, track.steps, dt)
-    raw = track.raw
-    fill = rr.components.FillMode.Solid if solid else rr.components.FillMode.MajorWireframe
-    rec.log(
-        f"{path}/block", rr.Boxes3D.from_fields(colors=[track.color], fill_mode=fill), static=True
-    )
-    rec.send_columns(
-        f"{path}/block",
-        indexes=index,
-        columns=rr.Boxes3D.columns(
-            centers=raw[:, _BLOCK_POS],
-            quaternions=raw[:, _BLOCK_ROT],
-            half_sizes=raw[:, _BLOCK_SIZE] / 2,
-        ),
-    )
-    goal = rr.components.FillMode.MajorWireframe
-    rec.log(
-        f"{path}/goal", rr.Boxes3D.from_fields(colors=[track.color], fill_mode=goal), static=True
-    )
-    rec.send_columns(
-        f"{path}/goal",
-        indexes=index,
-        columns=rr.Boxes3D.columns(
-            centers=raw[:, _GOAL_POS],
-            quaternions=raw[:, _GOAL_ROT],
-            half_sizes=raw[:, _GOAL_SIZE] / 2,
-        ),
-    )
+    wire = rr.components.FillMode.MajorWireframe
+    block = rr.components.FillMode.Solid if solid else wire
+    _log_boxes(rr, rec, f"{path}/block", track, index, block, _BLOCK_POS, _BLOCK_ROT, _BLOCK_SIZE)
+    _log_boxes(rr, rec, f"{path}/goal", track, index, wire, _GOAL_POS, _GOAL_ROT, _GOAL_SIZE)
     rec.log(
         f"{path}/tips", rr.Points3D.from_fields(colors=[track.color], radii=[0.008]), static=True
     )
+    raw = track.raw
     tips = raw[:, _TIPS].reshape(-1, 3)
     rec.send_columns(
         f"{path}/tips",

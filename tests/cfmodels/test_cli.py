@@ -7,6 +7,7 @@ from typer.testing import CliRunner
 
 from cfmodels.cli import app
 from cfmodels.config import DEFAULT
+from tests.cli import one_line_error
 
 SPLIT = ["--batch-size", 4, "--val-fraction", 0.25, "--holdout-fraction", 0.25]
 FAST = ["--epochs", 2, *SPLIT]
@@ -56,37 +57,29 @@ def test_fit_resume_through_the_cli(model_dir, fit_file):
     assert json.loads((model_dir / "metrics.json").read_text())["epochs"] == 3
 
 
-def _one_line_error(r) -> str:
-    assert r.exit_code == 2, r.output
-    assert "Traceback" not in r.output
-    lines = [line for line in r.output.splitlines() if line.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error:"), r.output
-    return lines[0]
-
-
 def test_bad_input_gives_one_line_and_exit_2(
     model_dir, fit_file, plain_file, picking_file, tmp_path
 ):
-    assert "no recordings match" in _one_line_error(
+    assert "no recordings match" in one_line_error(
         run("fit", tmp_path / "*.mcap", "--out", tmp_path / "m")
     )
-    assert "no triplets" in _one_line_error(run("fit", plain_file, "--out", tmp_path / "m"))
-    assert "mix tasks" in _one_line_error(
+    assert "no triplets" in one_line_error(run("fit", plain_file, "--out", tmp_path / "m"))
+    assert "mix tasks" in one_line_error(
         run("fit", fit_file, picking_file, "--out", tmp_path / "m")
     )
-    assert "unknown preset" in _one_line_error(run("fit", fit_file, "--preset", "huge"))
-    assert "no such model" in _one_line_error(run("eval", fit_file, "--model", tmp_path / "none"))
+    assert "unknown preset" in one_line_error(run("fit", fit_file, "--preset", "huge"))
+    assert "no such model" in one_line_error(run("eval", fit_file, "--model", tmp_path / "none"))
     bad = tmp_path / "bad"
     bad.mkdir()
     (bad / "model.pt").write_bytes(b"not a checkpoint")
-    assert "corrupt" in _one_line_error(run("eval", fit_file, "--model", bad))
-    assert "corrupt" in _one_line_error(
+    assert "corrupt" in one_line_error(run("eval", fit_file, "--model", bad))
+    assert "corrupt" in one_line_error(
         run("rep", fit_file, "--model", bad, "--out", tmp_path / "r.npy")
     )
     broken = tmp_path / "broken.mcap"
     broken.write_bytes(b"\x89MCAP0\r\n garbage")
-    assert _one_line_error(run("eval", broken, "--model", model_dir))
+    assert one_line_error(run("eval", broken, "--model", model_dir))
     if not torch.cuda.is_available():
         r = run("fit", fit_file, "--device", "cuda", "--out", tmp_path / "m")
-        assert "CUDA is not available" in _one_line_error(r)
+        assert "CUDA is not available" in one_line_error(r)
     assert not (tmp_path / "m").exists()

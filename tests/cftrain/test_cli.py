@@ -5,6 +5,7 @@ import torch
 from typer.testing import CliRunner
 
 from cftrain.cli import app
+from tests.cli import one_line_error
 
 
 def test_tasks_reports_the_papers_reward_weights():
@@ -13,13 +14,6 @@ def test_tasks_reports_the_papers_reward_weights():
     data = json.loads(r.output)
     assert data["pushing"]["dense_reward_weights"] == [750.0, 250.0, 0.0]
     assert data["picking"]["skip_frame"] == 3
-
-
-def _one_line_error(r) -> str:
-    assert r.exit_code == 2, r.output
-    lines = [line for line in r.output.splitlines() if line.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error:"), r.output
-    return lines[0]
 
 
 FAST = ["--steps", "60", "--learning-starts", "30", "--batch-size", "8", "--checkpoint-every", "30"]
@@ -31,12 +25,12 @@ def test_sac_trains_and_refuses_bad_input(cf_model, picking_cf_model, tmp_path):
     assert r.exit_code == 0, r.output
     assert "60 steps" in r.output
     again = CliRunner().invoke(app, ["sac", "--out", str(run), *FAST])
-    assert "--resume" in _one_line_error(again)
+    assert "--resume" in one_line_error(again)
     other = CliRunner().invoke(app, ["sac", "--out", str(run), "--seed", "3", "--resume", *FAST])
-    assert "different run" in _one_line_error(other)
+    assert "different run" in one_line_error(other)
 
     def fails(*args):
-        return _one_line_error(
+        return one_line_error(
             CliRunner().invoke(app, ["sac", "--out", str(tmp_path / "bad"), *FAST, *args])
         )
 
