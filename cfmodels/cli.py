@@ -199,7 +199,7 @@ def viz(
     try:
         r = run(model, file, out, parse_indices(triplets), limit, figure, force, seed)
         typer.echo(
-            f"{r.out}: {r.triplets} triplets, mean per-step MSE {r.mean_error_z:.4g} (z-units)"
+            f"{r.out}: {r.triplets} triplets, mean per-step MSE {r.mean_error_z:.4g} ({r.units})"
             + (f"; figure {r.png}" if r.png else "")
         )
         typer.echo(f"open it with: rerun {r.out}")

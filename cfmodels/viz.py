@@ -33,7 +33,8 @@ class Predictions:
 
     ``truth`` and ``prediction`` (N, T, D): C followed by D, and C followed by the rollout;
     ``factual`` (N, T, D): AB; ``indices`` (N,) the triplets' positions in the recording;
-    ``error_z`` (N, T-1): mean squared error over the predicted dims in the model's z-units.
+    ``error_z`` (N, T-1): mean squared error over the predicted dims in the model's units,
+    ``units`` (z-units for a normalising preset such as ``default``, else observation units).
     """
 
     indices: list[int]
@@ -43,6 +44,7 @@ class Predictions:
     factual: np.ndarray
     error_z: np.ndarray
     dims: np.ndarray
+    units: str
 
 
 def predictions(
@@ -87,6 +89,7 @@ def predictions(
             factual=ab,
             error_z=err,
             dims=dims,
+            units="z-units" if loaded.config.model.normalise else "observation units",
         ),
         recording,
     )
@@ -98,6 +101,7 @@ class VizResult:
     png: Path | None
     triplets: int
     mean_error_z: float
+    units: str
 
 
 def viz(
@@ -143,7 +147,9 @@ def viz(
             scene.log_series(rr, rec, track, p.dims, dt)
         steps = truth.steps.reshape(len(starts), -1)[:, 1:].ravel()
         z, metres = (f"/plots/{g}" for g in ERROR_PLOTS)
-        scene.log_scalar(rr, rec, z, steps, p.error_z.ravel(), dt, "MSE of the predicted dims (z)")
+        scene.log_scalar(
+            rr, rec, z, steps, p.error_z.ravel(), dt, f"MSE of the predicted dims ({p.units})"
+        )
         dist = np.linalg.norm(
             (prediction.raw - truth.raw)[:, _BLOCK_POS].reshape(len(starts), -1, 3)[:, 1:], axis=-1
         )
@@ -160,4 +166,4 @@ def viz(
             p.indices,
             png,
         )
-    return VizResult(Path(out), png, len(p.indices), float(p.error_z.mean()))
+    return VizResult(Path(out), png, len(p.indices), float(p.error_z.mean()), p.units)

@@ -28,7 +28,7 @@ def viz_out(cf_model, fit_file, tmp_path_factory):
     out = tmp_path_factory.mktemp("viz") / "viz.rrd"
     r = run("viz", fit_file, "--model", cf_model, "--out", out, "--triplets", "1,4,7")
     assert r.exit_code == 0, r.output
-    assert "3 triplets" in r.output and f"rerun {out}" in r.output
+    assert "3 triplets" in r.output and "(z-units)" in r.output and f"rerun {out}" in r.output
     return out
 
 
