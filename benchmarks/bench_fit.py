@@ -21,10 +21,10 @@ sys.path.insert(0, str(Path(__file__).parent))
 from common import best_of  # noqa: E402
 
 from cfdata.config import RecordConfig  # noqa: E402
-from cfdata.record import record  # noqa: E402
+from cfdata.recorder import record  # noqa: E402
 from cfmodels import cache, dataset, stepwise  # noqa: E402
 from cfmodels.config import preset  # noqa: E402
-from cfmodels.fit import build  # noqa: E402
+from cfmodels.fitting import build  # noqa: E402
 
 
 def vectorised(cfg, data, batch: int) -> float:

@@ -22,7 +22,7 @@ from common import best_of  # noqa: E402
 from cfdata import schema  # noqa: E402
 from cfdata.config import Mode, RecordConfig  # noqa: E402
 from cfdata.reader import open_recording  # noqa: E402
-from cfdata.record import record  # noqa: E402
+from cfdata.recorder import record  # noqa: E402
 
 
 def main() -> None:
@@ -51,7 +51,7 @@ def main() -> None:
     def decode_step_messages():
         with open(path, "rb") as f:
             for _, _, m in make_reader(f).iter_messages(topics=[schema.TOPIC_STEP]):
-                schema.Step.FromString(m.data)
+                schema.StepMsg.FromString(m.data)
 
     t_blocks = best_of(episodes)
     t_msgs = best_of(decode_step_messages, 1)

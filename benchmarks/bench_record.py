@@ -24,7 +24,7 @@ from cfdata.actors import PretrainedActor  # noqa: E402
 from cfdata.config import Mode, RecordConfig  # noqa: E402
 from cfdata.env import CausalWorldEnv  # noqa: E402
 from cfdata.interventions import Target  # noqa: E402
-from cfdata.record import record, record_shard  # noqa: E402
+from cfdata.recorder import record, record_shard  # noqa: E402
 
 
 def main() -> None:

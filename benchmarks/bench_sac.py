@@ -24,9 +24,9 @@ sys.path.insert(0, str(Path(__file__).parent))
 from common import best_of  # noqa: E402
 
 from cfdata.config import RecordConfig  # noqa: E402
-from cfdata.record import record  # noqa: E402
+from cfdata.recorder import record  # noqa: E402
 from cfmodels.config import preset  # noqa: E402
-from cfmodels.fit import fit  # noqa: E402
+from cfmodels.fitting import fit  # noqa: E402
 from cftrain.config import RepMode, SACConfig, TrainConfig, Variant  # noqa: E402
 from cftrain.envs import make_env  # noqa: E402
 from cftrain.representation import load_representation  # noqa: E402

@@ -1,7 +1,7 @@
 """cfdata: record CausalWorld rollouts and interventions into MCAP and read them back.
 
-The public names are imported lazily, so that ``cfdata._entry`` can check the dependencies
-before anything heavy is imported.
+The public names are imported lazily: ``import cfdata`` costs nothing, and reading a recording
+never imports the simulator.
 """
 
 from __future__ import annotations
@@ -14,6 +14,11 @@ _EXPORTS = {
     "CfdataError": "cfdata.errors",
     "RecordingError": "cfdata.errors",
     "Intervention": "cfdata.interventions",
+    "InterventionEvent": "cfdata.interventions",
+    "Policy": "cfdata.policy",
+    "RecordConfig": "cfdata.config",
+    "WorldSpec": "cfdata.world",
+    "record": "cfdata.recorder",
     "Scope": "cfdata.interventions",
     "Space": "cfdata.interventions",
     "Target": "cfdata.interventions",
@@ -22,12 +27,16 @@ _EXPORTS = {
     "Episode": "cfdata.records",
     "Role": "cfdata.records",
     "Triplet": "cfdata.records",
+    "TripletLink": "cfdata.records",
 }
 __all__ = [
-    "LAYOUT",
     "CfdataError",
     "Episode",
     "Intervention",
+    "InterventionEvent",
+    "LAYOUT",
+    "Policy",
+    "RecordConfig",
     "Recording",
     "RecordingError",
     "Role",
@@ -35,15 +44,22 @@ __all__ = [
     "Space",
     "Target",
     "Triplet",
+    "TripletLink",
+    "WorldSpec",
     "open_recording",
+    "record",
 ]
 
 if TYPE_CHECKING:
+    from cfdata.config import RecordConfig
     from cfdata.errors import CfdataError, RecordingError
-    from cfdata.interventions import Intervention, Scope, Space, Target
+    from cfdata.interventions import Intervention, InterventionEvent, Scope, Space, Target
     from cfdata.layout import LAYOUT
+    from cfdata.policy import Policy
     from cfdata.reader import Recording, open_recording
-    from cfdata.records import Episode, Role, Triplet
+    from cfdata.recorder import record
+    from cfdata.records import Episode, Role, Triplet, TripletLink
+    from cfdata.world import WorldSpec
 
 
 def __getattr__(name: str):

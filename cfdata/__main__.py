@@ -1,3 +1,3 @@
-from cfdata._entry import cfdata
+from cfdata.cli import main
 
-cfdata()
+main()

@@ -10,23 +10,18 @@ from __future__ import annotations
 import io
 import zipfile
 from pathlib import Path
-from typing import Protocol
 
 import numpy as np
 import torch
 from torch import nn
 
-from cfdata._causalworld import causal_world
 from cfdata.errors import ConfigError
+from cfdata.policy import Policy
 from cfdata.tasks import task_spec
+from cfdata.world import causal_world
 
-
-class Actor(Protocol):
-    name: str
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        """Action (9,) float32 in [-1, 1] for observation (D,)."""
-        ...
+#: What drives a rollout: any :class:`cfdata.policy.Policy`.
+Actor = Policy
 
 
 class PretrainedActor:

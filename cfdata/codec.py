@@ -30,7 +30,7 @@ def to_json(obj) -> str:
 
 def event_to_proto(ev: InterventionEvent, episode: int, triplet: int):
     iv = ev.intervention
-    return schema.Intervention(
+    return schema.InterventionEventMsg(
         episode=episode,
         triplet=triplet,
         target=iv.target.value,
@@ -54,7 +54,7 @@ def event_from_proto(m) -> InterventionEvent:
 
 
 def info_to_proto(ep: Episode):
-    return schema.EpisodeInfo(
+    return schema.EpisodeInfoMsg(
         episode=ep.episode,
         role=ep.role.value,
         triplet=ep.triplet,
@@ -75,7 +75,7 @@ _LINK_SCALARS = tuple(f.name for f in fields(TripletLink) if f.name != "confound
 
 def link_to_proto(t: TripletLink):
     scalars = {name: getattr(t, name) for name in _LINK_SCALARS}
-    return schema.Triplet(**scalars, confounders=schema.named_values(t.confounders))
+    return schema.TripletLinkMsg(**scalars, confounders=schema.named_values(t.confounders))
 
 
 def link_from_proto(m) -> TripletLink:
@@ -85,7 +85,7 @@ def link_from_proto(m) -> TripletLink:
 
 def episode_to_block(ep: Episode, links: list[TripletLink], info=None) -> bytes:
     """The EpisodeBlock bytes of ``ep``; ``info`` reuses an already built EpisodeInfo."""
-    block = schema.EpisodeBlock(
+    block = schema.EpisodeBlockMsg(
         info=info if info is not None else info_to_proto(ep),
         observation_dim=ep.observations.shape[1],
         action_dim=ep.actions.shape[1],
@@ -101,7 +101,7 @@ def episode_to_block(ep: Episode, links: list[TripletLink], info=None) -> bytes:
 
 
 def episode_from_block(data: bytes) -> tuple[Episode, list[TripletLink]]:
-    block = schema.EpisodeBlock.FromString(data)
+    block = schema.EpisodeBlockMsg.FromString(data)
     info = block.info
     n, d, a = info.steps, block.observation_dim, block.action_dim
     obs = np.array(block.observations, dtype=np.float32).reshape(n + 1, d)

@@ -1,4 +1,4 @@
-"""Typed configuration of ``cfdata record``."""
+"""Typed configuration of ``cfdata record``: each field's default and help live here only."""
 
 from __future__ import annotations
 
@@ -7,7 +7,8 @@ from enum import StrEnum
 from pathlib import Path
 
 from cfdata.errors import ConfigError
-from cfdata.interventions import Space, Target
+from cfdata.interventions import Space, Target, parse_targets
+from cfdata.options import option
 from cfdata.tasks import task_spec
 
 
@@ -31,50 +32,78 @@ class Factual(StrEnum):
 
 
 DEFAULT_CONFOUNDERS = (Target.BLOCK_MASS, Target.FLOOR_FRICTION)
+#: One 10 s episode at skip_frame 3.
+EPISODE_STEPS = 834
+
+
+def parse_confounders(text: str) -> tuple[Target, ...] | None:
+    """``default`` (None: the mode's), ``none`` or comma-separated targets."""
+    if text == "default":
+        return None
+    return () if text == "none" else tuple(parse_targets(text))
+
+
+def parse_intervention(text: str) -> Target | None:
+    """``default``/``none`` (None: the mode's) or one target."""
+    if text in ("default", "none"):
+        return None
+    targets = parse_targets(text)
+    if len(targets) != 1:
+        raise ConfigError(f"--intervene takes one target, got {text!r}")
+    return targets[0]
 
 
 @dataclass(frozen=True)
 class RecordConfig:
     """Everything that determines a recording. The same config records the same data."""
 
-    task: str = "pushing"
-    mode: Mode = Mode.COUNTERFACTUAL
-    #: Triplets (counterfactual, paper) or episodes (plain).
-    count: int = 10
-    #: T: observations in AB (A first); D holds the T-1 that follow C.
-    horizon: int = 30
-    actor: str = "pretrained"
-    #: Latched per triplet (counterfactual), per epoch (paper: block mass), per episode (plain).
-    confounders: tuple[Target, ...] = DEFAULT_CONFOUNDERS
-    #: The do-intervention turning A into C; in plain mode an intervention at every reset.
-    intervene: Target | None = Target.GOAL_POSE
-    #: Space the confounders are drawn from.
-    space: Space = Space.A
-    #: Space the do-intervention and sampled factual starts are drawn from (the task's space).
-    intervene_space: Space = Space.A
-    factual: Factual = Factual.SAMPLED
-    seed: int = 0
-    workers: int = 1
-    out: Path = Path("recordings/counterfactual.mcap")
-    #: Plain mode: steps per episode (834 = one 10 s episode at skip_frame 3).
-    episode_steps: int = 834
-    #: Paper mode: triplets per "epoch" sharing one block mass (the reference's 40 iterations).
-    paper_epoch: int = 40
-    #: Draws of a sampled intervention before giving up when CausalWorld refuses them.
-    max_attempts: int = 20
+    task: str = option("pushing", "pushing or picking")
+    mode: Mode = option(Mode.COUNTERFACTUAL, "counterfactual, paper or plain")
+    count: int = option(10, "triplets, or episodes in plain mode")
+    horizon: int = option(30, "T: observations in AB (A first); D holds the T-1 that follow C")
+    actor: str = option("pretrained", "pretrained, random or an SB3 .zip")
+    confounders: tuple[Target, ...] | None = option(
+        None,
+        "comma-separated targets latched per triplet (counterfactual) or per episode (plain); "
+        "'default': block_mass,floor_friction in counterfactual mode, none otherwise",
+        parse=parse_confounders,
+        text="default",
+    )
+    intervene: Target | None = option(
+        None,
+        "the do-intervention turning A into C (goal_pose, block_pose, ...); in plain mode one "
+        "at every reset. 'default': goal_pose, none in plain mode",
+        parse=parse_intervention,
+        text="default",
+    )
+    space: Space = option(Space.A, "space the confounders are drawn from: A, B or AB")
+    intervene_space: Space = option(
+        Space.A, "space of do-interventions and sampled factual starts (the task's space)"
+    )
+    factual: Factual = option(Factual.SAMPLED, "start of A: sampled, sampled-all or canonical")
+    seed: int = option(0, "run seed (0 or more); item i is seeded from (seed, i) alone")
+    workers: int = option(1, "processes, one shard file each")
+    out: Path = option(Path("recordings/counterfactual.mcap"), "output .mcap")
+    episode_steps: int = option(EPISODE_STEPS, "plain mode: steps per episode")
+    paper_epoch: int = option(40, "paper mode: triplets sharing one block mass (an 'epoch')")
+    max_attempts: int = option(20, "draws of an intervention before giving up on refusals")
+
+    def __post_init__(self) -> None:
+        if self.confounders is None:
+            default = DEFAULT_CONFOUNDERS if self.mode is Mode.COUNTERFACTUAL else ()
+            object.__setattr__(self, "confounders", default)
+        if self.intervene is None and self.mode is not Mode.PLAIN:
+            object.__setattr__(self, "intervene", Target.GOAL_POSE)
 
     def validate(self) -> RecordConfig:
         task_spec(self.task)
-        if self.count < 1:
-            raise ConfigError(f"--count must be at least 1, got {self.count}")
+        for name in ("count", "workers", "episode_steps", "paper_epoch", "max_attempts"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"--{name.replace('_', '-')} must be at least 1")
         if self.horizon < 2:
             raise ConfigError(f"--horizon must be at least 2, got {self.horizon}")
-        if self.workers < 1:
-            raise ConfigError(f"--workers must be at least 1, got {self.workers}")
-        if self.mode is Mode.PLAIN and self.episode_steps < 1:
-            raise ConfigError("--episode-steps must be at least 1")
-        if self.mode is not Mode.PLAIN and self.intervene is None:
-            raise ConfigError(f"{self.mode} mode needs an --intervene target")
+        if self.seed < 0:
+            raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
         if self.mode is Mode.COUNTERFACTUAL and self.intervene in self.confounders:
             raise ConfigError(
                 f"{self.intervene} cannot be both a confounder and the do-intervention"

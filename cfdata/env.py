@@ -14,15 +14,13 @@ import gymnasium as gym
 import numpy as np
 
 from cfdata import interventions as ivs
-from cfdata._causalworld import causal_world
 from cfdata.errors import InterventionError
 from cfdata.interventions import Intervention, InterventionEvent, Scope, Space
 from cfdata.layout import LAYOUT
-from cfdata.tasks import SKIP_FRAME, task_spec
+from cfdata.tasks import task_spec
+from cfdata.world import FAST_RESET_PERIOD, WorldSpec
 
-#: CausalWorld reloads every URDF on every reset (its memory-clearing period is 1). Restoring the
-#: saved empty stage instead is about 30x faster and gives bit-identical trajectories.
-FAST_RESET_PERIOD = 2**62
+__all__ = ["FAST_RESET_PERIOD", "CausalWorldEnv"]
 
 
 class CausalWorldEnv(gym.Env):
@@ -48,28 +46,11 @@ class CausalWorldEnv(gym.Env):
         seed: int | None = None,
         fast_reset: bool = True,
     ) -> None:
-        cw = causal_world()
         self.spec_ = task_spec(task)
         self.task_name = task
         self.space = Space(space)
-        generated = cw.task_generators.generate_task(
-            task_generator_id=task,
-            variables_space=self.space.causal_world_name,
-            dense_reward_weights=np.array(self.spec_.dense_reward_weights),
-            fractional_reward_weight=1,
-        )
-        self._cw = cw.envs.CausalWorld(
-            task=generated,
-            skip_frame=SKIP_FRAME,
-            action_mode="joint_positions",
-            observation_mode="structured",
-            normalize_actions=True,
-            normalize_observations=True,
-            seed=0 if seed is None else int(seed),
-        )
+        self._cw = WorldSpec(task).build(self.space, 0 if seed is None else int(seed), fast_reset)
         self._task = self._cw.get_task()
-        if fast_reset:
-            self._task._period_to_clear_memory = FAST_RESET_PERIOD
         if self._cw.observation_space.shape != (LAYOUT.dim,):
             raise RuntimeError(f"unexpected observation shape {self._cw.observation_space.shape}")
         self.observation_space = gym.spaces.Box(-np.inf, np.inf, (LAYOUT.dim,), np.float32)
@@ -96,6 +77,12 @@ class CausalWorldEnv(gym.Env):
                 self.latch(iv)
         obs = self._cw.reset()
         return obs.astype(np.float32), {}
+
+    def restart(self) -> np.ndarray:
+        """Back to the latched start of this episode, keeping its recorded events (after a
+        probe of the episode: the world is exactly as at its start)."""
+        self.step_index = 0
+        return self._cw.reset().astype(np.float32)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
         obs, reward, done, info = self._cw.step(np.asarray(action, dtype=np.float64))

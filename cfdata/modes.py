@@ -10,11 +10,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cfdata.actors import Actor, RandomActor
+from cfdata.actors import RandomActor
 from cfdata.config import Factual, Mode, RecordConfig
 from cfdata.env import CausalWorldEnv
 from cfdata.errors import InterventionError
 from cfdata.interventions import Intervention, Scope, Target
+from cfdata.policy import Policy
 from cfdata.records import Episode, Role, TripletLink
 from cfdata.rollout import Rollout, rollout
 
@@ -31,10 +32,10 @@ class ItemResult:
     links: list[TripletLink]
 
 
-class Generator:
-    """Generates the items of one recording in one process."""
+class ItemGenerator:
+    """Generates the items (triplets or plain episodes) of one recording in one process."""
 
-    def __init__(self, cfg: RecordConfig, env: CausalWorldEnv, actor: Actor) -> None:
+    def __init__(self, cfg: RecordConfig, env: CausalWorldEnv, actor: Policy) -> None:
         self.cfg, self.env, self.actor = cfg, env, actor
 
     def item(self, index: int) -> ItemResult:
@@ -52,26 +53,36 @@ class Generator:
     def _confounders(self) -> list[Intervention]:
         return [self.env.sample(t, self.cfg.space) for t in self.cfg.confounders]
 
+    def _retry(self, attempt, what: str):
+        """``attempt()`` until CausalWorld accepts it (each try draws anew), at most
+        ``cfg.max_attempts`` times."""
+        for _ in range(self.cfg.max_attempts):
+            try:
+                return attempt()
+            except InterventionError:
+                continue
+        raise InterventionError(f"no feasible {what} in {self.cfg.max_attempts} draws")
+
     def _sampled_reset(self, fixed: list[Intervention], targets: list[Target]) -> np.ndarray:
         """Reset with ``fixed`` latched plus fresh samples of ``targets``, resampling refusals."""
-        for _ in range(self.cfg.max_attempts):
-            try:
-                drawn = [self.env.sample(t, self.cfg.intervene_space) for t in targets]
-                obs, _ = self.env.reset(options={"interventions": [*fixed, *drawn]})
-                return obs
-            except InterventionError:
-                continue
-        raise InterventionError(
-            f"no feasible {', '.join(targets)} in {self.cfg.max_attempts} draws"
-        )
+
+        def attempt() -> np.ndarray:
+            drawn = [self.env.sample(t, self.cfg.intervene_space) for t in targets]
+            return self.env.reset(options={"interventions": [*fixed, *drawn]})[0]
+
+        return self._retry(attempt, ", ".join(targets))
 
     def _latch_sampled(self, target: Target) -> np.ndarray:
-        for _ in range(self.cfg.max_attempts):
-            try:
-                return self.env.latch(self.env.sample(target, self.cfg.intervene_space))
-            except InterventionError:
-                continue
-        raise InterventionError(f"no feasible {target} in {self.cfg.max_attempts} draws")
+        return self._retry(
+            lambda: self.env.latch(self.env.sample(target, self.cfg.intervene_space)), target
+        )
+
+    def _intervene_sampled(self, target: Target, step: int) -> np.ndarray:
+        space = self.cfg.intervene_space
+        return self._retry(
+            lambda: self.env.intervene(self.env.sample(target, space, scope=Scope.STEP, step=step)),
+            target,
+        )
 
     def _episode(
         self,
@@ -123,6 +134,7 @@ class Generator:
 
         # C: A's latched start (its events are still in env.events) plus the do-intervention.
         obs_c = self._latch_sampled(cfg.intervene)
+        do_event = len(env.events) - 1  # the accepted do-intervention, after A's latched start
         cf_initial = env.state_variables()
         cf = rollout(env, self.actor, obs_c, cfg.horizon - 1)
         cf_ep = self._episode(
@@ -140,6 +152,7 @@ class Generator:
             d_length=len(cf.observations) - 1,
             intervention_target=cfg.intervene.value,
             confounders=values,
+            intervention_event=do_event,
         )
         return ItemResult([fact_ep, cf_ep], [link])
 
@@ -156,18 +169,9 @@ class Generator:
         initial = env.state_variables()
         first = rollout(env, self.actor, obs0, cfg.horizon)
         t = len(first.actions)
-        do = None
-        for _ in range(cfg.max_attempts):
-            try:
-                iv = env.sample(cfg.intervene, cfg.intervene_space, scope=Scope.STEP, step=t)
-                obs_c = env.intervene(iv)
-                do = iv
-                break
-            except InterventionError:
-                continue
-        if do is None:
-            raise InterventionError(f"no feasible {cfg.intervene} in {cfg.max_attempts} draws")
-        second = rollout(env, self.actor, obs_c, cfg.horizon - 1)
+        obs_c = self._intervene_sampled(cfg.intervene, t)
+        do_event = len(env.events) - 1
+        second = rollout(env, self.actor, obs_c, cfg.horizon - 1, start=False)
         values = self._confounder_values([mass])
         ep = self._episode(index, Role.FACTUAL, seed, first.extend(second), index, values, initial)
         link = TripletLink(
@@ -181,6 +185,7 @@ class Generator:
             d_length=len(second.actions),
             intervention_target=cfg.intervene.value,
             confounders=values,
+            intervention_event=do_event,
         )
         return ItemResult([ep], [link])
 

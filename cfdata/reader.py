@@ -70,6 +70,36 @@ def _scan(path: Path) -> _Scan:
     return out
 
 
+#: Header fields every reader call may use; the JSON ones must parse.
+_HEADER_TEXT = ("task", "mode")
+_HEADER_JSON = (
+    "config",
+    "observation_layout",
+    "observation_low",
+    "observation_high",
+    "observation_normalised",
+    "spaces",
+)
+
+
+def _check_header(path: Path, header: dict[str, str]) -> None:
+    """A one-line CorruptRecordingError for a missing or malformed header field."""
+    for key in _HEADER_TEXT:
+        if not header.get(key):
+            raise CorruptRecordingError(f"{path}: header has no {key!r}")
+    for key in _HEADER_JSON:
+        try:
+            json.loads(header[key])
+        except KeyError:
+            raise CorruptRecordingError(f"{path}: header has no {key!r}") from None
+        except ValueError:
+            raise CorruptRecordingError(f"{path}: header field {key!r} is not JSON") from None
+    try:
+        float(header["dt"])
+    except (KeyError, ValueError):
+        raise CorruptRecordingError(f"{path}: header has no valid 'dt'") from None
+
+
 class Recording:
     """One cfdata MCAP file.
 
@@ -97,8 +127,9 @@ class Recording:
         if version != schema.SCHEMA_VERSION:
             raise SchemaVersionError(
                 f"{self.path}: schema version {version} is not supported "
-                f"(this cfdata reads version {schema.SCHEMA_VERSION})"
+                f"(this cfdata reads version {schema.SCHEMA_VERSION}; re-record it)"
             )
+        _check_header(self.path, self.header)
         self._summary = scan.metadata.get(schema.SUMMARY_METADATA)
         self._blocks = scan.blocks
         self.torn = scan.torn
@@ -158,16 +189,8 @@ class Recording:
                 continue
             ab = fact.observations[link.ab_start : link.ab_start + link.ab_length]
             d = cf.observations[link.c_index + 1 : link.c_index + 1 + link.d_length]
-            event = next(
-                (
-                    e
-                    for e in cf.interventions
-                    if e.accepted
-                    and e.intervention.target.value == link.intervention_target
-                    and e.episode_step == link.c_index
-                ),
-                None,
-            )
+            k = link.intervention_event
+            event = cf.interventions[k] if 0 <= k < len(cf.interventions) else None
             # C is the intervened start (row c_index), or what a mid-episode intervention produced.
             c = cf.observations[link.c_index]
             if event is not None and event.observation is not None:

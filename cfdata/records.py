@@ -67,6 +67,9 @@ class TripletLink:
     d_length: int
     intervention_target: str
     confounders: dict[str, tuple[float, ...]] = field(default_factory=dict)
+    #: The do-intervention: its position in the counterfactual episode's ``interventions``
+    #: (-1: none recorded).
+    intervention_event: int = -1
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,6 +1,8 @@
 """The MCAP format of cfdata recordings: topics, schema version and protobuf messages.
 
-Writer and reader share this one module. Messages are protobuf, defined here in code (one
+Writer and reader share this one module. The Python names of the protobuf classes end in ``Msg``
+(``TripletLinkMsg`` is the message of :class:`cfdata.records.TripletLink`), so that they never
+collide with the records they carry. Messages are protobuf, defined here in code (one
 ``cfdata.proto`` file descriptor) and embedded in every file as a FileDescriptorSet, so any MCAP
 tool decodes them without this package. Poses and joints also go on the Foxglove well-known
 schemas so a file opens as a 3D scene.
@@ -9,8 +11,8 @@ Layout of a file:
     metadata ``cfdata.recording``     schema version, task, mode, versions, layout, spaces, config
     topic ``/cfdata/episode``         EpisodeInfo, one per episode
     topic ``/cfdata/step``            Step, one per observation (step 0 is the reset observation)
-    topic ``/cfdata/intervention``    Intervention, every attempted intervention
-    topic ``/cfdata/triplet``         Triplet, links a factual and a counterfactual episode
+    topic ``/cfdata/intervention``    InterventionEvent, every attempted intervention
+    topic ``/cfdata/triplet``         TripletLink, links a factual and a counterfactual episode
     topic ``/tf``                     foxglove.FrameTransforms: block, goal, fingertips
     topic ``/joint_states``           foxglove.JointStates: the 9 joints
     attachment ``episode-NNNNNNNN``   EpisodeBlock: the whole episode as packed arrays, written last
@@ -22,7 +24,9 @@ from __future__ import annotations
 
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 
-SCHEMA_VERSION = 1
+#: 2: messages renamed InterventionEvent and TripletLink; a triplet names its do-intervention
+#: (``intervention_event``) instead of leaving the reader to guess it.
+SCHEMA_VERSION = 2
 PROFILE = "cfdata"
 RECORDING_METADATA = "cfdata.recording"
 SUMMARY_METADATA = "cfdata.summary"
@@ -77,7 +81,7 @@ _MESSAGES: dict[str, list[tuple[str, str, bool]]] = {
         ("reward", "double", False),
         ("fractional_success", "double", False),
     ],
-    "Intervention": [
+    "InterventionEvent": [
         ("episode", "uint32", False),
         ("triplet", "int64", False),
         ("target", "string", False),
@@ -90,7 +94,7 @@ _MESSAGES: dict[str, list[tuple[str, str, bool]]] = {
         ("requested", "double", True),
         ("observation", "float", True),  # step scope: the observation it produced
     ],
-    "Triplet": [
+    "TripletLink": [
         ("index", "uint32", False),
         ("seed", "uint64", False),
         ("factual_episode", "uint32", False),
@@ -101,6 +105,8 @@ _MESSAGES: dict[str, list[tuple[str, str, bool]]] = {
         ("d_length", "uint32", False),
         ("intervention_target", "string", False),
         ("confounders", "NamedValue", True),
+        # the do-intervention: its position in the counterfactual episode's interventions
+        ("intervention_event", "int32", False),
     ],
     "EpisodeBlock": [
         ("info", "EpisodeInfo", False),
@@ -111,8 +117,8 @@ _MESSAGES: dict[str, list[tuple[str, str, bool]]] = {
         ("rewards", "double", True),  # steps
         ("fractional_success", "double", True),  # steps
         ("times", "double", True),  # steps + 1
-        ("interventions", "Intervention", True),
-        ("triplets", "Triplet", True),  # triplets completed by this episode
+        ("interventions", "InterventionEvent", True),
+        ("triplets", "TripletLink", True),  # triplets completed by this episode
     ],
 }
 
@@ -140,25 +146,25 @@ def _cls(name: str) -> type:
     return message_factory.GetMessageClass(_POOL.FindMessageTypeByName(f"cfdata.{name}"))
 
 
-NamedValue = _cls("NamedValue")
-EpisodeInfo = _cls("EpisodeInfo")
-Step = _cls("Step")
-Intervention = _cls("Intervention")
-Triplet = _cls("Triplet")
-EpisodeBlock = _cls("EpisodeBlock")
+NamedValueMsg = _cls("NamedValue")
+EpisodeInfoMsg = _cls("EpisodeInfo")
+StepMsg = _cls("Step")
+InterventionEventMsg = _cls("InterventionEvent")
+TripletLinkMsg = _cls("TripletLink")
+EpisodeBlockMsg = _cls("EpisodeBlock")
 
 #: topic -> message class of our own file (Foxglove topics are registered by the writer).
 TOPIC_MESSAGES = {
-    TOPIC_EPISODE: EpisodeInfo,
-    TOPIC_STEP: Step,
-    TOPIC_INTERVENTION: Intervention,
-    TOPIC_TRIPLET: Triplet,
+    TOPIC_EPISODE: EpisodeInfoMsg,
+    TOPIC_STEP: StepMsg,
+    TOPIC_INTERVENTION: InterventionEventMsg,
+    TOPIC_TRIPLET: TripletLinkMsg,
 }
 
 
 def named_values(d: dict[str, tuple[float, ...] | float]) -> list:
     return [
-        NamedValue(name=k, value=list(v) if isinstance(v, tuple | list) else [v])
+        NamedValueMsg(name=k, value=list(v) if isinstance(v, tuple | list) else [v])
         for k, v in d.items()
     ]
 

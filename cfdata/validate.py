@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from mcap.reader import make_reader
 
 from cfdata import schema
 from cfdata.config import Mode
-from cfdata.env import CausalWorldEnv
-from cfdata.interventions import Target
+from cfdata.errors import InterventionError
+from cfdata.interventions import Target, current_value
 from cfdata.layout import LAYOUT
-from cfdata.reader import Recording
-from cfdata.replay import max_deviation
+from cfdata.reader import Recording, open_recording
 
 #: Pushing couples block and goal size and re-centres both at z = h/2.
 _SIZE_VARIABLES = (
@@ -43,6 +44,14 @@ class Report:
     def ok(self) -> bool:
         return not self.problems
 
+    def describe(self) -> str:
+        """``PATH: ok (counts...)`` and one ``  - problem`` line per problem."""
+        counts = ", ".join(f"{v} {k}" for k, v in self.checked.items())
+        line = f"{self.path}: {'ok' if self.ok else 'FAILED'} ({counts}"
+        if self.resimulated:
+            line += f"; {self.resimulated} re-simulated, max deviation {self.max_deviation:.3g}"
+        return "\n".join([line + ")", *(f"  - {p}" for p in self.problems)])
+
 
 def _free_dims(target: Target) -> np.ndarray:
     mask = np.zeros(LAYOUT.dim, bool)
@@ -69,8 +78,9 @@ def _check_triplets(rec: Recording, report: Report) -> None:
     for t in rec.triplets():
         n += 1
         fact, cf = rec.episode(t.factual_episode), rec.episode(t.counterfactual_episode)
-        if fact.confounders != cf.confounders or fact.confounders != t.confounders:
-            report.problems.append(f"triplet {t.index}: confounders differ between its episodes")
+        report.problems.extend(
+            f"triplet {t.index}: {p}" for p in _confounder_problems(fact, cf, t.confounders)
+        )
         if t.intervention is None:
             report.problems.append(f"triplet {t.index}: no accepted do-intervention recorded")
             continue
@@ -86,11 +96,33 @@ def _check_triplets(rec: Recording, report: Report) -> None:
     report.checked["triplets"] = n
 
 
+def _simulated(name: str, state: dict) -> tuple[float, ...] | None:
+    try:
+        return current_value(Target(name), state)
+    except (KeyError, ValueError, TypeError, InterventionError):
+        return None
+
+
+def _confounder_problems(fact, cf, labels: dict[str, tuple[float, ...]]) -> list[str]:
+    """The simulator's own state at the start of A and of C (mass, friction, ...) must equal
+    each other and the triplet's confounder labels."""
+    out = []
+    for name, label in labels.items():
+        a, c = _simulated(name, fact.initial_state), _simulated(name, cf.initial_state)
+        if a is None or c is None:
+            out.append(f"{name} is missing from the simulator state recorded at the start")
+        elif not np.allclose(a, c, rtol=0, atol=1e-9):
+            out.append(f"{name} differs between the starts of A ({a}) and C ({c})")
+        elif not np.allclose(a, label, rtol=0, atol=1e-6):
+            out.append(f"{name} is {a} in the simulator but labelled {label}")
+    return out
+
+
 def _check_steps(rec: Recording, report: Report) -> None:
     """The per-step messages agree with the episode blocks (finished files only)."""
     if not rec.indexed:
         return
-    step_cls = schema.Step
+    step_cls = schema.StepMsg
     n, bad = 0, set()
     with open(rec.path, "rb") as f:
         for _, _channel, message in make_reader(f).iter_messages(topics=[schema.TOPIC_STEP]):
@@ -118,6 +150,9 @@ def validate(rec: Recording, resimulate: int = 0) -> Report:
     _check_triplets(rec, report)
     _check_steps(rec, report)
     if resimulate > 0:
+        from cfdata.env import CausalWorldEnv
+        from cfdata.replay import max_deviation
+
         episodes = list(rec.episodes())[:resimulate]
         space = rec.header_json("config").get("intervene_space", "A")
         env = CausalWorldEnv(rec.task, space=space, seed=0)
@@ -128,3 +163,19 @@ def validate(rec: Recording, resimulate: int = 0) -> Report:
         if report.max_deviation != 0.0:
             report.problems.append(f"re-simulation deviates by up to {report.max_deviation:.3g}")
     return report
+
+
+def validate_files(
+    files: list[Path], resimulate: int = 0, on_report: Callable[[Report], None] | None = None
+) -> list[Report]:
+    """:func:`validate` every file in turn; ``on_report`` sees each report as it is made."""
+    if resimulate < 0:
+        from cfdata.errors import ConfigError
+
+        raise ConfigError(f"--resimulate must be 0 or more, got {resimulate}")
+    reports = []
+    for f in files:
+        reports.append(validate(open_recording(f), resimulate))
+        if on_report:
+            on_report(reports[-1])
+    return reports

@@ -1,8 +1,9 @@
 """Crash-safe MCAP writer for cfdata recordings.
 
 The file is written as ``NAME.mcap.partial`` and renamed to ``NAME.mcap`` when finished. Each
-episode is written whole when it ends (its messages, then its EpisodeBlock attachment, which
-closes the chunk and reaches the disk), so a crash loses at most the episode in progress.
+episode is written whole when it ends: its messages, whose chunk is then closed, then its
+EpisodeBlock attachment, and the stream is flushed. A crash loses at most the episode in
+progress, for this package's reader and for any generic MCAP reader alike.
 """
 
 from __future__ import annotations
@@ -121,13 +122,14 @@ class RecordingWriter:
             )
         for link in links:
             self._add(schema.TOPIC_TRIPLET, int(t_ns[-1]), codec.link_to_proto(link))
+        self._w.flush()  # closes the episode's chunk: readable by any MCAP reader from now on
         self._w.add_attachment(
             create_time=0,
             log_time=int(t_ns[-1]),
             name=f"{schema.EPISODE_ATTACHMENT_PREFIX}{ep.episode:08d}",
             media_type=schema.EPISODE_BLOCK_MEDIA_TYPE,
             data=codec.episode_to_block(ep, links, info),
-        )  # add_attachment closes the open chunk first
+        )
         self._stream.flush()
         step = float(ep.times[1] - ep.times[0]) if len(ep) else 0.0
         self._clock_ns = int(t_ns[-1]) + int(round(step * _NS))
@@ -141,7 +143,7 @@ class RecordingWriter:
         rewards = [0.0, *ep.rewards.tolist()]
         fs = [0.0, *ep.fractional_success.tolist()]
         times = ep.times.tolist()
-        msg = schema.Step(episode=ep.episode)
+        msg = schema.StepMsg(episode=ep.episode)
         for i, t in enumerate(t_ns.tolist()):
             msg.index, msg.time, msg.reward, msg.fractional_success = i, times[i], rewards[i], fs[i]
             msg.observation[:] = obs[i]

@@ -1,5 +1,3 @@
-"""``python -m cfmodels``: the ``cfmodels`` command."""
+from cfmodels.cli import main
 
-from cfdata._entry import cfmodels
-
-cfmodels()
+main()

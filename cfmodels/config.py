@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, fields, replace
 from enum import StrEnum
 
 from cfdata.errors import ConfigError
+from cfdata.options import option
 
 
 class Stability(StrEnum):
@@ -20,51 +21,57 @@ class Stability(StrEnum):
 class ModelConfig:
     """Architecture of the CoPhy-style CF model (sizes per object token)."""
 
-    #: H: width of the interaction networks, the GRUs and of U per object.
-    hidden: int = 32
-    stability: Stability = Stability.GATE
-    #: Work in z-units from training statistics (else the raw normalised observation).
-    normalise: bool = False
-    #: Predict only the dims that move in the training data (else all, constants included).
-    moving_only: bool = False
+    hidden: int = option(32, "H: width of the interaction networks, the GRUs and U per object")
+    stability: Stability = option(
+        Stability.GATE, "gate: the reference's unsupervised stability head; none"
+    )
+    normalise: bool = option(False, "work in z-units from training statistics (else raw)")
+    moving_only: bool = option(False, "predict only the dims that move in the training data")
 
 
 @dataclass(frozen=True)
 class LossConfig:
     """The training objective; none of its terms sees the confounder values."""
 
-    #: ``all``: MSE over every dim / D (the paper). ``moving``: mean over the moving dims.
-    dims: str = "all"
-    #: Weight of reconstructing B from A and U (the rollout run from A instead of C).
-    reconstruct_b: float = 0.0
-    #: Weight of InfoNCE between U(AB) and U(CD): the factual and counterfactual windows of a
-    #: triplet share their confounders, other triplets in the batch are the negatives.
-    contrastive: float = 0.0
-    #: InfoNCE temperature.
-    temperature: float = 0.1
+    dims: str = option("all", "loss over 'all' dims / D (the paper) or the 'moving' dims")
+    reconstruct_b: float = option(0.0, "weight of reconstructing B from (A, U)")
+    contrastive: float = option(
+        0.0,
+        "weight of InfoNCE between U(AB) and U(CD) (a triplet's two windows share their "
+        "confounders; the batch's other triplets are the negatives)",
+    )
+    temperature: float = option(0.1, "InfoNCE temperature")
 
 
 @dataclass(frozen=True)
 class FitConfig:
     """Everything that determines a fit. The same config and data give the same model."""
 
-    preset: str = "default"
-    model: ModelConfig = field(default_factory=ModelConfig)
-    loss: LossConfig = field(default_factory=LossConfig)
-    epochs: int = 40
-    batch_size: int = 64
-    lr: float = 1e-3
-    seed: int = 0
-    #: Fraction of the (non-held-out) triplets used for validation, drawn at random.
-    val_fraction: float = 0.15
-    #: Confounder whose highest values are held out of training (``auto``: the first one
-    #: recorded, ``none``: no held-out split).
-    holdout: str = "auto"
-    #: Fraction of the triplets (those with the highest ``holdout`` values) held out.
-    holdout_fraction: float = 0.1
-    device: str = "auto"
+    preset: str = option("default", "paper or default: the model, objective and settings")
+    model: ModelConfig = option(factory=ModelConfig)
+    loss: LossConfig = option(factory=LossConfig)
+    epochs: int = option(40, "epochs")
+    batch_size: int = option(64, "triplets per batch")
+    lr: float = option(1e-3, "Adam learning rate")
+    seed: int = option(0, "seed of the split, initialisation and batch order")
+    val_fraction: float = option(
+        0.15,
+        "validation fraction of the non-held-out triplets, drawn by group: triplets with "
+        "bit-identical AB windows (paper mode) never straddle the split",
+    )
+    holdout: str = option(
+        "auto",
+        "confounder whose highest values are held out of training; auto (the first "
+        "recorded) or none",
+    )
+    holdout_fraction: float = option(0.1, "fraction of the triplets held out")
+    device: str = option("auto", "auto, cpu or cuda")
 
     def validate(self) -> FitConfig:
+        if self.preset not in PRESETS:
+            raise ConfigError(f"unknown preset {self.preset!r}; known: {', '.join(PRESETS)}")
+        if self.model.hidden < 1 or self.seed < 0:
+            raise ConfigError("--hidden must be at least 1 and --seed 0 or more")
         if self.epochs < 1 or self.batch_size < 1:
             raise ConfigError("epochs and batch size must be at least 1")
         if not 0 < self.val_fraction < 1 or not 0 <= self.holdout_fraction < 1:

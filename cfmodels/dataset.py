@@ -127,13 +127,40 @@ class Split:
     val: np.ndarray
     heldout: np.ndarray
     holdout: str | None
+    #: Groups the validation split was drawn by: triplets with bit-identical AB windows.
+    groups: int = 0
+
+    def describe(self) -> dict:
+        """What ``metrics.json`` says of the split."""
+        return {
+            "split": "validation drawn by unique AB window; identical windows stay together",
+            "ab_groups": self.groups,
+        }
+
+
+def ab_groups(ab: np.ndarray) -> np.ndarray:
+    """Group id (N,) of each AB window (N, T, D): equal ids for bit-identical windows, numbered
+    in order of first appearance.
+
+    Example:
+        >>> ab_groups(np.array([[[1.0]], [[2.0]], [[1.0]]], np.float32)).tolist()
+        [0, 1, 0]
+    """
+    rows = np.ascontiguousarray(ab).reshape(len(ab), -1).view(np.uint8)
+    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    rank = np.empty(len(first), np.int64)
+    rank[np.argsort(first, kind="stable")] = np.arange(len(first))
+    return rank[inverse.ravel()]
 
 
 def split(
     data: TripletSet, seed: int, val_fraction: float, holdout: str, holdout_fraction: float
 ) -> Split:
     """Hold out the ``holdout_fraction`` highest values of confounder ``holdout`` (``auto``: the
-    first recorded, ``none``: no held-out set), then draw ``val_fraction`` of the rest at random.
+    first recorded, ``none``: no held-out set), then draw ``val_fraction`` of the rest at random
+    by AB window: triplets whose AB windows are bit-identical (paper mode repeats one window per
+    block of one mass) all go to the same side, so validation never holds copies of training
+    windows.
     """
     n = len(data)
     labels = data.labels()
@@ -147,13 +174,24 @@ def split(
         count = int(round(holdout_fraction * n))
         heldout = np.sort(np.argsort(labels[holdout], kind="stable")[n - count :])
     rest = np.setdiff1d(np.arange(n), heldout)
-    rest = np.random.default_rng(seed).permutation(rest)
+    groups = ab_groups(data.ab[rest])
+    n_groups = int(groups.max()) + 1 if len(rest) else 0
     n_val = max(1, int(round(val_fraction * len(rest))))
-    if len(rest) - n_val < 1:
-        raise DatasetError(f"{n} triplets are too few to split into training and validation")
+    # Whole groups in a seeded order until the validation share is reached (with unique
+    # windows this is a plain random split).
+    order = np.random.default_rng(seed).permutation(n_groups)
+    sizes = np.bincount(groups, minlength=n_groups)[order]
+    taken = order[: int(np.searchsorted(np.cumsum(sizes), n_val)) + 1]
+    in_val = np.isin(groups, taken)
+    if in_val.all() or n_groups < 2:
+        raise DatasetError(
+            f"{n} triplets ({n_groups} distinct AB windows) are too few to split into "
+            "training and validation"
+        )
     return Split(
-        train=np.sort(rest[n_val:]),
-        val=np.sort(rest[:n_val]),
+        train=rest[~in_val],
+        val=rest[in_val],
         heldout=heldout,
         holdout=holdout if len(heldout) else None,
+        groups=n_groups,
     )

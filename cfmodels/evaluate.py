@@ -3,19 +3,15 @@
 from __future__ import annotations
 
 import copy
-import json
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from cfmodels import checkpoint, predict, probes
+from cfmodels import predict, probes
+from cfmodels.config import FitConfig
 from cfmodels.dataset import Split, TripletSet
 from cfmodels.metrics import prediction_metrics
 from cfmodels.model import CFModel
-
-if TYPE_CHECKING:
-    from cfmodels.fit import Trainer
 
 
 def flat_u(model: CFModel, ab: np.ndarray) -> np.ndarray:
@@ -83,15 +79,19 @@ def probe_figures(
     }
 
 
-def evaluate_fit(trainer: Trainer, data: TripletSet, sp: Split, out: Path) -> dict:
-    """Metrics of the selected model on the validation and held-out triplets; writes
-    ``metrics.json``, ``curves.png`` and ``causal_rep.npy`` into ``out``."""
-    from cfmodels.fit import build
-    from cfmodels.plot import plot_history
-
-    cfg, model = trainer.cfg, trainer.model
+def fit_metrics(
+    model: CFModel,
+    initial: CFModel,
+    cfg: FitConfig,
+    data: TripletSet,
+    sp: Split,
+    history: list[dict],
+    best_epoch: int,
+) -> dict:
+    """Metrics of the selected ``model`` on the validation and held-out triplets (``initial``:
+    the same model at its seeded initialisation, for the random-encoder probe). Computes and
+    returns; :func:`cfmodels.fit` writes them."""
     train, val, held = data.subset(sp.train), data.subset(sp.val), data.subset(sp.heldout)
-    initial = build(cfg, train)[0].to(trainer.device)
     metrics: dict = {
         "preset": cfg.preset,
         "data": {
@@ -105,10 +105,11 @@ def evaluate_fit(trainer: Trainer, data: TripletSet, sp: Split, out: Path) -> di
             "val": len(val),
             "heldout": len(held),
             "holdout": sp.holdout,
+            **sp.describe(),
         },
-        "epochs": trainer.epoch,
-        "best_epoch": trainer.best_epoch,
-        "train_seconds": sum(h["seconds"] for h in trainer.history),
+        "epochs": len(history),
+        "best_epoch": best_epoch,
+        "train_seconds": sum(h["seconds"] for h in history),
         **prediction_metrics(model, val, cfg.seed),
         **probe_figures(model, initial, train, val, cfg.seed),
     }
@@ -121,8 +122,18 @@ def evaluate_fit(trainer: Trainer, data: TripletSet, sp: Split, out: Path) -> di
                 flat_u(model, train.ab), train.labels(), flat_u(model, held.ab), labels
             ),
         }
-    metrics["history"] = trainer.history
-    (out / "metrics.json").write_text(json.dumps(metrics, indent=2))
-    checkpoint.save_rep(out, flat_u(model, train.ab).mean(axis=0))
-    plot_history(trainer.history, out / "curves.png")
+    metrics["history"] = history
     return metrics
+
+
+def evaluate_files(
+    files: list, model_dir: Path, seed: int = 0, cache_dir: Path | None = None
+) -> dict:
+    """``cfmodels eval``: :func:`evaluate` of the model in ``model_dir`` on every triplet of
+    ``files``, with the counts of triplets and files."""
+    from cfmodels import checkpoint, dataset
+
+    loaded = checkpoint.load_model(model_dir)
+    data = dataset.load(files, cache_dir)
+    checkpoint.check_layout(loaded, data.layout)
+    return {"triplets": len(data), "files": len(data.files), **evaluate(loaded.model, data, seed)}

@@ -20,7 +20,7 @@ class CausalRepresentation:
 
     Example:
         rep = CausalRepresentation.load("runs/cf/default")
-        u = rep.infer(ab)  # ab (T, 56) -> (32,); (N, T, 56) -> (N, 32)
+        u = rep.infer(ab)  # ab (T, 56) -> (K*H,): (64,) for pushing (K = 1) at the default H = 64
     """
 
     def __init__(self, loaded: checkpoint.LoadedModel, constant: np.ndarray | None) -> None:
@@ -56,3 +56,22 @@ class CausalRepresentation:
         u = predict.infer_u(self.model, ab if ab.ndim == 3 else ab[None])
         u = u.reshape(len(u), -1)
         return u if ab.ndim == 3 else u[0]
+
+
+def export_representations(
+    files: list, model_dir: Path, out: Path, *, force: bool = False, cache_dir: Path | None = None
+) -> np.ndarray:
+    """``cfmodels rep``: U (N, K*H) of every triplet of ``files`` written to ``out`` (.npy)."""
+    from cfmodels import dataset
+    from cfmodels.checkpoint import check_layout
+
+    out = Path(out)
+    if out.exists() and not force:
+        raise CheckpointError(f"{out} exists; pass --force to overwrite it")
+    representation = CausalRepresentation.load(model_dir)
+    data = dataset.load(files, cache_dir)
+    check_layout(representation.loaded, data.layout)
+    u = representation.infer(data.ab)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    np.save(out, u)
+    return u

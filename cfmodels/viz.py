@@ -16,8 +16,10 @@ import numpy as np
 
 from cfdata.errors import ConfigError
 from cfdata.layout import LAYOUT
+from cfdata.options import option
 from cfdata.reader import open_recording
 from cfdata.viz import blueprint, rrd, scene
+from cfdata.viz.config import ViewConfig
 from cfdata.writer import Denormaliser
 from cfmodels import checkpoint, predict
 from cfmodels.errors import DatasetError
@@ -104,17 +106,25 @@ class VizResult:
     units: str
 
 
-def viz(
-    model_dir: Path,
-    path: Path,
-    out: Path,
-    wanted: list[int] | None = None,
-    limit: int = 100,
-    png: Path | None = None,
-    force: bool = False,
-    seed: int | None = None,
-) -> VizResult:
-    """Write ``out`` (.rrd) and, when ``png`` is given, the trajectory figure."""
+@dataclass(frozen=True)
+class VizConfig(ViewConfig):
+    """A CF model's predictions against the truth: the view's options, the model, the figure."""
+
+    model: Path | None = option(None, "model folder made by `cfmodels fit` (required)")
+    png: Path | None = option(None, "trajectory figure (default: the output with .png)")
+    no_png: bool = option(False, "do not write the figure")
+
+    @property
+    def figure(self) -> Path | None:
+        return None if self.no_png else (self.png or self.output.with_suffix(".png"))
+
+
+def viz(cfg: VizConfig) -> VizResult:
+    """Write ``cfg.output`` (.rrd) and, unless ``cfg.no_png``, the trajectory figure."""
+    if cfg.model is None:
+        raise ConfigError("--model is required: a folder made by `cfmodels fit`")
+    model_dir, path, out, png, force = cfg.model, cfg.file, cfg.output, cfg.figure, cfg.force
+    wanted, limit, seed = cfg.triplets, cfg.limit, cfg.seed
     if png is not None and png.exists() and not force:
         raise ConfigError(f"{png} exists; pass --force to overwrite it")
     p, recording = predictions(model_dir, path, wanted, limit, seed)

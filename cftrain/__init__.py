@@ -1,5 +1,5 @@
 """cftrain: SAC agents reading the causal representation, and their evaluation."""
 
-from cfdata._causalworld import import_gym_quietly
+from cfdata.world import import_gym_quietly
 
 import_gym_quietly()

@@ -1,5 +1,3 @@
-"""``python -m cftrain``: the ``cftrain`` command."""
+from cftrain.cli import main
 
-from cfdata._entry import cftrain
-
-cftrain()
+main()

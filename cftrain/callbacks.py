@@ -38,8 +38,9 @@ class Checkpoints(BaseCallback):
             np.save(folder / "rep.npy", self.state.rep)
         if self.replay:
             self.model.save_replay_buffer(folder / "replay.pkl")
-        if self.state.cf_dir is not None:
+        if self.state.cf_dir is not None and self.state.cf_dir != folder / "cf":
             shutil.copytree(self.state.cf_dir, folder / "cf", dirs_exist_ok=True)
+        self.state.save(folder)
         self.run.mark_latest(step)
 
 
@@ -63,15 +64,17 @@ class ProgressReport(BaseCallback):
 
 
 class Iteration(BaseCallback):
-    """causalcf-iter: at ``start`` steps and every ``every`` after, ``refit(model)`` records
-    triplets with the current agent, refits the CF model and returns the new representation."""
+    """causalcf-iter: at ``start`` steps and every ``every`` after, ``refit(model, step)``
+    records triplets with the current agent and refits the CF model. No refit at the run's last
+    step ``end``: no step would train with its representation. Put it before
+    :class:`Checkpoints`, so that a checkpoint at a refit's step holds the refit."""
 
-    def __init__(self, start: int, every: int, refit: Callable) -> None:
+    def __init__(self, start: int, every: int, end: int, refit: Callable) -> None:
         super().__init__()
-        self.start, self.every, self.refit = start, every, refit
+        self.start, self.every, self.end, self.refit = start, every, end, refit
 
     def _on_step(self) -> bool:
         n = self.num_timesteps
-        if n >= self.start and (n - self.start) % self.every == 0:
+        if self.start <= n < self.end and (n - self.start) % self.every == 0:
             self.refit(self.model, n)
         return True

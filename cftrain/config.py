@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from enum import StrEnum
 from pathlib import Path
 
 from cfdata.errors import ConfigError
+from cfdata.options import option
 from cfdata.tasks import task_spec
 
 
@@ -36,8 +37,9 @@ class Variant(StrEnum):
 
 
 class RepMode(StrEnum):
-    """``constant``: the paper's single vector for every step. ``episode``: U inferred at every
-    reset from a probing rollout of the episode's own start, which then restarts."""
+    """``constant``: the paper's single vector for every step. ``episode`` (privileged): U
+    inferred at every reset from a probing rollout of the episode's own start, after which the
+    simulator is rewound to that start; a deployed agent could not do this."""
 
     CONSTANT = "constant"
     EPISODE = "episode"
@@ -47,46 +49,49 @@ class RepMode(StrEnum):
 class SACConfig:
     """The reference's SAC settings (stable-baselines 2 there, stable-baselines3 here)."""
 
-    gamma: float = 0.95
-    tau: float = 1e-3
-    #: A fixed entropy coefficient (a float, so not learned), as in the reference.
-    ent_coef: float = 1e-3
-    learning_rate: float = 1e-4
-    buffer_size: int = 1_000_000
-    learning_starts: int = 1000
-    batch_size: int = 256
-    net_arch: tuple[int, ...] = (256, 256)
-    train_freq: int = 1
-    gradient_steps: int = 1
+    gamma: float = option(0.95, "discount")
+    tau: float = option(1e-3, "target network update rate")
+    ent_coef: float = option(1e-3, "fixed entropy coefficient (not learned), as in the reference")
+    learning_rate: float = option(1e-4, "learning rate")
+    buffer_size: int = option(1_000_000, "replay buffer size")
+    learning_starts: int = option(1000, "steps before learning starts")
+    batch_size: int = option(256, "SAC batch size")
+    net_arch: tuple[int, ...] = option((256, 256), "hidden layers of actor and critics")
+    train_freq: int = option(1, "steps between updates")
+    gradient_steps: int = option(1, "gradient steps per update")
 
 
 @dataclass(frozen=True)
 class TrainConfig:
     """Everything that determines a training run."""
 
-    task: str = "pushing"
-    variant: Variant = Variant.INTERVENE
-    #: Environment steps in all (the paper: 7M).
-    steps: int = 7_000_000
-    seed: int = 0
-    sac: SACConfig = field(default_factory=SACConfig)
-    #: A ``cfmodels fit`` output folder (the variants that use a representation).
-    cf_model: Path | None = None
-    rep_mode: RepMode = RepMode.CONSTANT
-    #: causalcf-iter: first refit after this many steps, then every ``iter_every``.
-    iter_start: int = 1_500_000
-    iter_every: int = 500_000
-    #: causalcf-iter: triplets recorded with the current agent, and epochs of each refit.
-    iter_triplets: int = 40
-    iter_epochs: int = 5
-    checkpoint_every: int = 100_000
-    save_replay_buffer: bool = False
-    #: torch threads (1: the environment shares the cores; more made SAC far slower here).
-    threads: int = 1
-    device: str = "auto"
+    task: str = option("pushing", "pushing or picking")
+    variant: Variant = option(Variant.INTERVENE, "training variant")
+    steps: int = option(7_000_000, "environment steps in all (the paper: 7M)")
+    seed: int = option(0, "seed of SAC and the environment")
+    sac: SACConfig = option(factory=SACConfig)
+    cf_model: Path | None = option(
+        None, "a `cfmodels fit` folder (cf-intervene, causalcf-iter, transfer)"
+    )
+    rep_mode: RepMode = option(
+        RepMode.CONSTANT,
+        "constant (the paper's one vector) or episode (PRIVILEGED: U from a probe of each "
+        "episode's start by the pretrained actor, then the simulator is rewound; at evaluation a "
+        "twin is handed the protocol's true interventions)",
+    )
+    iter_start: int = option(1_500_000, "causalcf-iter: steps before the first refit")
+    iter_every: int = option(500_000, "causalcf-iter: steps between refits")
+    iter_triplets: int = option(40, "causalcf-iter: triplets recorded with the agent per refit")
+    iter_epochs: int = option(5, "causalcf-iter: epochs of each refit")
+    checkpoint_every: int = option(100_000, "steps between checkpoints")
+    save_replay_buffer: bool = option(False, "store the replay buffer with checkpoints")
+    threads: int = option(1, "torch threads (1: the environment shares the cores)")
+    device: str = option("auto", "auto, cpu or cuda")
 
     def validate(self) -> TrainConfig:
         task_spec(self.task)
+        if self.seed < 0 or self.threads < 1:
+            raise ConfigError("--seed must be 0 or more and --threads at least 1")
         if self.steps < 1 or self.checkpoint_every < 1:
             raise ConfigError("steps and checkpoint interval must be at least 1")
         if self.variant.uses_representation and self.cf_model is None:

@@ -1,21 +1,25 @@
 """``cftrain eval``: CausalWorld's evaluation pipeline over the benchmark protocols P0-P11.
 
-The agent is evaluated with the representation that was active in the evaluated checkpoint
-(``rep.npy`` beside ``sac.zip``), appended to every observation the pipeline gives it.
+The agent is evaluated as an :class:`cftrain.agent.AgentPolicy` with the representation that
+was active in the evaluated checkpoint (``rep.npy`` beside ``sac.zip``), or, for
+``--rep-mode episode`` runs, with U from a probed twin of every evaluation episode (privileged).
 """
 
 from __future__ import annotations
 
-import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
-from cfdata._causalworld import causal_world
+from cfdata import jsonfile
 from cfdata.errors import ConfigError
 from cfdata.layout import LAYOUT
-from cfdata.tasks import SKIP_FRAME, task_spec
+from cfdata.options import option
+from cfdata.policy import Policy
+from cfdata.tasks import task_spec
+from cfdata.world import WorldSpec, benchmark, evaluation_module
+from cftrain.agent import AgentPolicy
 
 PROTOCOLS = tuple(f"P{i}" for i in range(12))
 #: CausalWorld's metric names and the short names of scores.json.
@@ -29,11 +33,16 @@ DEFAULT_EPISODES = 200
 
 @dataclass(frozen=True)
 class EvalConfig:
-    task: str = "pushing"
-    protocols: tuple[str, ...] = PROTOCOLS
-    #: Episodes per protocol (the paper: 200).
-    episodes: int = DEFAULT_EPISODES
-    seed: int = 0
+    """What to evaluate, on which protocols, with how many episodes."""
+
+    run: Path | None = option(None, "a `cftrain sac` run folder", cli=False)
+    checkpoint: int | None = option(None, "checkpoint step (default: the latest)")
+    actor: str | None = option(None, "evaluate `pretrained` (CausalWorld's actor) instead")
+    task: str = option("pushing", "task, with --actor (a run's own task otherwise)")
+    protocols: tuple[str, ...] = option(PROTOCOLS, "comma-separated, e.g. P0,P5")
+    episodes: int = option(DEFAULT_EPISODES, "episodes per protocol (the paper: 200)")
+    seed: int = option(0, "seed of the pipeline and protocols")
+    out: Path | None = option(None, "output folder (default: RUN/eval/step-N)")
 
     def validate(self) -> EvalConfig:
         task_spec(self.task)
@@ -42,55 +51,40 @@ class EvalConfig:
             raise ConfigError(f"unknown protocols {unknown}; known: {', '.join(PROTOCOLS)}")
         if self.episodes < 1:
             raise ConfigError("--episodes must be at least 1")
+        if self.seed < 0:
+            raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
+        if (self.run is None) == (self.actor is None):
+            raise ConfigError("give a run folder or --actor pretrained")
+        if self.actor not in (None, "pretrained"):
+            raise ConfigError(f"unknown actor {self.actor!r}; only 'pretrained'")
         return self
 
 
-def _benchmark(task: str):
-    causal_world()  # the gym.GoalEnv shim, before the evaluation modules import
-    from causal_world.benchmark import PICKING_BENCHMARK, PUSHING_BENCHMARK
-
-    return {"pushing": PUSHING_BENCHMARK, "picking": PICKING_BENCHMARK}[task]
-
-
-#: The world the agents were trained in (CausalWorld's defaults for the shipped actors too).
-WORLD_PARAMS = {
-    "skip_frame": SKIP_FRAME,
-    "action_mode": "joint_positions",
-    "observation_mode": "structured",
-    "normalize_observations": True,
-    "normalize_actions": True,
-}
-
-
 def pipeline_kwargs(cfg: EvalConfig) -> dict:
-    """Arguments of CausalWorld's EvaluationPipeline for ``cfg``."""
-    bench = _benchmark(cfg.task)
+    """Arguments of CausalWorld's EvaluationPipeline for ``cfg``: the task's world as
+    :class:`cfdata.world.WorldSpec` builds it for training."""
+    spec = WorldSpec(cfg.task)
     return {
         "evaluation_protocols": [
-            p for p in bench["evaluation_protocols"] if p.get_name() in cfg.protocols
+            p for p in benchmark(cfg.task)["evaluation_protocols"] if p.get_name() in cfg.protocols
         ],
-        "task_params": {
-            "task_generator_id": cfg.task,
-            "dense_reward_weights": np.array(task_spec(cfg.task).dense_reward_weights),
-            "fractional_reward_weight": 1,
-        },
-        "world_params": dict(WORLD_PARAMS),
+        "task_params": spec.task_params(),
+        "world_params": spec.world_params(),
         "initial_seed": cfg.seed,
     }
 
 
-def evaluate_policy(policy, cfg: EvalConfig, pipeline=None) -> dict:
-    """Run ``policy(obs (56,)) -> action (9,)`` through the pipeline (CausalWorld's own unless
+def evaluate_policy(policy: Policy, cfg: EvalConfig, pipeline=None) -> dict:
+    """Run ``policy`` (obs (56,) -> action (9,)) through the pipeline (CausalWorld's own unless
     given); returns, per protocol, ``{metric: {"mean", "std"}}`` for the three
     fractional-success metrics and the number of episodes."""
-    cfg = cfg.validate()
     if pipeline is None:
-        kwargs = pipeline_kwargs(cfg)  # imports CausalWorld with its shim first
-        from causal_world.evaluation import EvaluationPipeline
-
-        pipeline = EvaluationPipeline(**kwargs)
+        pipeline = evaluation_module().EvaluationPipeline(**pipeline_kwargs(cfg))
     np.random.seed(cfg.seed)  # the protocols sample their interventions from the global numpy
-    raw = pipeline.evaluate_policy(policy, fraction=cfg.episodes / DEFAULT_EPISODES)
+    act = policy.act
+    raw = pipeline.evaluate_policy(
+        lambda obs: act(np.asarray(obs, np.float32)), fraction=cfg.episodes / DEFAULT_EPISODES
+    )
     out = {}
     for name, scores in raw.items():
         out[name] = {
@@ -101,67 +95,104 @@ def evaluate_policy(policy, cfg: EvalConfig, pipeline=None) -> dict:
     return out
 
 
-def _agent(checkpoint: Path, rep: np.ndarray):
+def _agent(checkpoint: Path, width: int):
     from stable_baselines3 import SAC
 
     model = SAC.load(checkpoint / "sac.zip", device="cpu")
-    width = model.observation_space.shape[0]
-    if LAYOUT.dim + len(rep) != width:
+    if model.observation_space.shape[0] != LAYOUT.dim + width:
         raise ConfigError(
-            f"{checkpoint}: the agent reads {width} values, the observation and representation "
-            f"give {LAYOUT.dim + len(rep)}"
+            f"{checkpoint}: the agent reads {model.observation_space.shape[0]} values, the "
+            f"observation and representation give {LAYOUT.dim + width}"
         )
     return model
 
 
-def agent_policy(checkpoint: Path):
-    """``obs -> action`` of a run checkpoint folder, with its stored representation."""
+def agent_policy(checkpoint: Path) -> AgentPolicy:
+    """The agent of a run checkpoint folder, with its stored representation."""
     rep_path = checkpoint / "rep.npy"
     rep = np.load(rep_path).astype(np.float32) if rep_path.is_file() else np.zeros(0, np.float32)
-    model = _agent(checkpoint, rep)
-
-    def policy(obs: np.ndarray) -> np.ndarray:
-        x = np.concatenate([np.asarray(obs, dtype=np.float32), rep])
-        return model.predict(x, deterministic=True)[0]
-
-    return policy
+    return AgentPolicy(_agent(checkpoint, len(rep)), rep)
 
 
 def evaluate_episode_agent(checkpoint: Path, cf_model: Path, cfg: EvalConfig) -> tuple[dict, float]:
-    """Evaluate an ``--rep-mode episode`` checkpoint: U inferred at the start of every
-    evaluation episode by probing a twin of it (:mod:`cftrain.probing`) with ``cf_model``, the CF
-    model active at that checkpoint. Returns the scores and the largest difference between the
-    twin's start observation and the pipeline's."""
+    """Evaluate an ``--rep-mode episode`` checkpoint (privileged): U inferred at the start of
+    every evaluation episode by probing a twin of it (:mod:`cftrain.probing`) with ``cf_model``,
+    the CF model active at that checkpoint. Returns the scores and the largest difference
+    between the twin's start observation and the pipeline's."""
     from cfmodels.rep import CausalRepresentation
     from cftrain.probing import EpisodeProbe, probing_pipeline
 
-    cfg = cfg.validate()
     rep = CausalRepresentation.load(cf_model)
-    model = _agent(checkpoint, rep.constant)
-    current = {"u": rep.constant}
-    probe = EpisodeProbe(cfg.task, WORLD_PARAMS, cfg.seed, rep.infer, rep.horizon)
-
-    def policy(obs: np.ndarray) -> np.ndarray:
-        x = np.concatenate([np.asarray(obs, dtype=np.float32), current["u"]])
-        return model.predict(x, deterministic=True)[0]
-
+    agent = AgentPolicy(_agent(checkpoint, rep.dim), rep.constant)
+    probe = EpisodeProbe(cfg.task, cfg.seed, rep.infer, rep.horizon)
     pipeline = probing_pipeline(
-        probe, on_start=lambda u: current.update(u=u), **pipeline_kwargs(cfg)
+        probe, on_start=lambda u: setattr(agent, "rep", u), **pipeline_kwargs(cfg)
     )
-    return evaluate_policy(policy, cfg, pipeline), probe.deviation
+    return evaluate_policy(agent, cfg, pipeline), probe.deviation
 
 
-def pretrained_policy(task: str):
-    from cfdata.actors import PretrainedActor
+@dataclass(frozen=True)
+class EvalResult:
+    label: str
+    scores: dict
+    out: Path
 
-    actor = PretrainedActor(task)
-    return lambda obs: actor.act(np.asarray(obs, dtype=np.float32))
+
+def evaluate(cfg: EvalConfig) -> EvalResult:
+    """``cftrain eval``: evaluate a run's checkpoint (or the pretrained actor) and write
+    ``scores.json`` and ``scores.png`` into the output folder."""
+    cfg = cfg.validate()
+    meta = {"seed": cfg.seed, "run": str(cfg.run) if cfg.run else None}
+    if cfg.actor is not None:
+        from cfdata.actors import PretrainedActor
+
+        label, out = (
+            f"pretrained {cfg.task}",
+            cfg.out or Path("runs/eval") / f"pretrained-{cfg.task}",
+        )
+        scores = evaluate_policy(PretrainedActor(cfg.task), cfg)
+    else:
+        config, path = _checkpoint(cfg)
+        cfg = replace(cfg, task=config["task"])
+        label = config["variant"] + (
+            " episode (privileged)" if config["rep_mode"] == "episode" else ""
+        )
+        out = cfg.out or cfg.run / "eval" / path.name
+        if config["rep_mode"] == "episode":
+            cf_dir = path / "cf" if (path / "cf").is_dir() else Path(config["cf_model"])
+            scores, meta["probe_start_deviation"] = evaluate_episode_agent(path, cf_dir, cfg)
+        else:
+            scores = evaluate_policy(agent_policy(path), cfg)
+    write_scores(scores, {"label": label, "task": cfg.task, **meta}, out)
+    return EvalResult(label, scores, out)
+
+
+def _checkpoint(cfg: EvalConfig) -> tuple[dict, Path]:
+    """A run's config and the folder of the checkpoint to evaluate."""
+    from cftrain.runfolder import RunFolder
+
+    folder = RunFolder(cfg.run)
+    if not folder.config.is_file():
+        raise ConfigError(f"{cfg.run}: not a cftrain run folder")
+    try:
+        config = jsonfile.read(folder.config)
+        config["task"], config["variant"], config["rep_mode"]
+    except (ValueError, KeyError, TypeError):
+        raise ConfigError(f"{folder.config}: not a valid run config") from None
+    latest = folder.latest()
+    if latest is None:
+        raise ConfigError(f"{cfg.run}: no checkpoint yet")
+    step = cfg.checkpoint if cfg.checkpoint is not None else latest[0]
+    path = folder.checkpoint(step)
+    if not (path / "sac.zip").is_file():
+        raise ConfigError(f"{cfg.run}: no checkpoint at step {step}")
+    return config, path
 
 
 def write_scores(scores: dict, meta: dict, out: Path) -> None:
     """``scores.json`` and ``scores.png`` (full-integrated fractional success per protocol)."""
     out.mkdir(parents=True, exist_ok=True)
-    (out / "scores.json").write_text(json.dumps({**meta, "protocols": scores}, indent=2))
+    jsonfile.write(out / "scores.json", {**meta, "protocols": scores})
     import matplotlib
 
     matplotlib.use("Agg")

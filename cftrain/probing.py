@@ -12,18 +12,17 @@ from __future__ import annotations
 
 import numpy as np
 
-from cfdata._causalworld import causal_world
 from cfdata.actors import PretrainedActor
-from cfdata.env import FAST_RESET_PERIOD
-from cfdata.tasks import task_spec
+from cfdata.interventions import Space
+from cfdata.rollout import window
+from cfdata.world import WorldSpec, evaluation_module
 
 
 def _base():
-    causal_world()
-    from causal_world.evaluation import EvaluationPipeline
+    evaluation = evaluation_module()
     from causal_world.evaluation.protocols.protocol import ProtocolBase
 
-    return EvaluationPipeline, ProtocolBase
+    return evaluation.EvaluationPipeline, ProtocolBase
 
 
 def keeping_protocol(inner):
@@ -58,17 +57,8 @@ class EpisodeProbe:
     twin's start observation and the pipeline's (0 when the twin replicates it exactly).
     """
 
-    def __init__(self, task: str, world_params: dict, seed: int, encoder, horizon: int) -> None:
-        cw = causal_world()
-        generated = cw.task_generators.generate_task(
-            task_generator_id=task,
-            variables_space="space_a_b",
-            dense_reward_weights=np.array(task_spec(task).dense_reward_weights),
-            fractional_reward_weight=1,
-        )
-        self.twin = cw.envs.CausalWorld(task=generated, **world_params, seed=seed)
-        self.twin.get_task()._period_to_clear_memory = FAST_RESET_PERIOD
-        self.twin.set_intervention_space(variables_space="space_a_b")
+    def __init__(self, task: str, seed: int, encoder, horizon: int) -> None:
+        self.twin = WorldSpec(task).build(Space.AB, seed)
         self.actor = PretrainedActor(task)
         self.encoder, self.horizon = encoder, horizon
         self.deviation = 0.0
@@ -78,11 +68,11 @@ class EpisodeProbe:
         if interventions:
             _, obs = self.twin.do_intervention(interventions)
         self.deviation = max(self.deviation, float(np.max(np.abs(obs - first_obs))))
-        window = [np.asarray(obs, dtype=np.float32)]
-        for _ in range(self.horizon - 1):
-            obs, *_ = self.twin.step(self.actor.act(window[-1]).astype(np.float64))
-            window.append(np.asarray(obs, dtype=np.float32))
-        return np.asarray(self.encoder(np.stack(window)), dtype=np.float32)
+        ab = window(self._step, self.actor, np.asarray(obs, np.float32), self.horizon)
+        return np.asarray(self.encoder(ab), dtype=np.float32)
+
+    def _step(self, action: np.ndarray) -> np.ndarray:
+        return self.twin.step(action.astype(np.float64))[0]
 
 
 def probing_pipeline(probe: EpisodeProbe, on_start, **kwargs):

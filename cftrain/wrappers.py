@@ -12,6 +12,7 @@ import numpy as np
 from cfdata.actors import Actor
 from cfdata.errors import ConfigError
 from cfdata.interventions import Space, Target
+from cfdata.rollout import window
 
 
 class NewGoalEveryReset(gym.Wrapper):
@@ -52,6 +53,11 @@ class RepresentationObservation(gym.ObservationWrapper):
         """Replace the appended vector (same width)."""
         self.rep = self._checked(rep, len(self.rep))
 
+    def update(self, representation) -> None:
+        """A refitted CF model (:class:`cfmodels.CausalRepresentation`): its constant U from now
+        on."""
+        self.set_representation(representation.constant)
+
     def observation(self, observation: np.ndarray) -> np.ndarray:
         return np.concatenate([observation, self.rep]).astype(np.float32)
 
@@ -72,13 +78,15 @@ class EpisodeRepresentation(RepresentationObservation):
         self.probe = probe
         self.probe_steps = 0
 
+    def update(self, representation) -> None:
+        """A refitted CF model: its encoder from the next episode on (this episode keeps its U,
+        the one the agent has been acting with)."""
+        self.encoder = representation.infer
+
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, _ = self.env.reset(seed=seed, options=options)
-        window = [obs]
-        for _ in range(self.horizon - 1):
-            obs, *_ = self.env.step(self.probe.act(obs))
-            window.append(obs)
+        ab = window(lambda a: self.env.step(a)[0], self.probe, obs, self.horizon)
         self.probe_steps += self.horizon - 1
-        self.set_representation(self.encoder(np.stack(window)))
+        self.set_representation(self.encoder(ab))
         obs, info = self.unwrapped.reset()  # the same latched start, from its first step
         return self.observation(obs), info

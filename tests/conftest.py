@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from cfdata.config import Mode, RecordConfig
-from cfdata.record import record
+from cfdata.recorder import record
 
 #: Small but real: a few triplets with short horizons on the real CausalWorld.
 TINY = dict(count=3, horizon=8, seed=7)
@@ -56,7 +56,7 @@ def picking_file(rec_dir) -> Path:
 def fit_model(files: list[Path], out: Path) -> Path:
     """A CF model folder fitted for one epoch (the default preset, tiny batches)."""
     from cfmodels.config import preset
-    from cfmodels.fit import fit
+    from cfmodels.fitting import fit
 
     cfg = preset("default", epochs=1, batch_size=4, val_fraction=0.25, holdout="none")
     return fit(files, cfg, out).out

@@ -81,25 +81,6 @@ def pick(
     return list(dict.fromkeys(wanted))
 
 
-def parse_indices(text: str | None) -> list[int] | None:
-    """``"0,3,7"`` or ``"2-5"`` -> positions; None or empty -> None.
-
-    Example:
-        >>> parse_indices("0,3-5")
-        [0, 3, 4, 5]
-    """
-    if not text:
-        return None
-    out: list[int] = []
-    try:
-        for part in text.split(","):
-            a, _, b = part.strip().partition("-")
-            out.extend(range(int(a), int(b) + 1) if b else [int(a)])
-    except ValueError:
-        raise ConfigError(f"cannot read the indices {text!r}; give e.g. 0,3,7 or 2-5") from None
-    return out
-
-
 def describe(ev: InterventionEvent) -> str:
     """``do(goal_pose = 0.05, 0.02, 0.03)`` (with ``refused`` when it was)."""
     iv = ev.intervention

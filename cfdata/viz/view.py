@@ -14,6 +14,7 @@ import numpy as np
 
 from cfdata.reader import open_recording
 from cfdata.viz import blueprint, rrd, scene
+from cfdata.viz.config import ViewConfig
 from cfdata.writer import Denormaliser
 
 #: A value whose range within a window exceeds this is plotted as moving.
@@ -62,15 +63,17 @@ COLORS = {
 }
 
 
-def view(
-    path: Path,
-    out: Path,
-    triplets: list[int] | None = None,
-    limit: int = 100,
-    force: bool = False,
-    seed: int | None = None,
-) -> ViewResult:
-    """Write ``out`` (.rrd) showing the chosen triplets (or plain episodes) of ``path``."""
+def view(cfg: ViewConfig) -> ViewResult:
+    """Write ``cfg.output`` (.rrd) showing the chosen triplets (or plain episodes) of
+    ``cfg.file``."""
+    path, out, triplets, limit, force, seed = (
+        cfg.file,
+        cfg.output,
+        cfg.triplets,
+        cfg.limit,
+        cfg.force,
+        cfg.seed,
+    )
     recording = open_recording(path)
     denorm = Denormaliser.from_header(recording.header)
     dt = rrd.step_period(recording)

@@ -23,7 +23,7 @@ def test_record_info_validate(tmp_path):
         k: info[k]
         for k in ("schema_version", "task", "mode", "episodes", "triplets", "steps", "complete")
     } == {
-        "schema_version": 1,
+        "schema_version": 2,
         "task": "pushing",
         "mode": "counterfactual",
         "episodes": 4,

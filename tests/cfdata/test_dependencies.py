@@ -9,8 +9,8 @@ PROGRAM = """
 import sys
 sys.modules[{module!r}] = None  # makes `import {module}` raise ImportError
 sys.argv = ["cfdata", "record", "--count", "1", "--out", {out!r}]
-from cfdata._entry import cfdata
-cfdata()
+from cfdata.cli import main
+main()
 """
 
 

@@ -24,8 +24,8 @@ def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
             "foxglove.JointStates",
             "cfdata.Step",
             "cfdata.EpisodeInfo",
-            "cfdata.Intervention",
-            "cfdata.Triplet",
+            "cfdata.InterventionEvent",
+            "cfdata.TripletLink",
         } <= schemas
         assert all(s.encoding == "protobuf" for s in summary.schemas.values())
         topics = {}

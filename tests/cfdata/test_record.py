@@ -6,10 +6,11 @@ import pytest
 from cfdata.actors import load_actor
 from cfdata.config import Factual, Mode, RecordConfig
 from cfdata.env import CausalWorldEnv
+from cfdata.interventions import Target
 from cfdata.layout import LAYOUT
-from cfdata.modes import Generator
+from cfdata.modes import ItemGenerator
 from cfdata.reader import open_recording
-from cfdata.record import record
+from cfdata.recorder import record
 from cfdata.validate import INTERVENED_VARIABLES, validate
 from tests.conftest import TINY, make
 
@@ -17,7 +18,7 @@ from tests.conftest import TINY, make
 def test_written_equals_read(cf_file):
     cfg = RecordConfig(out=cf_file, **TINY)
     env = CausalWorldEnv(cfg.task, seed=cfg.seed)
-    gen = Generator(cfg, env, load_actor(cfg.actor, cfg.task, cfg.seed))
+    gen = ItemGenerator(cfg, env, load_actor(cfg.actor, cfg.task, cfg.seed))
     expected = [ep for i in range(cfg.count) for ep in gen.item(i).episodes]
     env.close()
     got = list(open_recording(cf_file).episodes())
@@ -131,7 +132,15 @@ def test_plain_mode_has_episodes_and_no_triplets(plain_file):
 
 def test_plain_mode_new_goal_every_episode(tmp_path):
     rec = open_recording(
-        make(tmp_path, "goals", mode=Mode.PLAIN, count=2, episode_steps=3, confounders=())
+        make(
+            tmp_path,
+            "goals",
+            mode=Mode.PLAIN,
+            count=2,
+            episode_steps=3,
+            confounders=(),
+            intervene=Target.GOAL_POSE,
+        )
     )
     goals = [e.interventions[0].value_after for e in rec.episodes()]
     assert goals[0] != goals[1]

@@ -12,7 +12,8 @@ from cfdata.errors import MissingDependencyError
 from cfdata.layout import LAYOUT
 from cfdata.reader import open_recording
 from cfdata.viz import require_rerun
-from cfdata.viz.rrd import parse_indices, pick
+from cfdata.viz.config import parse_indices
+from cfdata.viz.rrd import pick
 from cfdata.viz.scene import URDF_JOINTS, place
 from cfdata.writer import Denormaliser
 from tests import rrd
@@ -130,7 +131,7 @@ def test_spawn_without_a_display_says_so_after_writing(cf_file, tmp_path, monkey
 
 
 def test_selection_helpers():
-    assert parse_indices("2-4,7") == [2, 3, 4, 7]
+    assert parse_indices("2-4,7") == (2, 3, 4, 7)
     assert pick(10, None, 3, "triplet", "f") == [0, 1, 2]
     drawn = pick(10, None, 3, "triplet", "f", seed=1)
     assert drawn == pick(10, None, 3, "triplet", "f", seed=1) and drawn == sorted(drawn)

@@ -8,7 +8,7 @@ from cfdata.layout import LAYOUT
 from cfmodels import checkpoint, dataset, predict
 from cfmodels.config import preset
 from cfmodels.errors import CheckpointError
-from cfmodels.fit import fit
+from cfmodels.fitting import fit
 from cfmodels.rep import CausalRepresentation
 
 

@@ -13,7 +13,7 @@ import torch
 from cfmodels import checkpoint
 from cfmodels.config import DEFAULT, preset
 from cfmodels.errors import CheckpointError
-from cfmodels.fit import fit
+from cfmodels.fitting import fit
 
 TINY_FIT = dict(epochs=2, batch_size=4, val_fraction=0.25, holdout_fraction=0.25)
 

@@ -4,7 +4,7 @@ import torch
 
 from cfmodels import dataset
 from cfmodels.config import DEFAULT
-from cfmodels.fit import build
+from cfmodels.fitting import build
 from cfmodels.metrics import prediction_metrics
 from cfmodels.normaliser import moving_dims
 

@@ -22,7 +22,7 @@ from cfdata.env import CausalWorldEnv
 from cfdata.errors import CfdataError, ConfigError
 from cfdata.interventions import Space
 from cfdata.layout import LAYOUT
-from cfdata.modes import Generator
+from cfdata.modes import ItemGenerator
 from cfdata.writer import Denormaliser, RecordingWriter
 
 _VERSIONED = ("causalcf", "causal-world", "pybullet", "numpy", "torch", "mcap", "protobuf")
@@ -88,7 +88,7 @@ def record_shard(
     torch.set_num_threads(1)
     env = CausalWorldEnv(cfg.task, space=cfg.intervene_space, seed=cfg.seed)
     actor = actor or load_actor(cfg.actor, cfg.task, cfg.seed)
-    gen = Generator(cfg, env, actor)
+    gen = ItemGenerator(cfg, env, actor)
     path = shard_paths(cfg)[shard]
     low, high, normalised = env.observation_bounds()
     with RecordingWriter(path, header(cfg, env, shard), Denormaliser(low, high, normalised)) as w:
@@ -126,13 +126,25 @@ def check_outputs(cfg: RecordConfig, force: bool) -> None:
 
 
 def record(
-    cfg: RecordConfig, progress: Callable[[int], None] = lambda n: None, force: bool = False
+    cfg: RecordConfig,
+    *,
+    actor: Actor | None = None,
+    progress: Callable[[int], None] | None = None,
+    force: bool = False,
 ) -> list[Path]:
-    """Record ``cfg`` and return the shard paths (one file when ``cfg.workers == 1``)."""
+    """Record ``cfg`` and return the shard paths (one file when ``cfg.workers == 1``).
+
+    ``actor``: a policy of the caller's (an agent being trained) instead of the one
+    ``cfg.actor`` names; it acts in this process, so it needs ``cfg.workers == 1``.
+    ``progress(n)`` after every ``n`` finished items.
+    """
     cfg.validate()
+    progress = progress or (lambda n: None)
+    if actor is not None and cfg.workers != 1:
+        raise ConfigError("recording with a given actor runs in this process: use one worker")
     check_outputs(cfg, force)
     if cfg.workers == 1:
-        return [record_shard(cfg, 0, progress)]
+        return [record_shard(cfg, 0, progress, actor)]
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
     procs = [

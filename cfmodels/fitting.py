@@ -13,11 +13,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from cfdata import jsonfile
 from cfdata.errors import ConfigError
 from cfmodels import checkpoint, dataset
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError
-from cfmodels.evaluate import evaluate_fit
+from cfmodels.evaluate import fit_metrics, flat_u
 from cfmodels.model import CFModel
 from cfmodels.normaliser import Normaliser
 from cfmodels.objectives import Objective
@@ -224,7 +225,7 @@ def fit(
         trainer.restore(checkpoint.read(out / checkpoint.STATE_FILE), key)
     elif init is not None:
         trainer.start_from(checkpoint.load_model(init))
-    (out / "config.json").write_text(json.dumps(cfg.to_json(), indent=2))
+    jsonfile.write(out / "config.json", cfg.to_json())
     per_epoch = batches_per_epoch(len(train), cfg.batch_size)
     if on_start:
         on_start(per_epoch * max(cfg.epochs - trainer.epoch, 0))
@@ -237,5 +238,19 @@ def fit(
         checkpoint.model_record(trainer.model, cfg, data.task, data.horizon),
         out / checkpoint.MODEL_FILE,
     )
-    metrics = evaluate_fit(trainer, data, sp, out)
+    initial = build(cfg, train)[0].to(trainer.device)
+    metrics = fit_metrics(
+        trainer.model, initial, cfg, data, sp, trainer.history, trainer.best_epoch
+    )
+    write_outputs(out, metrics, flat_u(trainer.model, train.ab).mean(axis=0))
     return FitResult(out, metrics, trainer.epoch - start_epoch)
+
+
+def write_outputs(out: Path, metrics: dict, constant_u: np.ndarray) -> None:
+    """The fit's own files beside the model: ``metrics.json`` (strict JSON: a NaN is
+    ``null``), ``causal_rep.npy`` (mean U over the training triplets, (K*H,)), ``curves.png``."""
+    from cfmodels.plot import plot_history
+
+    jsonfile.write(out / "metrics.json", metrics)
+    checkpoint.save_rep(out, constant_u)
+    plot_history(metrics["history"], out / "curves.png")

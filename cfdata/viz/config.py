@@ -1,0 +1,51 @@
+"""Options shared by the two Rerun views (``cfdata view``, ``cfmodels viz``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+from cfdata.errors import ConfigError
+from cfdata.options import option
+
+
+def parse_indices(text: str | None) -> tuple[int, ...] | None:
+    """``"0,3,7"`` or ``"2-5"`` -> positions; None or empty -> None.
+
+    Example:
+        >>> parse_indices("0,3-5")
+        (0, 3, 4, 5)
+    """
+    if not text:
+        return None
+    out: list[int] = []
+    try:
+        for part in text.split(","):
+            a, _, b = part.strip().partition("-")
+            out.extend(range(int(a), int(b) + 1) if b else [int(a)])
+    except ValueError:
+        raise ConfigError(f"cannot read the indices {text!r}; give e.g. 0,3,7 or 2-5") from None
+    return tuple(out)
+
+
+@dataclass(frozen=True)
+class ViewConfig:
+    """What to show of a recording and where to write it."""
+
+    file: Path | None = option(None, "a recording", cli=False)
+    out: Path | None = option(None, "output .rrd (default: FILE with .rrd)")
+    triplets: tuple[int, ...] | None = option(
+        None,
+        "positions to show, e.g. 0,3,7 or 2-5 (episodes of a plain recording)",
+        parse=parse_indices,
+    )
+    limit: int = option(20, "without --triplets: how many to show")
+    seed: int | None = option(None, "without --triplets: draw --limit at random with this seed")
+    spawn: bool = option(False, "open the Rerun viewer on the file")
+    force: bool = option(False, "overwrite the outputs")
+
+    @property
+    def output(self) -> Path:
+        if self.file is None:
+            raise ConfigError("no recording given")
+        return self.out or self.file.with_suffix(".rrd")
