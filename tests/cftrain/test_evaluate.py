@@ -90,7 +90,7 @@ def test_episode_mode_runs_probe_a_twin_of_every_evaluation_episode(cf_model, tm
     r = invoke("eval", run, *EVAL)
     assert r.exit_code == 0, r.output
     scores = json.loads((run / "eval/step-000000040/scores.json").read_text())
-    assert scores["label"] == "cf-intervene episode"
+    assert scores["label"] == "cf-intervene episode (privileged)"
     assert list(scores["protocols"]) == ["P0", "P4"]
     assert scores["probe_start_deviation"] == 0.0  # the twin starts exactly where the episode does
 
