@@ -14,6 +14,27 @@ from cfdata.reader import open_recording
 from cfdata.validate import validate
 
 
+def _generic_episode_messages(path) -> int:
+    """EpisodeInfo messages a generic MCAP reader (mcap's own StreamReader, no cfdata code)
+    finds in a torn file before its tear."""
+    from mcap.records import Channel, Message
+    from mcap.stream_reader import StreamReader
+
+    channels, n = {}, 0
+    with open(path, "rb") as f:
+        try:
+            for record in StreamReader(f).records:
+                if isinstance(record, Channel):
+                    channels[record.id] = record.topic
+                elif isinstance(record, Message) and channels.get(record.channel_id) == (
+                    "/cfdata/episode"
+                ):
+                    n += 1
+        except Exception:  # the tear
+            pass
+    return n
+
+
 def _episodes(path):
     try:
         return len(list(open_recording(path).episodes()))
@@ -49,6 +70,8 @@ def test_kill_9_leaves_a_readable_partial_file_that_recovers(tmp_path):
     episodes = list(rec.episodes())
     assert not rec.complete and len(episodes) >= 4
     assert len(list(rec.triplets())) >= 2
+    # every episode the cfdata reader keeps sits in a closed chunk: generic readers see it too
+    assert _generic_episode_messages(partial) >= len(episodes)
 
     runner = CliRunner()
     info = runner.invoke(app, ["info", "--json", str(partial)])

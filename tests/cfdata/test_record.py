@@ -6,7 +6,7 @@ import pytest
 from cfdata.actors import load_actor
 from cfdata.config import Factual, Mode, RecordConfig
 from cfdata.env import CausalWorldEnv
-from cfdata.interventions import Target
+from cfdata.interventions import Target, current_value
 from cfdata.layout import LAYOUT
 from cfdata.modes import ItemGenerator
 from cfdata.reader import open_recording
@@ -169,3 +169,25 @@ def test_validate_catches_a_tampered_start_state(cf_file):
     rec.episode(t.counterfactual_episode).observations[0, LAYOUT.slice("tool_block.size")] += 0.1
     report = validate(rec)
     assert any("outside the intervened dims" in p for p in report.problems)
+
+
+def test_a_triplets_intervention_is_cs_do_intervention_not_as_latched_goal(cf_file):
+    rec = open_recording(cf_file)
+    for t in rec.triplets():
+        fact, cf = rec.episode(t.factual_episode), rec.episode(t.counterfactual_episode)
+        ev = t.intervention
+        assert ev.accepted and ev.intervention.target is Target.GOAL_POSE
+        assert ev is cf.interventions[-1] or ev == cf.interventions[-1]
+        c_goal = current_value(Target.GOAL_POSE, cf.initial_state)
+        a_goal = current_value(Target.GOAL_POSE, fact.initial_state)
+        np.testing.assert_allclose(ev.value_after, c_goal, atol=1e-9)
+        assert not np.allclose(ev.value_after, a_goal)
+        # A's own latched goal is an earlier event of C's episode, never the triplet's
+        assert any(np.allclose(e.value_after, a_goal) for e in cf.interventions[:-1])
+
+
+def test_paper_triplets_name_their_mid_episode_intervention(paper_file):
+    for t in open_recording(paper_file).triplets():
+        assert t.intervention.intervention.scope == "step"
+        assert t.intervention.episode_step == len(t.ab)
+        np.testing.assert_array_equal(np.asarray(t.intervention.observation, np.float32), t.c)

@@ -43,3 +43,28 @@ def test_split_is_disjoint_seeded_and_holds_out_the_heaviest(fit_file):
     assert len(dataset.split(data, 0, 0.25, "none", 0.25).heldout) == 0
     with pytest.raises(DatasetError, match="cannot hold out"):
         dataset.split(data, 0, 0.25, "block_size", 0.25)
+
+
+def test_paper_windows_never_straddle_the_split(rec_dir):
+    """Paper mode repeats one AB window per block of one mass: the split keeps each window's
+    copies on one side."""
+    from cfdata.config import Mode
+    from tests.conftest import make
+
+    path = make(rec_dir, "paper-split", mode=Mode.PAPER, count=8, horizon=5, paper_epoch=4)
+    data = dataset.load([path])
+    groups = dataset.ab_groups(data.ab)
+    assert len(set(groups.tolist())) == 2  # two blocks of four identical windows
+    for seed in range(4):
+        sp = dataset.split(data, seed, 0.25, "none", 0.0)
+        assert sp.groups == 2 and len(sp.val) == 4 and len(sp.train) == 4
+        assert not set(groups[sp.val].tolist()) & set(groups[sp.train].tolist())
+        assert "unique AB window" in sp.describe()["split"]
+
+
+def test_unique_windows_split_as_a_plain_random_split(fit_file):
+    data = dataset.load([fit_file])
+    sp = dataset.split(data, 3, 0.25, "none", 0.0)
+    expected = np.random.default_rng(3).permutation(len(data))[:3]
+    assert sp.groups == len(data)
+    assert sp.val.tolist() == sorted(expected.tolist())

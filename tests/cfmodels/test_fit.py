@@ -118,3 +118,25 @@ def test_a_fit_can_start_from_another_models_weights(fit_file, tmp_path):
     assert warm.metrics["history"][0]["train"]["d"] < fresh["train"]["d"]
     with pytest.raises(CheckpointError, match="another architecture"):
         fit([fit_file], preset("paper", **TINY_FIT), tmp_path / "other", init=first.out)
+
+
+def _strict(text: str):
+    def refuse(name):
+        raise ValueError(f"non-standard JSON constant {name}")
+
+    return json.loads(text, parse_constant=refuse)
+
+
+def test_metrics_json_is_strict_json_with_null_for_nan(fit_file, tmp_path):
+    from cfmodels.fitting import write_outputs
+
+    out = tmp_path / "m"
+    out.mkdir()
+    write_outputs(out, {"u_probe_r2": {"block_mass": float("nan")}, "history": []}, np.zeros(4))
+    assert _strict((out / "metrics.json").read_text()) == {
+        "u_probe_r2": {"block_mass": None},
+        "history": [],
+    }
+    fitted = fit([fit_file], preset("default", **TINY_FIT), tmp_path / "f").out
+    metrics = _strict((fitted / "metrics.json").read_text())
+    assert "unique AB window" in metrics["data"]["split"]
