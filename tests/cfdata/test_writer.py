@@ -1,0 +1,60 @@
+"""The writer on its own: partial name until finished, every episode flushed, reader agrees."""
+
+import json
+
+import numpy as np
+
+from cfdata import schema
+from cfdata.layout import LAYOUT
+from cfdata.reader import open_recording
+from cfdata.writer import Denormaliser, RecordingWriter
+from tests.cfdata.test_codec import episode, link
+
+
+def header() -> dict[str, str]:
+    d = LAYOUT.dim
+    return {
+        "schema_version": str(schema.SCHEMA_VERSION),
+        "task": "pushing",
+        "mode": "counterfactual",
+        "config": "{}",
+        "dt": "0.012",
+        "spaces": "{}",
+        "observation_layout": json.dumps(LAYOUT.to_json()),
+        "observation_low": json.dumps([-1.0] * d),
+        "observation_high": json.dumps([1.0] * d),
+        "observation_normalised": json.dumps([True] * d),
+    }
+
+
+def denormaliser() -> Denormaliser:
+    return Denormaliser.from_header(header())
+
+
+def test_written_episodes_and_links_read_back(tmp_path):
+    path = tmp_path / "w.mcap"
+    with RecordingWriter(path, header(), denormaliser()) as w:
+        w.write_episode(episode(index=3))
+        w.write_episode(episode(index=4), [link()])
+        assert w.partial.exists() and not path.exists()
+        assert w.counts == {"episodes": 2, "triplets": 1, "steps": 6, "interventions": 4}
+    rec = open_recording(path)
+    assert rec.complete and [e.episode for e in rec.episodes()] == [3, 4]
+    assert rec.triplet_links() == [link()]
+    (t,) = rec.triplets()
+    assert t.intervention == episode().interventions[1]  # the event the link names
+
+
+def test_close_incomplete_keeps_the_partial_name(tmp_path):
+    w = RecordingWriter(tmp_path / "w.mcap", header(), denormaliser())
+    w.write_episode(episode())
+    assert w.close(complete=False) == tmp_path / "w.mcap.partial"
+    rec = open_recording(tmp_path / "w.mcap.partial")
+    assert not rec.complete and len(list(rec.episodes())) == 1
+
+
+def test_the_denormaliser_maps_normalised_values_onto_the_bounds():
+    low, high = np.array([0.0, -2.0]), np.array([4.0, 2.0])
+    denorm = Denormaliser(low, high, np.array([True, False]))
+    out = denorm(np.array([[-1.0, 0.5], [1.0, 0.5]], np.float32))
+    np.testing.assert_allclose(out, [[0.0, 0.5], [4.0, 0.5]])

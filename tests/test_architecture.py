@@ -1,0 +1,148 @@
+"""The shape of the code: layers that point down, public seams, thin commands, one source of
+defaults. These rules are checked here so that they stay true."""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PACKAGES = ("cfdata", "cfmodels", "cftrain")
+
+
+def _modules():
+    for package in PACKAGES:
+        for path in sorted((ROOT / package).rglob("*.py")):
+            parts = path.relative_to(ROOT).with_suffix("").parts
+            yield ".".join(p for p in parts if p != "__init__"), path
+
+
+def _imports(tree: ast.AST):
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            yield from (a.name for a in node.names)
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            yield node.module
+            yield from (f"{node.module}.{a.name}" for a in node.names)
+
+
+def test_the_import_contracts_hold():
+    """import-linter's contracts in pyproject.toml: cftrain -> cfmodels -> cfdata, and the
+    reader, schema and codec import no simulator (transitively, lazy imports included)."""
+    exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent))
+    assert exe, "import-linter is a dev dependency: pip install -e '.[dev]'"
+    r = subprocess.run([exe, "--no-cache"], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "2 kept, 0 broken" in r.stdout
+
+
+def test_no_private_module_is_imported_from_another_package():
+    bad = []
+    for name, path in _modules():
+        own = name.split(".")[0]
+        for imported in _imports(ast.parse(path.read_text())):
+            parts = imported.split(".")
+            if parts[0] in PACKAGES and parts[0] != own and any(p.startswith("_") for p in parts):
+                bad.append(f"{name} imports {imported}")
+    assert not bad, bad
+
+
+def test_reading_a_recording_loads_no_simulator_or_torch(cf_file):
+    code = (
+        "import sys, cfdata\n"
+        f"r = cfdata.open_recording({str(cf_file)!r}); list(r.triplets()); r.summary()\n"
+        "heavy = {'pybullet', 'causal_world', 'gym', 'gymnasium', 'torch'} & set(sys.modules)\n"
+        "print(sorted(heavy))\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "[]"
+
+
+def _cli_functions():
+    for package in PACKAGES:
+        path = ROOT / package / "cli.py"
+        for node in ast.parse(path.read_text()).body:
+            if isinstance(node, ast.FunctionDef):
+                yield f"{package}.cli.{node.name}", node
+
+
+@pytest.mark.parametrize("name,node", list(_cli_functions()), ids=lambda v: getattr(v, "name", v))
+def test_no_cli_function_is_over_30_lines(name, node):
+    lines = node.end_lineno - node.lineno + 1
+    assert lines <= 30, f"{name} has {lines} lines"
+
+
+def _params(app, command):
+    import typer.main
+
+    group = typer.main.get_command(app)
+    return {p.name: p for p in group.commands[command].params}
+
+
+@pytest.mark.parametrize(
+    "cli,command,config",
+    [
+        ("cfdata.cli", "record", "cfdata.config:RecordConfig"),
+        ("cftrain.cli", "sac", "cftrain.config:TrainConfig"),
+        ("cftrain.cli", "eval", "cftrain.evaluate:EvalConfig"),
+        ("cfdata.cli", "view", "cfdata.viz.config:ViewConfig"),
+        ("cfmodels.cli", "viz", "cfmodels.viz:VizConfig"),
+    ],
+)
+def test_command_defaults_and_help_come_from_the_config(cli, command, config):
+    import importlib
+
+    app = importlib.import_module(cli).app
+    module, cls = config.split(":")
+    cls = getattr(importlib.import_module(module), cls)
+    params = _params(app, command)
+    checked = 0
+    for f in _flat_fields(cls):
+        if not f.metadata.get("cli", True):  # set by the command (an argument) or the library
+            assert f.name not in params or params[f.name].param_type_name == "argument"
+            continue
+        p = params[f.name]
+        assert p.help.startswith(f.metadata["help"]), f.name
+        default = f.metadata.get("text") or f.default
+        if isinstance(default, tuple):
+            default = ",".join(str(getattr(v, "value", v)) for v in default)
+        assert str(getattr(p.default, "value", p.default)) == str(
+            getattr(default, "value", default)
+        ), f.name
+        checked += 1
+    assert checked >= 5
+
+
+def _flat_fields(cls):
+    for f in dataclasses.fields(cls):
+        if f.default_factory is not dataclasses.MISSING and dataclasses.is_dataclass(
+            f.default_factory
+        ):
+            yield from _flat_fields(f.default_factory)
+        else:
+            yield f
+
+
+def test_fit_options_default_to_the_chosen_preset(fit_file, tmp_path):
+    from typer.testing import CliRunner
+
+    from cfmodels.cli import app
+
+    params = _params(app, "fit")
+    assert params["preset"].default == "default"
+    assert params["hidden"].default is None and "paper 32, default 64" in params["hidden"].help
+    r = CliRunner().invoke(
+        app,
+        ["fit", str(fit_file), "--preset", "paper", "--epochs", "1", "--out", str(tmp_path / "m")],
+    )
+    assert r.exit_code == 0, r.output
+    import json
+
+    saved = json.loads((tmp_path / "m/config.json").read_text())
+    assert saved["model"]["hidden"] == 32 and saved["epochs"] == 1 and saved["preset"] == "paper"
