@@ -6,6 +6,7 @@ import subprocess
 import sys
 import time
 
+import pytest
 from typer.testing import CliRunner
 
 from cfdata.cli import app
@@ -42,6 +43,7 @@ def _episodes(path):
         return 0
 
 
+@pytest.mark.slow
 def test_kill_9_leaves_a_readable_partial_file_that_recovers(tmp_path):
     out = tmp_path / "crash.mcap"
     partial = tmp_path / "crash.mcap.partial"

@@ -89,6 +89,7 @@ def test_same_seed_same_messages_other_seed_other_data(tmp_path):
     assert not np.array_equal(ta.ab, tc.ab)
 
 
+@pytest.mark.slow
 def test_result_does_not_depend_on_the_number_of_workers(tmp_path, cf_file):
     paths = record(RecordConfig(out=tmp_path / "w2.mcap", workers=2, **TINY))
     assert [p.name for p in paths] == ["w2-01of02.mcap", "w2-02of02.mcap"]

@@ -82,6 +82,7 @@ def test_view_logs_factual_and_counterfactual_windows_as_recorded(cf_file, cf_vi
     assert views == dict.fromkeys(plotted, "TimeSeries")
 
 
+@pytest.mark.slow
 def test_the_rrd_passes_rerun_verify_and_the_same_seed_gives_the_same_recording(fit_file, tmp_path):
     outs = [tmp_path / f"{k}.rrd" for k in "abc"]
     for out, seed in zip(outs, (4, 4, 5), strict=True):

@@ -66,6 +66,7 @@ def test_same_seed_same_model_other_seed_other_model(fit_file, tmp_path):
     assert a["val_mse"] == b["val_mse"] != c["val_mse"]
 
 
+@pytest.mark.slow
 def test_resume_equals_an_uninterrupted_run(fit_file, tmp_path):
     cfg = preset("default", **{**TINY_FIT, "epochs": 3})
     straight = fit([fit_file], cfg, tmp_path / "straight")
@@ -91,6 +92,7 @@ def test_an_existing_fit_is_never_overwritten_silently(fit_file, tmp_path):
     assert fit([fit_file], cfg, tmp_path / "m", force=True).epochs_run == 1
 
 
+@pytest.mark.slow
 def test_a_killed_fit_keeps_its_finished_epochs_and_resumes(fit_file, tmp_path):
     out = tmp_path / "m"
     cmd = [sys.executable, "-m", "cfmodels", "fit", str(fit_file), "--out", str(out)]
@@ -110,6 +112,7 @@ def test_a_killed_fit_keeps_its_finished_epochs_and_resumes(fit_file, tmp_path):
     assert json.loads((out / "metrics.json").read_text())["epochs"] == done + 1
 
 
+@pytest.mark.slow
 def test_a_fit_can_start_from_another_models_weights(fit_file, tmp_path):
     cfg = preset("default", **{**TINY_FIT, "epochs": 6})
     first = fit([fit_file], cfg, tmp_path / "first")

@@ -40,6 +40,7 @@ def evaluated(cf_model, tmp_path_factory):
     return runs
 
 
+@pytest.mark.slow
 def test_scores_hold_every_metric_for_the_protocols(evaluated):
     scores = json.loads((evaluated[0] / "eval/step-000000040/scores.json").read_text())
     assert scores["label"] == "cf-intervene"
@@ -50,6 +51,7 @@ def test_scores_hold_every_metric_for_the_protocols(evaluated):
     assert (evaluated[0] / "eval/step-000000040/scores.png").is_file()
 
 
+@pytest.mark.slow
 def test_report_aggregates_seeds(evaluated, tmp_path):
     r = invoke("report", *evaluated, "--out", tmp_path)
     assert r.exit_code == 0, r.output
@@ -83,6 +85,7 @@ def test_eval_bad_input(tmp_path):
     assert invoke("report", tmp_path).exit_code == 2
 
 
+@pytest.mark.slow
 def test_episode_mode_runs_probe_a_twin_of_every_evaluation_episode(cf_model, tmp_path):
     run = tmp_path / "episode"
     args = ["--variant", "cf-intervene", "--cf-model", cf_model, "--rep-mode", "episode"]
@@ -95,6 +98,7 @@ def test_episode_mode_runs_probe_a_twin_of_every_evaluation_episode(cf_model, tm
     assert scores["probe_start_deviation"] == 0.0  # the twin starts exactly where the episode does
 
 
+@pytest.mark.slow
 def test_eval_in_a_fresh_process(evaluated, tmp_path):
     """The command as a user runs it: nothing imported beforehand by other tests."""
     cmd = [sys.executable, "-m", "cftrain", "eval", str(evaluated[0]), "--protocols", "P0"]

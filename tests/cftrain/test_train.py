@@ -54,6 +54,7 @@ def test_transfer_takes_a_model_of_another_task(picking_cf_model, cf_model, tmp_
     assert not (tmp_path / "bad").exists()
 
 
+@pytest.mark.slow
 def test_causalcf_iter_records_refits_and_updates_the_representation(cf_model, tmp_path):
     cfg = tiny(
         Variant.CAUSALCF_ITER,
@@ -74,6 +75,7 @@ def test_causalcf_iter_records_refits_and_updates_the_representation(cf_model, t
     assert not np.array_equal(np.load(folder / "rep.npy"), np.load(cf_model / "causal_rep.npy"))
 
 
+@pytest.mark.slow
 def test_resume_continues_from_the_last_checkpoint(tmp_path):
     train(tiny(Variant.INTERVENE, steps=100), tmp_path / "run")
     with pytest.raises(ConfigError, match="--resume"):
