@@ -11,7 +11,7 @@ import typer
 
 from cfdata import shell
 from cfmodels.config import PRESETS, FitConfig
-from cfmodels.viz import VizConfig
+from cfmodels.viz_config import VizConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 MODEL = (*shell.READ, "torch", "pyarrow", "matplotlib")

@@ -131,8 +131,11 @@ def evaluate_files(
 ) -> dict:
     """``cfmodels eval``: :func:`evaluate` of the model in ``model_dir`` on every triplet of
     ``files``, with the counts of triplets and files."""
+    from cfdata.errors import ConfigError
     from cfmodels import checkpoint, dataset
 
+    if seed < 0:
+        raise ConfigError(f"--seed must be 0 or more, got {seed}")
     loaded = checkpoint.load_model(model_dir)
     data = dataset.load(files, cache_dir)
     checkpoint.check_layout(loaded, data.layout)

@@ -16,13 +16,12 @@ import numpy as np
 
 from cfdata.errors import ConfigError
 from cfdata.layout import LAYOUT
-from cfdata.options import option
 from cfdata.reader import open_recording
 from cfdata.viz import blueprint, rrd, scene
-from cfdata.viz.config import ViewConfig
 from cfdata.writer import Denormaliser
 from cfmodels import checkpoint, predict
 from cfmodels.errors import DatasetError
+from cfmodels.viz_config import VizConfig
 
 _BLOCK_POS = LAYOUT.slice("tool_block.cartesian_position")
 #: The two per-step error plots: z-unit MSE over the predicted dims, block distance in metres.
@@ -106,21 +105,9 @@ class VizResult:
     units: str
 
 
-@dataclass(frozen=True)
-class VizConfig(ViewConfig):
-    """A CF model's predictions against the truth: the view's options, the model, the figure."""
-
-    model: Path | None = option(None, "model folder made by `cfmodels fit` (required)")
-    png: Path | None = option(None, "trajectory figure (default: the output with .png)")
-    no_png: bool = option(False, "do not write the figure")
-
-    @property
-    def figure(self) -> Path | None:
-        return None if self.no_png else (self.png or self.output.with_suffix(".png"))
-
-
 def viz(cfg: VizConfig) -> VizResult:
     """Write ``cfg.output`` (.rrd) and, unless ``cfg.no_png``, the trajectory figure."""
+    cfg.validate()
     if cfg.model is None:
         raise ConfigError("--model is required: a folder made by `cfmodels fit`")
     model_dir, path, out, png, force = cfg.model, cfg.file, cfg.output, cfg.figure, cfg.force

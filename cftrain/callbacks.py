@@ -8,9 +8,9 @@ from collections import deque
 from collections.abc import Callable
 
 import numpy as np
-from stable_baselines3.common.callbacks import BaseCallback
 
 from cftrain.runfolder import RunFolder
+from cftrain.sb3 import BaseCallback
 
 #: ``progress(steps_done, recent_success)`` now and then.
 Progress = Callable[[int, float | None], None]

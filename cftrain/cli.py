@@ -10,8 +10,7 @@ from typing import Annotated
 import typer
 
 from cfdata import shell
-from cftrain.config import TrainConfig
-from cftrain.evaluate import EvalConfig
+from cftrain.config import EvalConfig, TrainConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 AGENT = (*shell.SIMULATE, "stable_baselines3", "matplotlib")

@@ -5,12 +5,12 @@ from __future__ import annotations
 from pathlib import Path
 
 import gymnasium as gym
-from stable_baselines3.common.monitor import Monitor
 
 from cfdata.actors import PretrainedActor
 from cfdata.env import CausalWorldEnv
 from cfdata.interventions import Space
 from cftrain.config import RepMode, TrainConfig
+from cftrain.sb3 import Monitor
 from cftrain.wrappers import EpisodeRepresentation, NewGoalEveryReset, RepresentationObservation
 
 

@@ -15,49 +15,12 @@ import numpy as np
 from cfdata import jsonfile
 from cfdata.errors import ConfigError
 from cfdata.layout import LAYOUT
-from cfdata.options import option
 from cfdata.policy import Policy
-from cfdata.tasks import task_spec
 from cfdata.world import WorldSpec, benchmark, evaluation_module
 from cftrain.agent import AgentPolicy
+from cftrain.config import DEFAULT_EPISODES, METRICS, PROTOCOLS, EvalConfig
 
-PROTOCOLS = tuple(f"P{i}" for i in range(12))
-#: CausalWorld's metric names and the short names of scores.json.
-METRICS = {
-    "full_integrated_fractional_success": "full_integrated",
-    "last_fractional_success": "last",
-    "last_integrated_fractional_success": "last_integrated",
-}
-DEFAULT_EPISODES = 200
-
-
-@dataclass(frozen=True)
-class EvalConfig:
-    """What to evaluate, on which protocols, with how many episodes."""
-
-    run: Path | None = option(None, "a `cftrain sac` run folder", cli=False)
-    checkpoint: int | None = option(None, "checkpoint step (default: the latest)")
-    actor: str | None = option(None, "evaluate `pretrained` (CausalWorld's actor) instead")
-    task: str = option("pushing", "task, with --actor (a run's own task otherwise)")
-    protocols: tuple[str, ...] = option(PROTOCOLS, "comma-separated, e.g. P0,P5")
-    episodes: int = option(DEFAULT_EPISODES, "episodes per protocol (the paper: 200)")
-    seed: int = option(0, "seed of the pipeline and protocols")
-    out: Path | None = option(None, "output folder (default: RUN/eval/step-N)")
-
-    def validate(self) -> EvalConfig:
-        task_spec(self.task)
-        unknown = [p for p in self.protocols if p not in PROTOCOLS]
-        if unknown or not self.protocols:
-            raise ConfigError(f"unknown protocols {unknown}; known: {', '.join(PROTOCOLS)}")
-        if self.episodes < 1:
-            raise ConfigError("--episodes must be at least 1")
-        if self.seed < 0:
-            raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
-        if (self.run is None) == (self.actor is None):
-            raise ConfigError("give a run folder or --actor pretrained")
-        if self.actor not in (None, "pretrained"):
-            raise ConfigError(f"unknown actor {self.actor!r}; only 'pretrained'")
-        return self
+__all__ = ["DEFAULT_EPISODES", "METRICS", "PROTOCOLS", "EvalConfig", "evaluate", "evaluate_policy"]
 
 
 def pipeline_kwargs(cfg: EvalConfig) -> dict:
@@ -96,7 +59,7 @@ def evaluate_policy(policy: Policy, cfg: EvalConfig, pipeline=None) -> dict:
 
 
 def _agent(checkpoint: Path, width: int):
-    from stable_baselines3 import SAC
+    from cftrain.sb3 import SAC
 
     model = SAC.load(checkpoint / "sac.zip", device="cpu")
     if model.observation_space.shape[0] != LAYOUT.dim + width:

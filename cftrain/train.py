@@ -7,8 +7,6 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from stable_baselines3 import SAC
-from stable_baselines3.common.callbacks import CallbackList
 
 from cfmodels.fitting import device_for
 from cftrain.callbacks import Checkpoints, Iteration, Progress, ProgressReport
@@ -18,6 +16,7 @@ from cftrain.envs import make_env
 from cftrain.iteration import IterationState, Refit
 from cftrain.representation import load_representation
 from cftrain.runfolder import RunFolder
+from cftrain.sb3 import SAC, CallbackList
 
 
 @dataclass

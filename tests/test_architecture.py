@@ -90,9 +90,9 @@ def _params(app, command):
     [
         ("cfdata.cli", "record", "cfdata.config:RecordConfig"),
         ("cftrain.cli", "sac", "cftrain.config:TrainConfig"),
-        ("cftrain.cli", "eval", "cftrain.evaluate:EvalConfig"),
+        ("cftrain.cli", "eval", "cftrain.config:EvalConfig"),
         ("cfdata.cli", "view", "cfdata.viz.config:ViewConfig"),
-        ("cfmodels.cli", "viz", "cfmodels.viz:VizConfig"),
+        ("cfmodels.cli", "viz", "cfmodels.viz_config:VizConfig"),
     ],
 )
 def test_command_defaults_and_help_come_from_the_config(cli, command, config):

@@ -44,6 +44,15 @@ class ViewConfig:
     spawn: bool = option(False, "open the Rerun viewer on the file")
     force: bool = option(False, "overwrite the outputs")
 
+    def validate(self) -> ViewConfig:
+        if self.file is None:
+            raise ConfigError("no recording given")
+        if self.limit < 1:
+            raise ConfigError(f"--limit must be at least 1, got {self.limit}")
+        if self.seed is not None and self.seed < 0:
+            raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
+        return self
+
     @property
     def output(self) -> Path:
         if self.file is None:

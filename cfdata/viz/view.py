@@ -66,6 +66,7 @@ COLORS = {
 def view(cfg: ViewConfig) -> ViewResult:
     """Write ``cfg.output`` (.rrd) showing the chosen triplets (or plain episodes) of
     ``cfg.file``."""
+    cfg = cfg.validate()
     path, out, triplets, limit, force, seed = (
         cfg.file,
         cfg.output,

@@ -1,0 +1,76 @@
+"""Every out-of-range option of every command: one line, exit 2, nothing written."""
+
+import pytest
+from typer.testing import CliRunner
+
+from cfdata.cli import app as cfdata_app
+from cfmodels.cli import app as cfmodels_app
+from cftrain.cli import app as cftrain_app
+from tests.cli import one_line_error
+
+
+@pytest.mark.parametrize(
+    "args,expected",
+    [
+        (["record", "--seed", "-1"], "--seed"),
+        (["record", "--count", "0"], "--count"),
+        (["record", "--horizon", "1"], "--horizon"),
+        (["record", "--workers", "0"], "--workers"),
+        (["record", "--max-attempts", "0"], "--max-attempts"),
+        (["record", "--intervene", "goal_pose,block_pose"], "one target"),
+        (["record", "--confounders", "mass"], "unknown intervention target"),
+        (["validate", "{cf}", "--resimulate", "-1"], "--resimulate"),
+        (["view", "{cf}", "--seed", "-1", "--out", "{tmp}/v.rrd"], "--seed"),
+        (["view", "{cf}", "--limit", "0", "--out", "{tmp}/v.rrd"], "--limit"),
+    ],
+)
+def test_cfdata_options(args, expected, cf_file, tmp_path):
+    args = [a.format(cf=cf_file, tmp=tmp_path) for a in args]
+    if args[0] == "record":
+        args += ["--out", str(tmp_path / "x.mcap")]
+    line = one_line_error(CliRunner().invoke(cfdata_app, args))
+    assert expected in line
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize(
+    "args,expected",
+    [
+        (["fit", "{fit}", "--seed", "-1"], "--seed"),
+        (["fit", "{fit}", "--epochs", "0"], "epochs"),
+        (["fit", "{fit}", "--val-fraction", "1.5"], "val fraction"),
+        (["fit", "{fit}", "--preset", "huge"], "unknown preset"),
+        (["fit", "{fit}", "--hidden", "0"], "--hidden"),
+        (["eval", "{fit}", "--model", "{tmp}/none", "--seed", "-1"], "--seed"),
+    ],
+)
+def test_cfmodels_options(args, expected, fit_file, tmp_path):
+    args = [a.format(fit=fit_file, tmp=tmp_path) for a in args] + ["--out", str(tmp_path / "m")]
+    if args[0] == "eval":
+        args = args[:-2]
+    line = one_line_error(CliRunner().invoke(cfmodels_app, args))
+    assert expected in line
+    assert not (tmp_path / "m").exists()
+
+
+@pytest.mark.parametrize(
+    "args,expected",
+    [
+        (["sac", "--seed", "-1"], "--seed"),
+        (["sac", "--steps", "0"], "steps"),
+        (["sac", "--threads", "0"], "--threads"),
+        (["sac", "--variant", "cf-intervene"], "needs --cf-model"),
+        (["eval", "--actor", "pretrained", "--seed", "-1"], "--seed"),
+        (["eval", "--actor", "pretrained", "--episodes", "0"], "--episodes"),
+        (["eval", "--actor", "pretrained", "--protocols", "P0,P12"], "unknown protocols"),
+        (["eval"], "give a run folder"),
+        (["report", "{tmp}"], "no scores.json"),
+    ],
+)
+def test_cftrain_options(args, expected, tmp_path):
+    args = [a.format(tmp=tmp_path) for a in args]
+    if args[0] == "sac":
+        args += ["--out", str(tmp_path / "run")]
+    line = one_line_error(CliRunner().invoke(cftrain_app, args))
+    assert expected in line
+    assert not (tmp_path / "run").exists()
