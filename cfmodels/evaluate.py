@@ -73,7 +73,7 @@ def probe_figures(
         "ab_stats_probe_r2": probes.probe(
             probes.ab_statistics(train.ab), lt, probes.ab_statistics(test.ab), lv
         ),
-        "ab_regressor_r2": probes.supervised_ceiling(
+        "ab_regressor_r2": probes.supervised_baseline(
             copy.deepcopy(initial).cpu(), width, train.ab, lt, test.ab, lv, seed
         ),
     }

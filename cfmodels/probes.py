@@ -81,7 +81,7 @@ class _Regressor(nn.Module):
         return self.out(self.model.encode(x).flatten(1))
 
 
-def supervised_ceiling(
+def supervised_baseline(
     model: nn.Module,
     width: int,
     ab_train: np.ndarray,

@@ -5,7 +5,7 @@ from cfdata.layout import LAYOUT
 from cfmodels.config import DEFAULT
 from cfmodels.model import CFModel
 from cfmodels.normaliser import Normaliser
-from cfmodels.probes import ab_statistics, r2, ridge_r2, supervised_ceiling
+from cfmodels.probes import ab_statistics, r2, ridge_r2, supervised_baseline
 
 
 def test_ridge_recovers_a_linear_label_and_not_noise():
@@ -23,14 +23,14 @@ def test_r2_of_the_mean_is_zero_and_of_the_truth_is_one():
     assert r2(np.full(4, y.mean()), y) == 0.0
 
 
-def test_supervised_ceiling_learns_a_label_written_in_the_windows():
+def test_supervised_baseline_learns_a_label_written_in_the_windows():
     rng = np.random.default_rng(1)
     label = rng.uniform(0, 1, size=240)
     ab = rng.normal(size=(240, 5, LAYOUT.dim)).astype(np.float32) * 0.1
     ab[:, :, LAYOUT.slice("tool_block.cartesian_position")] += label[:, None, None]
     torch.manual_seed(0)
     model = CFModel(DEFAULT.model, Normaliser.fit(ab[:200], ab[:200, 0], ab[:200, 1:]))
-    out = supervised_ceiling(
+    out = supervised_baseline(
         model,
         DEFAULT.model.hidden,
         ab[:200],
