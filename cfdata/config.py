@@ -7,8 +7,8 @@ from enum import StrEnum
 from pathlib import Path
 
 from cfdata.errors import ConfigError
-from cfdata.interventions import Space, Target, parse_targets
 from cfdata.options import option
+from cfdata.targets import Space, Target, parse_targets
 from cfdata.tasks import task_spec
 
 

@@ -8,42 +8,26 @@ refusal raises :class:`~cfdata.errors.InterventionError`.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from enum import StrEnum
 
 import numpy as np
 
 from cfdata.errors import InterventionError
+from cfdata.targets import Scope, Space, Target, parse_targets
 
-
-class Target(StrEnum):
-    """Variables that can be intervened on (pushing and picking)."""
-
-    BLOCK_MASS = "block_mass"
-    BLOCK_SIZE = "block_size"
-    BLOCK_POSE = "block_pose"
-    GOAL_POSE = "goal_pose"
-    GOAL_SIZE = "goal_size"
-    FLOOR_FRICTION = "floor_friction"
-    STAGE_FRICTION = "stage_friction"
-
-
-class Scope(StrEnum):
-    """``start``: latched into the episode start. ``step``: applied at step ``t`` mid-episode."""
-
-    START = "start"
-    STEP = "step"
-
-
-class Space(StrEnum):
-    """CausalWorld's intervention spaces: A (training), B (held out) or their union."""
-
-    A = "A"
-    B = "B"
-    AB = "AB"
-
-    @property
-    def causal_world_name(self) -> str:
-        return {"A": "space_a", "B": "space_b", "AB": "space_a_b"}[self.value]
+__all__ = [
+    "VALUE_WIDTH",
+    "Intervention",
+    "InterventionEvent",
+    "Scope",
+    "Space",
+    "Target",
+    "bounds",
+    "check_in_space",
+    "current_value",
+    "parse_targets",
+    "sample",
+    "to_causal_world",
+]
 
 
 #: Value layout per target. Poses are (r, theta, z, yaw): CausalWorld's cylindrical position
@@ -195,20 +179,3 @@ def current_value(target: Target, variables: dict) -> tuple[float, ...]:
     x, y, z, w = (float(q) for q in obj["orientation"])
     yaw = float(np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)))
     return (*(float(c) for c in obj["cylindrical_position"]), yaw)
-
-
-def parse_targets(names: str | list[str]) -> list[Target]:
-    """``"block_mass,floor_friction"`` -> targets, with a clear error for unknown names."""
-    items = names.split(",") if isinstance(names, str) else names
-    out = []
-    for name in (n.strip() for n in items):
-        if not name:
-            continue
-        try:
-            out.append(Target(name))
-        except ValueError:
-            known = ", ".join(t.value for t in Target)
-            raise InterventionError(
-                f"unknown intervention target {name!r}; known: {known}"
-            ) from None
-    return out

@@ -24,7 +24,7 @@ from types import ModuleType
 from typing import Any
 
 from cfdata.errors import MissingDependencyError
-from cfdata.interventions import Space
+from cfdata.targets import Space
 from cfdata.tasks import SKIP_FRAME, task_spec
 
 _INSTALL = (
