@@ -1,4 +1,5 @@
-"""A missing dependency gives one line saying what to install, and exit code 2."""
+"""A missing dependency gives one line saying what to install, and exit code 2; nothing is
+imported to find out, so ``--help`` starts without torch or the simulator."""
 
 import subprocess
 import sys
@@ -8,19 +9,52 @@ import pytest
 PROGRAM = """
 import sys
 sys.modules[{module!r}] = None  # makes `import {module}` raise ImportError
-sys.argv = ["cfdata", "record", "--count", "1", "--out", {out!r}]
-from cfdata.cli import main
+sys.argv = [{tool!r}, *{args!r}]
+from {tool}.cli import main
 main()
 """
 
 
+def _run(
+    tool: str, args: list[str], module: str = "nothing-missing"
+) -> subprocess.CompletedProcess:
+    code = PROGRAM.format(module=module, tool=tool, args=args)
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+
+
 @pytest.mark.parametrize(
-    "module,hint",
-    [("mcap", "pip install 'mcap'"), ("causal_world", "pip install --no-deps causal-world")],
+    "tool,args,module,hint",
+    [
+        ("cfdata", ["record", "--count", "1"], "mcap", "pip install 'mcap'"),
+        (
+            "cfdata",
+            ["record", "--count", "1"],
+            "causal_world",
+            "pip install --no-deps causal-world",
+        ),
+        ("cfdata", ["info", "x.mcap"], "google.protobuf", "pip install 'protobuf'"),
+        ("cfdata", ["view", "x.mcap"], "rerun", "pip install 'rerun-sdk==0.41.0'"),
+        ("cfmodels", ["fit", "x.mcap"], "pyarrow", "pip install 'pyarrow'"),
+        ("cfmodels", ["eval", "x.mcap", "--model", "m"], "torch", "pip install 'torch==2.13.0'"),
+        ("cftrain", ["sac"], "stable_baselines3", "pip install 'stable-baselines3'"),
+        ("cftrain", ["report", "r"], "matplotlib", "pip install 'matplotlib'"),
+    ],
 )
-def test_missing_dependency_is_one_line(tmp_path, module, hint):
-    code = PROGRAM.format(module=module, out=str(tmp_path / "x.mcap"))
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+def test_missing_dependency_is_one_line(tmp_path, tool, args, module, hint):
+    r = _run(tool, [a if a != "x.mcap" else str(tmp_path / a) for a in args], module)
     lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
     assert r.returncode == 2, r.stderr
-    assert len(lines) == 1 and hint in lines[0], r.stderr
+    assert len(lines) == 1 and hint in lines[0] and module in lines[0], r.stderr
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("tool", ["cfdata", "cfmodels", "cftrain"])
+def test_help_imports_neither_torch_nor_the_simulator(tool):
+    code = PROGRAM.format(module="nothing-missing", tool=tool, args=["--help"]).replace(
+        "main()",
+        "try:\n    main()\nexcept SystemExit:\n    pass\n"
+        "heavy = {'torch', 'pybullet', 'causal_world', 'gym', 'gymnasium', 'numpy'}\n"
+        "print(sorted(heavy & set(sys.modules)))",
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert r.stdout.strip().endswith("[]"), r.stdout[-300:]
