@@ -8,6 +8,7 @@ from pathlib import Path
 
 from cfdata.errors import ConfigError
 from cfdata.options import option
+from cfdata.ranges import ConfounderRange, parse_ranges
 from cfdata.targets import Space, Target, parse_targets
 from cfdata.tasks import task_spec
 
@@ -77,6 +78,13 @@ class RecordConfig:
         text="default",
     )
     space: Space = option(Space.A, "space the confounders are drawn from: A, B or AB")
+    confounder_range: tuple[ConfounderRange, ...] = option(
+        (),
+        "an explicit range for one confounder, e.g. block_mass=0.015:0.4 (repeat the option, "
+        "or separate ranges by commas); values outside spaces A and B only through a range",
+        parse=parse_ranges,
+        multiple=True,
+    )
     intervene_space: Space = option(
         Space.A, "space of do-interventions and sampled factual starts (the task's space)"
     )
@@ -108,6 +116,17 @@ class RecordConfig:
             raise ConfigError(
                 f"{self.intervene} cannot be both a confounder and the do-intervention"
             )
+        if Space.RANGE in (self.space, self.intervene_space):
+            raise ConfigError("give explicit ranges with --confounder-range, not --space range")
+        unlatched = [str(r) for r in self.confounder_range if r.target not in self.confounders]
+        if unlatched and self.mode is not Mode.PAPER:
+            raise ConfigError(
+                f"a range for a confounder that is not latched: {', '.join(unlatched)}"
+            )
+        if self.mode is Mode.PAPER and any(
+            r.target is not Target.BLOCK_MASS for r in self.confounder_range
+        ):
+            raise ConfigError("paper mode latches block_mass only; a range can name only it")
         if self.out.suffix != ".mcap":
             raise ConfigError(f"--out must end in .mcap, got {self.out}")
         return self
@@ -117,4 +136,5 @@ class RecordConfig:
         d["out"] = str(self.out)
         d["confounders"] = [t.value for t in self.confounders]
         d["intervene"] = self.intervene.value if self.intervene else None
+        d["confounder_range"] = [str(r) for r in self.confounder_range]
         return {k: (v.value if isinstance(v, StrEnum) else v) for k, v in d.items()}

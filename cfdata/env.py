@@ -17,10 +17,14 @@ from cfdata import interventions as ivs
 from cfdata.errors import InterventionError
 from cfdata.interventions import Intervention, InterventionEvent, Scope, Space
 from cfdata.layout import LAYOUT
+from cfdata.ranges import ConfounderRange, range_space
 from cfdata.tasks import task_spec
 from cfdata.world import FAST_RESET_PERIOD, WorldSpec
 
 __all__ = ["FAST_RESET_PERIOD", "CausalWorldEnv"]
+
+#: Scalar targets whose applied value is read back from the simulator and must equal the request.
+_READ_BACK = (ivs.Target.BLOCK_MASS, ivs.Target.FLOOR_FRICTION, ivs.Target.STAGE_FRICTION)
 
 
 class CausalWorldEnv(gym.Env):
@@ -31,6 +35,7 @@ class CausalWorldEnv(gym.Env):
         space: intervention space used for validation and sampling (A, B or AB).
         seed: seed of the environment's own generator (``self.rng``).
         fast_reset: skip URDF reloading on reset (bit-identical trajectories).
+        ranges: explicit confounder ranges (``Space.RANGE``), beyond spaces A and B.
 
     Observations are float32 of shape ``(LAYOUT.dim,)``; actions are float32 in [-1, 1]^9.
     ``reset(options={"interventions": [...]})`` starts from the task's default state with those
@@ -45,8 +50,10 @@ class CausalWorldEnv(gym.Env):
         space: Space | str = Space.A,
         seed: int | None = None,
         fast_reset: bool = True,
+        ranges: tuple[ConfounderRange, ...] = (),
     ) -> None:
         self.spec_ = task_spec(task)
+        self.ranges = {r.target: r for r in ranges}
         self.task_name = task
         self.space = Space(space)
         self._cw = WorldSpec(task).build(self.space, 0 if seed is None else int(seed), fast_reset)
@@ -98,6 +105,8 @@ class CausalWorldEnv(gym.Env):
     # -- interventions ---------------------------------------------------------------------
     def space_dict(self, space: Space | None = None) -> dict:
         sp = Space(space or self.space)
+        if sp is Space.RANGE:
+            return range_space(self._cw.get_intervention_space_a_b(), self.ranges.values())
         return {
             Space.A: self._cw.get_intervention_space_a,
             Space.B: self._cw.get_intervention_space_b,
@@ -108,8 +117,9 @@ class CausalWorldEnv(gym.Env):
         return self._cw.get_current_state_variables()
 
     def sample(self, target: ivs.Target, space: Space | None = None, **kw: Any) -> Intervention:
-        """Sample an intervention on ``target`` from ``space`` with ``self.rng``."""
-        sp = Space(space or self.space)
+        """Sample an intervention on ``target`` from ``space`` with ``self.rng``; a target with
+        an explicit range is always drawn from it."""
+        sp = Space.RANGE if target in self.ranges else Space(space or self.space)
         return ivs.sample(target, self.space_dict(sp), self.rng, sp=sp, **kw)
 
     def latch(self, iv: Intervention) -> np.ndarray:
@@ -137,6 +147,8 @@ class CausalWorldEnv(gym.Env):
             if not ok:
                 break
         after = ivs.current_value(iv.target, self.state_variables())
+        if ok and iv.target in _READ_BACK and not np.allclose(after, iv.value, rtol=0, atol=1e-9):
+            ok = False  # the simulator did not apply it: never record a value it does not have
         step = 0 if latch else self.step_index
         seen = None if latch or obs is None else tuple(np.asarray(obs, np.float32).tolist())
         self.events.append(InterventionEvent(iv, before, after, ok, step, seen))

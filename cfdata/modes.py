@@ -163,7 +163,7 @@ class ItemGenerator:
         cfg, env = self.cfg, self.env
         epoch_rng = np.random.default_rng(item_seed(cfg.seed, index // cfg.paper_epoch, 2))
         env.rng, item_rng = epoch_rng, env.rng
-        mass = env.sample(Target.BLOCK_MASS, cfg.space)
+        mass = env.sample(Target.BLOCK_MASS, cfg.space)  # its range, when one is given
         env.rng = item_rng
         obs0, _ = env.reset(options={"interventions": [mass]})
         initial = env.state_variables()

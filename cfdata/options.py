@@ -24,14 +24,16 @@ def option(
     parse: Callable[[str], Any] | None = None,
     text: str | None = None,
     cli: bool = True,
+    multiple: bool = False,
 ) -> Any:
     """A dataclass field with ``help``.
 
     ``parse``: the command line gives a string, turned into the value by ``parse``; ``text``: the
-    string shown (and parsed) as the command-line default. ``cli=False`` keeps the field off the
-    command line (set by the library, or by another option).
+    string shown (and parsed) as the command-line default. ``multiple``: the option may be
+    repeated; ``parse`` gets the list of strings. ``cli=False`` keeps the field off the command
+    line (set by the library, or by another option).
     """
-    meta = {"help": help, "parse": parse, "text": text, "cli": cli}
+    meta = {"help": help, "parse": parse, "text": text, "cli": cli, "multiple": multiple}
     if factory is not None:
         return field(default_factory=factory, metadata=meta)
     return field(default=default, metadata=meta)

@@ -71,6 +71,7 @@ def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> dict[str, str]
         "action_dim": str(env.action_space.shape[0]),
         "dt": repr(env.dt),
         "spaces": to_json({s.value: env.space_dict(s) for s in (Space.A, Space.B)}),
+        "confounder_ranges": json.dumps([str(r) for r in cfg.confounder_range]),
     }
 
 
@@ -86,7 +87,9 @@ def record_shard(
     import torch
 
     torch.set_num_threads(1)
-    env = CausalWorldEnv(cfg.task, space=cfg.intervene_space, seed=cfg.seed)
+    env = CausalWorldEnv(
+        cfg.task, space=cfg.intervene_space, seed=cfg.seed, ranges=cfg.confounder_range
+    )
     actor = actor or load_actor(cfg.actor, cfg.task, cfg.seed)
     gen = ItemGenerator(cfg, env, actor)
     path = shard_paths(cfg)[shard]

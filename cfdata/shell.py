@@ -222,7 +222,9 @@ def _default(f: dataclasses.Field) -> Any:
 def _option(f: dataclasses.Field, tp: Any, presets: dict | None, path: tuple[str, ...]) -> _Opt:
     help_text = f.metadata.get("help", "")
     parse = f.metadata.get("parse")
-    if parse is not None:
+    if f.metadata.get("multiple"):
+        cli_tp, convert, default = list[str] | None, parse, None
+    elif parse is not None:
         cli_tp, convert = str, parse
         default = f.metadata.get("text")
     else:

@@ -28,15 +28,17 @@ class Scope(StrEnum):
 
 
 class Space(StrEnum):
-    """CausalWorld's intervention spaces: A (training), B (held out) or their union."""
+    """CausalWorld's intervention spaces: A (training), B (held out) or their union; ``range``:
+    the explicit confounder ranges of a recording or run (:mod:`cfdata.ranges`)."""
 
     A = "A"
     B = "B"
     AB = "AB"
+    RANGE = "range"
 
     @property
     def causal_world_name(self) -> str:
-        return {"A": "space_a", "B": "space_b", "AB": "space_a_b"}[self.value]
+        return {"A": "space_a", "B": "space_b", "AB": "space_a_b", "range": "space_a_b"}[self.value]
 
 
 def parse_targets(names: str | list[str]) -> list[Target]:

@@ -151,11 +151,12 @@ def validate(rec: Recording, resimulate: int = 0) -> Report:
     _check_steps(rec, report)
     if resimulate > 0:
         from cfdata.env import CausalWorldEnv
+        from cfdata.ranges import ranges_of
         from cfdata.replay import max_deviation
 
         episodes = list(rec.episodes())[:resimulate]
         space = rec.header_json("config").get("intervene_space", "A")
-        env = CausalWorldEnv(rec.task, space=space, seed=0)
+        env = CausalWorldEnv(rec.task, space=space, seed=0, ranges=ranges_of(rec.header))
         devs = [max_deviation(env, ep) for ep in episodes]
         env.close()
         report.resimulated = len(devs)
