@@ -109,6 +109,9 @@ def test_command_defaults_and_help_come_from_the_config(cli, command, config):
             continue
         p = params[f.name]
         assert p.help.startswith(f.metadata["help"]), f.name
+        if f.metadata.get("multiple"):  # a repeatable option: absent means the field's default
+            assert p.default is None and p.multiple, f.name
+            continue
         default = f.metadata.get("text") or f.default
         if isinstance(default, tuple):
             default = ",".join(str(getattr(v, "value", v)) for v in default)
