@@ -79,7 +79,7 @@ def main() -> None:
     env_plain, _ = make_env(plain)
     env_rep, _ = make_env(with_rep, rep)
     env_speeds = [(env_speed(env_plain), env_speed(env_rep)) for _ in range(2)]
-    env_episode, _ = make_env(replace(with_rep, rep_mode=RepMode.EPISODE), rep)
+    env_episode, _ = make_env(replace(with_rep, rep_mode=RepMode.PROBE_PRIVILEGED), rep)
     env_plain.reset(seed=0)
     env_episode.reset(seed=0)
     t_plain = best_of(env_plain.reset, 20)

@@ -10,6 +10,7 @@ pretrained actor (privileged: the probe rewinds the simulator to the episode's s
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -32,31 +33,73 @@ class EpisodeEncoder:
         return np.asarray(self.encoder(ab), dtype=np.float32)
 
 
-class AgentPolicy:
-    """``act(obs (D,)) -> action``: the SB3 model on ``[obs, rep]`` (rep (R,) or empty).
+@dataclass(frozen=True)
+class Residual:
+    """The residual warm start: ``clip(base(o) + alpha * agent(o, z), -1, 1)``."""
 
-    With ``episodes`` (an :class:`EpisodeEncoder`) it is an episodic policy: at every episode
-    start it probes, restarts the episode and acts with that episode's U.
+    base: Policy
+    alpha: float
+
+    def combine(self, obs: np.ndarray, action: np.ndarray) -> np.ndarray:
+        return np.clip(self.base.act(obs) + self.alpha * action, -1.0, 1.0).astype(np.float32)
+
+
+class AgentPolicy:
+    """``act(obs (D,)) -> action``: the SB3 model on ``[obs, rep]``, as it was trained.
+
+    ``rep`` (R,) or empty: a fixed vector (the constant U). ``episodes`` (an
+    :class:`EpisodeEncoder`): an episodic policy that probes at every episode start, restarts the
+    episode and acts with that episode's U (privileged). ``episode_rep`` (an
+    :mod:`cftrain.episode_reps` object): the vector it gives at each observation, after
+    :meth:`begin` at every episode start. ``residual``: the agent is a residual over a base actor.
     """
 
     name = "sac-agent"
 
     def __init__(
-        self, model, rep: np.ndarray | None = None, episodes: EpisodeEncoder | None = None
+        self,
+        model,
+        rep: np.ndarray | None = None,
+        episodes: EpisodeEncoder | None = None,
+        *,
+        episode_rep=None,
+        residual: Residual | None = None,
     ) -> None:
         self.model = model
         self.rep = np.zeros(0, np.float32) if rep is None else np.asarray(rep, np.float32)
-        self.episodes = episodes
+        self.episodes, self.episode_rep, self.residual = episodes, episode_rep, residual
+        self._pending: np.ndarray | None = None  # the vector of the episode's first observation
+        self._started = False
+
+    def begin(self, obs: np.ndarray, info: dict) -> None:
+        """An episode starts at ``obs``; ``info["confounders"]`` for an oracle."""
+        if self.episode_rep is not None:
+            self._pending = self.episode_rep.reset(np.asarray(obs, np.float32), info)
+            self._started = True
+
+    def _extra(self, obs: np.ndarray) -> np.ndarray:
+        if self.episode_rep is None:
+            return self.rep
+        if not self._started:
+            raise RuntimeError("begin() must be called at every episode start")
+        if self._pending is not None:
+            extra, self._pending = self._pending, None
+            return extra
+        return self.episode_rep.step(obs, {})
 
     def act(self, obs: np.ndarray) -> np.ndarray:
-        x = np.concatenate([np.asarray(obs, dtype=np.float32), self.rep])
-        return np.asarray(self.model.predict(x, deterministic=True)[0], dtype=np.float32)
+        obs = np.asarray(obs, dtype=np.float32)
+        x = np.concatenate([obs, self._extra(obs)])
+        action = np.asarray(self.model.predict(x, deterministic=True)[0], dtype=np.float32)
+        return self.residual.combine(obs, action) if self.residual else action
 
     def start_episode(
         self, first_obs: np.ndarray, step: Step, restart: Callable[[], np.ndarray]
     ) -> np.ndarray:
-        """Episode mode: probe with ``step``, set this episode's U, ``restart()``; otherwise
-        nothing to do."""
+        """Probe mode: probe with ``step``, set this episode's U, ``restart()``. With an
+        episode representation: :meth:`begin`. Otherwise nothing to do."""
+        if self.episode_rep is not None:
+            self.begin(first_obs, {})
         if self.episodes is None:
             return first_obs
         self.rep = self.episodes(first_obs, step)

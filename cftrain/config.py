@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 from enum import StrEnum
 from pathlib import Path
 
 from cfdata.errors import ConfigError
 from cfdata.options import option
+from cfdata.ranges import ConfounderRange, parse_ranges
 from cfdata.tasks import task_spec
 
 
@@ -37,12 +38,41 @@ class Variant(StrEnum):
 
 
 class RepMode(StrEnum):
-    """``constant``: the paper's single vector for every step. ``episode`` (privileged): U
-    inferred at every reset from a probing rollout of the episode's own start, after which the
-    simulator is rewound to that start; a deployed agent could not do this."""
+    """What the agent appends to its observation (:mod:`cftrain.episode_reps`).
 
+    With a CF model (cf-intervene, causalcf-iter, transfer): ``constant``, the paper's single
+    vector; ``online``, U inferred from the agent's own first T observations of the episode;
+    ``shuffled``, the online U of another episode (a control); ``probe-privileged``, U from a
+    probing rollout of the pretrained actor from the episode's start, after which the simulator
+    is rewound (PRIVILEGED: a deployed agent cannot rewind the world). Without one (intervene,
+    no-intervene): ``none``, or ``oracle``, the true confounder values (PRIVILEGED: the upper
+    bound).
+    """
+
+    NONE = "none"
     CONSTANT = "constant"
-    EPISODE = "episode"
+    ONLINE = "online"
+    SHUFFLED = "shuffled"
+    ORACLE = "oracle"
+    PROBE_PRIVILEGED = "probe-privileged"
+
+    @property
+    def needs_cf_model(self) -> bool:
+        return self in (
+            RepMode.CONSTANT,
+            RepMode.ONLINE,
+            RepMode.SHUFFLED,
+            RepMode.PROBE_PRIVILEGED,
+        )
+
+    @property
+    def privileged(self) -> bool:
+        return self in (RepMode.ORACLE, RepMode.PROBE_PRIVILEGED)
+
+    @classmethod
+    def of(cls, value: str) -> RepMode:
+        """A run config's mode (``episode``: the older name of ``probe-privileged``)."""
+        return cls.PROBE_PRIVILEGED if value == "episode" else cls(value)
 
 
 @dataclass(frozen=True)
@@ -61,6 +91,10 @@ class SACConfig:
     gradient_steps: int = option(1, "gradient steps per update")
 
 
+#: Fields :meth:`TrainConfig.from_json` rebuilds from their JSON form.
+_PARSED = ("sac", "variant", "rep_mode", "cf_model", "confounder_range", "heldout_corner")
+
+
 @dataclass(frozen=True)
 class TrainConfig:
     """Everything that determines a training run."""
@@ -73,12 +107,37 @@ class TrainConfig:
     cf_model: Path | None = option(
         None, "a `cfmodels fit` folder (cf-intervene, causalcf-iter, transfer)"
     )
-    rep_mode: RepMode = option(
-        RepMode.CONSTANT,
-        "constant (the paper's one vector) or episode (PRIVILEGED: U from a probe of each "
-        "episode's start by the pretrained actor, then the simulator is rewound; at evaluation a "
-        "twin is handed the protocol's true interventions)",
+    rep_mode: RepMode | None = option(
+        None,
+        "with a CF model: constant (the paper's, the default), online (U from the agent's own "
+        "first T observations), shuffled (another episode's online U), probe-privileged "
+        "(PRIVILEGED: a probe of each episode's start, then the simulator is rewound; at "
+        "evaluation a twin is handed the protocol's true interventions); without: none (the "
+        "default) or oracle (PRIVILEGED: the true confounder values)",
+        parse=lambda v: None if v == "default" else RepMode.of(v),
+        text="default",
     )
+    confounder_range: tuple[ConfounderRange, ...] = option(
+        (),
+        "confounders drawn per training episode from this range, e.g. block_mass=0.015:0.4 "
+        "(repeat the option); none: the task's defaults every episode",
+        parse=parse_ranges,
+        multiple=True,
+    )
+    heldout_corner: tuple[ConfounderRange, ...] = option(
+        (),
+        "a corner of the ranges never trained on: episodes whose confounders all lie in these "
+        "ranges are redrawn, e.g. block_mass=0.3:0.4,floor_friction=1.0:1.2",
+        parse=parse_ranges,
+        multiple=True,
+    )
+    residual: bool = option(
+        False,
+        "warm start: the agent is a residual over the pretrained actor, "
+        "a = clip(pretrained(o) + alpha * sac(o, z)), its mean starting at zero",
+    )
+    residual_alpha: float = option(0.3, "alpha, the scale of the residual")
+    episode_steps: int = option(834, "steps per training episode (834: CausalWorld's 10 s)")
     iter_start: int = option(1_500_000, "causalcf-iter: steps before the first refit")
     iter_every: int = option(500_000, "causalcf-iter: steps between refits")
     iter_triplets: int = option(40, "causalcf-iter: triplets recorded with the agent per refit")
@@ -88,8 +147,27 @@ class TrainConfig:
     threads: int = option(1, "torch threads (1: the environment shares the cores)")
     device: str = option("auto", "auto, cpu or cuda")
 
+    def __post_init__(self) -> None:
+        if self.rep_mode is None:
+            mode = RepMode.CONSTANT if self.variant.uses_representation else RepMode.NONE
+            object.__setattr__(self, "rep_mode", mode)
+
     def validate(self) -> TrainConfig:
         task_spec(self.task)
+        if self.variant.uses_representation != self.rep_mode.needs_cf_model:
+            kind = "needs" if self.rep_mode.needs_cf_model else "takes no"
+            raise ConfigError(
+                f"--rep-mode {self.rep_mode.value} {kind} a CF model; it goes with "
+                + ("cf-intervene, causalcf-iter or transfer" if self.rep_mode.needs_cf_model
+                   else "intervene or no-intervene")
+            )  # fmt: skip
+        if self.rep_mode is RepMode.ORACLE and not self.confounder_range:
+            raise ConfigError("--rep-mode oracle needs confounders that vary: --confounder-range")
+        ranged = {r.target for r in self.confounder_range}
+        if any(r.target not in ranged for r in self.heldout_corner):
+            raise ConfigError("--heldout-corner names a confounder without --confounder-range")
+        if not 0 < self.residual_alpha <= 2 or not 1 <= self.episode_steps <= 834:
+            raise ConfigError("need 0 < --residual-alpha <= 2 and 1 <= --episode-steps <= 834")
         if self.seed < 0 or self.threads < 1:
             raise ConfigError("--seed must be 0 or more and --threads at least 1")
         if self.steps < 1 or self.checkpoint_every < 1:
@@ -106,7 +184,33 @@ class TrainConfig:
         data = asdict(self)
         data["cf_model"] = str(self.cf_model) if self.cf_model else None
         data["sac"]["net_arch"] = list(self.sac.net_arch)
+        data["confounder_range"] = [str(r) for r in self.confounder_range]
+        data["heldout_corner"] = [str(r) for r in self.heldout_corner]
         return data
+
+    @classmethod
+    def from_json(cls, data: dict) -> TrainConfig:
+        """The config a run folder's ``config.json`` holds (older runs: the defaults of the
+        fields they lack)."""
+        data = dict(data)
+        sac = dict(data.pop("sac"))
+        sac["net_arch"] = tuple(sac["net_arch"])
+        known = {f.name for f in fields(cls)}
+        return cls(
+            **{k: v for k, v in data.items() if k in known and k not in _PARSED},
+            sac=SACConfig(**sac),
+            variant=Variant(data["variant"]),
+            rep_mode=RepMode.of(data["rep_mode"]),
+            cf_model=Path(data["cf_model"]) if data.get("cf_model") else None,
+            confounder_range=parse_ranges(data.get("confounder_range", [])),
+            heldout_corner=parse_ranges(data.get("heldout_corner", [])),
+        )
+
+    def excluded(self, values: dict[str, tuple[float, ...]]) -> bool:
+        """True for confounder values inside the held-out corner (never trained on)."""
+        return bool(self.heldout_corner) and all(
+            r.contains(values[r.target.value][0]) for r in self.heldout_corner
+        )
 
 
 PROTOCOLS = tuple(f"P{i}" for i in range(12))

@@ -13,12 +13,12 @@ from pathlib import Path
 import numpy as np
 
 from cfdata import jsonfile
-from cfdata.errors import ConfigError
+from cfdata.errors import CfdataError, ConfigError
 from cfdata.layout import LAYOUT
 from cfdata.policy import Policy
 from cfdata.world import WorldSpec, benchmark, evaluation_module
-from cftrain.agent import AgentPolicy
-from cftrain.config import DEFAULT_EPISODES, METRICS, PROTOCOLS, EvalConfig
+from cftrain.agent import AgentPolicy, Residual
+from cftrain.config import DEFAULT_EPISODES, METRICS, PROTOCOLS, EvalConfig, RepMode, TrainConfig
 
 __all__ = ["DEFAULT_EPISODES", "METRICS", "PROTOCOLS", "EvalConfig", "evaluate", "evaluate_policy"]
 
@@ -71,27 +71,82 @@ def _agent(checkpoint: Path, width: int):
 
 
 def agent_policy(checkpoint: Path) -> AgentPolicy:
-    """The agent of a run checkpoint folder, with its stored representation."""
+    """The agent of a checkpoint folder with its stored representation (constant or none)."""
     rep_path = checkpoint / "rep.npy"
     rep = np.load(rep_path).astype(np.float32) if rep_path.is_file() else np.zeros(0, np.float32)
     return AgentPolicy(_agent(checkpoint, len(rep)), rep)
 
 
-def evaluate_episode_agent(checkpoint: Path, cf_model: Path, cfg: EvalConfig) -> tuple[dict, float]:
-    """Evaluate an ``--rep-mode episode`` checkpoint (privileged): U inferred at the start of
-    every evaluation episode by probing a twin of it (:mod:`cftrain.probing`) with ``cf_model``,
-    the CF model active at that checkpoint. Returns the scores and the largest difference
-    between the twin's start observation and the pipeline's."""
-    from cfmodels.rep import CausalRepresentation
-    from cftrain.probing import EpisodeProbe, probing_pipeline
+def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0):
+    """The agent of a run checkpoint exactly as it trained, and the CF model active at that
+    checkpoint (or None): its representation mode and its residual over the pretrained actor."""
+    from cfdata.actors import PretrainedActor
+    from cftrain.envs import episode_rep
 
-    rep = CausalRepresentation.load(cf_model)
-    agent = AgentPolicy(_agent(checkpoint, rep.dim), rep.constant)
-    probe = EpisodeProbe(cfg.task, cfg.seed, rep.infer, rep.horizon)
-    pipeline = probing_pipeline(
-        probe, on_start=lambda u: setattr(agent, "rep", u), **pipeline_kwargs(cfg)
-    )
-    return evaluate_policy(agent, cfg, pipeline), probe.deviation
+    rep = None
+    if cfg.rep_mode.needs_cf_model:
+        from cfmodels.rep import CausalRepresentation
+
+        cf_dir = checkpoint / "cf" if (checkpoint / "cf").is_dir() else Path(cfg.cf_model)
+        rep = CausalRepresentation.load(cf_dir)
+    residual = Residual(PretrainedActor(cfg.task), cfg.residual_alpha) if cfg.residual else None
+    if cfg.rep_mode in (RepMode.NONE, RepMode.CONSTANT, RepMode.PROBE_PRIVILEGED):
+        constant = rep.constant if rep is not None else None
+        if cfg.rep_mode is RepMode.CONSTANT and (checkpoint / "rep.npy").is_file():
+            constant = np.load(checkpoint / "rep.npy").astype(np.float32)
+        width = 0 if constant is None else len(constant)
+        agent = AgentPolicy(_agent(checkpoint, width), constant, residual=residual)
+    else:
+        per_episode = episode_rep(cfg, rep, seed)
+        model = _agent(checkpoint, per_episode.width)
+        agent = AgentPolicy(model, episode_rep=per_episode, residual=residual)
+    return agent, rep
+
+
+def _true_confounders(env, names: list[str]) -> dict[str, tuple[float, ...]]:
+    """PRIVILEGED: the evaluation world's own mass and friction, for an oracle agent."""
+    from cfdata.interventions import Target, current_value
+
+    state = env.get_current_state_variables()
+    return {n: current_value(Target(n), state) for n in names}
+
+
+def evaluate_run_agent(
+    train_cfg: TrainConfig, checkpoint: Path, cfg: EvalConfig
+) -> tuple[dict, dict]:
+    """P0-P11 through CausalWorld's pipeline with the agent of a run checkpoint; every episode
+    starts with what the agent's mode sees at a start. Returns the scores and extra metadata."""
+    agent, rep = run_agent(train_cfg, checkpoint, cfg.seed)
+    kwargs = pipeline_kwargs(cfg)
+    if train_cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
+        from cftrain.probing import EpisodeProbe, probing_pipeline
+
+        probe = EpisodeProbe(cfg.task, cfg.seed, rep.infer, rep.horizon)
+        pipeline = probing_pipeline(probe, lambda u: setattr(agent, "rep", u), **kwargs)
+        return evaluate_policy(agent, cfg, pipeline), {"probe_start_deviation": probe.deviation}
+    if agent.episode_rep is None:
+        return evaluate_policy(agent, cfg), {}
+    from cftrain.probing import episode_pipeline
+
+    names = [r.target.value for r in train_cfg.confounder_range]
+
+    def on_start(obs, env) -> None:
+        info = {"confounders": _true_confounders(env, names)} if names else {}
+        agent.begin(obs, info)
+
+    return evaluate_policy(agent, cfg, episode_pipeline(on_start, **kwargs)), {}
+
+
+def label_of(cfg: TrainConfig) -> str:
+    """``variant``, with the representation mode when there is one, and ``(privileged)``."""
+    label = cfg.variant.value
+    if cfg.rep_mode is not RepMode.NONE and not (
+        cfg.rep_mode is RepMode.CONSTANT and cfg.variant.uses_representation
+    ):
+        label += f" {cfg.rep_mode.value}"
+    if cfg.residual:
+        label += " residual"
+    return label + (" (privileged)" if cfg.rep_mode.privileged else "")
 
 
 @dataclass(frozen=True)
@@ -116,21 +171,16 @@ def evaluate(cfg: EvalConfig) -> EvalResult:
         scores = evaluate_policy(PretrainedActor(cfg.task), cfg)
     else:
         config, path = _checkpoint(cfg)
-        cfg = replace(cfg, task=config["task"])
-        label = config["variant"] + (
-            " episode (privileged)" if config["rep_mode"] == "episode" else ""
-        )
+        cfg = replace(cfg, task=config.task)
+        label = label_of(config)
         out = cfg.out or cfg.run / "eval" / path.name
-        if config["rep_mode"] == "episode":
-            cf_dir = path / "cf" if (path / "cf").is_dir() else Path(config["cf_model"])
-            scores, meta["probe_start_deviation"] = evaluate_episode_agent(path, cf_dir, cfg)
-        else:
-            scores = evaluate_policy(agent_policy(path), cfg)
+        scores, extra = evaluate_run_agent(config, path, cfg)
+        meta.update(extra)
     write_scores(scores, {"label": label, "task": cfg.task, **meta}, out)
     return EvalResult(label, scores, out)
 
 
-def _checkpoint(cfg: EvalConfig) -> tuple[dict, Path]:
+def _checkpoint(cfg: EvalConfig) -> tuple[TrainConfig, Path]:
     """A run's config and the folder of the checkpoint to evaluate."""
     from cftrain.runfolder import RunFolder
 
@@ -138,9 +188,8 @@ def _checkpoint(cfg: EvalConfig) -> tuple[dict, Path]:
     if not folder.config.is_file():
         raise ConfigError(f"{cfg.run}: not a cftrain run folder")
     try:
-        config = jsonfile.read(folder.config)
-        config["task"], config["variant"], config["rep_mode"]
-    except (ValueError, KeyError, TypeError):
+        config = TrainConfig.from_json(jsonfile.read(folder.config))
+    except (ValueError, KeyError, TypeError, CfdataError):
         raise ConfigError(f"{folder.config}: not a valid run config") from None
     latest = folder.latest()
     if latest is None:

@@ -17,7 +17,7 @@ import numpy as np
 import cfdata
 import cfmodels
 from cfdata import jsonfile
-from cftrain.agent import AgentPolicy, EpisodeEncoder
+from cftrain.agent import AgentPolicy, EpisodeEncoder, Residual
 from cftrain.config import RepMode, TrainConfig
 from cftrain.runfolder import RunFolder
 
@@ -93,12 +93,18 @@ class Refit:
         """``iter_triplets`` triplets with the agent acting as it trains: with the constant U,
         or (episode mode) with U inferred from a probe of each episode's start."""
         cfg = self.cfg
-        episodes = None
-        if cfg.rep_mode is RepMode.EPISODE:
-            from cfdata.actors import PretrainedActor
+        from cfdata.actors import PretrainedActor
+        from cftrain.envs import episode_rep
 
+        episodes = None
+        if cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
             episodes = EpisodeEncoder(rep.infer, rep.horizon, PretrainedActor(cfg.task))
-        agent = AgentPolicy(model, self.state.rep, episodes)
+        per_episode = episode_rep(cfg, rep, cfg.seed * 1000 + k)
+        residual = Residual(PretrainedActor(cfg.task), cfg.residual_alpha) if cfg.residual else None
+        constant = self.state.rep if cfg.rep_mode is RepMode.CONSTANT else None
+        if cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
+            constant = self.state.rep
+        agent = AgentPolicy(model, constant, episodes, episode_rep=per_episode, residual=residual)
         path = self.run.iterations / f"iter-{k:03d}.mcap"
         rec = cfdata.RecordConfig(
             task=cfg.task, count=cfg.iter_triplets, horizon=rep.horizon, seed=cfg.seed * 1000 + k,

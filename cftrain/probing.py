@@ -75,18 +75,28 @@ class EpisodeProbe:
         return self.twin.step(action.astype(np.float64))[0]
 
 
-def probing_pipeline(probe: EpisodeProbe, on_start, **kwargs):
-    """An EvaluationPipeline whose episodes start with ``on_start(probe.infer(...))``."""
+def episode_pipeline(on_start, **kwargs):
+    """An EvaluationPipeline whose episodes start with ``on_start(first_obs, env)``: ``env`` is
+    the pipeline's evaluation environment, whose ``protocol.last`` holds the interventions its
+    protocol handed the episode. The pipeline's own episode is otherwise untouched."""
     pipeline_base, _ = _base()
 
-    class ProbingPipeline(pipeline_base):
+    class EpisodePipeline(pipeline_base):
         def run_episode(self, policy_fn):
             obs = self.evaluation_env.reset()
-            on_start(probe.infer(obs, self.evaluation_env.protocol.last))
+            on_start(obs, self.evaluation_env)
             done = False
             while not done:
                 obs, _, done, _ = self.evaluation_env.step(policy_fn(obs))
             return self.data_recorder.get_current_episode()
 
     kwargs["evaluation_protocols"] = [keeping_protocol(p) for p in kwargs["evaluation_protocols"]]
-    return ProbingPipeline(**kwargs)
+    return EpisodePipeline(**kwargs)
+
+
+def probing_pipeline(probe: EpisodeProbe, on_start, **kwargs):
+    """An EvaluationPipeline whose episodes start with ``on_start(probe.infer(...))``
+    (privileged: the twin is handed the protocol's true interventions)."""
+    return episode_pipeline(
+        lambda obs, env: on_start(probe.infer(obs, env.protocol.last)), **kwargs
+    )

@@ -28,7 +28,7 @@ class TrainResult:
 
 def new_sac(cfg: TrainConfig, env, device) -> SAC:
     s = cfg.sac
-    return SAC(
+    model = SAC(
         "MlpPolicy",
         env,
         learning_rate=s.learning_rate,
@@ -45,6 +45,17 @@ def new_sac(cfg: TrainConfig, env, device) -> SAC:
         device=device,
         verbose=0,
     )
+    if cfg.residual:
+        zero_mean_actions(model)
+    return model
+
+
+def zero_mean_actions(model: SAC) -> None:
+    """The actor's mean action starts at zero (its last layer's weights and bias zeroed), so a
+    residual agent starts exactly at the base actor's level; the exploration noise is SAC's."""
+    with torch.no_grad():
+        model.actor.mu.weight.zero_()
+        model.actor.mu.bias.zero_()
 
 
 def train(
@@ -68,7 +79,7 @@ def train(
         state, rep = _resumed(latest, state, rep)
         run.truncate_monitor(latest[0])
     env, wrapper = make_env(cfg, rep, run.monitor, append=latest is not None)
-    if wrapper is not None:
+    if wrapper is not None and state.rep is not None and hasattr(wrapper, "set_representation"):
         wrapper.set_representation(state.rep)
     if latest is not None:
         model = SAC.load(latest[1] / "sac.zip", env=env, device=device)

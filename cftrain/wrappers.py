@@ -11,13 +11,16 @@ import numpy as np
 
 from cfdata.actors import Actor
 from cfdata.errors import ConfigError
-from cfdata.interventions import Space, Target
+from cfdata.interventions import Space, Target, current_value
+from cfdata.layout import LAYOUT
+from cfdata.ranges import ConfounderRange
 from cfdata.rollout import window
 
 
 class NewGoalEveryReset(gym.Wrapper):
     """A new goal drawn from ``space`` with the environment's own generator at every reset (the
-    reference's "goal intervention every reset"), latched into the episode's start."""
+    reference's "goal intervention every reset"), latched into the episode's start beside the
+    interventions an outer wrapper passes in ``options``."""
 
     def __init__(self, env: gym.Env, space: Space = Space.A) -> None:
         super().__init__(env)
@@ -25,9 +28,93 @@ class NewGoalEveryReset(gym.Wrapper):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is not None:  # seed the generator before drawing from it
-            self.env.reset(seed=seed)
+            self.unwrapped.rng = np.random.default_rng(seed)
         goal = self.unwrapped.sample(Target.GOAL_POSE, self.space)
-        return self.env.reset(options={**(options or {}), "interventions": [goal]})
+        given = list((options or {}).get("interventions", []))
+        return self.env.reset(options={**(options or {}), "interventions": [*given, goal]})
+
+
+class LatchedConfounders(gym.Wrapper):
+    """Confounders drawn per episode from their ranges (seeded, the environment's generator),
+    latched into its start; ``info["confounders"]`` holds the values the simulator applied.
+
+    ``exclude(values) -> bool`` redraws a combination never to be trained on (a held-out
+    corner), at most 1000 times.
+    """
+
+    def __init__(self, env: gym.Env, ranges: tuple[ConfounderRange, ...], exclude=None) -> None:
+        super().__init__(env)
+        self.ranges, self.exclude = ranges, exclude
+        self.values: dict[str, tuple[float, ...]] = {}
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self.unwrapped.rng = np.random.default_rng(seed)
+        for _ in range(1000):
+            drawn = [self.unwrapped.sample(r.target, Space.RANGE) for r in self.ranges]
+            self.values = {iv.target.value: iv.value for iv in drawn}
+            if self.exclude is None or not self.exclude(self.values):
+                break
+        given = list((options or {}).get("interventions", []))
+        obs, info = self.env.reset(options={**(options or {}), "interventions": [*drawn, *given]})
+        state = self.unwrapped.state_variables()
+        applied = {r.target.value: current_value(r.target, state) for r in self.ranges}
+        return obs, {**info, "confounders": applied}
+
+
+class ResidualAction(gym.Wrapper):
+    """A residual policy over a base actor: the agent's action r in [-1, 1]^9 becomes
+    ``clip(base(o) + alpha * r, -1, 1)``, with ``o`` the observation's first ``LAYOUT.dim``
+    values (the raw observation, whatever representation an inner wrapper appended).
+
+    With r = 0 the episode is exactly the base actor's: the warm start that lets SAC learn
+    within a CPU budget (the agent's mean action starts at zero, :func:`cftrain.train.new_sac`).
+    """
+
+    def __init__(self, env: gym.Env, base: Actor, alpha: float) -> None:
+        super().__init__(env)
+        self.base, self.alpha = base, float(alpha)
+        self._obs: np.ndarray | None = None
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._obs = obs
+        return obs, info
+
+    def step(self, action: np.ndarray):
+        out = self.env.step(self.combine(self._obs, action))
+        self._obs = out[0]
+        return out
+
+    def combine(self, obs: np.ndarray, action: np.ndarray) -> np.ndarray:
+        base = self.base.act(np.asarray(obs[: LAYOUT.dim], np.float32))
+        return np.clip(base + self.alpha * np.asarray(action, np.float32), -1.0, 1.0)
+
+
+class AppendRepresentation(gym.Wrapper):
+    """Appends what an episode representation (:mod:`cftrain.episode_reps`) gives at each
+    observation: (D,) -> (D + width,) float32."""
+
+    def __init__(self, env: gym.Env, rep) -> None:
+        super().__init__(env)
+        self.rep = rep
+        dim = env.observation_space.shape[0] + rep.width
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (dim,), np.float32)
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        return np.concatenate([obs, self.rep.reset(obs, info)]).astype(np.float32), info
+
+    def step(self, action: np.ndarray):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        extra = self.rep.step(obs, info)
+        return np.concatenate([obs, extra]).astype(np.float32), reward, terminated, truncated, info
+
+    def update(self, representation) -> None:
+        """A refitted CF model: its encoder from now on (an online U already shown stays)."""
+        online = getattr(self.rep, "online", self.rep)
+        if hasattr(online, "encoder"):
+            online.encoder = representation.infer
 
 
 class RepresentationObservation(gym.ObservationWrapper):

@@ -88,12 +88,12 @@ def test_eval_bad_input(tmp_path):
 @pytest.mark.slow
 def test_episode_mode_runs_probe_a_twin_of_every_evaluation_episode(cf_model, tmp_path):
     run = tmp_path / "episode"
-    args = ["--variant", "cf-intervene", "--cf-model", cf_model, "--rep-mode", "episode"]
+    args = ["--variant", "cf-intervene", "--cf-model", cf_model, "--rep-mode", "probe-privileged"]
     assert invoke("sac", "--out", run, *args, *TRAIN).exit_code == 0
     r = invoke("eval", run, *EVAL)
     assert r.exit_code == 0, r.output
     scores = json.loads((run / "eval/step-000000040/scores.json").read_text())
-    assert scores["label"] == "cf-intervene episode (privileged)"
+    assert scores["label"] == "cf-intervene probe-privileged (privileged)"
     assert list(scores["protocols"]) == ["P0", "P4"]
     assert scores["probe_start_deviation"] == 0.0  # the twin starts exactly where the episode does
 

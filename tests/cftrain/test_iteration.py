@@ -31,7 +31,7 @@ def _history(run):
 
 def test_an_episode_mode_agent_records_with_the_u_of_each_episode(cf_model, tmp_path):
     run = tmp_path / "run"
-    train(tiny(Variant.CF_INTERVENE, cf_model, rep_mode=RepMode.EPISODE), run)
+    train(tiny(Variant.CF_INTERVENE, cf_model, rep_mode=RepMode.PROBE_PRIVILEGED), run)
     rep = CausalRepresentation.load(cf_model)
     model = SAC.load(run / "checkpoints/step-000000150/sac.zip", device="cpu")
     probe = PretrainedActor("pushing")

@@ -31,7 +31,7 @@ def test_plain_variants_train_and_checkpoint(variant, tmp_path):
     assert (tmp_path / "run/curve.png").read_bytes()[:4] == b"\x89PNG"
 
 
-@pytest.mark.parametrize("mode", [RepMode.CONSTANT, RepMode.EPISODE])
+@pytest.mark.parametrize("mode", [RepMode.CONSTANT, RepMode.PROBE_PRIVILEGED])
 def test_cf_intervene_reads_the_representation(mode, cf_model, tmp_path):
     train(tiny(Variant.CF_INTERVENE, cf_model, rep_mode=mode), tmp_path / "run")
     folder = tmp_path / "run/checkpoints/step-000000150"
