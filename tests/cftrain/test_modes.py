@@ -1,0 +1,80 @@
+"""Training and evaluation in every representation mode, and the residual warm start."""
+
+import json
+
+import numpy as np
+import pytest
+
+from cfdata.actors import PretrainedActor
+from cfdata.errors import ConfigError
+from cfdata.layout import LAYOUT
+from cfdata.ranges import parse_ranges
+from cftrain.config import EvalConfig, RepMode, TrainConfig, Variant
+from cftrain.envs import make_env
+from cftrain.evaluate import evaluate
+from cftrain.train import new_sac, train
+from cftrain.wrappers import ResidualAction
+from tests.cftrain.test_train import tiny
+
+WIDE = parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")
+
+
+def test_the_residual_agent_starts_at_the_pretrained_actors_actions():
+    cfg = tiny(Variant.INTERVENE, residual=True, confounder_range=WIDE).validate()
+    env, _ = make_env(cfg)
+    model = new_sac(cfg, env, "cpu")
+    residual = env
+    while not isinstance(residual, ResidualAction):
+        residual = residual.env
+    actor = PretrainedActor("pushing")
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):
+        r = model.predict(obs, deterministic=True)[0]
+        assert np.all(r == 0.0)
+        np.testing.assert_array_equal(residual.combine(obs, r), actor.act(obs[: LAYOUT.dim]))
+        obs, *_ = env.step(r)
+    env.close()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "variant,mode,width",
+    [
+        (Variant.CF_INTERVENE, RepMode.ONLINE, 65),
+        (Variant.CF_INTERVENE, RepMode.SHUFFLED, 65),
+        (Variant.INTERVENE, RepMode.ORACLE, 2),
+        (Variant.INTERVENE, RepMode.NONE, 0),
+    ],
+)
+def test_every_mode_trains_and_evaluates_as_it_trained(variant, mode, width, cf_model, tmp_path):
+    cf = cf_model if variant is Variant.CF_INTERVENE else None
+    cfg = tiny(variant, cf, rep_mode=mode, confounder_range=WIDE, residual=True, episode_steps=40)
+    run = tmp_path / "run"
+    train(cfg, run)
+    saved = json.loads((run / "config.json").read_text())
+    assert saved["rep_mode"] == mode.value and saved["confounder_range"] == [str(r) for r in WIDE]
+    assert TrainConfig.from_json(saved) == cfg
+    result = evaluate(EvalConfig(run=run, protocols=("P0",), episodes=1))
+    scores = json.loads((result.out / "scores.json").read_text())
+    assert 0.0 <= scores["protocols"]["P0"]["full_integrated"]["mean"] <= 1.0
+    assert ("(privileged)" in scores["label"]) == mode.privileged
+    from cftrain.sb3 import SAC
+
+    model = SAC.load(run / "checkpoints/step-000000150/sac.zip")
+    assert model.observation_space.shape == (LAYOUT.dim + width,)
+
+
+@pytest.mark.parametrize(
+    "kw,message",
+    [
+        (dict(variant=Variant.INTERVENE, rep_mode=RepMode.ORACLE), "needs confounders that vary"),
+        (dict(variant=Variant.INTERVENE, rep_mode=RepMode.ONLINE), "needs a CF model"),
+        (dict(variant=Variant.CF_INTERVENE, rep_mode=RepMode.ORACLE, cf_model="m"), "takes no"),
+        (dict(heldout_corner=WIDE[:1]), "without --confounder-range"),
+        (dict(residual_alpha=0.0), "--residual-alpha"),
+        (dict(episode_steps=0), "--episode-steps"),
+    ],
+)
+def test_bad_mode_settings_are_refused(kw, message):
+    with pytest.raises(ConfigError, match=message):
+        TrainConfig(**kw).validate()
