@@ -1,0 +1,112 @@
+"""Evaluation that isolates the confounders: protocols that shift only block mass and friction,
+with the same episode seeds (starts, goals, confounders) for every arm.
+
+Each protocol is a set of confounder ranges (and an optional corner left out); episode ``k`` of
+protocol ``p`` is seeded from ``(seed, p, k)`` alone, so every agent meets exactly the same
+episodes and the differences between arms are paired. The score is CausalWorld's
+full-integrated fractional success (the mean fractional success over the 834 steps).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cfdata.env import CausalWorldEnv
+from cfdata.interventions import Space
+from cfdata.modes import item_seed
+from cfdata.policy import Policy
+from cfdata.ranges import ConfounderRange
+from cfdata.rollout import rollout
+from cftrain.wrappers import LatchedConfounders, NewGoalEveryReset
+
+
+@dataclass(frozen=True)
+class ConfounderProtocol:
+    """Confounders drawn uniformly from ``ranges``; a draw inside all of ``exclude`` (a
+    held-out corner) is redrawn."""
+
+    name: str
+    ranges: tuple[ConfounderRange, ...]
+    exclude: tuple[ConfounderRange, ...] = ()
+
+    def excluded(self, values: dict[str, tuple[float, ...]]) -> bool:
+        return bool(self.exclude) and all(
+            r.contains(values[r.target.value][0]) for r in self.exclude
+        )
+
+    def to_json(self) -> dict:
+        return {"ranges": [str(r) for r in self.ranges], "exclude": [str(r) for r in self.exclude]}
+
+
+@dataclass
+class EpisodeWorld:
+    """The world of a protocol: a goal from space A and the protocol's confounders per
+    episode, seeded per episode."""
+
+    protocol: ConfounderProtocol
+    task: str = "pushing"
+
+    def __post_init__(self) -> None:
+        base = CausalWorldEnv(self.task, space=Space.A, seed=0, ranges=self.protocol.ranges)
+        self.env = LatchedConfounders(
+            NewGoalEveryReset(base, Space.A), self.protocol.ranges, self.protocol.excluded
+        )
+
+    def reset(self, seed: int):
+        return self.env.reset(seed=seed)
+
+    def close(self) -> None:
+        self.env.close()
+
+
+def episode_seeds(seed: int, protocol_index: int, episodes: int) -> list[int]:
+    return [item_seed(seed, k, protocol_index, 7) for k in range(episodes)]
+
+
+def run_episode(world: EpisodeWorld, agent: Policy, seed: int, steps: int = 834) -> dict:
+    """One seeded episode; the agent is told where it starts (``begin``, with the true values
+    for an oracle; ``start_episode`` for a privileged probe)."""
+    obs, info = world.reset(seed)
+    probe = getattr(agent, "episodes", None) is not None
+    if not probe and hasattr(agent, "begin"):
+        agent.begin(obs, info)
+    r = rollout(world.env.unwrapped, agent, obs, steps, start=probe)
+    return {
+        "seed": seed,
+        "confounders": {k: v[0] for k, v in info["confounders"].items()},
+        "full_integrated": float(np.mean(r.fractional_success)),
+        "last": float(r.fractional_success[-1]),
+    }
+
+
+def evaluate_confounders(
+    agent: Policy,
+    protocols: tuple[ConfounderProtocol, ...],
+    episodes: int,
+    seed: int = 0,
+    task: str = "pushing",
+    progress=None,
+) -> dict:
+    """Per protocol: its ranges and every episode's confounders and scores."""
+    out = {}
+    for p, protocol in enumerate(protocols):
+        world = EpisodeWorld(protocol, task)
+        rows = []
+        for s in episode_seeds(seed, p, episodes):
+            rows.append(run_episode(world, agent, s))
+            if progress:
+                progress(1)
+        world.close()
+        out[protocol.name] = {**protocol.to_json(), "episodes": rows}
+    return out
+
+
+def write(result: dict, meta: dict, out: Path) -> Path:
+    from cfdata import jsonfile
+
+    out.mkdir(parents=True, exist_ok=True)
+    jsonfile.write(out / "confounder_scores.json", {**meta, "protocols": result})
+    return out / "confounder_scores.json"
