@@ -11,6 +11,7 @@ import typer
 
 from cfdata import shell
 from cftrain.config import EvalConfig, TrainConfig
+from cftrain.protocols import ConfounderEvalConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 AGENT = (*shell.SIMULATE, "stable_baselines3", "matplotlib")
@@ -75,6 +76,24 @@ def evaluate(
         fi = s["full_integrated"]
         typer.echo(f"{name}: full-integrated {fi['mean']:.3f} +- {fi['std']:.3f}")
     typer.echo(str(result.out / "scores.json"))
+
+
+@app.command("eval-confounders")
+@shell.needs(*AGENT)
+@shell.config_command(ConfounderEvalConfig)
+def eval_confounders(
+    config: ConfounderEvalConfig,
+    run: Annotated[Path, typer.Argument(help="a `cftrain sac` run folder")],
+) -> None:
+    """Evaluate a run's checkpoint on protocols that shift only mass and friction (the same
+    seeded episodes for every run)."""
+    from cftrain.confounder_eval import evaluate_run
+
+    config = replace(config, run=run)
+    total = config.episodes * len(config.protocols)
+    with shell.guard(), shell.counter("episodes", total) as advance:
+        path = evaluate_run(config, progress=advance)
+    typer.echo(str(path))
 
 
 @app.command()

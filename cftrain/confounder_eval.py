@@ -15,30 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.env import CausalWorldEnv
+from cfdata.errors import ConfigError
 from cfdata.interventions import Space
 from cfdata.modes import item_seed
 from cfdata.policy import Policy
-from cfdata.ranges import ConfounderRange
 from cfdata.rollout import rollout
+from cftrain.protocols import ConfounderEvalConfig, ConfounderProtocol
 from cftrain.wrappers import LatchedConfounders, NewGoalEveryReset
-
-
-@dataclass(frozen=True)
-class ConfounderProtocol:
-    """Confounders drawn uniformly from ``ranges``; a draw inside all of ``exclude`` (a
-    held-out corner) is redrawn."""
-
-    name: str
-    ranges: tuple[ConfounderRange, ...]
-    exclude: tuple[ConfounderRange, ...] = ()
-
-    def excluded(self, values: dict[str, tuple[float, ...]]) -> bool:
-        return bool(self.exclude) and all(
-            r.contains(values[r.target.value][0]) for r in self.exclude
-        )
-
-    def to_json(self) -> dict:
-        return {"ranges": [str(r) for r in self.ranges], "exclude": [str(r) for r in self.exclude]}
 
 
 @dataclass
@@ -110,3 +93,22 @@ def write(result: dict, meta: dict, out: Path) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     jsonfile.write(out / "confounder_scores.json", {**meta, "protocols": result})
     return out / "confounder_scores.json"
+
+
+def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
+    """Evaluate a run checkpoint's agent (as it trained) on ``cfg.protocols``; writes
+    ``confounder_scores.json``. An oracle agent needs every ranged confounder of its run."""
+    from cftrain.evaluate import checkpoint_of, label_of, run_agent
+
+    cfg = cfg.validate()
+    train_cfg, path = checkpoint_of(cfg)
+    names = {r.target for r in train_cfg.confounder_range}
+    for p in cfg.protocols:
+        if train_cfg.rep_mode.value == "oracle" and {r.target for r in p.ranges} != names:
+            raise ConfigError(f"protocol {p.name} varies other confounders than the oracle's")
+    agent, _ = run_agent(train_cfg, path, cfg.seed)
+    result = evaluate_confounders(
+        agent, cfg.protocols, cfg.episodes, cfg.seed, train_cfg.task, progress
+    )
+    meta = {"label": label_of(train_cfg), "seed": cfg.seed, "run": str(cfg.run), "step": path.name}
+    return write(result, meta, cfg.out or cfg.run / "eval" / path.name)

@@ -170,7 +170,7 @@ def evaluate(cfg: EvalConfig) -> EvalResult:
         )
         scores = evaluate_policy(PretrainedActor(cfg.task), cfg)
     else:
-        config, path = _checkpoint(cfg)
+        config, path = checkpoint_of(cfg)
         cfg = replace(cfg, task=config.task)
         label = label_of(config)
         out = cfg.out or cfg.run / "eval" / path.name
@@ -180,8 +180,9 @@ def evaluate(cfg: EvalConfig) -> EvalResult:
     return EvalResult(label, scores, out)
 
 
-def _checkpoint(cfg: EvalConfig) -> tuple[TrainConfig, Path]:
-    """A run's config and the folder of the checkpoint to evaluate."""
+def checkpoint_of(cfg) -> tuple[TrainConfig, Path]:
+    """A run's config and the folder of the checkpoint ``cfg.checkpoint`` (the latest when
+    None) of ``cfg.run``."""
     from cftrain.runfolder import RunFolder
 
     folder = RunFolder(cfg.run)

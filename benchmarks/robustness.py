@@ -1,0 +1,174 @@
+"""The robustness experiment, end to end and resumable (finished steps are skipped):
+can an agent that reads U adapt to confounders it cannot see?
+
+    python benchmarks/robustness.py                 # the CPU budget: about 3 h on 2 cores
+    python benchmarks/robustness.py --quick         # a smoke run of every stage, minutes
+
+1. CF data: counterfactual triplets over the wide ranges, pretrained actor (seed 21).
+2. CF model: `cfmodels fit` (default preset); its U probes scored on a fresh recording (seed 22)
+   that no design choice was tuned on.
+3. The value-of-information check (no learning), `benchmarks/voi_check.py`.
+4. Arms x seeds: SAC as a residual over the pretrained actor, confounders latched per episode
+   from the ranges minus a held-out corner; arms none, online, shuffled, oracle (privileged).
+5. Every final checkpoint on the confounder protocols (the same seeded episodes for every arm)
+   and on P0-P11.
+6. The report: means with bootstrap 95% CIs, paired differences to `none`, training curves,
+   wall times (`OUT/report/robustness.md`).
+
+Every command is printed, so any single step can be redone by hand; a step whose output exists
+is skipped, and a killed SAC run resumes from its last checkpoint.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shlex
+import subprocess
+import sys
+import time
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+BIN = Path(sys.executable).parent
+RANGES = ["block_mass=0.015:0.4", "floor_friction=0.3:1.2"]
+CORNER = "block_mass=0.3:0.4,floor_friction=1.0:1.2"
+PROTOCOLS = [
+    f"in-range@{','.join(RANGES)}!{CORNER}",
+    f"corner@{CORNER}",
+    "beyond@block_mass=0.4:0.6,floor_friction=0.3:1.2",
+]
+#: arm -> the options of `cftrain sac` that make it.
+ARMS = {
+    "none": ["--variant", "intervene", "--rep-mode", "none"],
+    "online": ["--variant", "cf-intervene", "--rep-mode", "online"],
+    "shuffled": ["--variant", "cf-intervene", "--rep-mode", "shuffled"],
+    "oracle": ["--variant", "intervene", "--rep-mode", "oracle"],
+    "constant": ["--variant", "cf-intervene", "--rep-mode", "constant"],
+}
+
+
+def run(cmd: list, log: Path | None = None, stdout_only: bool = False) -> float:
+    """Run ``cmd`` (printed), its output into ``log`` (only stdout with ``stdout_only``);
+    returns the wall time."""
+    cmd = [str(c) for c in cmd]
+    print("$", shlex.join([Path(cmd[0]).name, *cmd[1:]]), flush=True)
+    t0 = time.perf_counter()
+    if log is not None:
+        log.parent.mkdir(parents=True, exist_ok=True)
+    with open(log or "/dev/null", "w") as out:
+        err = subprocess.DEVNULL if stdout_only else subprocess.STDOUT
+        subprocess.run(cmd, check=True, stdout=out, stderr=err)
+    return time.perf_counter() - t0
+
+
+def ranges() -> list[str]:
+    return [a for r in RANGES for a in ("--confounder-range", r)]
+
+
+def cf_stage(args, times: dict) -> Path:
+    data, model = args.out / "cf-data", args.out / "cf"
+    if not list(data.glob("wide*.mcap")):
+        times["cf_record"] = run(
+            [BIN / "cfdata", "record", "--count", args.cf_triplets, "--workers", 2, "--seed", 21,
+             *ranges(), "--out", data / "wide.mcap", "--force"],
+        )  # fmt: skip
+    if not (model / "model.pt").is_file():
+        times["cf_fit"] = run(
+            [BIN / "cfmodels", "fit", *sorted(data.glob("wide*.mcap")), "--out", model,
+             "--epochs", args.cf_epochs, "--seed", 0, "--force"],
+        )  # fmt: skip
+    fresh, probe = args.out / "cf-fresh/fresh.mcap", args.out / "cf-probe.json"
+    if not fresh.is_file():
+        run([BIN / "cfdata", "record", "--count", args.fresh_triplets, "--seed", 22, *ranges(),
+             "--out", fresh, "--force"])  # fmt: skip
+    if not probe.is_file():
+        run([BIN / "cfmodels", "eval", fresh, "--model", model, "--json"], probe, True)
+    return model
+
+
+def train_job(arm: str, seed: int, args, cf_model: Path) -> tuple[str, float]:
+    out = args.out / "arms" / f"{arm}-s{seed}"
+    latest = out / "checkpoints/latest.json"
+    if latest.is_file() and json.loads(latest.read_text())["step"] >= args.steps:
+        return str(out), 0.0
+    cmd = [BIN / "cftrain", "sac", *ARMS[arm], "--steps", args.steps, "--seed", seed,
+           "--out", out, "--residual", "--episode-steps", args.episode_steps, *ranges(),
+           "--heldout-corner", CORNER, "--checkpoint-every", args.checkpoint_every,
+           "--learning-starts", 1000]  # fmt: skip
+    if ARMS[arm][1] == "cf-intervene":
+        cmd += ["--cf-model", cf_model]
+    if (out / "config.json").is_file():
+        cmd.append("--resume")
+    return str(out), run(cmd, log=out.with_suffix(".log"))
+
+
+def eval_job(run_dir: Path, args) -> float:
+    t = 0.0
+    if not list(run_dir.glob("eval/*/confounder_scores.json")):
+        protocols = [a for p in PROTOCOLS for a in ("--protocols", p)]
+        t += run([BIN / "cftrain", "eval-confounders", run_dir, *protocols,
+                  "--episodes", args.episodes, "--seed", 0])  # fmt: skip
+    if not list(run_dir.glob("eval/*/scores.json")):
+        t += run([BIN / "cftrain", "eval", run_dir, "--episodes", args.p_episodes, "--seed", 0])
+    return t
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument(
+        "--out", type=Path, default=None, help="runs/robust (--quick: runs/robust-quick)"
+    )
+    ap.add_argument("--arms", nargs="+", default=["none", "online", "shuffled", "oracle"])
+    ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
+    ap.add_argument("--steps", type=int, default=50_000)
+    ap.add_argument("--episode-steps", type=int, default=300)
+    ap.add_argument("--checkpoint-every", type=int, default=10_000)
+    ap.add_argument("--episodes", type=int, default=20, help="per confounder protocol")
+    ap.add_argument("--p-episodes", type=int, default=5, help="per protocol of P0-P11")
+    ap.add_argument("--cf-triplets", type=int, default=6000)
+    ap.add_argument("--cf-epochs", type=int, default=40)
+    ap.add_argument("--fresh-triplets", type=int, default=600)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run of every stage")
+    args = ap.parse_args()
+    if args.quick:
+        args.steps, args.episode_steps, args.checkpoint_every = 400, 100, 200
+        args.episodes, args.p_episodes, args.seeds = 2, 1, args.seeds[:1]
+        args.cf_triplets, args.cf_epochs, args.fresh_triplets = 60, 2, 20
+    args.out = args.out or Path("runs/robust-quick" if args.quick else "runs/robust")
+    args.out.mkdir(parents=True, exist_ok=True)
+    times_path = args.out / "times.json"
+    times = json.loads(times_path.read_text()) if times_path.is_file() else {}
+    t0 = time.perf_counter()
+    cf_model = cf_stage(args, times)
+    if not (args.out / "voi.json").is_file():
+        quick = ["--episodes", 2, "--gains", 1.0, 2.0] if args.quick else []
+        voi = [
+            sys.executable,
+            Path(__file__).parent / "voi_check.py",
+            "--out",
+            args.out / "voi.json",
+        ]
+        times["voi"] = run([*voi, *quick], log=args.out / "voi.txt")
+    jobs = [(arm, seed) for seed in args.seeds for arm in args.arms]
+    with ThreadPoolExecutor(args.jobs) as pool:
+        trained = list(pool.map(lambda j: train_job(*j, args, cf_model), jobs))
+        for (arm, seed), (_, seconds) in zip(jobs, trained, strict=True):
+            if seconds:
+                times[f"train {arm}-s{seed}"] = seconds
+        runs = [Path(r) for r, _ in trained]
+        for r, seconds in zip(runs, pool.map(lambda r: eval_job(r, args), runs), strict=True):
+            if seconds:
+                times[f"eval {r.name}"] = seconds
+    times["this invocation"] = time.perf_counter() - t0
+    times_path.write_text(json.dumps(times, indent=2))
+    from cftrain.robustness import write_report
+
+    meta = {"steps": args.steps, "seeds": args.seeds, "arms": args.arms, "times": times}
+    write_report(runs, args.out / "report", meta=meta)
+    print((args.out / "report/robustness.md").read_text())
+
+
+if __name__ == "__main__":
+    main()
