@@ -18,7 +18,7 @@ WIDE = parse_ranges(["block_mass=0.015:0.4", "floor_friction=0.3:1.2"])
 
 
 def test_ranges_parse_and_normalise():
-    assert WIDE == parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")
+    assert parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2") == WIDE
     assert [str(r) for r in WIDE] == ["block_mass=0.015:0.4", "floor_friction=0.3:1.2"]
     r = WIDE[1]
     assert [r.normalise(v) for v in (0.3, 1.2, 0.75)] == pytest.approx([-1.0, 1.0, 0.0])

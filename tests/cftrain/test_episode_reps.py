@@ -8,7 +8,6 @@ from cfdata.env import CausalWorldEnv
 from cfdata.interventions import Intervention, Scope, Space, Target, current_value
 from cfdata.layout import LAYOUT
 from cfdata.ranges import parse_ranges
-from cfdata.rollout import window
 from cfmodels.rep import CausalRepresentation
 from cftrain.episode_reps import OnlineRep, OracleRep, ShuffledRep
 from cftrain.wrappers import AppendRepresentation, LatchedConfounders, NewGoalEveryReset
