@@ -74,9 +74,10 @@ def cf_stage(args, times: dict) -> Path:
              *ranges(), "--out", data / "wide.mcap", "--force"],
         )  # fmt: skip
     if not (model / "model.pt").is_file():
+        again = "--resume" if (model / "checkpoint.pt").is_file() else "--force"
         times["cf_fit"] = run(
             [BIN / "cfmodels", "fit", *sorted(data.glob("wide*.mcap")), "--out", model,
-             "--epochs", args.cf_epochs, "--seed", 0, "--force"],
+             "--epochs", args.cf_epochs, "--seed", 0, again],
         )  # fmt: skip
     fresh, probe = args.out / "cf-fresh/fresh.mcap", args.out / "cf-probe.json"
     if not fresh.is_file():
@@ -125,7 +126,7 @@ def main() -> None:
     ap.add_argument("--episode-steps", type=int, default=300)
     ap.add_argument("--checkpoint-every", type=int, default=10_000)
     ap.add_argument("--episodes", type=int, default=20, help="per confounder protocol")
-    ap.add_argument("--p-episodes", type=int, default=5, help="per protocol of P0-P11")
+    ap.add_argument("--p-episodes", type=int, default=2, help="per protocol of P0-P11")
     ap.add_argument("--cf-triplets", type=int, default=6000)
     ap.add_argument("--cf-epochs", type=int, default=40)
     ap.add_argument("--fresh-triplets", type=int, default=600)

@@ -21,6 +21,11 @@ from cftrain.stats import paired_difference, summary
 _RUN = re.compile(r"^(?P<arm>.+)-s(?P<seed>\d+)$")
 
 
+def _natural(name: str) -> tuple:
+    """P2 before P10."""
+    return tuple(int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name))
+
+
 def _latest(run: Path, name: str) -> Path | None:
     found = sorted(run.glob(f"eval/*/{name}"))
     return found[-1] if found else None
@@ -57,7 +62,9 @@ def analyse(table: dict, baseline: str = "none") -> dict:
     seeds and, for the confounder protocols, the same episodes)."""
     out: dict = {"confounders": {}, "protocols": {}, "baseline": baseline}
     for key in ("confounders", "protocols"):
-        names = sorted({p for arm in table.values() for e in arm.values() for p in e[key]})
+        names = sorted(
+            {p for arm in table.values() for e in arm.values() for p in e[key]}, key=_natural
+        )
         for protocol in names:
             row = {}
             for arm in table:
