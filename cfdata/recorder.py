@@ -22,8 +22,9 @@ from cfdata.env import CausalWorldEnv
 from cfdata.errors import CfdataError, ConfigError
 from cfdata.interventions import Space
 from cfdata.layout import LAYOUT
+from cfdata.lock import output_lock
 from cfdata.modes import ItemGenerator
-from cfdata.writer import Denormaliser, RecordingWriter
+from cfdata.writer import Denormaliser, RecordingWriter, partial_path
 
 _VERSIONED = ("causalcf", "causal-world", "pybullet", "numpy", "torch", "mcap", "protobuf")
 
@@ -119,6 +120,12 @@ def check_outputs(cfg: RecordConfig, force: bool) -> None:
     for p in shard_paths(cfg):
         if p.exists() and not force:
             raise ConfigError(f"{p} already exists (use --force to overwrite)")
+        partial = partial_path(p)
+        if partial.exists() and not force:
+            raise ConfigError(
+                f"{partial} holds an unrecovered recording: run `cfdata recover {partial}` "
+                "first, or pass --force to discard it"
+            )
     parent = cfg.out.parent
     try:
         parent.mkdir(parents=True, exist_ok=True)
@@ -145,7 +152,12 @@ def record(
     progress = progress or (lambda n: None)
     if actor is not None and cfg.workers != 1:
         raise ConfigError("recording with a given actor runs in this process: use one worker")
-    check_outputs(cfg, force)
+    with output_lock(cfg.out):
+        check_outputs(cfg, force)
+        return _record(cfg, actor, progress)
+
+
+def _record(cfg: RecordConfig, actor: Actor | None, progress: Callable[[int], None]) -> list[Path]:
     if cfg.workers == 1:
         return [record_shard(cfg, 0, progress, actor)]
     ctx = mp.get_context("spawn")

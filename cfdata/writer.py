@@ -66,13 +66,18 @@ class RecordingWriter:
     """
 
     def __init__(
-        self, path: str | Path, header: dict[str, str], denormaliser: Denormaliser
+        self,
+        path: str | Path,
+        header: dict[str, str],
+        denormaliser: Denormaliser,
+        partial: Path | None = None,
     ) -> None:
         self.path = Path(path)
-        self.partial = partial_path(self.path)
+        #: The name written to until the file is finished (``NAME.mcap.partial`` by default).
+        self.partial = Path(partial) if partial is not None else partial_path(self.path)
         try:
             self.partial.parent.mkdir(parents=True, exist_ok=True)
-            self._stream = open(self.partial, "wb")  # noqa: SIM115 (closed in close())
+            self._stream = open(self.partial, "xb" if partial else "wb")  # noqa: SIM115
         except OSError as exc:
             raise ConfigError(f"cannot write {self.partial}: {exc.strerror}") from None
         self._denorm = denormaliser
@@ -214,10 +219,11 @@ class RecordingWriter:
         )
         return tf, list(tf.transforms)
 
-    def close(self, complete: bool = True) -> Path:
-        """Finish the file. ``complete=False`` leaves the indexed file under its partial name."""
+    def close(self, complete: bool = True, rename: bool = True) -> Path:
+        """Finish the file. ``complete=False`` leaves the indexed file under its partial name;
+        ``rename=False`` marks it complete but leaves the renaming to the caller."""
         if self._closed:
-            return self.path if complete else self.partial
+            return self.path if complete and rename else self.partial
         self._closed = True
         self._w.add_metadata(
             schema.SUMMARY_METADATA,
@@ -225,7 +231,7 @@ class RecordingWriter:
         )
         self._w.finish()
         self._stream.close()
-        if not complete:
+        if not (complete and rename):
             return self.partial
         os.replace(self.partial, self.path)
         return self.path

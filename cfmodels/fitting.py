@@ -15,6 +15,7 @@ import torch
 
 from cfdata import jsonfile
 from cfdata.errors import ConfigError
+from cfdata.lock import output_lock
 from cfmodels import checkpoint, dataset
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError
@@ -214,6 +215,11 @@ def fit(
     """
     cfg = cfg.validate()
     out = Path(out)
+    with output_lock(out):
+        return _fit(files, cfg, out, resume, force, cache_dir, progress, on_start, init)
+
+
+def _fit(files, cfg, out, resume, force, cache_dir, progress, on_start, init) -> FitResult:
     prepare_out(out, resume, force)
     data = dataset.load(files, cache_dir)
     sp = dataset.split(data, cfg.seed, cfg.val_fraction, cfg.holdout, cfg.holdout_fraction)

@@ -11,6 +11,7 @@
     RUN/iterations/iter-K.mcap      triplets recorded with the agent (causalcf-iter)
     RUN/iterations/history.json     one entry per refit: step, files, CF-model metrics
     RUN/cf/iter-K/                  the refitted CF model
+    RUN.replaced-N/                 a run that ``--force`` replaced, moved aside whole
 """
 
 from __future__ import annotations
@@ -76,8 +77,19 @@ class RunFolder:
                 raise ConfigError(f"{self.root} holds a different run (its config differs)")
         elif resume:
             raise ConfigError(f"{self.root}: nothing to resume (no config.json)")
+        if force and self.root.exists() and any(self.root.iterdir()):
+            self.move_aside()
         self.root.mkdir(parents=True, exist_ok=True)
         self.config.write_text(json.dumps(config, indent=2))
+
+    def move_aside(self) -> Path:
+        """``--force``: the run it replaces moves to ``RUN.replaced-N`` (nothing is deleted, and
+        nothing of it can be resumed by mistake under the new config)."""
+        k = 1
+        while (aside := self.root.with_name(f"{self.root.name}.replaced-{k}")).exists():
+            k += 1
+        os.replace(self.root, aside)
+        return aside
 
     def truncate_monitor(self, step: int) -> None:
         """Drop the episodes that ended after checkpoint ``step`` (a killed run wrote them)."""

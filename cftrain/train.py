@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from cfdata.lock import output_lock
 from cfmodels.fitting import device_for
 from cftrain.callbacks import Checkpoints, Iteration, Progress, ProgressReport
 from cftrain.config import TrainConfig, Variant
@@ -68,6 +69,11 @@ def train(
 ) -> TrainResult:
     """Train SAC for ``cfg.steps`` environment steps in the run folder ``out``."""
     cfg = cfg.validate()
+    with output_lock(Path(out)):
+        return _train(cfg, Path(out), resume, force, progress)
+
+
+def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> TrainResult:
     torch.set_num_threads(cfg.threads)
     device = device_for(cfg.device)
     rep = load_representation(cfg) if cfg.variant.uses_representation else None

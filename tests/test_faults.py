@@ -1,0 +1,111 @@
+"""Nothing lost under faults: repairs never touch their input, a second writer is refused, an
+unrecovered recording is never overwritten, --force moves a run aside."""
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from cfdata.config import RecordConfig
+from cfdata.errors import ConfigError
+from cfdata.lock import output_lock
+from cfdata.reader import open_recording
+from cfdata.recorder import record
+from cfdata.recover import recover
+from tests.conftest import TINY
+
+
+def _partial_copy(src, dst):
+    """A crashed recording: the finished file under its .partial name."""
+    dst.write_bytes(src.read_bytes())
+    return dst
+
+
+def test_recover_never_writes_its_input(cf_file, tmp_path):
+    partial = _partial_copy(cf_file, tmp_path / "x.mcap.partial")
+    before = partial.read_bytes()
+    rec = recover(partial)
+    assert rec.path == tmp_path / "x.mcap" and rec.complete
+    assert partial.read_bytes() == before  # the input is untouched
+    assert len(list(rec.episodes())) == len(list(open_recording(partial).episodes()))
+    assert not list(tmp_path.glob("*.recovering-*"))
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("delay", [0.0, 0.3, 0.8])
+def test_a_recover_killed_at_any_moment_leaves_its_input_whole(cf_file, tmp_path, delay):
+    partial = _partial_copy(cf_file, tmp_path / "x.mcap.partial")
+    before = partial.read_bytes()
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "cfdata", "recover", str(partial)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    time.sleep(delay)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert partial.read_bytes() == before
+    assert not (tmp_path / "x.mcap").exists() or open_recording(tmp_path / "x.mcap").complete
+
+
+def test_an_unrecovered_partial_is_never_overwritten(cf_file, tmp_path):
+    out = tmp_path / "y.mcap"
+    partial = _partial_copy(cf_file, tmp_path / "y.mcap.partial")
+    before = partial.read_bytes()
+    with pytest.raises(ConfigError, match="cfdata recover"):
+        record(RecordConfig(out=out, **TINY))
+    assert partial.read_bytes() == before
+    record(RecordConfig(out=out, **TINY), force=True)
+    assert open_recording(out).complete
+
+
+def test_a_second_writer_of_the_same_output_is_refused(tmp_path):
+    out = tmp_path / "z.mcap"
+    holder = subprocess.Popen(
+        [
+            sys.executable,
+            "-c",
+            "import sys, time; from pathlib import Path; from cfdata.lock import output_lock\n"
+            f"with output_lock(Path({str(out)!r})):\n    print('held', flush=True); time.sleep(30)",
+        ],
+        stdout=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert holder.stdout.readline().strip() == "held"
+        with pytest.raises(ConfigError, match=f"pid {holder.pid}"):
+            record(RecordConfig(out=out, **TINY))
+        assert not out.exists() and not (tmp_path / "z.mcap.partial").exists()
+    finally:
+        holder.kill()
+        holder.wait()
+    with output_lock(out):  # released when its holder died
+        pass
+
+
+def test_two_fits_into_one_folder_are_refused(fit_file, tmp_path):
+    from cfmodels.config import preset
+    from cfmodels.fitting import fit
+
+    out = tmp_path / "m"
+    with output_lock(out), pytest.raises(ConfigError, match="another process"):
+        fit([fit_file], preset("default", epochs=1, batch_size=4), out)
+    assert not out.exists()
+
+
+def test_sac_force_moves_the_old_run_aside(tmp_path):
+    from cftrain.config import Variant
+    from cftrain.train import train
+    from tests.cftrain.test_train import tiny
+
+    run = tmp_path / "run"
+    train(tiny(Variant.INTERVENE, steps=100, checkpoint_every=50), run)
+    old = (run / "checkpoints/latest.json").read_text()
+    train(tiny(Variant.INTERVENE, steps=50, checkpoint_every=50, seed=3), run, force=True)
+    aside = tmp_path / "run.replaced-1"
+    assert (aside / "checkpoints/latest.json").read_text() == old
+    assert not (run / "checkpoints/step-000000100").exists()
+    assert '"seed": 3' in (run / "config.json").read_text()
