@@ -24,6 +24,7 @@ from mcap.stream_reader import StreamReader
 
 from cfdata import codec, schema
 from cfdata.errors import CorruptRecordingError, RecordingNotFoundError, SchemaVersionError
+from cfdata.integrity import attachment_ok
 from cfdata.records import Episode, Triplet, TripletLink
 
 _MAGIC = b"\x89MCAP0\r\n"
@@ -37,6 +38,14 @@ class _Scan:
     torn: bool = False
 
 
+def _check_attachment_crcs(f, summary) -> None:
+    """Every attachment (the episode blocks) matches its CRC before its bytes are used."""
+    for index in summary.attachment_indexes:
+        f.seek(index.offset)
+        if not attachment_ok(f.read(index.length)):
+            raise ValueError(f"attachment {index.name} fails its CRC")
+
+
 def _scan(path: Path) -> _Scan:
     out = _Scan()
     with open(path, "rb") as f:
@@ -48,6 +57,7 @@ def _scan(path: Path) -> _Scan:
         if summary is not None:
             out.indexed = True
             try:
+                _check_attachment_crcs(f, summary)
                 for m in reader.iter_metadata():
                     out.metadata[m.name] = dict(m.metadata)
                 for a in reader.iter_attachments():

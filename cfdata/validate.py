@@ -12,6 +12,7 @@ from mcap.reader import make_reader
 from cfdata import schema
 from cfdata.config import Mode
 from cfdata.errors import InterventionError
+from cfdata.integrity import check_file
 from cfdata.interventions import Target, current_value
 from cfdata.layout import LAYOUT
 from cfdata.reader import Recording, open_recording
@@ -146,9 +147,15 @@ def validate(rec: Recording, resimulate: int = 0) -> Report:
     report = Report(str(rec.path))
     if not rec.complete:
         report.problems.append("recording is incomplete (writer did not finish)")
+    damaged = check_file(rec.path) if rec.indexed else []
+    report.problems.extend(f"checksum: {p}" for p in damaged)
     _check_episodes(rec, report)
     _check_triplets(rec, report)
-    _check_steps(rec, report)
+    if not damaged:  # the per-step messages are read only from intact chunks
+        try:
+            _check_steps(rec, report)
+        except Exception as exc:  # a chunk that parses but does not decode
+            report.problems.append(f"step messages unreadable ({type(exc).__name__})")
     if resimulate > 0:
         from cfdata.env import CausalWorldEnv
         from cfdata.ranges import ranges_of

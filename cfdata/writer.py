@@ -81,7 +81,12 @@ class RecordingWriter:
         except OSError as exc:
             raise ConfigError(f"cannot write {self.partial}: {exc.strerror}") from None
         self._denorm = denormaliser
-        self._w = Writer(self._stream, chunk_size=_CHUNK_SIZE, compression=CompressionType.ZSTD)
+        self._w = Writer(
+            self._stream,
+            chunk_size=_CHUNK_SIZE,
+            compression=CompressionType.ZSTD,
+            enable_data_crcs=True,  # DataEnd holds the CRC of the whole data section
+        )
         self._w.start(profile=schema.PROFILE, library="cfdata")
         self._channels: dict[str, int] = {}
         for topic, cls in schema.TOPIC_MESSAGES.items():
