@@ -6,6 +6,10 @@ one is memory-mapped without decoding a single MCAP message.
 
 Columns: ``triplet``, ``seed`` (int64), ``target`` (string), ``ab`` (T*D float32), ``c``
 (D float32), ``d`` ((T-1)*D float32), and ``confounder.NAME`` (width float64) per confounder.
+
+An entry is trusted only after checking it: its metadata names the recording it was made from
+(``recording_key``), its row count and a CRC of every column's bytes; an entry that fails any
+check is rebuilt from the recording.
 """
 
 from __future__ import annotations
@@ -13,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -24,7 +29,7 @@ from cfdata.errors import RecordingNotFoundError
 from cfmodels.errors import DatasetError
 
 #: Bumped whenever the columns change; part of every key.
-CACHE_VERSION = 1
+CACHE_VERSION = 2
 CONFOUNDER_PREFIX = "confounder."
 
 
@@ -67,7 +72,7 @@ class TripletArrays:
         return len(self.triplet)
 
 
-def _decode(path: Path) -> pa.Table:
+def _decode(path: Path, key: str) -> pa.Table:
     from cfdata.reader import open_recording
 
     rec = open_recording(path)
@@ -100,6 +105,9 @@ def _decode(path: Path) -> pa.Table:
         )
     config = rec.header_json("config")
     meta = {
+        "recording_key": key,
+        "rows": str(len(triplets)),
+        "complete": str(rec.complete).lower(),
         "task": rec.task,
         "mode": rec.mode,
         "factual": str(config.get("factual", "")),
@@ -107,7 +115,31 @@ def _decode(path: Path) -> pa.Table:
         "horizon": str(t),
         "source": str(path),
     }
-    return pa.table(columns).replace_schema_metadata(meta)
+    table = pa.table(columns)
+    return table.replace_schema_metadata({**meta, "crc": str(_crc(table))})
+
+
+def _crc(table: pa.Table) -> int:
+    """CRC of every buffer of every column, in column order."""
+    crc = 0
+    for column in table.columns:
+        for chunk in column.chunks:
+            for buf in chunk.buffers():
+                if buf is not None:
+                    crc = zlib.crc32(memoryview(buf), crc)
+    return crc
+
+
+def _trusted(table: pa.Table, key: str) -> bool:
+    meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+    try:
+        return (
+            meta["recording_key"] == key
+            and int(meta["rows"]) == len(table)
+            and int(meta["crc"]) == _crc(table)
+        )
+    except (KeyError, ValueError):
+        return False
 
 
 def _fixed(rows: list[np.ndarray], dtype) -> pa.FixedSizeListArray:
@@ -128,22 +160,39 @@ def _column(table: pa.Table, name: str, shape: tuple[int, ...]) -> np.ndarray:
     return col.values.to_numpy(zero_copy_only=True).reshape(len(table), *shape)
 
 
-def load(path: str | Path, cache_dir: Path | None = None) -> TripletArrays:
-    """The triplets of ``path``, decoded once and memory-mapped afterwards."""
+def _read(entry: Path, key: str) -> pa.Table | None:
+    try:
+        table = pa.ipc.open_file(pa.memory_map(str(entry), "r")).read_all()
+    except (pa.ArrowInvalid, OSError):
+        return None
+    return table if _trusted(table, key) else None
+
+
+def load(
+    path: str | Path, cache_dir: Path | None = None, allow_incomplete: bool = False
+) -> TripletArrays:
+    """The triplets of ``path``, decoded once and memory-mapped afterwards (every entry checked
+    before use). A recording whose writer did not finish is refused unless
+    ``allow_incomplete``."""
     path = Path(path)
     cache_dir = cache_dir or default_cache_dir()
     if not path.is_file():
         raise RecordingNotFoundError(f"{path}: no such recording")
-    entry = cache_dir / f"{content_key(path)}.arrow"
-    hit = entry.is_file()
-    if not hit:
-        _write(_decode(path), entry)
-    try:
-        table = pa.ipc.open_file(pa.memory_map(str(entry), "r")).read_all()
-    except (pa.ArrowInvalid, OSError):  # a damaged entry: rebuild it
-        _write(_decode(path), entry)
-        table, hit = pa.ipc.open_file(pa.memory_map(str(entry), "r")).read_all(), False
+    key = content_key(path)
+    entry = cache_dir / f"{key}.arrow"
+    table = _read(entry, key) if entry.is_file() else None
+    hit = table is not None
+    if table is None:  # missing or untrustworthy: (re)build it
+        _write(_decode(path, key), entry)
+        table = _read(entry, key)
+        if table is None:
+            raise DatasetError(f"{entry}: the cache entry just written does not check out")
     meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+    if meta["complete"] != "true" and not allow_incomplete:
+        raise DatasetError(
+            f"{path} is incomplete (its writer did not finish; {meta['rows']} complete "
+            "triplets readable): recover it with `cfdata recover`, or pass --allow-incomplete"
+        )
     t = int(meta["horizon"])
     dim = int(json.loads(meta["layout"])["dim"])
     names = [n for n in table.column_names if n.startswith(CONFOUNDER_PREFIX)]

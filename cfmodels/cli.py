@@ -18,6 +18,9 @@ MODEL = (*shell.READ, "torch", "pyarrow", "matplotlib")
 
 Files = Annotated[list[str], typer.Argument(help="recordings: files, folders or globs")]
 Model = Annotated[Path, typer.Option(help="model folder made by `cfmodels fit`")]
+Incomplete = Annotated[
+    bool, typer.Option(help="read recordings whose writer did not finish (says what is missing)")
+]
 CacheDir = Annotated[
     Path | None, typer.Option(help="triplet cache (default $CFMODELS_CACHE or ~/.cache/causalcf)")
 ]
@@ -41,6 +44,7 @@ def fit(
         Path | None, typer.Option(help="start from this model folder's weights (same preset)")
     ] = None,
     cache_dir: CacheDir = None,
+    allow_incomplete: Incomplete = False,
 ) -> None:
     """Fit the CF model on recorded triplets; writes model, metrics, curves, causal_rep.npy."""
     from cfmodels.fitting import fit as run
@@ -50,7 +54,7 @@ def fit(
     with shell.guard(hint), fit_progress() as (progress, on_start):
         result = run(
             files, config.validate(), out, resume=resume, force=force, cache_dir=cache_dir,
-            progress=progress, on_start=on_start, init=init,
+            progress=progress, on_start=on_start, init=init, allow_incomplete=allow_incomplete,
         )  # fmt: skip
     typer.echo("\n".join([*summary_lines(result.metrics), str(result.out)]))
 
@@ -63,6 +67,7 @@ def evaluate(
     as_json: Annotated[bool, typer.Option("--json", help="print the metrics as JSON")] = False,
     seed: Annotated[int, typer.Option(help="seed of the U shuffle")] = 0,
     cache_dir: CacheDir = None,
+    allow_incomplete: Incomplete = False,
 ) -> None:
     """Metrics of a fitted model on other recordings (all their triplets)."""
     from cfdata import jsonfile
@@ -70,7 +75,7 @@ def evaluate(
     from cfmodels.report import summary_lines
 
     with shell.guard():
-        metrics = evaluate_files(files, model, seed, cache_dir)
+        metrics = evaluate_files(files, model, seed, cache_dir, allow_incomplete)
     lines = [f"{metrics['triplets']} triplets from {metrics['files']} file(s)"]
     typer.echo(
         jsonfile.dumps(metrics, indent=2) if as_json else "\n".join(lines + summary_lines(metrics))
@@ -85,12 +90,15 @@ def rep(
     out: Annotated[Path, typer.Option(help="output .npy, (N, K*H) float32")] = Path("reps.npy"),
     force: Annotated[bool, typer.Option(help="overwrite --out")] = False,
     cache_dir: CacheDir = None,
+    allow_incomplete: Incomplete = False,
 ) -> None:
     """U for every triplet of FILES (files in the order given, triplets in recording order)."""
     from cfmodels.rep import export_representations
 
     with shell.guard():
-        u = export_representations(files, model, out, force=force, cache_dir=cache_dir)
+        u = export_representations(
+            files, model, out, force=force, cache_dir=cache_dir, allow_incomplete=allow_incomplete
+        )
     typer.echo(f"{out}: {u.shape[0]} representations of {u.shape[1]} values")
 
 

@@ -95,9 +95,12 @@ def _joined(parts: list[cache.TripletArrays], key: str) -> str:
     return "+".join(dict.fromkeys(p.meta[key] for p in parts))
 
 
-def load(patterns: list[str | Path], cache_dir: Path | None = None) -> TripletSet:
-    """Every triplet of the matching recordings, through the columnar cache."""
-    parts = [cache.load(f, cache_dir) for f in expand(patterns)]
+def load(
+    patterns: list[str | Path], cache_dir: Path | None = None, allow_incomplete: bool = False
+) -> TripletSet:
+    """Every triplet of the matching recordings, through the columnar cache (recordings whose
+    writer did not finish only with ``allow_incomplete``)."""
+    parts = [cache.load(f, cache_dir, allow_incomplete) for f in expand(patterns)]
     task = _same(parts, "task", "tasks")
     layout = _same(parts, "layout", "observation layouts")
     _same(parts, "horizon", "horizons (--horizon)")

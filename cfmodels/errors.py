@@ -10,3 +10,7 @@ class DatasetError(CfdataError):
 
 class CheckpointError(CfdataError):
     """A model folder or checkpoint that is missing, corrupt or made for other data."""
+
+
+class FitError(CfdataError):
+    """A fit that cannot go on: its loss is no longer a finite number."""

@@ -127,7 +127,11 @@ def fit_metrics(
 
 
 def evaluate_files(
-    files: list, model_dir: Path, seed: int = 0, cache_dir: Path | None = None
+    files: list,
+    model_dir: Path,
+    seed: int = 0,
+    cache_dir: Path | None = None,
+    allow_incomplete: bool = False,
 ) -> dict:
     """``cfmodels eval``: :func:`evaluate` of the model in ``model_dir`` on every triplet of
     ``files``, with the counts of triplets and files."""
@@ -137,6 +141,6 @@ def evaluate_files(
     if seed < 0:
         raise ConfigError(f"--seed must be 0 or more, got {seed}")
     loaded = checkpoint.load_model(model_dir)
-    data = dataset.load(files, cache_dir)
+    data = dataset.load(files, cache_dir, allow_incomplete)
     checkpoint.check_layout(loaded, data.layout)
     return {"triplets": len(data), "files": len(data.files), **evaluate(loaded.model, data, seed)}

@@ -18,7 +18,7 @@ from cfdata.errors import ConfigError
 from cfdata.lock import output_lock
 from cfmodels import checkpoint, dataset
 from cfmodels.config import FitConfig
-from cfmodels.errors import CheckpointError
+from cfmodels.errors import CheckpointError, FitError
 from cfmodels.evaluate import fit_metrics, flat_u
 from cfmodels.model import CFModel
 from cfmodels.normaliser import Normaliser
@@ -103,6 +103,11 @@ class Trainer:
         for i, idx in enumerate(batches, 1):
             self.opt.zero_grad(set_to_none=True)
             loss, terms = self.objective(self.model, *(a[idx] for a in self.train))
+            if not torch.isfinite(loss):
+                raise FitError(
+                    f"the loss became {float(loss)} in epoch {self.epoch + 1}, batch {i}; the "
+                    "last finished epoch is kept: try a lower --lr"
+                )
             loss.backward()
             self.opt.step()
             for k, v in {"loss": float(loss.detach()), **terms}.items():
@@ -205,6 +210,7 @@ def fit(
     progress: Progress | None = None,
     on_start: Callable[[int], None] | None = None,
     init: Path | None = None,
+    allow_incomplete: bool = False,
 ) -> FitResult:
     """Fit on the triplets of ``files``; write the model folder ``out`` (created once the data
     has loaded, so bad input leaves nothing behind).
@@ -216,12 +222,12 @@ def fit(
     cfg = cfg.validate()
     out = Path(out)
     with output_lock(out):
-        return _fit(files, cfg, out, resume, force, cache_dir, progress, on_start, init)
+        prepare_out(out, resume, force)
+        data = dataset.load(files, cache_dir, allow_incomplete)
+        return _fit(data, cfg, out, resume, progress, on_start, init)
 
 
-def _fit(files, cfg, out, resume, force, cache_dir, progress, on_start, init) -> FitResult:
-    prepare_out(out, resume, force)
-    data = dataset.load(files, cache_dir)
+def _fit(data, cfg, out, resume, progress, on_start, init) -> FitResult:
     sp = dataset.split(data, cfg.seed, cfg.val_fraction, cfg.holdout, cfg.holdout_fraction)
     train, val = data.subset(sp.train), data.subset(sp.val)
     trainer = Trainer(cfg, train, val)

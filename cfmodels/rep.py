@@ -59,7 +59,13 @@ class CausalRepresentation:
 
 
 def export_representations(
-    files: list, model_dir: Path, out: Path, *, force: bool = False, cache_dir: Path | None = None
+    files: list,
+    model_dir: Path,
+    out: Path,
+    *,
+    force: bool = False,
+    cache_dir: Path | None = None,
+    allow_incomplete: bool = False,
 ) -> np.ndarray:
     """``cfmodels rep``: U (N, K*H) of every triplet of ``files`` written to ``out`` (.npy)."""
     from cfmodels import dataset
@@ -69,7 +75,7 @@ def export_representations(
     if out.exists() and not force:
         raise CheckpointError(f"{out} exists; pass --force to overwrite it")
     representation = CausalRepresentation.load(model_dir)
-    data = dataset.load(files, cache_dir)
+    data = dataset.load(files, cache_dir, allow_incomplete)
     check_layout(representation.loaded, data.layout)
     u = representation.infer(data.ab)
     out.parent.mkdir(parents=True, exist_ok=True)
