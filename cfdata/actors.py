@@ -69,24 +69,17 @@ class RandomActor:
 
 
 class SB3Actor:
-    """Any stable-baselines3 model zip, acting deterministically."""
+    """A stable-baselines3 model zip, acting deterministically. Loaded without unpickling
+    (:mod:`cfdata.sb3file`); ``trust_pickle`` lets SB3 unpickle what cannot be rebuilt, which
+    runs code from the file."""
 
-    def __init__(self, path: str | Path) -> None:
-        from stable_baselines3.common.base_class import BaseAlgorithm
-        from stable_baselines3.common.save_util import load_from_zip_file
+    def __init__(self, path: str | Path, trust_pickle: bool = False) -> None:
+        from cfdata.sb3file import algorithm_of, load_agent
 
         path = Path(path)
         if not path.is_file():
             raise ConfigError(f"actor file {path} does not exist")
-        try:
-            data, _, _ = load_from_zip_file(path, device="cpu", load_data=True)
-            algo_name = data["policy_class"].__module__.split(".")[1].upper()
-            import stable_baselines3 as sb3
-
-            cls: type[BaseAlgorithm] = getattr(sb3, algo_name)
-            self.model = cls.load(path, device="cpu")
-        except Exception as exc:  # corrupt zip, unknown algorithm, ...
-            raise ConfigError(f"cannot load stable-baselines3 model {path}: {exc}") from None
+        self.model = load_agent(path, algorithm_of(path), trust_pickle, device="cpu")
         self.name = f"sb3:{path.name}"
 
     def act(self, obs: np.ndarray) -> np.ndarray:
@@ -94,12 +87,12 @@ class SB3Actor:
         return np.asarray(action, dtype=np.float32)
 
 
-def load_actor(spec: str, task: str, seed: int) -> Actor:
+def load_actor(spec: str, task: str, seed: int, trust_pickle: bool = False) -> Actor:
     """``"pretrained"``, ``"random"`` or the path of a stable-baselines3 ``.zip``."""
     if spec == "pretrained":
         return PretrainedActor(task)
     if spec == "random":
         return RandomActor(seed)
     if spec.endswith(".zip"):
-        return SB3Actor(spec)
+        return SB3Actor(spec, trust_pickle)
     raise ConfigError(f"unknown actor {spec!r}: use pretrained, random or a path to an SB3 .zip")

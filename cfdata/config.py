@@ -63,6 +63,11 @@ class RecordConfig:
     count: int = option(10, "triplets, or episodes in plain mode")
     horizon: int = option(30, "T: observations in AB (A first); D holds the T-1 that follow C")
     actor: str = option("pretrained", "pretrained, random or an SB3 .zip")
+    trust_pickle: bool = option(
+        False,
+        "with --actor FILE.zip: let stable-baselines3 unpickle the entries that cannot be "
+        "rebuilt safely; this RUNS CODE FROM THE FILE",
+    )
     confounders: tuple[Target, ...] | None = option(
         None,
         "comma-separated targets latched per triplet (counterfactual) or per episode (plain); "

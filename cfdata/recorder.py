@@ -91,7 +91,7 @@ def record_shard(
     env = CausalWorldEnv(
         cfg.task, space=cfg.intervene_space, seed=cfg.seed, ranges=cfg.confounder_range
     )
-    actor = actor or load_actor(cfg.actor, cfg.task, cfg.seed)
+    actor = actor or load_actor(cfg.actor, cfg.task, cfg.seed, cfg.trust_pickle)
     gen = ItemGenerator(cfg, env, actor)
     path = shard_paths(cfg)[shard]
     low, high, normalised = env.observation_bounds()

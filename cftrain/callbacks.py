@@ -9,8 +9,12 @@ from collections.abc import Callable
 
 import numpy as np
 
+from cfdata.sb3file import save_replay
 from cftrain.runfolder import RunFolder
 from cftrain.sb3 import BaseCallback
+
+#: The replay buffer beside a checkpoint: plain arrays, never a pickle.
+REPLAY_FILE = "replay.npz"
 
 #: ``progress(steps_done, recent_success)`` now and then.
 Progress = Callable[[int, float | None], None]
@@ -37,7 +41,7 @@ class Checkpoints(BaseCallback):
         if self.state.rep is not None:
             np.save(folder / "rep.npy", self.state.rep)
         if self.replay:
-            self.model.save_replay_buffer(folder / "replay.pkl")
+            save_replay(self.model, folder / REPLAY_FILE)
         if self.state.cf_dir is not None and self.state.cf_dir != folder / "cf":
             shutil.copytree(self.state.cf_dir, folder / "cf", dirs_exist_ok=True)
         self.state.save(folder)

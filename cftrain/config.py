@@ -235,6 +235,11 @@ class EvalConfig:
     episodes: int = option(DEFAULT_EPISODES, "episodes per protocol (the paper: 200)")
     seed: int = option(0, "seed of the pipeline and protocols")
     out: Path | None = option(None, "output folder (default: RUN/eval/step-N)")
+    trust_pickle: bool = option(
+        False,
+        "let stable-baselines3 unpickle agent entries that cannot be rebuilt safely; this RUNS "
+        "CODE FROM THE FILE",
+    )
 
     def validate(self) -> EvalConfig:
         task_spec(self.task)

@@ -58,10 +58,11 @@ def evaluate_policy(policy: Policy, cfg: EvalConfig, pipeline=None) -> dict:
     return out
 
 
-def _agent(checkpoint: Path, width: int):
-    from cftrain.sb3 import SAC
+def _agent(checkpoint: Path, width: int, trust_pickle: bool = False):
+    from cfdata.sb3file import load_agent
 
-    model = SAC.load(checkpoint / "sac.zip", device="cpu")
+    # nothing unpickled unless trust_pickle
+    model = load_agent(checkpoint / "sac.zip", trust_pickle=trust_pickle, device="cpu")
     if model.observation_space.shape[0] != LAYOUT.dim + width:
         raise ConfigError(
             f"{checkpoint}: the agent reads {model.observation_space.shape[0]} values, the "
@@ -77,7 +78,7 @@ def agent_policy(checkpoint: Path) -> AgentPolicy:
     return AgentPolicy(_agent(checkpoint, len(rep)), rep)
 
 
-def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0):
+def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: bool = False):
     """The agent of a run checkpoint exactly as it trained, and the CF model active at that
     checkpoint (or None): its representation mode and its residual over the pretrained actor."""
     from cfdata.actors import PretrainedActor
@@ -95,10 +96,10 @@ def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0):
         if cfg.rep_mode is RepMode.CONSTANT and (checkpoint / "rep.npy").is_file():
             constant = np.load(checkpoint / "rep.npy").astype(np.float32)
         width = 0 if constant is None else len(constant)
-        agent = AgentPolicy(_agent(checkpoint, width), constant, residual=residual)
+        agent = AgentPolicy(_agent(checkpoint, width, trust_pickle), constant, residual=residual)
     else:
         per_episode = episode_rep(cfg, rep, seed)
-        model = _agent(checkpoint, per_episode.width)
+        model = _agent(checkpoint, per_episode.width, trust_pickle)
         agent = AgentPolicy(model, episode_rep=per_episode, residual=residual)
     return agent, rep
 
@@ -116,7 +117,7 @@ def evaluate_run_agent(
 ) -> tuple[dict, dict]:
     """P0-P11 through CausalWorld's pipeline with the agent of a run checkpoint; every episode
     starts with what the agent's mode sees at a start. Returns the scores and extra metadata."""
-    agent, rep = run_agent(train_cfg, checkpoint, cfg.seed)
+    agent, rep = run_agent(train_cfg, checkpoint, cfg.seed, cfg.trust_pickle)
     kwargs = pipeline_kwargs(cfg)
     if train_cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
         from cftrain.probing import EpisodeProbe, probing_pipeline

@@ -9,8 +9,9 @@ import numpy as np
 import torch
 
 from cfdata.lock import output_lock
+from cfdata.sb3file import load_agent, load_replay
 from cfmodels.fitting import device_for
-from cftrain.callbacks import Checkpoints, Iteration, Progress, ProgressReport
+from cftrain.callbacks import REPLAY_FILE, Checkpoints, Iteration, Progress, ProgressReport
 from cftrain.config import TrainConfig, Variant
 from cftrain.curve import plot_curve
 from cftrain.envs import make_env
@@ -87,10 +88,10 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     env, wrapper = make_env(cfg, rep, run.monitor, append=latest is not None)
     if wrapper is not None and state.rep is not None and hasattr(wrapper, "set_representation"):
         wrapper.set_representation(state.rep)
-    if latest is not None:
-        model = SAC.load(latest[1] / "sac.zip", env=env, device=device)
-        if (latest[1] / "replay.pkl").is_file():
-            model.load_replay_buffer(latest[1] / "replay.pkl")
+    if latest is not None:  # never unpickled: see cfdata.sb3file
+        model = load_agent(latest[1] / "sac.zip", env=env, device=device)
+        if cfg.save_replay_buffer and (latest[1] / REPLAY_FILE).is_file():
+            load_replay(model, latest[1] / REPLAY_FILE)
     else:
         model = new_sac(cfg, env, device)
     checkpoints = Checkpoints(run, cfg.checkpoint_every, state, cfg.save_replay_buffer)

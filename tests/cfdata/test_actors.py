@@ -67,5 +67,5 @@ def test_bad_actor_specs_are_config_errors(tmp_path):
     with pytest.raises(ConfigError, match="does not exist"):
         SB3Actor(tmp_path / "missing.zip")
     (tmp_path / "bad.zip").write_bytes(b"not a zip")
-    with pytest.raises(ConfigError, match="cannot load"):
+    with pytest.raises(ConfigError, match="not a stable-baselines3 agent"):
         SB3Actor(tmp_path / "bad.zip")
