@@ -80,7 +80,7 @@ def test_the_replay_buffer_round_trips_as_plain_arrays(tmp_path):
     import numpy as np
 
     folder = tmp_path / "run"
-    train(tiny(Variant.INTERVENE, steps=100, checkpoint_every=100, save_replay_buffer=True), folder)
+    train(tiny(Variant.INTERVENE, steps=100, checkpoint_every=50, save_replay_buffer=True), folder)
     saved = folder / "checkpoints/step-000000100/replay.npz"
     with np.load(saved, allow_pickle=False) as f:
         first = int(f["pos"])
