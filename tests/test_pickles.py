@@ -91,4 +91,6 @@ def test_the_replay_buffer_round_trips_as_plain_arrays(tmp_path):
         resume=True,
     )
     with np.load(folder / "checkpoints/step-000000150/replay.npz") as f:
-        assert int(f["pos"]) == first + 50  # continued from the restored buffer
+        # continued from the restored buffer: 50 more steps, the last one stored after the
+        # checkpoint callback (SB3 calls callbacks before it stores a step's transition)
+        assert int(f["pos"]) == first + 49
