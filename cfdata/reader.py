@@ -108,6 +108,14 @@ def _check_header(path: Path, header: dict[str, str]) -> None:
         float(header["dt"])
     except (KeyError, ValueError):
         raise CorruptRecordingError(f"{path}: header has no valid 'dt'") from None
+    try:
+        dim = int(json.loads(header["observation_layout"])["dim"])
+    except (KeyError, TypeError, ValueError):
+        raise CorruptRecordingError(f"{path}: header's observation layout has no 'dim'") from None
+    for key in ("observation_low", "observation_high", "observation_normalised"):
+        value = json.loads(header[key])
+        if not isinstance(value, list) or len(value) != dim:
+            raise CorruptRecordingError(f"{path}: header field {key!r} is not {dim} values")
 
 
 class Recording:

@@ -106,11 +106,19 @@ def run_app(app: typer.Typer, base: tuple[str, ...] = ("typer", "rich")) -> None
         command = _chosen(app, sys.argv[1:])
         if command is not None and "--help" not in sys.argv:
             require(*getattr(command, "__cf_needs__", ()))
-        app()
+        if len(sys.argv) <= 1:
+            app()  # no arguments: the help
+        code = app(standalone_mode=False)
     except typer.Exit as exc:
         sys.exit(exc.exit_code)
+    except typer.TyperException as exc:  # a usage error: one line, like every other error
+        message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
+        first = message.strip().splitlines()[0] if message.strip() else type(exc).__name__
+        console.print(f"[red]error:[/red] {first} (see --help)", highlight=False, soft_wrap=True)
+        sys.exit(getattr(exc, "exit_code", 2))
     except BrokenPipeError:
         sys.exit(0)
+    sys.exit(code if isinstance(code, int) else 0)
 
 
 def _chosen(app: typer.Typer, argv: list[str]) -> Callable | None:

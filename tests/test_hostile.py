@@ -1,0 +1,130 @@
+"""A hostile-input corpus: truncated, bit-flipped, header-damaged, foreign and non-files, through
+every command that reads recordings. No traceback ever, one line for every refusal (exit 2),
+and no input is ever changed."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+from typer.testing import CliRunner
+
+from cfdata.cli import app as cfdata_app
+from cfdata.reader import open_recording
+from cfdata.writer import Denormaliser, RecordingWriter
+from cfmodels.cli import app as cfmodels_app
+
+pytestmark = pytest.mark.slow
+
+
+def _bytes_variants(src: Path) -> dict[str, bytes]:
+    data = src.read_bytes()
+    with open(src, "rb") as f:
+        index = make_reader(f).get_summary().attachment_indexes
+    out = {"empty": b"", "text": b"hello, not a recording\n", "magic only": data[:8]}
+    for k, a in enumerate(index[:3]):
+        out[f"cut at attachment {k}"] = data[: a.offset]
+        out[f"cut inside attachment {k}"] = data[: a.offset + a.length // 2]
+    for frac in (0.25, 0.5, 0.9, 0.999):
+        out[f"cut at {frac:.0%}"] = data[: int(len(data) * frac)]
+    for name, pos in (
+        ("header", 300),
+        ("chunk", len(data) // 3),
+        ("attachment", index[1].offset + index[1].length // 2),
+        ("summary", len(data) - 40),
+    ):
+        flipped = bytearray(data)
+        flipped[pos] ^= 0x08
+        out[f"flip in {name}"] = bytes(flipped)
+    return out
+
+
+def _header_variants(src: Path, tmp: Path) -> dict[str, Path]:
+    rec = open_recording(src)
+    changes = {
+        "no task": lambda h: h.pop("task"),
+        "schema version not a number": lambda h: h.update(schema_version="two"),
+        "layout not JSON": lambda h: h.update(observation_layout="{"),
+        "bounds of the wrong length": lambda h: h.update(observation_low=json.dumps([0.0])),
+    }
+    out = {}
+    for name, change in changes.items():
+        header = dict(rec.header)
+        change(header)
+        path = tmp / f"{name.replace(' ', '-')}.mcap"
+        try:
+            denorm = Denormaliser.from_header(rec.header)
+            with RecordingWriter(path, header, denorm) as w:
+                for ep in rec.episodes():
+                    w.write_episode(ep)
+        except Exception:  # noqa: BLE001 - a header the writer itself cannot take
+            continue
+        out[name] = path
+    return out
+
+
+def _foreign(tmp: Path) -> Path:
+    from mcap.writer import Writer
+
+    path = tmp / "foreign.mcap"
+    with open(path, "wb") as f:
+        w = Writer(f)
+        w.start()
+        sid = w.register_schema("x", "jsonschema", b"{}")
+        cid = w.register_channel("/x", "json", sid)
+        w.add_message(cid, 1, b"{}", 1)
+        w.finish()
+    return path
+
+
+@pytest.fixture(scope="module")
+def corpus(cf_file, tmp_path_factory) -> dict[str, Path]:
+    tmp = tmp_path_factory.mktemp("hostile")
+    files = {}
+    for name, data in _bytes_variants(cf_file).items():
+        files[name] = tmp / f"{name.replace(' ', '-').replace('%', 'pc')}.mcap"
+        files[name].write_bytes(data)
+    files.update(_header_variants(cf_file, tmp))
+    files["foreign mcap"] = _foreign(tmp)
+    (tmp / "a-folder.mcap").mkdir()
+    files["a folder"] = tmp / "a-folder.mcap"
+    return files
+
+
+def _commands(path: Path, out: Path, model: Path) -> list[tuple]:
+    p = str(path)
+    return [
+        (cfdata_app, ["info", p]),
+        (cfdata_app, ["info", "--json", p]),
+        (cfdata_app, ["validate", p]),
+        (cfdata_app, ["recover", p, "--out", str(out / "recovered.mcap")]),
+        (cfdata_app, ["view", p, "--out", str(out / "v.rrd")]),
+        (cfmodels_app, ["fit", p, "--epochs", "1", "--out", str(out / "fit")]),
+        (cfmodels_app, ["eval", p, "--model", str(model)]),
+        (cfmodels_app, ["rep", p, "--model", str(model), "--out", str(out / "r.npy")]),
+        (cfmodels_app, ["viz", p, "--model", str(model), "--out", str(out / "z.rrd")]),
+    ]
+
+
+def _snapshot(path: Path):
+    return path.read_bytes() if path.is_file() else sorted(p.name for p in path.iterdir())
+
+
+def test_no_command_fails_badly_on_any_hostile_input(corpus, cf_model, tmp_path):
+    runner, tried = CliRunner(), 0
+    for n, (name, path) in enumerate(corpus.items()):
+        before = _snapshot(path)
+        for app, args in _commands(path, tmp_path / f"out-{n}", cf_model):
+            r = runner.invoke(app, args)
+            where = f"{name}: {' '.join(args[:1])} exited {r.exit_code}\n{r.output[-800:]}"
+            assert r.exception is None or isinstance(r.exception, SystemExit), where
+            assert "Traceback" not in r.output, where
+            assert r.exit_code in (0, 1, 2), where
+            if r.exit_code == 2:
+                lines = [ln for ln in r.output.splitlines() if ln.strip()]
+                assert len(lines) == 1 and lines[0].startswith("error:"), where
+            tried += 1
+        assert _snapshot(path) == before, f"{name}: an input was changed"
+    assert tried >= 150
