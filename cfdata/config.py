@@ -115,6 +115,15 @@ class RecordConfig:
                 raise ConfigError(f"--{name.replace('_', '-')} must be at least 1")
         if self.horizon < 2:
             raise ConfigError(f"--horizon must be at least 2, got {self.horizon}")
+        if self.horizon > EPISODE_STEPS // 2:
+            raise ConfigError(
+                f"--horizon must be at most {EPISODE_STEPS // 2}: A and C both fit in an episode"
+            )
+        if self.workers > self.count:
+            raise ConfigError(
+                f"--workers {self.workers} is more than --count {self.count}: a shard would "
+                "be empty"
+            )
         if self.seed < 0:
             raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
         if self.mode is Mode.COUNTERFACTUAL and self.intervene in self.confounders:

@@ -107,5 +107,13 @@ def check_layout(loaded: LoadedModel, data_layout: str) -> None:
         raise CheckpointError("the recordings have another observation layout than the model")
 
 
+def check_horizon(loaded: LoadedModel, horizon: int) -> None:
+    """Refuse triplets of another horizon T than the model was fitted on."""
+    if horizon != loaded.horizon:
+        raise CheckpointError(
+            f"the model was fitted on T = {loaded.horizon}, the recordings have T = {horizon}"
+        )
+
+
 def save_rep(folder: Path, rep: np.ndarray) -> None:
     np.save(folder / "causal_rep.npy", rep.astype(np.float32))

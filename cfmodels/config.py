@@ -78,6 +78,15 @@ class FitConfig:
             raise ConfigError("val fraction must be in (0, 1) and holdout fraction in [0, 1)")
         if self.lr <= 0:
             raise ConfigError(f"learning rate must be positive, got {self.lr}")
+        import math
+
+        weights = (self.loss.reconstruct_b, self.loss.contrastive)
+        if not all(math.isfinite(w) and w >= 0 for w in weights):
+            raise ConfigError("loss weights must be finite and 0 or more")
+        if not (math.isfinite(self.loss.temperature) and self.loss.temperature > 0):
+            raise ConfigError("--temperature must be finite and positive")
+        if not math.isfinite(self.lr):
+            raise ConfigError("--lr must be finite")
         if self.loss.dims not in ("all", "moving"):
             raise ConfigError(f"loss dims must be 'all' or 'moving', got {self.loss.dims!r}")
         return self

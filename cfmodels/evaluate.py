@@ -143,4 +143,5 @@ def evaluate_files(
     loaded = checkpoint.load_model(model_dir)
     data = dataset.load(files, cache_dir, allow_incomplete)
     checkpoint.check_layout(loaded, data.layout)
+    checkpoint.check_horizon(loaded, data.horizon)
     return {"triplets": len(data), "files": len(data.files), **evaluate(loaded.model, data, seed)}

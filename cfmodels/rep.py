@@ -69,14 +69,17 @@ def export_representations(
 ) -> np.ndarray:
     """``cfmodels rep``: U (N, K*H) of every triplet of ``files`` written to ``out`` (.npy)."""
     from cfmodels import dataset
-    from cfmodels.checkpoint import check_layout
+    from cfmodels.checkpoint import check_horizon, check_layout
 
     out = Path(out)
+    if out.suffix != ".npy":
+        raise CheckpointError(f"--out must end in .npy, got {out}")
     if out.exists() and not force:
         raise CheckpointError(f"{out} exists; pass --force to overwrite it")
     representation = CausalRepresentation.load(model_dir)
     data = dataset.load(files, cache_dir, allow_incomplete)
     check_layout(representation.loaded, data.layout)
+    check_horizon(representation.loaded, data.horizon)
     u = representation.infer(data.ab)
     out.parent.mkdir(parents=True, exist_ok=True)
     np.save(out, u)

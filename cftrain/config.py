@@ -90,6 +90,29 @@ class SACConfig:
     train_freq: int = option(1, "steps between updates")
     gradient_steps: int = option(1, "gradient steps per update")
 
+    def validate(self) -> SACConfig:
+        import math
+
+        checks = {
+            "--gamma must be in (0, 1]": 0 < self.gamma <= 1,
+            "--tau must be in (0, 1]": 0 < self.tau <= 1,
+            "--ent-coef must be finite and 0 or more": math.isfinite(self.ent_coef)
+            and self.ent_coef >= 0,
+            "--learning-rate must be finite and positive": math.isfinite(self.learning_rate)
+            and self.learning_rate > 0,
+            "--batch-size must be at least 1": self.batch_size >= 1,
+            "--buffer-size must be at least --batch-size": self.buffer_size >= self.batch_size,
+            "--learning-starts must be 0 or more": self.learning_starts >= 0,
+            "--train-freq and --gradient-steps must be at least 1": self.train_freq >= 1
+            and self.gradient_steps >= 1,
+            "--net-arch needs positive widths": bool(self.net_arch)
+            and all(w >= 1 for w in self.net_arch),
+        }
+        for message, ok in checks.items():
+            if not ok:
+                raise ConfigError(message)
+        return self
+
 
 #: Fields :meth:`TrainConfig.from_json` rebuilds from their JSON form.
 _PARSED = ("sac", "variant", "rep_mode", "cf_model", "confounder_range", "heldout_corner")
@@ -170,6 +193,7 @@ class TrainConfig:
             raise ConfigError("need 0 < --residual-alpha <= 2 and 1 <= --episode-steps <= 834")
         if self.seed < 0 or self.threads < 1:
             raise ConfigError("--seed must be 0 or more and --threads at least 1")
+        self.sac.validate()
         if self.steps < 1 or self.checkpoint_every < 1:
             raise ConfigError("steps and checkpoint interval must be at least 1")
         if self.variant.uses_representation and self.cf_model is None:

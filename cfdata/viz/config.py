@@ -16,12 +16,16 @@ def parse_indices(text: str | None) -> tuple[int, ...] | None:
         >>> parse_indices("0,3-5")
         (0, 3, 4, 5)
     """
-    if not text:
+    if text is None:
         return None
+    if not text.strip():
+        raise ConfigError("--triplets is empty; leave it out to show the first --limit")
     out: list[int] = []
     try:
         for part in text.split(","):
             a, _, b = part.strip().partition("-")
+            if b and int(b) < int(a):
+                raise ValueError
             out.extend(range(int(a), int(b) + 1) if b else [int(a)])
     except ValueError:
         raise ConfigError(f"cannot read the indices {text!r}; give e.g. 0,3,7 or 2-5") from None
