@@ -1,6 +1,7 @@
 """Confounder protocols: every arm meets the same episodes."""
 
 import numpy as np
+import pytest
 
 from cfdata.actors import PretrainedActor, RandomActor
 from cfdata.ranges import parse_ranges
@@ -10,6 +11,7 @@ WIDE = parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")
 CORNER = parse_ranges("block_mass=0.3:0.4,floor_friction=1.0:1.2")
 
 
+@pytest.mark.slow
 def test_every_agent_meets_the_same_seeded_episodes():
     protocols = (
         ConfounderProtocol("in-range", WIDE, exclude=CORNER),
