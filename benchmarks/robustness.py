@@ -153,15 +153,21 @@ def main() -> None:
         ]
         times["voi"] = run([*voi, *quick], log=args.out / "voi.txt")
     jobs = [(arm, seed) for seed in args.seeds for arm in args.arms]
+
+    def train_then_eval(job: tuple[str, int]) -> Path:
+        """A run is evaluated as soon as it is trained, so results arrive seed by seed."""
+        arm, seed = job
+        run_dir, seconds = train_job(arm, seed, args, cf_model)
+        if seconds:
+            times[f"train {arm}-s{seed}"] = seconds
+        seconds = eval_job(Path(run_dir), args)
+        if seconds:
+            times[f"eval {arm}-s{seed}"] = seconds
+        times_path.write_text(json.dumps(times, indent=2))
+        return Path(run_dir)
+
     with ThreadPoolExecutor(args.jobs) as pool:
-        trained = list(pool.map(lambda j: train_job(*j, args, cf_model), jobs))
-        for (arm, seed), (_, seconds) in zip(jobs, trained, strict=True):
-            if seconds:
-                times[f"train {arm}-s{seed}"] = seconds
-        runs = [Path(r) for r, _ in trained]
-        for r, seconds in zip(runs, pool.map(lambda r: eval_job(r, args), runs), strict=True):
-            if seconds:
-                times[f"eval {r.name}"] = seconds
+        runs = list(pool.map(train_then_eval, jobs))
     times["this invocation"] = time.perf_counter() - t0
     times_path.write_text(json.dumps(times, indent=2))
     from cftrain.robustness import write_report
