@@ -16,7 +16,8 @@ can an agent that reads U adapt to confounders it cannot see?
    wall times (`OUT/report/robustness.md`).
 
 Every command is printed, so any single step can be redone by hand; a step whose output exists
-is skipped, and a killed SAC run resumes from its last checkpoint.
+is skipped, and a killed SAC run resumes from its last checkpoint with its replay buffer (the
+buffer holds every step of a run, so its size is the run's steps).
 """
 
 from __future__ import annotations
@@ -96,7 +97,8 @@ def train_job(arm: str, seed: int, args, cf_model: Path) -> tuple[str, float]:
     cmd = [BIN / "cftrain", "sac", *ARMS[arm], "--steps", args.steps, "--seed", seed,
            "--out", out, "--residual", "--episode-steps", args.episode_steps, *ranges(),
            "--heldout-corner", CORNER, "--checkpoint-every", args.checkpoint_every,
-           "--learning-starts", 1000]  # fmt: skip
+           "--learning-starts", 1000, "--buffer-size", args.steps,
+           "--save-replay-buffer"]  # fmt: skip
     if ARMS[arm][1] == "cf-intervene":
         cmd += ["--cf-model", cf_model]
     if (out / "config.json").is_file():
