@@ -7,6 +7,7 @@ was active in the evaluated checkpoint (``rep.npy`` beside ``sac.zip``), or, for
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -169,16 +170,34 @@ def evaluate(cfg: EvalConfig) -> EvalResult:
             f"pretrained {cfg.task}",
             cfg.out or Path("runs/eval") / f"pretrained-{cfg.task}",
         )
+        check_output(out, cfg.force)
         scores = evaluate_policy(PretrainedActor(cfg.task), cfg)
     else:
         config, path = checkpoint_of(cfg)
         cfg = replace(cfg, task=config.task)
         label = label_of(config)
         out = cfg.out or cfg.run / "eval" / path.name
+        check_output(out, cfg.force)
         scores, extra = evaluate_run_agent(config, path, cfg)
         meta.update(extra)
     write_scores(scores, {"label": label, "task": cfg.task, **meta}, out)
     return EvalResult(label, scores, out)
+
+
+def check_output(out: Path, force: bool) -> None:
+    """Before any episode runs: ``out`` is a writable folder without an earlier ``scores.json``
+    (unless ``force``), so that no evaluation is thrown away at its end."""
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file, not a folder")
+    if (out / "scores.json").exists() and not force:
+        raise ConfigError(f"{out / 'scores.json'} exists; pass --force to replace it")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / f".write-test-{os.getpid()}"
+        probe.touch()
+        probe.unlink()
+    except OSError as exc:
+        raise ConfigError(f"cannot write to {out}: {exc.strerror}") from None
 
 
 def checkpoint_of(cfg) -> tuple[TrainConfig, Path]:

@@ -105,3 +105,18 @@ def test_eval_in_a_fresh_process(evaluated, tmp_path):
     r = subprocess.run([*cmd, "--episodes", "1", "--out", str(tmp_path)], capture_output=True)
     assert r.returncode == 0, r.stderr.decode()[-2000:]
     assert list(json.loads((tmp_path / "scores.json").read_text())["protocols"]) == ["P0"]
+
+
+def test_an_earlier_evaluation_is_kept_and_an_unwritable_output_refused_before_any_episode(
+    tmp_path,
+):
+    from tests.cli import one_line_error
+
+    args = ["eval", "--actor", "pretrained", "--protocols", "P0", "--episodes", 1]
+    assert invoke(*args, "--out", tmp_path).exit_code == 0
+    before = (tmp_path / "scores.json").read_text()
+    assert "--force" in one_line_error(invoke(*args, "--out", tmp_path))
+    assert (tmp_path / "scores.json").read_text() == before
+    (tmp_path / "file").write_text("x")
+    assert "is a file" in one_line_error(invoke(*args, "--out", tmp_path / "file"))
+    assert invoke(*args, "--out", tmp_path, "--force").exit_code == 0
