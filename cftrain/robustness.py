@@ -87,6 +87,8 @@ def analyse(table: dict, baseline: str = "none") -> dict:
 
 
 def _cell(c: dict) -> str:
+    if c["ci95"] is None:
+        return f"{c['mean']:.3f} (one value)"
     lo, hi = c["ci95"]
     return f"{c['mean']:.3f} [{lo:.3f}, {hi:.3f}]"
 

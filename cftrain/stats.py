@@ -38,12 +38,13 @@ def bootstrap_ci(
 
 
 def summary(scores: np.ndarray, seed: int = 0) -> dict:
-    """``mean``, ``ci95`` [lo, hi], ``seeds`` and ``episodes`` of a score table (S, E)."""
+    """``mean``, ``ci95`` [lo, hi] (None from a single value: no interval can be drawn),
+    ``seeds`` and ``episodes`` of a score table (S, E)."""
     scores = np.atleast_2d(np.asarray(scores, np.float64))
-    lo, hi = bootstrap_ci(scores, seed)
+    ci = list(bootstrap_ci(scores, seed)) if scores.size > 1 else None
     return {
         "mean": float(scores.mean()),
-        "ci95": [lo, hi],
+        "ci95": ci,
         "seeds": int(scores.shape[0]),
         "episodes": int(scores.shape[1]),
     }
@@ -56,5 +57,6 @@ def paired_difference(a: np.ndarray, b: np.ndarray, seed: int = 0) -> dict:
     if a.shape != b.shape:
         raise ValueError(f"paired tables differ in shape: {a.shape} vs {b.shape}")
     out = summary(a - b, seed)
-    out["excludes_zero"] = bool(out["ci95"][0] > 0 or out["ci95"][1] < 0)
+    ci = out["ci95"]
+    out["excludes_zero"] = ci is not None and bool(ci[0] > 0 or ci[1] < 0)
     return out

@@ -31,3 +31,9 @@ def test_paired_differences_see_a_shift_that_unpaired_noise_would_hide():
     assert not paired_difference(b, b)["excludes_zero"]
     with pytest.raises(ValueError, match="paired"):
         paired_difference(a, b[:, :10])
+
+
+def test_a_single_value_has_no_interval():
+    s = summary(np.array([[0.7]]))
+    assert s["mean"] == 0.7 and s["ci95"] is None
+    assert not paired_difference(np.array([[0.7]]), np.array([[0.5]]))["excludes_zero"]
