@@ -26,6 +26,7 @@ from cfdata.viz import require_rerun, scene  # noqa: E402
 from cfmodels.config import preset  # noqa: E402
 from cfmodels.fitting import fit  # noqa: E402
 from cfmodels.viz import predictions, viz  # noqa: E402
+from cfmodels.viz_config import VizConfig  # noqa: E402
 
 
 def per_step_series(rr, rec, track: scene.Track, dims: np.ndarray, dt: float) -> None:
@@ -48,7 +49,10 @@ def main() -> None:
         model = fit(files, preset("default", epochs=1, holdout="none"), tmp / "m").out
         out = tmp / "v.rrd"
         total = best_of(
-            lambda: viz(model, files[0], out, limit=args.triplets, force=True), repeats=2
+            lambda: viz(
+                VizConfig(file=files[0], out=out, model=model, limit=args.triplets, force=True)
+            ),
+            repeats=2,
         )
         p, _ = predictions(model, files[0], limit=args.triplets)
         starts, _ = scene.place([p.truth.shape[1]] * len(p.indices))

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from cfdata.errors import ConfigError
 from cfdata.options import option
-from cfdata.ranges import ConfounderRange, parse_ranges
+from cfdata.ranges import ConfounderRange, ranges_option
 from cfdata.targets import Space, Target, parse_targets
 from cfdata.tasks import task_spec
 
@@ -83,12 +83,9 @@ class RecordConfig:
         text="default",
     )
     space: Space = option(Space.A, "space the confounders are drawn from: A, B or AB")
-    confounder_range: tuple[ConfounderRange, ...] = option(
-        (),
+    confounder_range: tuple[ConfounderRange, ...] = ranges_option(
         "an explicit range for one confounder, e.g. block_mass=0.015:0.4 (repeat the option, "
-        "or separate ranges by commas); values outside spaces A and B only through a range",
-        parse=parse_ranges,
-        multiple=True,
+        "or separate ranges by commas); values outside spaces A and B only through a range"
     )
     intervene_space: Space = option(
         Space.A, "space of do-interventions and sampled factual starts (the task's space)"

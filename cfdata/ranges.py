@@ -91,6 +91,13 @@ def parse_ranges(texts: Iterable[str] | str | None) -> tuple[ConfounderRange, ..
     return ranges
 
 
+def ranges_option(help: str):
+    """A config field of confounder ranges: repeatable on the command line, none by default."""
+    from cfdata.options import option
+
+    return option((), help, parse=parse_ranges, multiple=True)
+
+
 def range_space(base: dict, ranges: Iterable[ConfounderRange]) -> dict:
     """A CausalWorld-style space dict: ``base`` with the ranged targets' bounds replaced."""
     out = copy.deepcopy(base)

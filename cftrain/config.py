@@ -8,7 +8,7 @@ from pathlib import Path
 
 from cfdata.errors import ConfigError
 from cfdata.options import option
-from cfdata.ranges import ConfounderRange, parse_ranges
+from cfdata.ranges import ConfounderRange, parse_ranges, ranges_option
 from cfdata.tasks import task_spec
 
 
@@ -140,19 +140,13 @@ class TrainConfig:
         parse=lambda v: None if v == "default" else RepMode.of(v),
         text="default",
     )
-    confounder_range: tuple[ConfounderRange, ...] = option(
-        (),
+    confounder_range: tuple[ConfounderRange, ...] = ranges_option(
         "confounders drawn per training episode from this range, e.g. block_mass=0.015:0.4 "
-        "(repeat the option); none: the task's defaults every episode",
-        parse=parse_ranges,
-        multiple=True,
+        "(repeat the option); none: the task's defaults every episode"
     )
-    heldout_corner: tuple[ConfounderRange, ...] = option(
-        (),
+    heldout_corner: tuple[ConfounderRange, ...] = ranges_option(
         "a corner of the ranges never trained on: episodes whose confounders all lie in these "
-        "ranges are redrawn, e.g. block_mass=0.3:0.4,floor_friction=1.0:1.2",
-        parse=parse_ranges,
-        multiple=True,
+        "ranges are redrawn, e.g. block_mass=0.3:0.4,floor_friction=1.0:1.2"
     )
     residual: bool = option(
         False,

@@ -72,13 +72,6 @@ def _agent(checkpoint: Path, width: int, trust_pickle: bool = False):
     return model
 
 
-def agent_policy(checkpoint: Path) -> AgentPolicy:
-    """The agent of a checkpoint folder with its stored representation (constant or none)."""
-    rep_path = checkpoint / "rep.npy"
-    rep = np.load(rep_path).astype(np.float32) if rep_path.is_file() else np.zeros(0, np.float32)
-    return AgentPolicy(_agent(checkpoint, len(rep)), rep)
-
-
 def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: bool = False):
     """The agent of a run checkpoint exactly as it trained, and the CF model active at that
     checkpoint (or None): its representation mode and its residual over the pretrained actor."""

@@ -101,9 +101,8 @@ class Refit:
             episodes = EpisodeEncoder(rep.infer, rep.horizon, PretrainedActor(cfg.task))
         per_episode = episode_rep(cfg, rep, cfg.seed * 1000 + k)
         residual = Residual(PretrainedActor(cfg.task), cfg.residual_alpha) if cfg.residual else None
-        constant = self.state.rep if cfg.rep_mode is RepMode.CONSTANT else None
-        if cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
-            constant = self.state.rep
+        fixed = cfg.rep_mode in (RepMode.CONSTANT, RepMode.PROBE_PRIVILEGED)
+        constant = self.state.rep if fixed else None
         agent = AgentPolicy(model, constant, episodes, episode_rep=per_episode, residual=residual)
         path = self.run.iterations / f"iter-{k:03d}.mcap"
         rec = cfdata.RecordConfig(

@@ -14,8 +14,8 @@ import numpy as np
 
 from cfdata.actors import PretrainedActor
 from cfdata.interventions import Space
-from cfdata.rollout import window
 from cfdata.world import WorldSpec, evaluation_module
+from cftrain.agent import EpisodeEncoder
 
 
 def _base():
@@ -59,8 +59,7 @@ class EpisodeProbe:
 
     def __init__(self, task: str, seed: int, encoder, horizon: int) -> None:
         self.twin = WorldSpec(task).build(Space.AB, seed)
-        self.actor = PretrainedActor(task)
-        self.encoder, self.horizon = encoder, horizon
+        self.episodes = EpisodeEncoder(encoder, horizon, PretrainedActor(task))
         self.deviation = 0.0
 
     def infer(self, first_obs: np.ndarray, interventions: dict | None) -> np.ndarray:
@@ -68,8 +67,7 @@ class EpisodeProbe:
         if interventions:
             _, obs = self.twin.do_intervention(interventions)
         self.deviation = max(self.deviation, float(np.max(np.abs(obs - first_obs))))
-        ab = window(self._step, self.actor, np.asarray(obs, np.float32), self.horizon)
-        return np.asarray(self.encoder(ab), dtype=np.float32)
+        return self.episodes(np.asarray(obs, np.float32), self._step)
 
     def _step(self, action: np.ndarray) -> np.ndarray:
         return self.twin.step(action.astype(np.float64))[0]

@@ -14,7 +14,7 @@ from cfdata.errors import ConfigError
 from cfdata.interventions import Space, Target, current_value
 from cfdata.layout import LAYOUT
 from cfdata.ranges import ConfounderRange
-from cfdata.rollout import window
+from cftrain.agent import EpisodeEncoder, Residual
 
 
 class NewGoalEveryReset(gym.Wrapper):
@@ -73,7 +73,7 @@ class ResidualAction(gym.Wrapper):
 
     def __init__(self, env: gym.Env, base: Actor, alpha: float) -> None:
         super().__init__(env)
-        self.base, self.alpha = base, float(alpha)
+        self.residual = Residual(base, float(alpha))
         self._obs: np.ndarray | None = None
 
     def reset(self, **kwargs):
@@ -87,8 +87,8 @@ class ResidualAction(gym.Wrapper):
         return out
 
     def combine(self, obs: np.ndarray, action: np.ndarray) -> np.ndarray:
-        base = self.base.act(np.asarray(obs[: LAYOUT.dim], np.float32))
-        return np.clip(base + self.alpha * np.asarray(action, np.float32), -1.0, 1.0)
+        raw = np.asarray(obs[: LAYOUT.dim], np.float32)
+        return self.residual.combine(raw, np.asarray(action, np.float32))
 
 
 class AppendRepresentation(gym.Wrapper):
@@ -160,20 +160,17 @@ class EpisodeRepresentation(RepresentationObservation):
 
     def __init__(self, env, encoder, horizon: int, probe: Actor, initial: np.ndarray) -> None:
         super().__init__(env, initial)
-        self.encoder = encoder
-        self.horizon = horizon
-        self.probe = probe
+        self.episodes = EpisodeEncoder(encoder, horizon, probe)
         self.probe_steps = 0
 
     def update(self, representation) -> None:
         """A refitted CF model: its encoder from the next episode on (this episode keeps its U,
         the one the agent has been acting with)."""
-        self.encoder = representation.infer
+        self.episodes.encoder = representation.infer
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         obs, _ = self.env.reset(seed=seed, options=options)
-        ab = window(lambda a: self.env.step(a)[0], self.probe, obs, self.horizon)
-        self.probe_steps += self.horizon - 1
-        self.set_representation(self.encoder(ab))
+        self.set_representation(self.episodes(obs, lambda a: self.env.step(a)[0]))
+        self.probe_steps += self.episodes.horizon - 1
         obs, info = self.unwrapped.reset()  # the same latched start, from its first step
         return self.observation(obs), info
