@@ -70,8 +70,9 @@ def evaluate(
     """Evaluate a run's checkpoint (or the pretrained actor) on the protocols P0-P11."""
     from cftrain.evaluate import evaluate as run_eval
 
-    with shell.guard():
-        result = run_eval(replace(config, run=run))
+    hint = "finished protocols are kept; continue with --resume"
+    with shell.guard(hint), shell.counter("protocols", len(config.protocols)) as advance:
+        result = run_eval(replace(config, run=run), progress=advance)
     for name, s in result.scores.items():
         fi = s["full_integrated"]
         typer.echo(f"{name}: full-integrated {fi['mean']:.3f} +- {fi['std']:.3f}")

@@ -253,7 +253,10 @@ class EvalConfig:
     episodes: int = option(DEFAULT_EPISODES, "episodes per protocol (the paper: 200)")
     seed: int = option(0, "seed of the pipeline and protocols")
     out: Path | None = option(None, "output folder (default: RUN/eval/step-N)")
-    force: bool = option(False, "replace an earlier scores.json in the output folder")
+    resume: bool = option(
+        False, "continue an interrupted evaluation in the output folder (finished protocols kept)"
+    )
+    force: bool = option(False, "start over: replace an earlier evaluation in the output folder")
     trust_pickle: bool = option(
         False,
         "let stable-baselines3 unpickle agent entries that cannot be rebuilt safely; this RUNS "

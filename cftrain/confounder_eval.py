@@ -65,6 +65,20 @@ def run_episode(world: EpisodeWorld, agent: Policy, seed: int, steps: int = 834)
     }
 
 
+def evaluate_protocol(
+    agent: Policy, protocol: ConfounderProtocol, seeds: list[int], task: str, progress=None
+) -> dict:
+    """One protocol: its ranges and every episode's confounders and scores."""
+    world = EpisodeWorld(protocol, task)
+    rows = []
+    for s in seeds:
+        rows.append(run_episode(world, agent, s))
+        if progress:
+            progress(1)
+    world.close()
+    return {**protocol.to_json(), "episodes": rows}
+
+
 def evaluate_confounders(
     agent: Policy,
     protocols: tuple[ConfounderProtocol, ...],
@@ -74,31 +88,22 @@ def evaluate_confounders(
     progress=None,
 ) -> dict:
     """Per protocol: its ranges and every episode's confounders and scores."""
-    out = {}
-    for p, protocol in enumerate(protocols):
-        world = EpisodeWorld(protocol, task)
-        rows = []
-        for s in episode_seeds(seed, p, episodes):
-            rows.append(run_episode(world, agent, s))
-            if progress:
-                progress(1)
-        world.close()
-        out[protocol.name] = {**protocol.to_json(), "episodes": rows}
-    return out
-
-
-def write(result: dict, meta: dict, out: Path) -> Path:
-    from cfdata import jsonfile
-
-    out.mkdir(parents=True, exist_ok=True)
-    jsonfile.write(out / "confounder_scores.json", {**meta, "protocols": result})
-    return out / "confounder_scores.json"
+    return {
+        protocol.name: evaluate_protocol(
+            agent, protocol, episode_seeds(seed, p, episodes), task, progress
+        )
+        for p, protocol in enumerate(protocols)
+    }
 
 
 def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
-    """Evaluate a run checkpoint's agent (as it trained) on ``cfg.protocols``; writes
-    ``confounder_scores.json``. An oracle agent needs every ranged confounder of its run."""
+    """Evaluate a run checkpoint's agent (as it trained, built afresh for every protocol so that
+    no state crosses protocols) on ``cfg.protocols``, kept protocol by protocol
+    (:mod:`cftrain.protocol_log`); writes ``confounder_scores.json``. An oracle agent needs
+    every ranged confounder of its run."""
+    from cfdata.lock import output_lock
     from cftrain.evaluate import checkpoint_of, label_of, run_agent
+    from cftrain.protocol_log import ProtocolLog
 
     cfg = cfg.validate()
     train_cfg, path = checkpoint_of(cfg)
@@ -106,9 +111,26 @@ def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
     for p in cfg.protocols:
         if train_cfg.rep_mode.value == "oracle" and {r.target for r in p.ranges} != names:
             raise ConfigError(f"protocol {p.name} varies other confounders than the oracle's")
-    agent, _ = run_agent(train_cfg, path, cfg.seed)
-    result = evaluate_confounders(
-        agent, cfg.protocols, cfg.episodes, cfg.seed, train_cfg.task, progress
-    )
     meta = {"label": label_of(train_cfg), "seed": cfg.seed, "run": str(cfg.run), "step": path.name}
-    return write(result, meta, cfg.out or cfg.run / "eval" / path.name)
+    identity = {
+        **meta,
+        "episodes": cfg.episodes,
+        "protocols": [{"name": p.name, **p.to_json()} for p in cfg.protocols],
+    }
+    out = cfg.out or cfg.run / "eval" / path.name
+    with output_lock(out):
+        log = ProtocolLog.open(out / "confounder_scores.json", identity, cfg.resume, cfg.force)
+        if log.complete is not None:
+            return log.final
+        for p, protocol in enumerate(cfg.protocols):
+            seeds = episode_seeds(cfg.seed, p, cfg.episodes)
+            if protocol.name in log.done:
+                if progress:
+                    progress(len(seeds))
+                continue
+            agent, _ = run_agent(train_cfg, path, cfg.seed)
+            log.save(
+                protocol.name, evaluate_protocol(agent, protocol, seeds, train_cfg.task, progress)
+            )
+        log.finish(meta, [p.name for p in cfg.protocols])
+    return log.final

@@ -7,7 +7,6 @@ was active in the evaluated checkpoint (``rep.npy`` beside ``sac.zip``), or, for
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass, replace
 from pathlib import Path
 
@@ -16,6 +15,7 @@ import numpy as np
 from cfdata import jsonfile
 from cfdata.errors import CfdataError, ConfigError
 from cfdata.layout import LAYOUT
+from cfdata.modes import item_seed
 from cfdata.policy import Policy
 from cfdata.world import WorldSpec, benchmark, evaluation_module
 from cftrain.agent import AgentPolicy, Residual
@@ -24,13 +24,13 @@ from cftrain.config import DEFAULT_EPISODES, METRICS, PROTOCOLS, EvalConfig, Rep
 __all__ = ["DEFAULT_EPISODES", "METRICS", "PROTOCOLS", "EvalConfig", "evaluate", "evaluate_policy"]
 
 
-def pipeline_kwargs(cfg: EvalConfig) -> dict:
-    """Arguments of CausalWorld's EvaluationPipeline for ``cfg``: the task's world as
-    :class:`cfdata.world.WorldSpec` builds it for training."""
+def pipeline_kwargs(cfg: EvalConfig, protocol: str) -> dict:
+    """Arguments of CausalWorld's EvaluationPipeline for one protocol of ``cfg``: the task's
+    world as :class:`cfdata.world.WorldSpec` builds it for training."""
     spec = WorldSpec(cfg.task)
     return {
         "evaluation_protocols": [
-            p for p in benchmark(cfg.task)["evaluation_protocols"] if p.get_name() in cfg.protocols
+            p for p in benchmark(cfg.task)["evaluation_protocols"] if p.get_name() == protocol
         ],
         "task_params": spec.task_params(),
         "world_params": spec.world_params(),
@@ -38,25 +38,36 @@ def pipeline_kwargs(cfg: EvalConfig) -> dict:
     }
 
 
-def evaluate_policy(policy: Policy, cfg: EvalConfig, pipeline=None) -> dict:
-    """Run ``policy`` (obs (56,) -> action (9,)) through the pipeline (CausalWorld's own unless
-    given); returns, per protocol, ``{metric: {"mean", "std"}}`` for the three
-    fractional-success metrics and the number of episodes."""
-    if pipeline is None:
-        pipeline = evaluation_module().EvaluationPipeline(**pipeline_kwargs(cfg))
-    np.random.seed(cfg.seed)  # the protocols sample their interventions from the global numpy
+def protocol_seed(seed: int, protocol: str) -> int:
+    """The numpy seed of one protocol: its interventions depend on the seed and the protocol
+    alone, not on which protocols ran before it (so that a resumed evaluation is exact)."""
+    return item_seed(seed, PROTOCOLS.index(protocol), 13) % 2**32
+
+
+def evaluate_protocol(policy: Policy, cfg: EvalConfig, protocol: str, make_pipeline=None) -> dict:
+    """Run ``policy`` (obs (56,) -> action (9,)) through a pipeline of one protocol
+    (``make_pipeline(**kwargs)``, CausalWorld's own by default); returns
+    ``{metric: {"mean", "std"}}`` for the three fractional-success metrics and the number of
+    episodes."""
+    make_pipeline = make_pipeline or evaluation_module().EvaluationPipeline
+    pipeline = make_pipeline(**pipeline_kwargs(cfg, protocol))
+    np.random.seed(protocol_seed(cfg.seed, protocol))  # the protocols sample from global numpy
     act = policy.act
     raw = pipeline.evaluate_policy(
         lambda obs: act(np.asarray(obs, np.float32)), fraction=cfg.episodes / DEFAULT_EPISODES
     )
-    out = {}
-    for name, scores in raw.items():
-        out[name] = {
-            short: {"mean": float(scores[f"mean_{m}"]), "std": float(scores[f"std_{m}"])}
-            for m, short in METRICS.items()
-        }
-        out[name]["episodes"] = cfg.episodes
+    scores = raw[protocol]
+    out: dict = {
+        short: {"mean": float(scores[f"mean_{m}"]), "std": float(scores[f"std_{m}"])}
+        for m, short in METRICS.items()
+    }
+    out["episodes"] = cfg.episodes
     return out
+
+
+def evaluate_policy(policy: Policy, cfg: EvalConfig) -> dict:
+    """:func:`evaluate_protocol` for every protocol of ``cfg``: protocol -> scores."""
+    return {name: evaluate_protocol(policy, cfg, name) for name in cfg.protocols}
 
 
 def _agent(checkpoint: Path, width: int, trust_pickle: bool = False):
@@ -106,21 +117,23 @@ def _true_confounders(env, names: list[str]) -> dict[str, tuple[float, ...]]:
     return {n: current_value(Target(n), state) for n in names}
 
 
-def evaluate_run_agent(
-    train_cfg: TrainConfig, checkpoint: Path, cfg: EvalConfig
-) -> tuple[dict, dict]:
-    """P0-P11 through CausalWorld's pipeline with the agent of a run checkpoint; every episode
-    starts with what the agent's mode sees at a start. Returns the scores and extra metadata."""
+def run_protocol(train_cfg: TrainConfig, checkpoint: Path, cfg: EvalConfig, protocol: str) -> dict:
+    """One protocol through CausalWorld's pipeline with a fresh agent of a run checkpoint (so that
+    no state crosses protocols); every episode starts with what the agent's mode sees at a start.
+    Returns the protocol's scores (with the twin's start deviation for a privileged probe)."""
     agent, rep = run_agent(train_cfg, checkpoint, cfg.seed, cfg.trust_pickle)
-    kwargs = pipeline_kwargs(cfg)
     if train_cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
         from cftrain.probing import EpisodeProbe, probing_pipeline
 
         probe = EpisodeProbe(cfg.task, cfg.seed, rep.infer, rep.horizon)
-        pipeline = probing_pipeline(probe, lambda u: setattr(agent, "rep", u), **kwargs)
-        return evaluate_policy(agent, cfg, pipeline), {"probe_start_deviation": probe.deviation}
+
+        def make(**kwargs):
+            return probing_pipeline(probe, lambda u: setattr(agent, "rep", u), **kwargs)
+
+        scores = evaluate_protocol(agent, cfg, protocol, make)
+        return {**scores, "probe_start_deviation": probe.deviation}
     if agent.episode_rep is None:
-        return evaluate_policy(agent, cfg), {}
+        return evaluate_protocol(agent, cfg, protocol)
     from cftrain.probing import episode_pipeline
 
     names = [r.target.value for r in train_cfg.confounder_range]
@@ -129,7 +142,7 @@ def evaluate_run_agent(
         info = {"confounders": _true_confounders(env, names)} if names else {}
         agent.begin(obs, info)
 
-    return evaluate_policy(agent, cfg, episode_pipeline(on_start, **kwargs)), {}
+    return evaluate_protocol(agent, cfg, protocol, lambda **kw: episode_pipeline(on_start, **kw))
 
 
 def label_of(cfg: TrainConfig) -> str:
@@ -151,46 +164,52 @@ class EvalResult:
     out: Path
 
 
-def evaluate(cfg: EvalConfig) -> EvalResult:
-    """``cftrain eval``: evaluate a run's checkpoint (or the pretrained actor) and write
-    ``scores.json`` and ``scores.png`` into the output folder."""
+def evaluate(cfg: EvalConfig, progress=None) -> EvalResult:
+    """``cftrain eval``: evaluate a run's checkpoint (or the pretrained actor), protocol by
+    protocol (kept as each finishes, see :mod:`cftrain.protocol_log`); writes ``scores.json``
+    and ``scores.png`` into the output folder. ``progress(1)`` after each protocol."""
+    from cfdata.lock import output_lock
+    from cftrain.protocol_log import ProtocolLog
+
     cfg = cfg.validate()
-    meta = {"seed": cfg.seed, "run": str(cfg.run) if cfg.run else None}
     if cfg.actor is not None:
         from cfdata.actors import PretrainedActor
 
-        label, out = (
-            f"pretrained {cfg.task}",
-            cfg.out or Path("runs/eval") / f"pretrained-{cfg.task}",
-        )
-        check_output(out, cfg.force)
-        scores = evaluate_policy(PretrainedActor(cfg.task), cfg)
+        label = f"pretrained {cfg.task}"
+        out = cfg.out or Path("runs/eval") / f"pretrained-{cfg.task}"
+        step = None
+
+        def one(name: str) -> dict:
+            return evaluate_protocol(PretrainedActor(cfg.task), cfg, name)
     else:
         config, path = checkpoint_of(cfg)
         cfg = replace(cfg, task=config.task)
-        label = label_of(config)
-        out = cfg.out or cfg.run / "eval" / path.name
-        check_output(out, cfg.force)
-        scores, extra = evaluate_run_agent(config, path, cfg)
-        meta.update(extra)
-    write_scores(scores, {"label": label, "task": cfg.task, **meta}, out)
+        label, out, step = label_of(config), cfg.out or cfg.run / "eval" / path.name, path.name
+
+        def one(name: str) -> dict:
+            return run_protocol(config, path, cfg, name)
+
+    identity = {
+        "label": label, "task": cfg.task, "run": str(cfg.run) if cfg.run else None, "step": step,
+        "seed": cfg.seed, "episodes": cfg.episodes,
+    }  # fmt: skip
+    with output_lock(out):
+        log = ProtocolLog.open(out / "scores.json", identity, cfg.resume, cfg.force)
+        if log.complete is None:
+            for name in cfg.protocols:
+                if name not in log.done:
+                    log.save(name, one(name))
+                if progress:
+                    progress(1)
+            content = {"label": label, "task": cfg.task, "seed": cfg.seed, "run": identity["run"]}
+            deviations = [s["probe_start_deviation"] for s in log.done.values()
+                          if "probe_start_deviation" in s]  # fmt: skip
+            if deviations:
+                content["probe_start_deviation"] = max(deviations)
+            log.complete = log.finish(content, list(cfg.protocols))
+        scores = {p: log.complete["protocols"][p] for p in cfg.protocols}
+        plot_scores(scores, label, out)
     return EvalResult(label, scores, out)
-
-
-def check_output(out: Path, force: bool) -> None:
-    """Before any episode runs: ``out`` is a writable folder without an earlier ``scores.json``
-    (unless ``force``), so that no evaluation is thrown away at its end."""
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"--out {out} is a file, not a folder")
-    if (out / "scores.json").exists() and not force:
-        raise ConfigError(f"{out / 'scores.json'} exists; pass --force to replace it")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        probe = out / f".write-test-{os.getpid()}"
-        probe.touch()
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError(f"cannot write to {out}: {exc.strerror}") from None
 
 
 def checkpoint_of(cfg) -> tuple[TrainConfig, Path]:
@@ -215,10 +234,8 @@ def checkpoint_of(cfg) -> tuple[TrainConfig, Path]:
     return config, path
 
 
-def write_scores(scores: dict, meta: dict, out: Path) -> None:
-    """``scores.json`` and ``scores.png`` (full-integrated fractional success per protocol)."""
-    out.mkdir(parents=True, exist_ok=True)
-    jsonfile.write(out / "scores.json", {**meta, "protocols": scores})
+def plot_scores(scores: dict, label: str, out: Path) -> None:
+    """``scores.png``: full-integrated fractional success per protocol."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -230,7 +247,7 @@ def write_scores(scores: dict, meta: dict, out: Path) -> None:
     ax.bar(names, means)
     ax.set_ylim(0, 1)
     ax.set_ylabel("full-integrated fractional success")
-    ax.set_title(meta.get("label", ""))
+    ax.set_title(label)
     fig.tight_layout()
     fig.savefig(out / "scores.png", dpi=100)
     plt.close(fig)

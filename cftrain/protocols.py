@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -31,6 +32,8 @@ class ConfounderProtocol:
         name, at, rest = text.partition("@")
         if not name or not at:
             raise ConfigError(f"cannot read the protocol {text!r}; give NAME@RANGES[!EXCLUDED]")
+        if not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or name.startswith("."):
+            raise ConfigError(f"protocol name {name!r}: use letters, digits, '-', '_' and '.'")
         ranges, _, exclude = rest.partition("!")
         return cls(name, parse_ranges(ranges), parse_ranges(exclude))
 
@@ -53,6 +56,10 @@ class ConfounderEvalConfig:
     episodes: int = option(20, "episodes per protocol (the same seeded episodes for every run)")
     seed: int = option(0, "seed of the episodes")
     out: Path | None = option(None, "output folder (default: RUN/eval/step-N)")
+    resume: bool = option(
+        False, "continue an interrupted evaluation in the output folder (finished protocols kept)"
+    )
+    force: bool = option(False, "start over: replace an earlier evaluation in the output folder")
 
     def validate(self) -> ConfounderEvalConfig:
         if self.run is None or not self.protocols:

@@ -31,3 +31,47 @@ def test_every_agent_meets_the_same_seeded_episodes():
     scores = [r["full_integrated"] for r in a["in-range"]["episodes"]]
     assert all(0.0 <= s <= 1.0 for s in scores) and np.mean(scores) > 0.3  # the actor pushes
     assert a["corner"]["ranges"] == [str(r) for r in CORNER]
+
+
+@pytest.mark.slow
+def test_eval_confounders_keeps_each_protocol_and_resumes(tmp_path):
+    import json
+
+    from typer.testing import CliRunner
+
+    from cftrain.cli import app
+
+    run = tmp_path / "run"
+    train = ["sac", "--out", run, "--steps", 40, "--learning-starts", 20, "--batch-size", 8]
+    train += ["--checkpoint-every", 20, "--rep-mode", "oracle", "--residual"]
+    train += [
+        "--confounder-range",
+        "block_mass=0.015:0.4",
+        "--confounder-range",
+        "floor_friction=0.3:1.2",
+    ]
+    invoke = lambda *a: CliRunner().invoke(app, [str(x) for x in a])  # noqa: E731
+    assert invoke(*train).exit_code == 0
+    evaluation = ["eval-confounders", run, "--episodes", 1, "--seed", 2]
+    evaluation += ["--protocols", "corner@block_mass=0.3:0.4,floor_friction=1.0:1.2"]
+    evaluation += ["--protocols", "light@block_mass=0.015:0.05,floor_friction=0.3:1.2"]
+    r = invoke(*evaluation, "--out", tmp_path / "whole")
+    assert r.exit_code == 0, r.output
+    whole = json.loads((tmp_path / "whole/confounder_scores.json").read_text())
+
+    # an evaluation stopped after its first protocol: that protocol is kept (marked here, to
+    # see that it is not run again), the rest runs on resume
+    cut = tmp_path / "cut"
+    partial = cut / "confounder_scores.json.partial"
+    partial.mkdir(parents=True)
+    kept = {**whole["protocols"]["corner"], "kept": True}
+    entry = {"identity": whole["identity"], "protocol": "corner", "result": kept}
+    (partial / "corner.json").write_text(json.dumps(entry))
+    assert invoke(*evaluation, "--out", cut).exit_code == 2  # neither --resume nor --force
+    r = invoke(*evaluation, "--out", cut, "--resume")
+    assert r.exit_code == 0, r.output
+    resumed = json.loads((cut / "confounder_scores.json").read_text())
+    assert resumed["protocols"] == {"corner": kept, "light": whole["protocols"]["light"]}
+    assert not partial.exists()
+    assert invoke(*evaluation, "--out", cut).exit_code == 2  # an earlier result is kept
+    assert invoke(*evaluation, "--out", cut, "--force").exit_code == 0

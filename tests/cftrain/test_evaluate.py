@@ -120,3 +120,71 @@ def test_an_earlier_evaluation_is_kept_and_an_unwritable_output_refused_before_a
     (tmp_path / "file").write_text("x")
     assert "is a file" in one_line_error(invoke(*args, "--out", tmp_path / "file"))
     assert invoke(*args, "--out", tmp_path, "--force").exit_code == 0
+
+
+class _Stop(KeyboardInterrupt):
+    """Ctrl-C after the first protocol."""
+
+
+def _interrupted_after_first(cfg):
+    from cftrain.evaluate import evaluate
+
+    def stop(_):
+        raise _Stop
+
+    with pytest.raises(_Stop):
+        evaluate(cfg, progress=stop)
+
+
+@pytest.mark.slow
+def test_an_interrupted_evaluation_keeps_finished_protocols_and_resumes_exactly(tmp_path):
+    from cftrain.config import EvalConfig
+    from cftrain.evaluate import evaluate
+
+    cfg = EvalConfig(actor="pretrained", protocols=("P0", "P5"), episodes=1, seed=4)
+    whole = evaluate(EvalConfig(**{**cfg.__dict__, "out": tmp_path / "whole"})).scores
+
+    out = tmp_path / "cut"
+    cut = EvalConfig(**{**cfg.__dict__, "out": out})
+    _interrupted_after_first(cut)
+    assert not (out / "scores.json").exists()
+    kept = json.loads((out / "scores.json.partial/P0.json").read_text())
+    assert kept["result"] == whole["P0"]  # the finished protocol is on disk at once
+
+    from tests.cli import one_line_error
+
+    args = ["eval", "--actor", "pretrained", "--protocols", "P0,P5", "--seed", 4, "--out", out]
+    assert "--resume" in one_line_error(invoke(*args, "--episodes", 1))
+    assert "other settings" in one_line_error(invoke(*args, "--episodes", 2, "--resume"))
+    r = invoke(*args, "--episodes", 1, "--resume")
+    assert r.exit_code == 0, r.output
+    resumed = json.loads((out / "scores.json").read_text())
+    assert resumed["protocols"] == whole  # bit for bit what an uninterrupted run gives
+    assert not (out / "scores.json.partial").exists()
+    # a finished evaluation resumed again is returned as it is
+    assert invoke(*args, "--episodes", 1, "--resume").exit_code == 0
+    assert json.loads((out / "scores.json").read_text()) == resumed
+
+
+@pytest.mark.slow
+def test_an_evaluation_killed_by_sigkill_loses_only_the_protocol_it_was_in(tmp_path):
+    import os
+    import signal
+    import time
+
+    out = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "cftrain", "eval", "--actor", "pretrained", "--out", str(out)]
+    cmd += ["--protocols", "P0,P1,P2", "--episodes", "1"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    first = out / "scores.json.partial/P0.json"
+    deadline = time.monotonic() + 300
+    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert first.exists(), "the first protocol was not kept"
+    kept = json.loads(first.read_text())["result"]
+    r = subprocess.run([*cmd, "--resume"], capture_output=True)
+    assert r.returncode == 0, r.stderr.decode()[-2000:]
+    scores = json.loads((out / "scores.json").read_text())["protocols"]
+    assert list(scores) == ["P0", "P1", "P2"] and scores["P0"] == kept
