@@ -7,10 +7,12 @@ or for many, and ``constant``: the paper's single vector appended to every obser
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
+from cfdata.outputs import check_file
 from cfmodels import checkpoint, predict
 from cfmodels.errors import CheckpointError
 
@@ -72,15 +74,14 @@ def export_representations(
     from cfmodels.checkpoint import check_horizon, check_layout
 
     out = Path(out)
-    if out.suffix != ".npy":
-        raise CheckpointError(f"--out must end in .npy, got {out}")
-    if out.exists() and not force:
-        raise CheckpointError(f"{out} exists; pass --force to overwrite it")
+    check_file(out, force, ".npy")
     representation = CausalRepresentation.load(model_dir)
     data = dataset.load(files, cache_dir, allow_incomplete)
     check_layout(representation.loaded, data.layout)
     check_horizon(representation.loaded, data.horizon)
     u = representation.infer(data.ab)
-    out.parent.mkdir(parents=True, exist_ok=True)
-    np.save(out, u)
+    tmp = out.with_name(out.name + ".partial")
+    with open(tmp, "wb") as f:
+        np.save(f, u)
+    os.replace(tmp, out)
     return u

@@ -16,6 +16,7 @@ import numpy as np
 
 from cfdata.errors import ConfigError
 from cfdata.layout import LAYOUT
+from cfdata.outputs import check_file
 from cfdata.reader import open_recording
 from cfdata.viz import blueprint, rrd, scene
 from cfdata.writer import Denormaliser
@@ -112,8 +113,9 @@ def viz(cfg: VizConfig) -> VizResult:
         raise ConfigError("--model is required: a folder made by `cfmodels fit`")
     model_dir, path, out, png, force = cfg.model, cfg.file, cfg.output, cfg.figure, cfg.force
     wanted, limit, seed = cfg.triplets, cfg.limit, cfg.seed
-    if png is not None and png.exists() and not force:
-        raise ConfigError(f"{png} exists; pass --force to overwrite it")
+    check_file(out, force, ".rrd")  # both outputs before any work
+    if png is not None:
+        check_file(png, force, ".png")
     p, recording = predictions(model_dir, path, wanted, limit, seed)
     denorm = Denormaliser.from_header(recording.header)
     dt = rrd.step_period(recording)

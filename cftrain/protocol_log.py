@@ -21,26 +21,13 @@ Example:
 
 from __future__ import annotations
 
-import os
 import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from cfdata import jsonfile
 from cfdata.errors import ConfigError
-
-
-def check_writable(folder: Path) -> None:
-    """``folder`` is (or can be made) a writable folder, checked before any work starts."""
-    if folder.exists() and not folder.is_dir():
-        raise ConfigError(f"--out {folder} is a file, not a folder")
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-        probe = folder / f".write-test-{os.getpid()}"
-        probe.touch()
-        probe.unlink()
-    except OSError as exc:
-        raise ConfigError(f"cannot write to {folder}: {exc.strerror}") from None
+from cfdata.outputs import check_folder
 
 
 def _read(path: Path) -> dict:
@@ -71,7 +58,7 @@ class ProtocolLog:
     @classmethod
     def open(cls, final: Path, identity: dict, resume: bool, force: bool) -> ProtocolLog:
         log = cls(Path(final), jsonfile.finite(identity))
-        check_writable(log.final.parent)
+        check_folder(log.final.parent)
         if log.final.exists():
             if resume and not force:
                 log.complete = log._same(_read(log.final), log.final)

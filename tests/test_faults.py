@@ -1,6 +1,7 @@
 """Nothing lost under faults: repairs never touch their input, a second writer is refused, an
 unrecovered recording is never overwritten, --force moves a run aside."""
 
+import json
 import os
 import signal
 import subprocess
@@ -109,3 +110,36 @@ def test_sac_force_moves_the_old_run_aside(tmp_path):
     assert (aside / "checkpoints/latest.json").read_text() == old
     assert not (run / "checkpoints/step-000000100").exists()
     assert '"seed": 3' in (run / "config.json").read_text()
+
+
+def _files(folder) -> dict:
+    return {p.relative_to(folder): p.read_bytes() for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("moment", ["before-a-checkpoint", "after-a-checkpoint"])
+def test_a_sac_run_killed_by_sigkill_keeps_its_checkpoints_and_resumes(tmp_path, moment):
+    run = tmp_path / "run"
+    cmd = [sys.executable, "-m", "cftrain", "sac", "--out", str(run), "--variant", "intervene"]
+    cmd += ["--steps", "120", "--checkpoint-every", "40", "--learning-starts", "20"]
+    cmd += ["--batch-size", "8", "--save-replay-buffer", "--buffer-size", "200"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    latest = run / "checkpoints/latest.json"
+    deadline = time.monotonic() + 300
+    ready = (run / "config.json").exists if moment == "before-a-checkpoint" else latest.exists
+    while not ready() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    kept = {}
+    if latest.exists():  # every checkpoint it finished stays as it was
+        step_dir = run / "checkpoints" / json.loads(latest.read_text())["dir"]
+        kept = _files(step_dir)
+        assert {p.name for p in kept} >= {"sac.zip", "replay.npz", "iteration.json"}
+    r = subprocess.run([*cmd, "--resume"], capture_output=True)
+    assert r.returncode == 0, r.stderr.decode()[-2000:]
+    assert "120 steps" in r.stdout.decode()
+    if kept:
+        assert _files(step_dir) == kept
+    final = run / "checkpoints/step-000000120"
+    assert (final / "sac.zip").is_file() and (final / "replay.npz").is_file()

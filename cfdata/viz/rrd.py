@@ -15,6 +15,7 @@ import numpy as np
 
 from cfdata.errors import ConfigError
 from cfdata.interventions import InterventionEvent
+from cfdata.outputs import check_file
 from cfdata.records import Triplet
 from cfdata.viz import require_rerun
 
@@ -31,15 +32,8 @@ def rrd_stream(out: Path, recording_id: str, blueprint_fn, force: bool = False) 
     import rerun.blueprint as rrb
 
     out = Path(out)
-    if out.suffix != ".rrd":
-        raise ConfigError(f"{out}: the output must be an .rrd file")
-    if out.exists() and not force:
-        raise ConfigError(f"{out} exists; pass --force to overwrite it")
+    check_file(out, force, ".rrd")
     partial = out.with_name(out.name + PARTIAL_SUFFIX)
-    try:
-        out.parent.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise ConfigError(f"cannot write {out}: {exc.strerror}") from None
     rec = rr.RecordingStream(APP_ID, recording_id=recording_id)
     rec.save(partial, default_blueprint=blueprint_fn(rrb))
     try:

@@ -105,3 +105,16 @@ def test_bad_input_gives_one_line(cf_model, fit_file, plain_file, viz_out, tmp_p
         run("viz", fit_file, "--model", tmp_path / "none", "--out", out)
     )
     assert not out.exists() and not out.with_suffix(".png").exists()
+
+
+def test_every_output_is_checked_before_the_rrd_is_written(cf_model, fit_file, tmp_path):
+    out = tmp_path / "v.rrd"
+    (tmp_path / "folder.png").mkdir()
+    for png, message in ((tmp_path / "folder.png", "is a folder"), (tmp_path / "f.jpg", ".png")):
+        args = ("viz", fit_file, "--model", cf_model, "--out", out, "--png", png)
+        assert message in one_line_error(run(*args))
+        assert not out.exists() and not out.with_name("v.rrd.partial").exists()
+    (tmp_path / "file").write_text("x")  # a file where the figure's folder should be
+    args = ("viz", fit_file, "--model", cf_model, "--out", out, "--png", tmp_path / "file/x.png")
+    assert "cannot write" in one_line_error(run(*args))
+    assert not out.exists()
