@@ -20,21 +20,29 @@ pytestmark = pytest.mark.slow
 
 
 def _bytes_variants(src: Path) -> dict[str, bytes]:
+    """Cut at (and inside) every chunk and attachment, and one flipped bit in every chunk, every
+    attachment, the header and the summary."""
     data = src.read_bytes()
     with open(src, "rb") as f:
-        index = make_reader(f).get_summary().attachment_indexes
+        summary = make_reader(f).get_summary()
+    chunks = [(c.chunk_start_offset, c.chunk_length) for c in summary.chunk_indexes]
+    attachments = [(a.offset, a.length) for a in summary.attachment_indexes]
     out = {"empty": b"", "text": b"hello, not a recording\n", "magic only": data[:8]}
-    for k, a in enumerate(index[:3]):
-        out[f"cut at attachment {k}"] = data[: a.offset]
-        out[f"cut inside attachment {k}"] = data[: a.offset + a.length // 2]
+    cuts, flips = {}, {"header": 300, "summary": len(data) - 40}
+    for kind, spans in (("chunk", chunks), ("attachment", attachments)):
+        for k, (offset, length) in enumerate(spans):
+            cuts[f"at {kind} {k}"] = offset
+            cuts[f"inside {kind} {k}"] = offset + length // 2
+            cuts[f"after {kind} {k}"] = offset + length
+            flips[f"{kind} {k}"] = offset + length // 2
     for frac in (0.25, 0.5, 0.9, 0.999):
-        out[f"cut at {frac:.0%}"] = data[: int(len(data) * frac)]
-    for name, pos in (
-        ("header", 300),
-        ("chunk", len(data) // 3),
-        ("attachment", index[1].offset + index[1].length // 2),
-        ("summary", len(data) - 40),
-    ):
+        cuts[f"at {frac:.0%}"] = int(len(data) * frac)
+    seen: set[int] = set()
+    for name, pos in cuts.items():
+        if pos not in seen and pos < len(data):
+            seen.add(pos)
+            out[f"cut {name}"] = data[:pos]
+    for name, pos in flips.items():
         flipped = bytearray(data)
         flipped[pos] ^= 0x08
         out[f"flip in {name}"] = bytes(flipped)
@@ -125,6 +133,9 @@ def test_no_command_fails_badly_on_any_hostile_input(corpus, cf_model, tmp_path)
             if r.exit_code == 2:
                 lines = [ln for ln in r.output.splitlines() if ln.strip()]
                 assert len(lines) == 1 and lines[0].startswith("error:"), where
+            if name.startswith("flip") and args[0] == "validate":
+                assert r.exit_code != 0, f"{name}: validate did not see the flipped bit"
             tried += 1
         assert _snapshot(path) == before, f"{name}: an input was changed"
-    assert tried >= 150
+    print(f"{len(corpus)} hostile inputs, {tried} invocations")
+    assert tried >= 400
