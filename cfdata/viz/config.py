@@ -8,6 +8,9 @@ from pathlib import Path
 from cfdata.errors import ConfigError
 from cfdata.options import option
 
+#: The most positions one view shows (a viewer holds every one of them).
+MAX_SELECTED = 100_000
+
 
 def parse_indices(text: str | None) -> tuple[int, ...] | None:
     """``"0,3,7"`` or ``"2-5"`` -> positions; None or empty -> None.
@@ -26,7 +29,10 @@ def parse_indices(text: str | None) -> tuple[int, ...] | None:
             a, _, b = part.strip().partition("-")
             if b and int(b) < int(a):
                 raise ValueError
-            out.extend(range(int(a), int(b) + 1) if b else [int(a)])
+            first, last = int(a), int(b) if b else int(a)
+            if len(out) + last - first + 1 > MAX_SELECTED:
+                raise ConfigError(f"--triplets selects more than {MAX_SELECTED} positions")
+            out.extend(range(first, last + 1))
     except ValueError:
         raise ConfigError(f"cannot read the indices {text!r}; give e.g. 0,3,7 or 2-5") from None
     return tuple(out)
