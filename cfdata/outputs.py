@@ -14,14 +14,14 @@ from pathlib import Path
 from cfdata.errors import ConfigError
 
 
-def _writable(folder: Path, name: str) -> None:
+def _writable(folder: Path, what: Path) -> None:
     try:
         folder.mkdir(parents=True, exist_ok=True)
         probe = folder / f".write-test-{os.getpid()}"
         probe.touch()
         probe.unlink()
     except OSError as exc:
-        raise ConfigError(f"cannot write {name} in {folder}: {exc.strerror}") from None
+        raise ConfigError(f"cannot write {what}: {exc.strerror}") from None
 
 
 def check_folder(folder: Path) -> None:
@@ -29,7 +29,7 @@ def check_folder(folder: Path) -> None:
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise ConfigError(f"{folder} is a file, not a folder")
-    _writable(folder, "into it" if folder.exists() else folder.name)
+    _writable(folder, folder)
 
 
 def check_file(path: Path, force: bool = False, suffix: str | None = None) -> None:
@@ -42,4 +42,4 @@ def check_file(path: Path, force: bool = False, suffix: str | None = None) -> No
         raise ConfigError(f"{path} is a folder, not a file")
     if path.exists() and not force:
         raise ConfigError(f"{path} exists; pass --force to overwrite it")
-    _writable(path.parent, path.name)
+    _writable(path.parent, path)

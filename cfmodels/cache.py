@@ -26,6 +26,7 @@ import pyarrow as pa
 
 from cfdata import schema
 from cfdata.errors import RecordingNotFoundError
+from cfdata.outputs import check_folder
 from cfmodels.errors import DatasetError
 
 #: Bumped whenever the columns change; part of every key.
@@ -176,6 +177,7 @@ def load(
     ``allow_incomplete``."""
     path = Path(path)
     cache_dir = cache_dir or default_cache_dir()
+    check_folder(cache_dir)  # --cache-dir: before any decoding
     if not path.is_file():
         raise RecordingNotFoundError(f"{path}: no such recording")
     key = content_key(path)

@@ -48,6 +48,8 @@ def test_cfdata_options(args, expected, cf_file, tmp_path):
         (["eval", "{fit}", "--model", "{tmp}/none", "--seed", "-1"], "--seed"),
         (["fit", "{fit}", "--contrastive", "-1"], "loss weights"),
         (["fit", "{fit}", "--lr", "nan"], "--lr must be finite"),
+        (["fit", "{fit}", "--cache-dir", "{fit}"], "is a file, not a folder"),
+        (["fit", "{fit}", "--cache-dir", "{fit}/sub"], "cannot write"),
     ],
 )
 def test_cfmodels_options(args, expected, fit_file, tmp_path):

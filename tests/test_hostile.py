@@ -113,6 +113,7 @@ def _commands(path: Path, out: Path, model: Path) -> list[tuple]:
         (cfmodels_app, ["eval", p, "--model", str(model)]),
         (cfmodels_app, ["rep", p, "--model", str(model), "--out", str(out / "r.npy")]),
         (cfmodels_app, ["viz", p, "--model", str(model), "--out", str(out / "z.rrd")]),
+        (cfmodels_app, ["eval", p, "--model", str(model), "--cache-dir", p]),
     ]
 
 
