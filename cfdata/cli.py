@@ -11,6 +11,7 @@ import typer
 
 from cfdata import shell
 from cfdata.config import RecordConfig
+from cfdata.export_config import ExportConfig
 from cfdata.viz.config import ViewConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -38,12 +39,19 @@ def record(config: RecordConfig, force: Force = False) -> None:
 def info(
     files: Files,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
+    card: Annotated[bool, typer.Option("--card", help="print each file's dataset card")] = False,
 ) -> None:
     """Counts of episodes, triplets, steps and interventions; task, mode, completeness."""
     from cfdata.summary import summaries, summary_table
 
     with shell.guard():
         rows = summaries(files)
+        if card:
+            from cfdata.card import card as make_card
+            from cfdata.reader import open_recording
+
+            typer.echo("\n".join(make_card(open_recording(f)) for f in files))
+            return
     if as_json:
         typer.echo(json.dumps(rows[0] if len(rows) == 1 else rows, indent=2))
     else:
@@ -81,6 +89,18 @@ def recover(
         rec = run(file, out, force=force)
         s = rec.summary()
     typer.echo(f"{rec.path}: {s['episodes']} episodes, {s['triplets']} triplets recovered")
+
+
+@app.command()
+@shell.needs(*shell.READ, "pyarrow")
+@shell.config_command(ExportConfig)
+def export(files: Files, config: ExportConfig) -> None:
+    """Write recordings as Parquet tables (steps, triplets, interventions) or a Minari dataset."""
+    from cfdata.export import run_export
+
+    with shell.guard():
+        result = run_export(files, config.validate())
+    typer.echo(result)
 
 
 @app.command()

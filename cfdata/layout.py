@@ -14,10 +14,12 @@ from functools import cached_property
 
 @dataclass(frozen=True)
 class Field:
-    """One named variable of the observation and its width."""
+    """One named variable of the observation, its width and its physical unit (after
+    denormalisation; see :class:`cfdata.writer.Denormaliser`)."""
 
     name: str
     width: int
+    unit: str = ""
 
 
 @dataclass(frozen=True)
@@ -35,30 +37,30 @@ class Block:
 ROBOT = Block(
     "robot",
     (
-        Field("time_left_for_task", 1),
-        Field("joint_positions", 9),
-        Field("joint_velocities", 9),
-        Field("end_effector_positions", 9),
+        Field("time_left_for_task", 1, "s"),
+        Field("joint_positions", 9, "rad"),
+        Field("joint_velocities", 9, "rad/s"),
+        Field("end_effector_positions", 9, "m, world frame, 3 per fingertip"),
     ),
 )
 TOOL_BLOCK = Block(
     "tool_block",
     (
-        Field("type", 1),
-        Field("size", 3),
-        Field("cartesian_position", 3),
-        Field("orientation", 4),
-        Field("linear_velocity", 3),
-        Field("angular_velocity", 3),
+        Field("type", 1, "shape id"),
+        Field("size", 3, "m, x y z edge lengths"),
+        Field("cartesian_position", 3, "m, world frame"),
+        Field("orientation", 4, "quaternion x y z w, world frame"),
+        Field("linear_velocity", 3, "m/s, world frame"),
+        Field("angular_velocity", 3, "rad/s, world frame"),
     ),
 )
 GOAL_BLOCK = Block(
     "goal_block",
     (
-        Field("type", 1),
-        Field("size", 3),
-        Field("cartesian_position", 3),
-        Field("orientation", 4),
+        Field("type", 1, "shape id"),
+        Field("size", 3, "m, x y z edge lengths"),
+        Field("cartesian_position", 3, "m, world frame"),
+        Field("orientation", 4, "quaternion x y z w, world frame"),
     ),
 )
 
@@ -115,6 +117,10 @@ class ObservationLayout:
             out.extend([var] if width == 1 else [f"{var}[{i}]" for i in range(width)])
         return tuple(out)
 
+    def units(self) -> dict[str, str]:
+        """Variable (``"tool_block.orientation"``) -> its unit."""
+        return {f"{b.prefix}.{f.name}": f.unit for b in self.blocks for f in b.fields}
+
     def to_json(self) -> dict:
         return {
             "variables": [[v, s.start, s.stop] for v, s in self._slices.items()],
@@ -124,6 +130,15 @@ class ObservationLayout:
 
 #: Layout of pushing and picking (one tool block, one goal).
 LAYOUT = ObservationLayout((ROBOT, TOOL_BLOCK, GOAL_BLOCK))
+
+#: The world frame: origin at the centre of the arena floor, z up, metres (pybullet's).
+WORLD_FRAME = "origin at the centre of the arena floor, x y on the floor, z up; metres"
+#: What an action is: CausalWorld's ``joint_positions`` action mode, normalised.
+ACTIONS = (
+    "9 target joint positions (finger 0, 120, 240: upper, middle, lower), normalised to [-1, 1] "
+    "over the joint limits; held for skip_frame 3 simulator steps (dt 0.012 s)"
+)
+ACTION_LOW, ACTION_HIGH = -1.0, 1.0
 
 #: Number of joints of the TriFinger robot (three fingers of three joints).
 N_JOINTS = 9

@@ -16,6 +16,7 @@ from pathlib import Path
 
 from cfdata import schema
 from cfdata.actors import Actor, load_actor
+from cfdata.card import descriptive_header
 from cfdata.codec import to_json
 from cfdata.config import RecordConfig
 from cfdata.env import CausalWorldEnv
@@ -73,6 +74,7 @@ def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> dict[str, str]
         "dt": repr(env.dt),
         "spaces": to_json({s.value: env.space_dict(s) for s in (Space.A, Space.B)}),
         "confounder_ranges": json.dumps([str(r) for r in cfg.confounder_range]),
+        **descriptive_header(cfg.task),
     }
 
 

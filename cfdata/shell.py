@@ -46,6 +46,7 @@ PACKAGES = {
     "gymnasium": "gymnasium",
     "torch": "torch==2.13.0",
     "pyarrow": "pyarrow",
+    "minari": "minari",
     "matplotlib": "matplotlib",
     "stable_baselines3": "stable-baselines3",
     "pybullet": "pybullet>=3.2.7",

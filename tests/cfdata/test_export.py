@@ -1,0 +1,150 @@
+"""`cfdata export` read back by other tools' readers: pyarrow, DuckDB and Minari; and the dataset
+card against the file's metadata."""
+
+import json
+
+import duckdb
+import numpy as np
+import pyarrow.parquet as pq
+import pytest
+
+from cfdata.cli import app
+from cfdata.layout import LAYOUT
+from cfdata.reader import open_recording
+from cfdata.writer import Denormaliser
+from tests import cli
+from tests.cli import one_line_error
+
+
+def invoke(*args):
+    return cli.invoke(app, *args)
+
+
+@pytest.fixture(scope="module")
+def parquet(cf_file, tmp_path_factory):
+    out = tmp_path_factory.mktemp("export") / "cf"
+    assert invoke("export", cf_file, "--out", out).exit_code == 0
+    return out
+
+
+def test_steps_hold_every_observation_action_and_the_physical_values(cf_file, parquet):
+    rec = open_recording(cf_file)
+    episodes = list(rec.episodes())
+    steps = pq.read_table(parquet / "steps.parquet")
+    assert steps.num_rows == sum(len(e) + 1 for e in episodes)
+    denorm = Denormaliser.from_header(rec.header)
+    for ep in episodes[:3]:
+        rows = steps.filter(steps["episode"].to_numpy() == ep.episode).sort_by("step")
+        obs = np.stack(rows["observation"].to_numpy(zero_copy_only=False))
+        np.testing.assert_array_equal(obs, ep.observations)
+        actions = rows["action"].to_pylist()
+        assert actions[-1] is None and all(a is not None for a in actions[:-1])
+        np.testing.assert_array_equal(np.array(actions[:-1], np.float32), ep.actions)
+        assert rows["truncated"].to_pylist() == [False] * (len(ep) - 1) + [True, False]
+        assert rows["is_last"].to_pylist() == [False] * len(ep) + [True]
+        assert not any(rows["terminated"].to_pylist())
+        position = np.stack(
+            rows["obs.tool_block.cartesian_position"].to_numpy(zero_copy_only=False)
+        )
+        sl = LAYOUT.slice("tool_block.cartesian_position")
+        np.testing.assert_allclose(position, denorm(ep.observations)[:, sl])
+        mass = rows["privileged.block_mass"].to_pylist()
+        assert mass == [ep.confounders["block_mass"][0]] * (len(ep) + 1)
+
+
+def test_triplets_point_at_their_windows_in_the_steps_table(cf_file, parquet):
+    rec = open_recording(cf_file)
+    triplets = list(rec.triplets())
+    con = duckdb.connect()
+    rows = con.execute(f"select * from '{parquet}/triplets.parquet' order by triplet").fetchall()
+    assert len(rows) == len(triplets)
+    for t in triplets:
+        (ab_start, ab_length, fact, cf, c_step, target, value, mass) = con.execute(
+            "select ab_start, ab_length, factual_episode, counterfactual_episode, c_step, "
+            '"intervention_target", intervention_value, "privileged.block_mass" '
+            f"from '{parquet}/triplets.parquet' where triplet = {t.index}"
+        ).fetchone()
+        window = con.execute(
+            f"select observation from '{parquet}/steps.parquet' where episode = {fact} "
+            f"and step >= {ab_start} and step < {ab_start + ab_length} order by step"
+        ).fetchall()
+        np.testing.assert_array_equal(np.array([w[0] for w in window], np.float32), t.ab)
+        (c,) = con.execute(
+            f"select observation from '{parquet}/steps.parquet' where episode = {cf} "
+            f"and step = {c_step}"
+        ).fetchone()
+        np.testing.assert_array_equal(np.array(c, np.float32), t.c)
+        assert target == t.intervention.intervention.target.value
+        assert value == list(t.intervention.value_after)
+        assert mass == t.confounders["block_mass"][0]
+    described = json.loads((parquet / "dataset.json").read_text())
+    assert described["spaces"]["action"]["low"] == -1.0
+    assert [v["name"] for v in described["layout"]["variables"]] == list(LAYOUT.variables)
+    events = pq.read_table(parquet / "interventions.parquet")
+    assert events.num_rows == sum(len(e.interventions) for e in rec.episodes())
+
+
+def test_minari_opens_the_export_with_its_spaces(cf_file, tmp_path, monkeypatch):
+    r = invoke(
+        "export", cf_file, "--format", "minari", "--out", tmp_path, "--dataset-id", "cf/t-v0"
+    )
+    assert r.exit_code == 0, r.output
+    monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))
+    import minari
+
+    dataset = minari.load_dataset("cf/t-v0")
+    episodes = list(open_recording(cf_file).episodes())
+    assert dataset.total_episodes == len(episodes)
+    assert dataset.observation_space.shape == (LAYOUT.dim,)
+    assert dataset.action_space.shape == (9,) and dataset.action_space.high.max() == 1.0
+    for got, ep in zip(dataset.iterate_episodes(), episodes, strict=True):
+        np.testing.assert_array_equal(got.observations, ep.observations)
+        np.testing.assert_array_equal(got.actions, ep.actions)
+        assert got.truncations[-1] and not got.truncations[:-1].any()
+        assert got.infos["episode"][0, 0] == ep.episode
+        assert got.infos["privileged_block_mass"][0, 0] == ep.confounders["block_mass"][0]
+
+
+def test_a_killed_recording_exports_its_complete_episodes_when_asked(cf_file, tmp_path):
+    partial = tmp_path / "x.mcap.partial"
+    data = cf_file.read_bytes()
+    partial.write_bytes(data[: int(len(data) * 0.6)])
+    complete = list(open_recording(partial).episodes())
+    assert 0 < len(complete) < len(list(open_recording(cf_file).episodes()))
+    assert "--allow-incomplete" in one_line_error(
+        invoke("export", partial, "--out", tmp_path / "e")
+    )
+    assert not (tmp_path / "e").exists()
+    r = invoke("export", partial, "--out", tmp_path / "e", "--allow-incomplete")
+    assert r.exit_code == 0 and "incomplete" in r.output
+    steps = pq.read_table(tmp_path / "e/steps.parquet")
+    assert steps.num_rows == sum(len(e) + 1 for e in complete)
+
+
+def test_export_bad_input(cf_file, parquet, tmp_path):
+    assert "exists" in one_line_error(invoke("export", cf_file, "--out", parquet))
+    assert "--format minari" in one_line_error(
+        invoke("export", cf_file, "--out", tmp_path / "x", "--dataset-id", "a/b-v0")
+    )
+    assert "--dataset-id" in one_line_error(
+        invoke("export", cf_file, "--format", "minari", "--out", tmp_path, "--dataset-id", "../x")
+    )
+    before = (parquet / "steps.parquet").read_bytes()
+    assert invoke("export", cf_file, "--out", parquet, "--force").exit_code == 0
+    assert (parquet / "steps.parquet").read_bytes() == before  # deterministic
+
+
+def test_the_card_states_the_files_metadata(cf_file, parquet):
+    rec = open_recording(cf_file)
+    r = invoke("info", "--card", cf_file)
+    assert r.exit_code == 0, r.output
+    text = r.output
+    s = rec.summary()
+    assert f"CausalWorld {rec.task}, {rec.mode} recording" in text
+    assert f"{s['episodes']} episodes, {s['triplets']} (AB, C, D) triplets" in text
+    units = json.loads(rec.header["observation_units"])
+    for variable in LAYOUT.variables:
+        assert f"| `{variable}` |" in text and units[variable] in text
+    assert rec.header["licence"] in text and "@inproceedings{ahmed2021causalworld" in text
+    assert "for evaluation only" in text
+    assert (parquet / "README.md").read_text().startswith(f"# {cf_file.name}")
