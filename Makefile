@@ -8,7 +8,7 @@ $(STAMP): pyproject.toml requirements-causal-world.txt
 	test -x $(PY) || python3 -m venv $(VENV)
 	$(PY) -m pip install -q --upgrade pip
 	$(PY) -m pip install -q torch==2.13.0
-	$(PY) -m pip install -q -e '.[dev,viz]'
+	$(PY) -m pip install -q -e '.[all,dev]'
 	$(PY) -m pip install -q --no-deps -r requirements-causal-world.txt
 	touch $(STAMP)
 

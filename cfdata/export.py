@@ -299,6 +299,8 @@ def run_export(files: list[Path], cfg) -> str:
         r = export(files, cfg.out, cfg.force, cfg.allow_incomplete)
         torn = f" ({', '.join(r.missing)} incomplete: complete episodes only)" if r.missing else ""
         return f"{r.out}: {r.episodes} episodes, {r.steps} rows, {r.triplets} triplets{torn}"
+    import minari  # noqa: F401 - before any work: a missing package is one line
+
     from cfdata.minari_export import export_minari
 
     dataset_id = cfg.dataset_id

@@ -21,6 +21,7 @@ from typing import Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import (
     BarColumn,
     MofNCompleteColumn,
@@ -54,6 +55,12 @@ PACKAGES = {
     "causal_world": "--no-deps causal-world==1.2",
     "rerun": "rerun-sdk==0.41.0",
 }
+#: import name -> the extra of pyproject.toml that installs it (the base install has the rest).
+EXTRAS = {
+    "gymnasium": "sim", "pybullet": "sim", "gym": "sim", "causal_world": "sim",
+    "torch": "models", "matplotlib": "models", "stable_baselines3": "train", "rerun": "viz",
+    "minari": "minari",
+}  # fmt: skip
 #: What reading a recording needs.
 READ = ("numpy", "mcap", "mcap_protobuf", "foxglove_schemas_protobuf", "google.protobuf")
 #: What stepping the simulator needs.
@@ -68,12 +75,18 @@ def _missing(name: str) -> bool:
 
 
 def install_hint(*names: str) -> str:
-    """``pip install 'a' 'b'`` for ``names`` (causal-world on its own line: it needs
-    ``--no-deps``)."""
+    """``pip install -e '.[extra]'`` (the project's extras) or ``pip install 'a' 'b'`` for
+    ``names`` (causal-world on its own line: it needs ``--no-deps``)."""
     specs = [PACKAGES.get(n, n) for n in names]
     plain = [f"'{s}'" for s in specs if not s.startswith("--")]
     commands = [f"pip install {' '.join(plain)}"] if plain else []
     commands += [f"pip install {s}" for s in specs if s.startswith("--")]
+    extras = sorted({EXTRAS[n] for n in names if n in EXTRAS})
+    if extras:
+        via = f"pip install -e '.[{','.join(extras)}]' in the project"
+        if "causal_world" in names:
+            via += " and pip install --no-deps -r requirements-causal-world.txt"
+        return f"{via} (that is: {'; '.join(commands)})"
     return "; ".join(commands)
 
 
@@ -82,8 +95,11 @@ def require(*names: str) -> None:
     missing = [n for n in dict.fromkeys(names) if _missing(n)]
     if missing:
         console.print(
-            f"[red]error:[/red] missing dependency {', '.join(missing)}; install it with "
-            f"{install_hint(*missing)}, or run `make venv`",
+            "[red]error:[/red] "
+            + escape(
+                f"missing dependency {', '.join(missing)}; install it with "
+                f"{install_hint(*missing)}, or run `make venv`"
+            ),
             highlight=False,
             soft_wrap=True,
         )
@@ -115,7 +131,9 @@ def run_app(app: typer.Typer, base: tuple[str, ...] = ("typer", "rich")) -> None
     except typer.TyperException as exc:  # a usage error: one line, like every other error
         message = exc.format_message() if hasattr(exc, "format_message") else str(exc)
         first = message.strip().splitlines()[0] if message.strip() else type(exc).__name__
-        console.print(f"[red]error:[/red] {first} (see --help)", highlight=False, soft_wrap=True)
+        console.print(
+            f"[red]error:[/red] {escape(first)} (see --help)", highlight=False, soft_wrap=True
+        )
         sys.exit(getattr(exc, "exit_code", 2))
     except BrokenPipeError:
         sys.exit(0)
@@ -131,7 +149,7 @@ def _chosen(app: typer.Typer, argv: list[str]) -> Callable | None:
 
 def fail(exc: CfdataError) -> typer.Exit:
     """Print ``error: <message>`` on one line; the caller raises the returned exit (code 2)."""
-    console.print(f"[red]error:[/red] {exc}", highlight=False, soft_wrap=True)
+    console.print(f"[red]error:[/red] {escape(str(exc))}", highlight=False, soft_wrap=True)
     return typer.Exit(code=2)
 
 
@@ -147,12 +165,12 @@ def guard(interrupted: str | None = None) -> Iterator[None]:
         name = (exc.name or "?").split(".")[0]
         raise fail(
             CfdataError(
-                f"missing dependency {name}; install it with pip install "
-                f"'{PACKAGES.get(name, name)}', or run `make venv`"
+                f"missing dependency {name}; install it with {install_hint(name)}, or run "
+                "`make venv`"
             )
         ) from None
     except KeyboardInterrupt:
-        console.print(f"interrupted: {interrupted or 'stopped'}")
+        console.print(f"interrupted: {escape(interrupted or 'stopped')}", highlight=False)
         raise typer.Exit(code=130) from None
 
 

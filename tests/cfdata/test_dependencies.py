@@ -38,6 +38,10 @@ def _run(
         ("cfmodels", ["eval", "x.mcap", "--model", "m"], "torch", "pip install 'torch==2.13.0'"),
         ("cftrain", ["sac"], "stable_baselines3", "pip install 'stable-baselines3'"),
         ("cftrain", ["report", "r"], "matplotlib", "pip install 'matplotlib'"),
+        ("cfmodels", ["fit", "x.mcap"], "torch", "pip install -e '.[models]'"),
+        ("cftrain", ["sac"], "stable_baselines3", "pip install -e '.[train]'"),
+        ("cfdata", ["record"], "causal_world", "-r requirements-causal-world.txt"),
+        ("cfdata", ["export", "x.mcap", "--format", "minari"], "minari", ".[minari]"),
     ],
 )
 def test_missing_dependency_is_one_line(tmp_path, tool, args, module, hint):
@@ -58,3 +62,11 @@ def test_help_imports_neither_torch_nor_the_simulator(tool):
     )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert r.stdout.strip().endswith("[]"), r.stdout[-300:]
+
+
+def test_messages_are_printed_as_written_brackets_included(capsys):
+    from cfdata import shell
+    from cfdata.errors import ConfigError
+
+    shell.fail(ConfigError("install [models] or pass --net-arch [256, 256]"))
+    assert "install [models] or pass --net-arch [256, 256]" in capsys.readouterr().err

@@ -1,0 +1,3 @@
+from cfdata.cli import main
+
+main()

@@ -1,0 +1,98 @@
+"""Actors that drive rollouts: CausalWorld's pretrained PPO actors (in torch), random, or SB3.
+
+The pretrained actors ship in the causal-world wheel as stable-baselines v2 PPO2 zips (TensorFlow
+1). Their policy is a small MLP stored as an npz, loaded here into torch without TensorFlow:
+``tanh(fc0) -> tanh(fc1) -> pi``, the deterministic action being ``pi`` clipped to [-1, 1].
+"""
+
+from __future__ import annotations
+
+import io
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from cfdata.errors import ConfigError
+from cfdata.policy import Policy
+from cfdata.tasks import task_spec
+from cfdata.world import causal_world
+
+#: What drives a rollout: any :class:`cfdata.policy.Policy`.
+Actor = Policy
+
+
+class PretrainedActor:
+    """A CausalWorld baseline PPO actor, run in torch (one thread, deterministic)."""
+
+    _LAYERS = ("model/shared_fc0", "model/shared_fc1", "model/pi")
+
+    def __init__(self, task: str) -> None:
+        path = Path(causal_world().__file__).parent / "assets/baseline_actors"
+        path = path / task_spec(task).pretrained_actor
+        self.name = f"pretrained:{task}"
+        try:
+            with zipfile.ZipFile(path) as z:
+                params = np.load(io.BytesIO(z.read("parameters")))
+                weights = {k: params[k] for k in params.files}
+        except (OSError, KeyError, zipfile.BadZipFile) as exc:
+            raise ConfigError(f"cannot load the pretrained actor {path}: {exc}") from None
+        linears = []
+        for layer in self._LAYERS:
+            w, b = weights[f"{layer}/w:0"], weights[f"{layer}/b:0"]
+            lin = nn.Linear(*w.shape)
+            with torch.no_grad():
+                lin.weight.copy_(torch.from_numpy(w.T))
+                lin.bias.copy_(torch.from_numpy(b))
+            linears.append(lin)
+        self.net = nn.Sequential(linears[0], nn.Tanh(), linears[1], nn.Tanh(), linears[2]).double()
+        self.net.eval()
+
+    @torch.no_grad()
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        x = torch.from_numpy(np.asarray(obs, dtype=np.float64))
+        return self.net(x).clamp_(-1.0, 1.0).numpy().astype(np.float32)
+
+
+class RandomActor:
+    """Uniform actions from its own seeded generator."""
+
+    def __init__(self, seed: int, action_dim: int = 9) -> None:
+        self.name = "random"
+        self.rng = np.random.default_rng(seed)
+        self.action_dim = action_dim
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self.rng.uniform(-1.0, 1.0, self.action_dim).astype(np.float32)
+
+
+class SB3Actor:
+    """A stable-baselines3 model zip, acting deterministically. Loaded without unpickling
+    (:mod:`cfdata.sb3file`); ``trust_pickle`` lets SB3 unpickle what cannot be rebuilt, which
+    runs code from the file."""
+
+    def __init__(self, path: str | Path, trust_pickle: bool = False) -> None:
+        from cfdata.sb3file import algorithm_of, load_agent
+
+        path = Path(path)
+        if not path.is_file():
+            raise ConfigError(f"actor file {path} does not exist")
+        self.model = load_agent(path, algorithm_of(path), trust_pickle, device="cpu")
+        self.name = f"sb3:{path.name}"
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        action, _ = self.model.predict(obs, deterministic=True)
+        return np.asarray(action, dtype=np.float32)
+
+
+def load_actor(spec: str, task: str, seed: int, trust_pickle: bool = False) -> Actor:
+    """``"pretrained"``, ``"random"`` or the path of a stable-baselines3 ``.zip``."""
+    if spec == "pretrained":
+        return PretrainedActor(task)
+    if spec == "random":
+        return RandomActor(seed)
+    if spec.endswith(".zip"):
+        return SB3Actor(spec, trust_pickle)
+    raise ConfigError(f"unknown actor {spec!r}: use pretrained, random or a path to an SB3 .zip")

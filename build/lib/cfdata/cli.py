@@ -1,0 +1,122 @@
+"""``cfdata``: record, inspect, validate and recover counterfactual CausalWorld recordings."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cfdata import shell
+from cfdata.config import RecordConfig
+from cfdata.export_config import ExportConfig
+from cfdata.viz.config import ViewConfig
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+Files = Annotated[list[Path], typer.Argument(help="recordings")]
+Force = Annotated[bool, typer.Option(help="overwrite existing outputs")]
+
+
+@app.command()
+@shell.needs(*shell.SIMULATE)
+@shell.config_command(RecordConfig)
+def record(config: RecordConfig, force: Force = False) -> None:
+    """Record CausalWorld rollouts and interventions into MCAP."""
+    from cfdata.recorder import record as run
+
+    with shell.guard("finished episodes are kept in the .partial file(s)"):
+        config = config.validate()
+        with shell.counter(f"recording {config.mode.value}", config.count) as advance:
+            paths = run(config, progress=advance, force=force)
+    for p in paths:
+        typer.echo(str(p))
+
+
+@app.command()
+@shell.needs(*shell.READ)
+def info(
+    files: Files,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
+    card: Annotated[bool, typer.Option("--card", help="print each file's dataset card")] = False,
+) -> None:
+    """Counts of episodes, triplets, steps and interventions; task, mode, completeness."""
+    from cfdata.summary import summaries, summary_table
+
+    with shell.guard():
+        rows = summaries(files)
+        if card:
+            from cfdata.card import card as make_card
+            from cfdata.reader import open_recording
+
+            typer.echo("\n".join(make_card(open_recording(f)) for f in files))
+            return
+    if as_json:
+        typer.echo(json.dumps(rows[0] if len(rows) == 1 else rows, indent=2))
+    else:
+        summary_table(rows)
+
+
+@app.command()
+@shell.needs(*shell.READ)
+def validate(
+    files: Files,
+    resimulate: Annotated[int, typer.Option(help="replay N episodes per file")] = 0,
+) -> None:
+    """Check integrity and invariants; --resimulate N replays episodes (deviation 0 expected)."""
+    from cfdata.validate import validate_files
+
+    with shell.guard():
+        reports = validate_files(files, resimulate, on_report=lambda r: typer.echo(r.describe()))
+    if not all(r.ok for r in reports):
+        raise typer.Exit(code=1)
+
+
+@app.command()
+@shell.needs(*shell.READ)
+def recover(
+    file: Annotated[Path, typer.Argument(help="a .partial (or damaged) recording")],
+    out: Annotated[
+        Path | None, typer.Option(help="output (default: the name without .partial)")
+    ] = None,
+    force: Force = False,
+) -> None:
+    """Rewrite a partial recording as a clean indexed file (and re-read it)."""
+    from cfdata.recover import recover as run
+
+    with shell.guard():
+        rec = run(file, out, force=force)
+        s = rec.summary()
+    typer.echo(f"{rec.path}: {s['episodes']} episodes, {s['triplets']} triplets recovered")
+
+
+@app.command()
+@shell.needs(*shell.READ, "pyarrow")
+@shell.config_command(ExportConfig)
+def export(files: Files, config: ExportConfig) -> None:
+    """Write recordings as Parquet tables (steps, triplets, interventions) or a Minari dataset."""
+    from cfdata.export import run_export
+
+    with shell.guard():
+        result = run_export(files, config.validate())
+    typer.echo(result)
+
+
+@app.command()
+@shell.needs(*shell.READ, "rerun")
+@shell.config_command(ViewConfig)
+def view(file: Annotated[Path, typer.Argument(help="a recording")], config: ViewConfig) -> None:
+    """Write a Rerun recording of FILE: factual and counterfactual windows side by side."""
+    from cfdata.viz.rrd import open_viewer
+    from cfdata.viz.view import view as run
+
+    with shell.guard():
+        r = run(replace(config, file=file))
+        typer.echo(f"{r.out}: {r.windows} windows, {r.steps} steps; open it with: rerun {r.out}")
+        if config.spawn:
+            open_viewer(r.out)
+
+
+def main() -> None:
+    shell.run_app(app)

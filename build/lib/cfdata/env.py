@@ -1,0 +1,188 @@
+"""A gymnasium environment over CausalWorld pushing and picking.
+
+It adds what the raw simulator lacks: the 5-tuple step API with the time limit reported as
+truncation, float32 observations, fast resets, typed interventions with validation, a seeded
+generator of the project's own, and exact factual/counterfactual branching from one start state.
+"""
+
+from __future__ import annotations
+
+import copy
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from cfdata import interventions as ivs
+from cfdata.errors import InterventionError
+from cfdata.interventions import Intervention, InterventionEvent, Scope, Space
+from cfdata.layout import LAYOUT
+from cfdata.ranges import ConfounderRange, range_space
+from cfdata.tasks import task_spec
+from cfdata.world import FAST_RESET_PERIOD, WorldSpec
+
+__all__ = ["FAST_RESET_PERIOD", "CausalWorldEnv"]
+
+#: Scalar targets whose applied value is read back from the simulator and must equal the request.
+_READ_BACK = (ivs.Target.BLOCK_MASS, ivs.Target.FLOOR_FRICTION, ivs.Target.STAGE_FRICTION)
+
+
+class CausalWorldEnv(gym.Env):
+    """CausalWorld ``task`` with structured observations and joint-position actions.
+
+    Args:
+        task: ``"pushing"`` or ``"picking"``.
+        space: intervention space used for validation and sampling (A, B or AB).
+        seed: seed of the environment's own generator (``self.rng``).
+        fast_reset: skip URDF reloading on reset (bit-identical trajectories).
+        ranges: explicit confounder ranges (``Space.RANGE``), beyond spaces A and B.
+
+    Observations are float32 of shape ``(LAYOUT.dim,)``; actions are float32 in [-1, 1]^9.
+    ``reset(options={"interventions": [...]})`` starts from the task's default state with those
+    start-scope interventions latched; a plain ``reset()`` restarts the latched start.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        task: str = "pushing",
+        space: Space | str = Space.A,
+        seed: int | None = None,
+        fast_reset: bool = True,
+        ranges: tuple[ConfounderRange, ...] = (),
+    ) -> None:
+        self.spec_ = task_spec(task)
+        self.ranges = {r.target: r for r in ranges}
+        self.task_name = task
+        self.space = Space(space)
+        self._cw = WorldSpec(task).build(self.space, 0 if seed is None else int(seed), fast_reset)
+        self._task = self._cw.get_task()
+        if self._cw.observation_space.shape != (LAYOUT.dim,):
+            raise RuntimeError(f"unexpected observation shape {self._cw.observation_space.shape}")
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (LAYOUT.dim,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, self._cw.action_space.shape, np.float32)
+        self.max_episode_steps = self._cw._max_episode_length + 1
+        self.dt = float(self._cw.dt)
+        self.rng = np.random.default_rng(seed)
+        self.events: list[InterventionEvent] = []
+        self.step_index = 0
+
+    # -- gymnasium API ---------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        self.events = []
+        self.step_index = 0
+        options = options or {}
+        if "interventions" in options:
+            self._cw.reset_default_state()
+            for iv in options["interventions"]:
+                self.latch(iv)
+        obs = self._cw.reset()
+        return obs.astype(np.float32), {}
+
+    def restart(self) -> np.ndarray:
+        """Back to the latched start of this episode, keeping its recorded events (after a
+        probe of the episode: the world is exactly as at its start)."""
+        self.step_index = 0
+        return self._cw.reset().astype(np.float32)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        obs, reward, done, info = self._cw.step(np.asarray(action, dtype=np.float64))
+        self.step_index += 1
+        truncated = self.step_index >= self.max_episode_steps
+        terminated = bool(done) and not truncated
+        out = {"fractional_success": float(info["fractional_success"]), "success": info["success"]}
+        return obs.astype(np.float32), float(reward), terminated, truncated, out
+
+    def close(self) -> None:
+        self._cw.close()
+
+    # -- interventions ---------------------------------------------------------------------
+    def space_dict(self, space: Space | None = None) -> dict:
+        sp = Space(space or self.space)
+        if sp is Space.RANGE:
+            return range_space(self._cw.get_intervention_space_a_b(), self.ranges.values())
+        return {
+            Space.A: self._cw.get_intervention_space_a,
+            Space.B: self._cw.get_intervention_space_b,
+            Space.AB: self._cw.get_intervention_space_a_b,
+        }[sp]()
+
+    def state_variables(self) -> dict:
+        return self._cw.get_current_state_variables()
+
+    def sample(self, target: ivs.Target, space: Space | None = None, **kw: Any) -> Intervention:
+        """Sample an intervention on ``target`` from ``space`` with ``self.rng``; a target with
+        an explicit range is always drawn from it."""
+        sp = Space.RANGE if target in self.ranges else Space(space or self.space)
+        return ivs.sample(target, self.space_dict(sp), self.rng, sp=sp, **kw)
+
+    def latch(self, iv: Intervention) -> np.ndarray:
+        """Latch a start-scope intervention into the episode start (this resets the episode)."""
+        if iv.scope is not Scope.START:
+            raise InterventionError(f"latch() takes start-scope interventions, got {iv.scope}")
+        return self._apply(iv, latch=True)
+
+    def intervene(self, iv: Intervention) -> np.ndarray:
+        """Apply a step-scope intervention to the current world; returns the new observation."""
+        if iv.scope is not Scope.STEP:
+            raise InterventionError(f"intervene() takes step-scope interventions, got {iv.scope}")
+        return self._apply(iv, latch=False)
+
+    def _apply(self, iv: Intervention, latch: bool) -> np.ndarray:
+        ivs.check_in_space(iv, self.space_dict(iv.space))
+        before = ivs.current_value(iv.target, self.state_variables())
+        ok, obs = True, None
+        for d in ivs.to_causal_world(iv):
+            if latch:
+                success, obs = self._cw.set_starting_state(d, check_bounds=False)
+            else:
+                success, obs = self._cw.do_intervention(d, check_bounds=False)
+            ok = ok and success is not False
+            if not ok:
+                break
+        after = ivs.current_value(iv.target, self.state_variables())
+        if ok and iv.target in _READ_BACK and not np.allclose(after, iv.value, rtol=0, atol=1e-9):
+            ok = False  # the simulator did not apply it: never record a value it does not have
+        step = 0 if latch else self.step_index
+        seen = None if latch or obs is None else tuple(np.asarray(obs, np.float32).tolist())
+        self.events.append(InterventionEvent(iv, before, after, ok, step, seen))
+        if not ok:
+            raise InterventionError(
+                f"CausalWorld refused {iv.target}={list(iv.value)} (infeasible)"
+            )
+        if latch:
+            self.step_index = 0
+        return np.asarray(obs, dtype=np.float32)
+
+    # -- exact branching -------------------------------------------------------------------
+    def snapshot_start(self) -> dict:
+        """A copy of the latched episode start (state and all latched interventions)."""
+        return copy.deepcopy(self._task._current_starting_state)
+
+    def restore_start(self, snapshot: dict) -> None:
+        """Make ``snapshot`` the latched start again; the next ``reset()`` starts from it."""
+        self._task._current_starting_state = copy.deepcopy(snapshot)
+
+    # -- metadata ----------------------------------------------------------------------------
+    def world_params(self) -> dict:
+        return self._cw.get_world_params()
+
+    def task_params(self) -> dict:
+        return self._task.get_task_params()
+
+    def observation_bounds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Raw (low, high) bounds of every observation value and a mask of normalised values."""
+        robot = self._cw._robot._robot_observations
+        stage = self._cw._stage._stage_observations
+        low = np.concatenate([robot._low, stage._low]).astype(np.float64)
+        high = np.concatenate([robot._high, stage._high]).astype(np.float64)
+        raw = np.concatenate(
+            [robot._observation_is_not_normalized, stage._observation_is_not_normalized]
+        ).astype(bool)
+        return low, high, ~raw

@@ -1,0 +1,33 @@
+"""Errors the toolkit raises on bad input. The CLI turns each into one line and exit code 2."""
+
+
+class CfdataError(Exception):
+    """Base class: a problem with the user's input or files, not a bug."""
+
+
+class MissingDependencyError(CfdataError):
+    """A runtime dependency is missing or broken; the message says what to install."""
+
+
+class InterventionError(CfdataError):
+    """An intervention was refused: unknown target, value outside the space, infeasible state."""
+
+
+class RecordingError(CfdataError):
+    """A recording cannot be read: missing, corrupt, truncated or of an unknown schema version."""
+
+
+class RecordingNotFoundError(RecordingError):
+    pass
+
+
+class CorruptRecordingError(RecordingError):
+    pass
+
+
+class SchemaVersionError(RecordingError):
+    pass
+
+
+class ConfigError(CfdataError):
+    """An invalid option or combination of options."""

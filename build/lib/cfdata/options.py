@@ -1,0 +1,43 @@
+"""Config fields that carry their own help: the one place a default and its help text live.
+
+A command-line tool reads them (:func:`cfdata.shell.config_command`), so the help and the
+defaults of a command cannot drift from its config dataclass.
+
+Example:
+    @dataclass(frozen=True)
+    class RecordConfig:
+        count: int = option(10, "triplets, or episodes in plain mode")
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import MISSING, Field, field
+from typing import Any
+
+
+def option(
+    default: Any = MISSING,
+    help: str = "",
+    *,
+    factory: Callable[[], Any] | None = None,
+    parse: Callable[[str], Any] | None = None,
+    text: str | None = None,
+    cli: bool = True,
+    multiple: bool = False,
+) -> Any:
+    """A dataclass field with ``help``.
+
+    ``parse``: the command line gives a string, turned into the value by ``parse``; ``text``: the
+    string shown (and parsed) as the command-line default. ``multiple``: the option may be
+    repeated; ``parse`` gets the list of strings. ``cli=False`` keeps the field off the command
+    line (set by the library, or by another option).
+    """
+    meta = {"help": help, "parse": parse, "text": text, "cli": cli, "multiple": multiple}
+    if factory is not None:
+        return field(default_factory=factory, metadata=meta)
+    return field(default=default, metadata=meta)
+
+
+def help_of(f: Field) -> str:
+    return f.metadata.get("help", "")

@@ -1,0 +1,29 @@
+"""``cfdata info``: the summaries of recordings, as dicts or as a table."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cfdata.reader import open_recording
+
+
+def summaries(files: list[Path]) -> list[dict]:
+    """One :meth:`Recording.summary` per file."""
+    return [open_recording(f).summary() for f in files]
+
+
+def summary_table(rows: list[dict]) -> None:
+    """Print ``rows`` as a table on stdout (160 columns when stdout is not a terminal)."""
+    from rich.console import Console
+    from rich.table import Table
+
+    columns = ("task", "mode", "schema_version", "episodes", "triplets", "steps")
+    table = Table(
+        "file", *(c.replace("_version", "") for c in columns), "interventions", "complete"
+    )
+    for s in rows:
+        ivs = ", ".join(f"{k} {v}" for k, v in s["interventions"].items())
+        done = "yes" if s["complete"] else "[red]no[/red]"
+        table.add_row(Path(s["path"]).name, *(str(s[c]) for c in columns), ivs, done)
+    out = Console()
+    (out if out.is_terminal else Console(width=160)).print(table)

@@ -1,0 +1,120 @@
+"""Writing an ``.rrd`` file safely, picking windows to show, and opening the viewer."""
+
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+
+from cfdata.errors import ConfigError
+from cfdata.interventions import InterventionEvent
+from cfdata.outputs import check_file
+from cfdata.records import Triplet
+from cfdata.viz import require_rerun
+
+APP_ID = "causalcf"
+PARTIAL_SUFFIX = ".partial"
+
+
+@contextlib.contextmanager
+def rrd_stream(out: Path, recording_id: str, blueprint_fn, force: bool = False) -> Iterator:
+    """Yield ``(rr, rec)``: a recording stream saved to ``out`` with the blueprint
+    ``blueprint_fn(rrb)``. The file is written as ``out.partial`` and renamed when complete, so
+    an interrupted export never leaves a half-written ``out`` (an existing one is kept)."""
+    rr = require_rerun()
+    import rerun.blueprint as rrb
+
+    out = Path(out)
+    check_file(out, force, ".rrd")
+    partial = out.with_name(out.name + PARTIAL_SUFFIX)
+    rec = rr.RecordingStream(APP_ID, recording_id=recording_id)
+    rec.save(partial, default_blueprint=blueprint_fn(rrb))
+    try:
+        rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+        yield rr, rec
+        rec.flush()
+        rec.disconnect()
+    except BaseException:
+        rec.disconnect()
+        partial.unlink(missing_ok=True)
+        raise
+    os.replace(partial, out)
+
+
+def pick(
+    count: int,
+    wanted: list[int] | None,
+    limit: int,
+    what: str,
+    source: Path,
+    seed: int | None = None,
+) -> list[int]:
+    """Positions to show: ``wanted`` (checked against ``count``), else the first ``limit``, or
+    ``limit`` drawn at random (in recording order) when ``seed`` is given."""
+    if count == 0:
+        raise ConfigError(f"{source}: no {what}s to show")
+    if limit < 1:
+        raise ConfigError(f"--limit must be at least 1, got {limit}")
+    if not wanted:
+        if seed is None:
+            return list(range(min(count, limit)))
+        rng = np.random.default_rng(seed)
+        return sorted(rng.choice(count, size=min(count, limit), replace=False).tolist())
+    bad = [i for i in wanted if not 0 <= i < count]
+    if bad:
+        raise ConfigError(
+            f"{what} {bad[0]} is out of range: {source} has {count} {what}s (0-{count - 1})"
+        )
+    return list(dict.fromkeys(wanted))
+
+
+def describe(ev: InterventionEvent) -> str:
+    """``do(goal_pose = 0.05, 0.02, 0.03)`` (with ``refused`` when it was)."""
+    iv = ev.intervention
+    text = f"do({iv.target.value} = {', '.join(f'{v:.4g}' for v in iv.value)})"
+    return text if ev.accepted else text + " refused"
+
+
+def describe_confounders(confounders: dict[str, tuple[float, ...]]) -> str:
+    return ", ".join(f"{k} {', '.join(f'{v:.4g}' for v in vs)}" for k, vs in confounders.items())
+
+
+def describe_triplet(t: Triplet) -> str:
+    """``triplet 3: do(goal_pose = ...); confounders block_mass 0.02, floor_friction 0.4``."""
+    what = describe(t.intervention) if t.intervention else "C"
+    return f"triplet {t.index}: {what}; confounders {describe_confounders(t.confounders)}"
+
+
+def open_viewer(path: Path) -> None:
+    """Start the Rerun viewer on ``path`` in the background, where a display exists."""
+    if sys.platform.startswith("linux") and not (
+        os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    ):
+        raise ConfigError(f"no display to open the viewer on; {path} is written: rerun {path}")
+    # the viewer of the rerun-sdk this Python imports (its console script), else rerun's module
+    exe = shutil.which("rerun", path=str(Path(sys.executable).parent))
+    cmd = [exe] if exe else [sys.executable, "-m", "rerun"]
+    # its own viewer (not one already running), serving on loopback only
+    cmd += [str(path), "--bind", "127.0.0.1", "--port", "auto"]
+    subprocess.Popen(
+        cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+
+
+def step_period(recording) -> float:
+    """Seconds between two recorded steps (from the first episode)."""
+    for ep in recording.episodes():
+        if len(ep.times) > 1:
+            return float(ep.times[1] - ep.times[0])
+    return 1.0
+
+
+def recording_id(*parts: object) -> str:
+    return hashlib.blake2b(repr(parts).encode(), digest_size=8).hexdigest()

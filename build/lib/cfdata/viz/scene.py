@@ -1,0 +1,268 @@
+"""The Rerun entities of one TriFinger scene, logged in bulk (one ``send_columns`` per entity).
+
+A :class:`Track` is one version of the world laid on the timelines: the recorded truth, a
+model's prediction, or a faded factual prefix. Every function here takes whole tracks, so a
+recording of a few hundred windows is a few dozen calls, not one call per value.
+
+Entity layout under a scene root ``R`` (``/world`` for one scene):
+
+- ``R/trifingeredu/...``: the TriFinger URDF's meshes; ``R/robot/joints/<joint>``: the joint
+  transforms from ``robot.joint_positions``
+- ``P/block``, ``P/goal``: boxes; ``P/tips``: fingertip points, where ``P`` is the track's path
+  (``R`` itself, or ``R/<track>`` when a scene shows several tracks)
+- ``P/trail/block``, ``P/trail/tips``: each window's trajectories as line strips
+- ``/plots/<block>/<field>/<track>``: the moving dims of each variable as time series
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+from importlib.resources import files
+
+import numpy as np
+
+from cfdata.layout import LAYOUT, N_JOINTS
+
+#: Colours (RGBA) of the tracks, the same in the 3D view and the plots.
+TRUTH = (44, 160, 44, 255)
+PREDICTION = (255, 127, 14, 255)
+FACTUAL = (150, 150, 150, 110)
+COUNTERFACTUAL = (31, 119, 180, 255)
+
+#: URDF joint of each ``robot.joint_positions`` value (finger 0, 120, 240; upper, middle, lower).
+URDF_JOINTS = tuple(
+    f"{joint}_{finger}"
+    for finger in (0, 120, 240)
+    for joint in (
+        "finger_base_to_upper_joint",
+        "finger_upper_to_middle_joint",
+        "finger_middle_to_lower_joint",
+    )
+)
+assert len(URDF_JOINTS) == N_JOINTS
+
+_BLOCK_POS = LAYOUT.slice("tool_block.cartesian_position")
+_BLOCK_ROT = LAYOUT.slice("tool_block.orientation")
+_BLOCK_SIZE = LAYOUT.slice("tool_block.size")
+_GOAL_POS = LAYOUT.slice("goal_block.cartesian_position")
+_GOAL_ROT = LAYOUT.slice("goal_block.orientation")
+_GOAL_SIZE = LAYOUT.slice("goal_block.size")
+_TIPS = LAYOUT.slice("robot.end_effector_positions")
+_JOINTS = LAYOUT.slice("robot.joint_positions")
+
+
+@dataclass(frozen=True)
+class Track:
+    """One version of the scene on the timelines.
+
+    ``steps`` (M,) int64 global ``step`` of each row; ``raw`` (M, D) float64 observations in
+    physical units; ``windows`` (S, 2) the row range ``[start, stop)`` of each window.
+    """
+
+    name: str
+    color: tuple[int, int, int, int]
+    steps: np.ndarray
+    raw: np.ndarray
+    windows: np.ndarray
+
+    @classmethod
+    def from_windows(
+        cls, name: str, color: tuple, starts: list[int], raws: list[np.ndarray]
+    ) -> Track:
+        """Windows ``raws[i]`` (L_i, D) placed from global step ``starts[i]`` on."""
+        lengths = np.array([len(r) for r in raws], dtype=np.int64)
+        stops = np.cumsum(lengths)
+        steps = np.concatenate(
+            [s + np.arange(n, dtype=np.int64) for s, n in zip(starts, lengths, strict=True)]
+        )
+        raw = np.concatenate(raws).astype(np.float64)
+        return cls(name, color, steps, raw, np.stack([stops - lengths, stops], axis=1))
+
+
+def place(lengths: list[int]) -> tuple[list[int], np.ndarray]:
+    """Lay windows of ``lengths`` one after another with one empty step between them.
+
+    Returns the first step of each window and the gap steps (where plots are cleared).
+
+    Example:
+        >>> place([3, 2])
+        ([0, 4], array([3, 6]))
+    """
+    starts, step = [], 0
+    for n in lengths:
+        starts.append(step)
+        step += n + 1
+    return starts, np.array([s + n for s, n in zip(starts, lengths, strict=True)], np.int64)
+
+
+def time_columns(rr, steps: np.ndarray, dt: float) -> list:
+    """The ``step`` and ``sim_time`` (seconds, ``step * dt``) index columns of ``steps``."""
+    return [
+        rr.TimeColumn("step", sequence=steps),
+        rr.TimeColumn("sim_time", duration=steps.astype(np.float64) * dt),
+    ]
+
+
+def urdf_path() -> str:
+    """The TriFinger URDF that ships in the causal-world package; its meshes resolve through
+    ``ROS_PACKAGE_PATH`` (``package://robot_properties_fingers/...``)."""
+    assets = files("causal_world") / "assets"
+    paths = os.environ.get("ROS_PACKAGE_PATH", "")
+    if str(assets) not in paths.split(os.pathsep):
+        os.environ["ROS_PACKAGE_PATH"] = os.pathsep.join(p for p in (str(assets), paths) if p)
+    return str(assets / "robot_properties_fingers" / "urdf" / "trifinger_edu.urdf")
+
+
+def log_robot(rr, rec, root: str, track: Track, dt: float) -> None:
+    """The robot (static URDF with its meshes) under ``root``, posed by ``track``; ``root`` is
+    one entity below ``/`` (``/world``)."""
+    name = root.strip("/")
+    if not name or "/" in name:
+        raise ValueError(f"a scene root is one entity below /, got {root!r}")
+    prefix = name + "/"
+    tree = rr.urdf.UrdfTree.from_file_path(
+        urdf_path(),
+        name,  # one path part: the geometry goes to ROOT/<robot name>/...
+        frame_prefix=prefix,
+        static_transform_entity_path=f"{root}/robot/tf_static",
+    )
+    tree.log_urdf_to_recording(rec)
+    # Hang the URDF's root link on the scene root's entity frame (the boxes live there too).
+    rec.log(
+        f"{root}/robot/mount",
+        rr.Transform3D(parent_frame=f"tf#{root}", child_frame=prefix + tree.root_link().name),
+        static=True,
+    )
+    index = time_columns(rr, track.steps, dt)
+    q = track.raw[:, _JOINTS]
+    for j, name in enumerate(URDF_JOINTS):
+        joint = tree.get_joint_by_name(name)
+        rec.send_columns(
+            f"{root}/robot/joints/{name}",
+            indexes=index,
+            columns=joint.compute_transform_columns(q[:, j].tolist(), clamp=False),
+        )
+
+
+def _log_boxes(rr, rec, path: str, track: Track, index: list, fill, pos, rot, size) -> None:
+    """Boxes at ``path`` from the ``pos``, ``rot`` (quaternion) and ``size`` slices of a track."""
+    rec.log(path, rr.Boxes3D.from_fields(colors=[track.color], fill_mode=fill), static=True)
+    raw = track.raw
+    rec.send_columns(
+        path,
+        indexes=index,
+        columns=rr.Boxes3D.columns(
+            centers=raw[:, pos], quaternions=raw[:, rot], half_sizes=raw[:, size] / 2
+        ),
+    )
+
+
+def log_bodies(rr, rec, path: str, track: Track, dt: float, solid: bool = True) -> None:
+    """Block (solid, or wireframe) and goal (wireframe) boxes and fingertip points under
+    ``path``."""
+    index = time_columns(rr, track.steps, dt)
+    wire = rr.components.FillMode.MajorWireframe
+    block = rr.components.FillMode.Solid if solid else wire
+    _log_boxes(rr, rec, f"{path}/block", track, index, block, _BLOCK_POS, _BLOCK_ROT, _BLOCK_SIZE)
+    _log_boxes(rr, rec, f"{path}/goal", track, index, wire, _GOAL_POS, _GOAL_ROT, _GOAL_SIZE)
+    rec.log(
+        f"{path}/tips", rr.Points3D.from_fields(colors=[track.color], radii=[0.008]), static=True
+    )
+    raw = track.raw
+    tips = raw[:, _TIPS].reshape(-1, 3)
+    rec.send_columns(
+        f"{path}/tips",
+        indexes=index,
+        columns=rr.Points3D.columns(positions=tips).partition([3] * len(raw)),
+    )
+
+
+def log_trails(rr, rec, path: str, track: Track, dt: float) -> None:
+    """Each window's block and fingertip trajectories under ``path/trail``, shown from the
+    window's first step."""
+    raw, w = track.raw, track.windows
+    index = time_columns(rr, track.steps[w[:, 0]], dt)
+    path = f"{path}/trail"
+    for name in ("block", "tips"):
+        rec.log(
+            f"{path}/{name}",
+            rr.LineStrips3D.from_fields(colors=[track.color], radii=[0.002]),
+            static=True,
+        )
+    block = [raw[a:b, _BLOCK_POS] for a, b in w]
+    rec.send_columns(f"{path}/block", indexes=index, columns=rr.LineStrips3D.columns(strips=block))
+    tips = [raw[a:b, _TIPS].reshape(b - a, 3, 3)[:, k] for a, b in w for k in range(3)]
+    rec.send_columns(
+        f"{path}/tips",
+        indexes=index,
+        columns=rr.LineStrips3D.columns(strips=tips).partition([3] * len(w)),
+    )
+
+
+def series_groups(dims: np.ndarray) -> list[tuple[str, np.ndarray]]:
+    """``(variable, indices)`` of every variable with at least one of ``dims`` (D,) bool set.
+
+    Example:
+        >>> dims = np.zeros(LAYOUT.dim, bool); dims[[33, 34]] = True
+        >>> series_groups(dims)
+        [('tool_block.cartesian_position', array([33, 34]))]
+    """
+    out = []
+    for var in LAYOUT.variables:
+        s = LAYOUT.slice(var)
+        idx = np.arange(s.start, s.stop)[dims[s]]
+        if len(idx):
+            out.append((var, idx))
+    return out
+
+
+def series_path(variable: str, track: str) -> str:
+    """Entity path of one variable's time series.
+
+    Example:
+        >>> series_path("tool_block.cartesian_position", "truth")
+        '/plots/tool_block/cartesian_position/truth'
+    """
+    return "/plots/" + variable.replace(".", "/") + "/" + track
+
+
+def log_series(rr, rec, track: Track, dims: np.ndarray, dt: float) -> None:
+    """The ``dims`` (D,) bool of ``track`` as time series, one entity per variable."""
+    index = time_columns(rr, track.steps, dt)
+    names = LAYOUT.names()
+    for var, idx in series_groups(dims):
+        path = series_path(var, track.name)
+        labels = [f"{names[i]} {track.name}" for i in idx]
+        rec.log(path, rr.SeriesLines(colors=[track.color] * len(idx), names=labels), static=True)
+        rec.send_columns(path, indexes=index, columns=rr.Scalars.columns(scalars=track.raw[:, idx]))
+
+
+def log_scalar(
+    rr, rec, path: str, steps: np.ndarray, values: np.ndarray, dt: float, name: str
+) -> None:
+    """One named time series (e.g. a per-step error)."""
+    rec.log(path, rr.SeriesLines(names=[name], colors=[(214, 39, 40, 255)]), static=True)
+    rec.send_columns(
+        path, indexes=time_columns(rr, steps, dt), columns=rr.Scalars.columns(scalars=values)
+    )
+
+
+def clear_plots(rr, rec, gaps: np.ndarray, dt: float) -> None:
+    """Clear every plot at the gap steps, so that lines do not join one window to the next."""
+    if len(gaps):
+        rec.send_columns(
+            "/plots",
+            indexes=time_columns(rr, gaps, dt),
+            columns=rr.Clear.columns(is_recursive=np.ones(len(gaps), bool)),
+        )
+
+
+def log_events(rr, rec, path: str, steps: np.ndarray, texts: list[str], dt: float) -> None:
+    """Text events (an intervention, a window's start) at their steps."""
+    if texts:
+        rec.send_columns(
+            path,
+            indexes=time_columns(rr, np.asarray(steps, np.int64), dt),
+            columns=rr.TextLog.columns(text=texts, level=["INFO"] * len(texts)),
+        )

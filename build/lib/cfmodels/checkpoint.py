@@ -1,0 +1,119 @@
+"""Model folders: the trained model with its config and layout, and the resumable training state.
+
+A model folder holds ``model.pt`` (the model selected on the validation objective),
+``checkpoint.pt`` (the training state after the last finished epoch), ``metrics.json``,
+``curves.png``, ``config.json`` and ``causal_rep.npy``. Both ``.pt`` files are written to a
+temporary name and renamed, so a killed fit never leaves a half-written one.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from cfdata.layout import LAYOUT
+from cfmodels.config import FitConfig
+from cfmodels.errors import CheckpointError
+from cfmodels.model import CFModel
+from cfmodels.normaliser import Normaliser
+
+FORMAT = "cfmodels.model"
+VERSION = 1
+MODEL_FILE = "model.pt"
+STATE_FILE = "checkpoint.pt"
+
+
+def save_atomic(obj: dict, path: Path) -> None:
+    tmp = path.with_name(f"{path.name}.tmp")
+    torch.save(obj, tmp)
+    os.replace(tmp, path)
+
+
+def model_record(model: CFModel, cfg: FitConfig, task: str, horizon: int) -> dict:
+    """What ``model.pt`` holds: enough to rebuild the model without the training data."""
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "config": json.dumps(cfg.to_json()),
+        "layout": json.dumps(LAYOUT.to_json()),
+        "task": task,
+        "horizon": horizon,
+        "model": model.state_dict(),
+    }
+
+
+def _stats(state: dict) -> Normaliser:
+    return Normaliser(
+        mean=state["mean"].cpu().numpy(),
+        std=state["std"].cpu().numpy(),
+        moving=state["moving"].cpu().numpy(),
+    )
+
+
+def read(path: Path) -> dict:
+    """A checkpoint dict, or a one-line CheckpointError."""
+    if not path.is_file():
+        raise CheckpointError(f"{path}: no such checkpoint")
+    try:
+        obj = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as exc:  # truncated zip, not a torch file, unpickling refused
+        raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__})") from None
+    if not isinstance(obj, dict) or obj.get("format") != FORMAT:
+        raise CheckpointError(f"{path}: not a cfmodels checkpoint")
+    if obj.get("version") != VERSION:
+        raise CheckpointError(f"{path}: checkpoint version {obj.get('version')} is not supported")
+    return obj
+
+
+@dataclass(frozen=True)
+class LoadedModel:
+    model: CFModel
+    config: FitConfig
+    task: str
+    horizon: int
+    layout: str
+
+
+def load_model(folder: str | Path, device: str = "cpu") -> LoadedModel:
+    """Rebuild the model in ``folder/model.pt`` (or a ``.pt`` path) for this layout."""
+    folder = Path(folder)
+    path = folder / MODEL_FILE if folder.is_dir() else folder
+    if not folder.exists():
+        raise CheckpointError(f"{folder}: no such model folder")
+    obj = read(path)
+    if json.loads(obj["layout"]) != LAYOUT.to_json():
+        raise CheckpointError(
+            f"{path}: trained on another observation layout "
+            f"({json.loads(obj['layout'])['dim']} dims) than this toolkit's ({LAYOUT.dim})"
+        )
+    try:
+        cfg = FitConfig.from_json(json.loads(obj["config"]))
+        model = CFModel(cfg.model, _stats(obj["model"]))
+        model.load_state_dict(obj["model"])
+    except (KeyError, TypeError, ValueError, RuntimeError) as exc:
+        raise CheckpointError(f"{path}: checkpoint does not match the model ({exc})") from None
+    model.eval()
+    return LoadedModel(model.to(device), cfg, obj["task"], int(obj["horizon"]), obj["layout"])
+
+
+def check_layout(loaded: LoadedModel, data_layout: str) -> None:
+    """Refuse recordings whose observation layout differs from the model's."""
+    if json.loads(data_layout) != json.loads(loaded.layout):
+        raise CheckpointError("the recordings have another observation layout than the model")
+
+
+def check_horizon(loaded: LoadedModel, horizon: int) -> None:
+    """Refuse triplets of another horizon T than the model was fitted on."""
+    if horizon != loaded.horizon:
+        raise CheckpointError(
+            f"the model was fitted on T = {loaded.horizon}, the recordings have T = {horizon}"
+        )
+
+
+def save_rep(folder: Path, rep: np.ndarray) -> None:
+    np.save(folder / "causal_rep.npy", rep.astype(np.float32))

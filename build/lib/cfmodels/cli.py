@@ -1,0 +1,140 @@
+"""``cfmodels``: fit the counterfactual model, evaluate it, export the causal representation."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cfdata import shell
+from cfmodels.config import PRESETS, FitConfig
+from cfmodels.viz_config import VizConfig
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+MODEL = (*shell.READ, "torch", "pyarrow", "matplotlib")
+
+Files = Annotated[list[str], typer.Argument(help="recordings: files, folders or globs")]
+Model = Annotated[Path, typer.Option(help="model folder made by `cfmodels fit`")]
+Incomplete = Annotated[
+    bool, typer.Option(help="read recordings whose writer did not finish (says what is missing)")
+]
+CacheDir = Annotated[
+    Path | None, typer.Option(help="triplet cache (default $CFMODELS_CACHE or ~/.cache/causalcf)")
+]
+
+
+@app.callback()
+def _root() -> None:
+    """Counterfactual model commands."""
+
+
+@app.command()
+@shell.needs(*MODEL)
+@shell.config_command(FitConfig, presets=PRESETS)
+def fit(
+    files: Files,
+    config: FitConfig,
+    out: Annotated[Path, typer.Option(help="model folder")] = Path("runs/cf/default"),
+    resume: Annotated[bool, typer.Option(help="continue the fit in --out")] = False,
+    force: Annotated[bool, typer.Option(help="start over in a folder that holds a fit")] = False,
+    init: Annotated[
+        Path | None, typer.Option(help="start from this model folder's weights (same preset)")
+    ] = None,
+    cache_dir: CacheDir = None,
+    allow_incomplete: Incomplete = False,
+) -> None:
+    """Fit the CF model on recorded triplets; writes model, metrics, curves, causal_rep.npy."""
+    from cfmodels.fitting import fit as run
+    from cfmodels.report import fit_progress, summary_lines
+
+    hint = f"finished epochs are kept; continue with --resume --out {out}"
+    with shell.guard(hint), fit_progress() as (progress, on_start):
+        result = run(
+            files, config.validate(), out, resume=resume, force=force, cache_dir=cache_dir,
+            progress=progress, on_start=on_start, init=init, allow_incomplete=allow_incomplete,
+        )  # fmt: skip
+    typer.echo("\n".join([*summary_lines(result.metrics), str(result.out)]))
+
+
+@app.command("eval")
+@shell.needs(*MODEL)
+def evaluate(
+    files: Files,
+    model: Model,
+    as_json: Annotated[bool, typer.Option("--json", help="print the metrics as JSON")] = False,
+    seed: Annotated[int, typer.Option(help="seed of the U shuffle")] = 0,
+    cache_dir: CacheDir = None,
+    allow_incomplete: Incomplete = False,
+) -> None:
+    """Metrics of a fitted model on other recordings (all their triplets)."""
+    from cfdata import jsonfile
+    from cfmodels.evaluate import evaluate_files
+    from cfmodels.report import summary_lines
+
+    with shell.guard():
+        metrics = evaluate_files(files, model, seed, cache_dir, allow_incomplete)
+    lines = [f"{metrics['triplets']} triplets from {metrics['files']} file(s)"]
+    typer.echo(
+        jsonfile.dumps(metrics, indent=2) if as_json else "\n".join(lines + summary_lines(metrics))
+    )
+
+
+@app.command()
+@shell.needs(*MODEL)
+def rep(
+    files: Files,
+    model: Model,
+    out: Annotated[Path, typer.Option(help="output .npy, (N, K*H) float32")] = Path("reps.npy"),
+    force: Annotated[bool, typer.Option(help="overwrite --out")] = False,
+    cache_dir: CacheDir = None,
+    allow_incomplete: Incomplete = False,
+) -> None:
+    """U for every triplet of FILES (files in the order given, triplets in recording order)."""
+    from cfmodels.rep import export_representations
+
+    with shell.guard():
+        u = export_representations(
+            files, model, out, force=force, cache_dir=cache_dir, allow_incomplete=allow_incomplete
+        )
+    typer.echo(f"{out}: {u.shape[0]} representations of {u.shape[1]} values")
+
+
+@app.command()
+@shell.needs(*MODEL, "rerun")
+@shell.config_command(VizConfig)
+def viz(
+    file: Annotated[Path, typer.Argument(help="a recording with triplets")], config: VizConfig
+) -> None:
+    """Write a Rerun recording of the model's counterfactual predictions against the truth."""
+    from cfdata.viz.rrd import open_viewer
+    from cfmodels.viz import viz as run
+
+    with shell.guard():
+        r = run(replace(config, file=file, out=config.out or Path("viz.rrd")))
+        typer.echo(
+            f"{r.out}: {r.triplets} triplets, mean per-step MSE {r.mean_error_z:.4g} ({r.units})"
+            + (f"; figure {r.png}" if r.png else "")
+            + f"\nopen it with: rerun {r.out}"
+        )
+        if config.spawn:
+            open_viewer(r.out)
+
+
+@app.command()
+def layout(as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False) -> None:
+    """The observation layout the CF model's tokenizer reads (variables and index ranges)."""
+    from cfdata.layout import LAYOUT
+
+    if as_json:
+        typer.echo(json.dumps(LAYOUT.to_json()))
+        return
+    for var in LAYOUT.variables:
+        s = LAYOUT.slice(var)
+        typer.echo(f"{s.start:3d}-{s.stop - 1:3d}  {var}")
+
+
+def main() -> None:
+    shell.run_app(app)

@@ -1,0 +1,102 @@
+"""The counterfactual model: CoPhy adapted to structured TriFinger observations.
+
+From the factual window AB and the intervened start C it predicts the counterfactual future D.
+On the way it infers the confounder U from AB: the causal representation.
+
+Shapes (B batch, T window length, K objects, Dt token width, D flat width, H hidden):
+
+- ``encode``: AB (B, T, D) -> tokens (B, T, K, Dt) -> interaction network (B, T, K, H), all time
+  steps at once -> one GRU over time per object -> U = its last state (B, K, H).
+- ``rollout``: from a start (B, D) and U, T-1 autoregressive steps: [x_t, U] -> interaction
+  network -> GRU cell -> linear -> delta (B, K, Dt) -> x_{t+1} = x_t + gate * delta on the
+  predicted dims. ``gate`` is the reference's unsupervised stability head, or 1 without one.
+- Inputs and outputs are raw observations; the model z-scores them with the training statistics
+  it stores (identity for the paper preset).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from cfdata.layout import LAYOUT, ObservationLayout
+from cfmodels.config import ModelConfig, Stability
+from cfmodels.network import InteractionNetwork
+from cfmodels.normaliser import Normaliser
+from cfmodels.tokenizer import Tokenizer
+
+#: Temperature of the reference's stability gate, 1 - sigmoid(logit / 0.01).
+GATE_TEMPERATURE = 0.01
+
+
+class CFModel(nn.Module):
+    """CoPhy-style CF model; see the module docstring for the data flow and shapes."""
+
+    def __init__(
+        self, cfg: ModelConfig, stats: Normaliser, layout: ObservationLayout = LAYOUT
+    ) -> None:
+        super().__init__()
+        self.cfg = cfg
+        self.tok = Tokenizer(layout)
+        h, dt = cfg.hidden, self.tok.token_dim
+        self.encoder = InteractionNetwork(dt, h)
+        self.confounder = nn.GRU(h, h, batch_first=True)
+        self.dynamics = InteractionNetwork(dt + h, h)
+        self.cell = nn.GRUCell(h, h)
+        self.delta = nn.Linear(h, dt)
+        self.stability: nn.Module | None = None
+        if cfg.stability is Stability.GATE:
+            self.stability = nn.Sequential(InteractionNetwork(dt + h, h), nn.Linear(h, 1))
+        predict = stats.moving if cfg.moving_only else torch.ones(layout.dim, dtype=torch.bool)
+        self.register_buffer("mean", torch.as_tensor(stats.mean, dtype=torch.float32))
+        self.register_buffer("std", torch.as_tensor(stats.std, dtype=torch.float32))
+        self.register_buffer("predict", torch.as_tensor(predict, dtype=torch.float32))
+        self.register_buffer("moving", torch.as_tensor(stats.moving, dtype=torch.bool))
+
+    @property
+    def objects(self) -> int:
+        return self.tok.objects
+
+    def normalise(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.mean) / self.std
+
+    def denormalise(self, z: torch.Tensor) -> torch.Tensor:
+        return z * self.std + self.mean
+
+    def encode(self, window: torch.Tensor) -> torch.Tensor:
+        """Raw window (B, T, D) -> U (B, K, H)."""
+        b, t, _ = window.shape
+        e = self.encoder(self.tok(self.normalise(window)))  # (B, T, K, H)
+        e = e.transpose(1, 2).reshape(b * self.objects, t, -1)  # (B*K, T, H)
+        _, last = self.confounder(e)  # (1, B*K, H)
+        return last[0].view(b, self.objects, -1)
+
+    def rollout_z(self, start: torch.Tensor, u: torch.Tensor, steps: int) -> torch.Tensor:
+        """Raw start (B, D), U (B, K, H) -> the next ``steps`` states in model units (B, S, D)."""
+        x = self.normalise(start)
+        h = x.new_zeros(x.shape[0] * self.objects, self.cfg.hidden)
+        out = []
+        for _ in range(steps):
+            x, h = self.step(x, u, h)
+            out.append(x)
+        return torch.stack(out, dim=1)
+
+    def step(
+        self, x: torch.Tensor, u: torch.Tensor, h: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor]:
+        """One rollout step in model units: x (B, D), U (B, K, H), h (B*K, H)."""
+        inp = torch.cat([self.tok(x), u], dim=-1)  # (B, K, Dt + H)
+        h = self.cell(self.dynamics(inp).flatten(0, 1), h)
+        delta = self.delta(h).view(*inp.shape[:2], -1)  # (B, K, Dt)
+        if self.stability is not None:
+            delta = delta * (1 - torch.sigmoid(self.stability(inp) / GATE_TEMPERATURE))
+        return x + self.tok.merge(delta) * self.predict, h
+
+    def rollout(self, start: torch.Tensor, u: torch.Tensor, steps: int) -> torch.Tensor:
+        """Raw start (B, D), U (B, K, H) -> raw predictions (B, steps, D)."""
+        return self.denormalise(self.rollout_z(start, u, steps))
+
+    def forward(self, ab: torch.Tensor, c: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """AB (B, T, D), C (B, D) -> (D prediction (B, T-1, D), U (B, K, H)), raw units."""
+        u = self.encode(ab)
+        return self.rollout(c, u, ab.shape[1] - 1), u

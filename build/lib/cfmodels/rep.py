@@ -1,0 +1,87 @@
+"""The causal representation: U inferred from AB windows by a fitted CF model.
+
+``CausalRepresentation.load(folder)`` gives U for one window (per episode, as an agent uses it)
+or for many, and ``constant``: the paper's single vector appended to every observation, stored as
+``causal_rep.npy`` = the mean of U over the fit's training triplets, shape (K*H,).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from cfdata.outputs import check_file
+from cfmodels import checkpoint, predict
+from cfmodels.errors import CheckpointError
+
+
+class CausalRepresentation:
+    """A fitted CF model's encoder: AB window(s) -> U, flattened to (K*H,) per window.
+
+    Example:
+        rep = CausalRepresentation.load("runs/cf/default")
+        u = rep.infer(ab)  # ab (T, 56) -> (K*H,): (64,) for pushing (K = 1) at the default H = 64
+    """
+
+    def __init__(self, loaded: checkpoint.LoadedModel, constant: np.ndarray | None) -> None:
+        self.loaded = loaded
+        self.model = loaded.model
+        self.constant = constant
+
+    @classmethod
+    def load(cls, folder: str | Path, device: str = "cpu") -> CausalRepresentation:
+        loaded = checkpoint.load_model(folder, device)
+        path = Path(folder) / "causal_rep.npy"
+        constant = np.load(path) if path.is_file() else None
+        return cls(loaded, constant)
+
+    @property
+    def dim(self) -> int:
+        """K*H, the width of one representation."""
+        return self.model.objects * self.model.cfg.hidden
+
+    @property
+    def horizon(self) -> int:
+        """T, the window length the model was trained on."""
+        return self.loaded.horizon
+
+    def infer(self, ab: np.ndarray) -> np.ndarray:
+        """AB (T, D) -> U (K*H,), or (N, T, D) -> (N, K*H), float32."""
+        ab = np.asarray(ab, dtype=np.float32)
+        if ab.ndim not in (2, 3) or ab.shape[-1] != self.model.tok.dim:
+            raise CheckpointError(
+                f"an AB window is (T, {self.model.tok.dim}) or (N, T, {self.model.tok.dim}), "
+                f"got {ab.shape}"
+            )
+        u = predict.infer_u(self.model, ab if ab.ndim == 3 else ab[None])
+        u = u.reshape(len(u), -1)
+        return u if ab.ndim == 3 else u[0]
+
+
+def export_representations(
+    files: list,
+    model_dir: Path,
+    out: Path,
+    *,
+    force: bool = False,
+    cache_dir: Path | None = None,
+    allow_incomplete: bool = False,
+) -> np.ndarray:
+    """``cfmodels rep``: U (N, K*H) of every triplet of ``files`` written to ``out`` (.npy)."""
+    from cfmodels import dataset
+    from cfmodels.checkpoint import check_horizon, check_layout
+
+    out = Path(out)
+    check_file(out, force, ".npy")
+    representation = CausalRepresentation.load(model_dir)
+    data = dataset.load(files, cache_dir, allow_incomplete)
+    check_layout(representation.loaded, data.layout)
+    check_horizon(representation.loaded, data.horizon)
+    u = representation.infer(data.ab)
+    tmp = out.with_name(out.name + ".partial")
+    with open(tmp, "wb") as f:
+        np.save(f, u)
+    os.replace(tmp, out)
+    return u

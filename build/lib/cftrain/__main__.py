@@ -1,0 +1,3 @@
+from cftrain.cli import main
+
+main()

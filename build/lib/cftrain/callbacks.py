@@ -1,0 +1,84 @@
+"""SB3 callbacks of a training run: checkpoints, progress, CF-model iteration."""
+
+from __future__ import annotations
+
+import shutil
+import time
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+
+from cfdata.sb3file import save_replay
+from cftrain.runfolder import RunFolder
+from cftrain.sb3 import BaseCallback
+
+#: The replay buffer beside a checkpoint: plain arrays, never a pickle.
+REPLAY_FILE = "replay.npz"
+
+#: ``progress(steps_done, recent_success)`` now and then.
+Progress = Callable[[int, float | None], None]
+
+
+class Checkpoints(BaseCallback):
+    """Every ``every`` steps: the SAC model, the representation active then, the replay buffer
+    (optional) and the current CF model (when it is refitted during the run); then latest.json."""
+
+    def __init__(self, run: RunFolder, every: int, state, replay: bool) -> None:
+        super().__init__()
+        self.run, self.every, self.state, self.replay = run, every, state, replay
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps % self.every == 0:
+            self.save()
+        return True
+
+    def save(self) -> None:
+        step = self.num_timesteps
+        folder = self.run.checkpoint(step)
+        folder.mkdir(parents=True, exist_ok=True)
+        self.model.save(folder / "sac.zip")
+        if self.state.rep is not None:
+            np.save(folder / "rep.npy", self.state.rep)
+        if self.replay:
+            save_replay(self.model, folder / REPLAY_FILE)
+        if self.state.cf_dir is not None and self.state.cf_dir != folder / "cf":
+            shutil.copytree(self.state.cf_dir, folder / "cf", dirs_exist_ok=True)
+        self.state.save(folder)
+        self.run.mark_latest(step)
+
+
+class ProgressReport(BaseCallback):
+    """Calls ``progress`` every ``every`` steps with the mean fractional success of the last 100
+    finished episodes."""
+
+    def __init__(self, progress: Progress, every: int = 100) -> None:
+        super().__init__()
+        self.progress, self.every = progress, every
+        self.recent: deque[float] = deque(maxlen=100)
+        self.t0 = time.perf_counter()
+
+    def _on_step(self) -> bool:
+        for info in self.locals.get("infos", []):
+            if "episode" in info:
+                self.recent.append(float(info.get("fractional_success", np.nan)))
+        if self.num_timesteps % self.every == 0:
+            self.progress(self.num_timesteps, float(np.mean(self.recent)) if self.recent else None)
+        return True
+
+
+class Iteration(BaseCallback):
+    """causalcf-iter: at ``start`` steps and every ``every`` after, ``refit(model, step)``
+    records triplets with the current agent and refits the CF model. No refit at the run's last
+    step ``end``: no step would train with its representation. Put it before
+    :class:`Checkpoints`, so that a checkpoint at a refit's step holds the refit."""
+
+    def __init__(self, start: int, every: int, end: int, refit: Callable) -> None:
+        super().__init__()
+        self.start, self.every, self.end, self.refit = start, every, end, refit
+
+    def _on_step(self) -> bool:
+        n = self.num_timesteps
+        if self.start <= n < self.end and (n - self.start) % self.every == 0:
+            self.refit(self.model, n)
+        return True

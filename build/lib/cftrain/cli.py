@@ -1,0 +1,119 @@
+"""``cftrain``: SAC agents reading the causal representation, and their evaluation."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+from pathlib import Path
+from typing import Annotated
+
+import typer
+
+from cfdata import shell
+from cftrain.config import EvalConfig, TrainConfig
+from cftrain.protocols import ConfounderEvalConfig
+
+app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+AGENT = (*shell.SIMULATE, "stable_baselines3", "matplotlib")
+
+
+@app.callback()
+def _root() -> None:
+    """Agent training commands."""
+
+
+@app.command()
+def tasks(as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False) -> None:
+    """The supported tasks with the paper's dense reward weights and frame skip."""
+    from cfdata.tasks import SKIP_FRAME, TASKS
+
+    rows = {
+        name: {"dense_reward_weights": list(t.dense_reward_weights), "skip_frame": SKIP_FRAME}
+        for name, t in TASKS.items()
+    }
+    if as_json:
+        typer.echo(json.dumps(rows))
+        return
+    for name, row in rows.items():
+        weights, skip = row["dense_reward_weights"], row["skip_frame"]
+        typer.echo(f"{name}: dense reward weights {weights}, skip_frame {skip}")
+
+
+@app.command()
+@shell.needs(*AGENT, "pyarrow")
+@shell.config_command(TrainConfig)
+def sac(
+    config: TrainConfig,
+    out: Annotated[Path, typer.Option(help="run folder")] = Path("runs/sac/run"),
+    resume: Annotated[bool, typer.Option(help="continue the run in --out")] = False,
+    force: Annotated[bool, typer.Option(help="start over in a folder that holds a run")] = False,
+) -> None:
+    """Train SAC on a variant (the paper's settings by default); checkpoints, resumes."""
+    from cftrain.progress import train_progress
+    from cftrain.train import train
+
+    hint = f"checkpoints are kept; continue with --resume --out {out}"
+    with shell.guard(hint):
+        config = config.validate()
+        with train_progress(config) as progress:
+            result = train(config, out, resume=resume, force=force, progress=progress)
+    typer.echo(f"{result.run.root}: {result.steps} steps, {result.iterations} CF refits")
+
+
+@app.command("eval")
+@shell.needs(*AGENT)
+@shell.config_command(EvalConfig)
+def evaluate(
+    config: EvalConfig,
+    run: Annotated[Path | None, typer.Argument(help="a `cftrain sac` run folder")] = None,
+) -> None:
+    """Evaluate a run's checkpoint (or the pretrained actor) on the protocols P0-P11."""
+    from cftrain.evaluate import evaluate as run_eval
+
+    hint = "finished protocols are kept; continue with --resume"
+    with shell.guard(hint), shell.counter("protocols", len(config.protocols)) as advance:
+        result = run_eval(replace(config, run=run), progress=advance)
+    for name, s in result.scores.items():
+        fi = s["full_integrated"]
+        typer.echo(f"{name}: full-integrated {fi['mean']:.3f} +- {fi['std']:.3f}")
+    typer.echo(str(result.out / "scores.json"))
+
+
+@app.command("eval-confounders")
+@shell.needs(*AGENT)
+@shell.config_command(ConfounderEvalConfig)
+def eval_confounders(
+    config: ConfounderEvalConfig,
+    run: Annotated[Path, typer.Argument(help="a `cftrain sac` run folder")],
+) -> None:
+    """Evaluate a run's checkpoint on protocols that shift only mass and friction (the same
+    seeded episodes for every run)."""
+    from cftrain.confounder_eval import evaluate_run
+
+    config = replace(config, run=run)
+    total = config.episodes * len(config.protocols)
+    with shell.guard(), shell.counter("episodes", total) as advance:
+        path = evaluate_run(config, progress=advance)
+    typer.echo(str(path))
+
+
+@app.command()
+@shell.needs("numpy", "matplotlib")
+def report(
+    runs: Annotated[list[Path], typer.Argument(help="run folders or scores.json files")],
+    out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/report"),
+    metric: Annotated[
+        str, typer.Option(help="full_integrated, last or last_integrated")
+    ] = "full_integrated",
+) -> None:
+    """Aggregate evaluations by variant across seeds (mean +- std): Markdown, JSON, chart."""
+    from cftrain.report import aggregate, load_scores, markdown, write_report
+
+    with shell.guard():
+        table = aggregate(load_scores(runs), metric)
+        write_report(table, out)
+    typer.echo(markdown(table))
+
+
+def main() -> None:
+    shell.run_app(app)

@@ -1,0 +1,82 @@
+"""The training environment of each variant and representation mode."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import gymnasium as gym
+
+from cfdata.actors import PretrainedActor
+from cfdata.env import CausalWorldEnv
+from cfdata.interventions import Space
+from cftrain import episode_reps
+from cftrain.config import RepMode, TrainConfig
+from cftrain.sb3 import Monitor
+from cftrain.wrappers import (
+    AppendRepresentation,
+    EpisodeRepresentation,
+    LatchedConfounders,
+    NewGoalEveryReset,
+    RepresentationObservation,
+    ResidualAction,
+)
+
+
+def episode_rep(cfg: TrainConfig, rep=None, seed: int = 0):
+    """The :mod:`cftrain.episode_reps` object of ``cfg.rep_mode`` (None for ``none``, and for
+    the modes handled by their own wrappers: ``constant``, ``probe-privileged``)."""
+    if cfg.rep_mode is RepMode.ORACLE:
+        return episode_reps.OracleRep(cfg.confounder_range)
+    if cfg.rep_mode in (RepMode.ONLINE, RepMode.SHUFFLED):
+        online = episode_reps.OnlineRep(rep.infer, rep.horizon, rep.dim)
+        if cfg.rep_mode is RepMode.SHUFFLED:
+            return episode_reps.ShuffledRep(online, seed)
+        return online
+    return None
+
+
+def make_env(cfg: TrainConfig, rep=None, monitor: Path | None = None, append: bool = False):
+    """CausalWorld ``cfg.task`` -> time limit -> goal curriculum (all variants but no-intervene)
+    -> confounders latched per episode (with ``--confounder-range``) -> representation ->
+    residual action (``--residual``) -> Monitor (outermost, so that probing steps are not
+    counted). Returns the env and the representation wrapper (or None).
+
+    ``rep``: a :class:`cfmodels.CausalRepresentation`; ``monitor``: the CSV file, appended to
+    when ``append``.
+    """
+    env: gym.Env = CausalWorldEnv(
+        cfg.task, space=Space.A, seed=cfg.seed, ranges=cfg.confounder_range
+    )
+    if cfg.episode_steps < env.max_episode_steps:
+        env = gym.wrappers.TimeLimit(env, cfg.episode_steps)
+    if cfg.variant.new_goal_every_reset:
+        env = NewGoalEveryReset(env, Space.A)
+    if cfg.confounder_range:
+        env = LatchedConfounders(env, cfg.confounder_range, cfg.excluded)
+    env, rep_wrapper = _with_representation(env, cfg, rep)
+    if cfg.residual:
+        env = ResidualAction(env, PretrainedActor(cfg.task), cfg.residual_alpha)
+    if monitor is not None:
+        env = Monitor(
+            env,
+            filename=str(monitor),
+            info_keywords=("fractional_success",),
+            override_existing=not append,
+        )
+    return env, rep_wrapper
+
+
+def _with_representation(env: gym.Env, cfg: TrainConfig, rep):
+    if cfg.rep_mode is RepMode.NONE:
+        return env, None
+    if cfg.rep_mode is RepMode.CONSTANT:
+        wrapper = RepresentationObservation(env, rep.constant)
+    elif cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
+        probe = PretrainedActor(cfg.task)
+        wrapper = EpisodeRepresentation(env, rep.infer, rep.horizon, probe, rep.constant)
+    else:
+        wrapper = AppendRepresentation(env, episode_rep(cfg, rep, cfg.seed))
+    return wrapper, wrapper
+
+
+__all__ = ["episode_rep", "make_env"]

@@ -1,0 +1,26 @@
+"""The progress bar of ``cftrain sac``: steps, steps per second, recent success."""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+
+from cfdata import shell
+from cftrain.callbacks import Progress
+from cftrain.config import TrainConfig
+
+
+@contextlib.contextmanager
+def train_progress(cfg: TrainConfig) -> Iterator[Progress]:
+    """``progress(steps_done, recent_success)`` driving one bar over ``cfg.steps``."""
+    from rich.progress import TextColumn
+
+    with shell.progress_bar(TextColumn("{task.fields[info]}")) as bar:
+        job = bar.add_task(f"sac {cfg.variant.value}", total=cfg.steps, info="")
+
+        def advance(done: int, success: float | None) -> None:
+            speed = bar.tasks[0].speed or 0.0
+            recent = f"success(100) {success:.2f}" if success is not None else ""
+            bar.update(job, completed=done, info=f"{speed:.0f} steps/s {recent}")
+
+        yield advance

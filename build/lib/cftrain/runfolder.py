@@ -1,0 +1,111 @@
+"""The run folder of ``cftrain sac``: config, checkpoints, monitor CSV, training curve.
+
+::
+
+    RUN/config.json                 the TrainConfig
+    RUN/monitor.csv                 one row per episode (return, length, time, fractional success)
+    RUN/curve.png                   mean fractional success over 100 episodes against steps
+    RUN/checkpoints/step-000100000/ sac.zip, rep.npy (the representation active then),
+                                    replay.pkl (with --save-replay-buffer), cf/ (causalcf-iter)
+    RUN/checkpoints/latest.json     {"step": N, "dir": "step-..."}, written last
+    RUN/iterations/iter-K.mcap      triplets recorded with the agent (causalcf-iter)
+    RUN/iterations/history.json     one entry per refit: step, files, CF-model metrics
+    RUN/cf/iter-K/                  the refitted CF model
+    RUN.replaced-N/                 a run that ``--force`` replaced, moved aside whole
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+from cfdata.errors import ConfigError
+
+MONITOR = "monitor.csv"
+
+
+@dataclass(frozen=True)
+class RunFolder:
+    root: Path
+
+    @property
+    def config(self) -> Path:
+        return self.root / "config.json"
+
+    @property
+    def monitor(self) -> Path:
+        return self.root / MONITOR
+
+    @property
+    def checkpoints(self) -> Path:
+        return self.root / "checkpoints"
+
+    @property
+    def iterations(self) -> Path:
+        return self.root / "iterations"
+
+    def checkpoint(self, step: int) -> Path:
+        return self.checkpoints / f"step-{step:09d}"
+
+    def latest(self) -> tuple[int, Path] | None:
+        """The last finished checkpoint, or None."""
+        path = self.checkpoints / "latest.json"
+        if not path.is_file():
+            return None
+        data = json.loads(path.read_text())
+        return int(data["step"]), self.checkpoints / data["dir"]
+
+    def mark_latest(self, step: int) -> None:
+        tmp = self.checkpoints / "latest.json.tmp"
+        tmp.write_text(json.dumps({"step": step, "dir": self.checkpoint(step).name}))
+        os.replace(tmp, self.checkpoints / "latest.json")
+
+    def prepare(self, config: dict, resume: bool, force: bool) -> None:
+        """Refuse to mix runs: a folder holding another run needs --force, resuming needs the
+        same config (steps may grow)."""
+        if self.config.exists() and not force:
+            saved = json.loads(self.config.read_text())
+            if not resume:
+                raise ConfigError(
+                    f"{self.root} already holds a run; pass --resume to continue it or --force "
+                    "to start over"
+                )
+            if _fixed(saved) != _fixed(config):
+                raise ConfigError(f"{self.root} holds a different run (its config differs)")
+        elif resume:
+            raise ConfigError(f"{self.root}: nothing to resume (no config.json)")
+        if force and self.root.exists() and any(self.root.iterdir()):
+            self.move_aside()
+        self.root.mkdir(parents=True, exist_ok=True)
+        self.config.write_text(json.dumps(config, indent=2))
+
+    def move_aside(self) -> Path:
+        """``--force``: the run it replaces moves to ``RUN.replaced-N`` (nothing is deleted, and
+        nothing of it can be resumed by mistake under the new config)."""
+        k = 1
+        while (aside := self.root.with_name(f"{self.root.name}.replaced-{k}")).exists():
+            k += 1
+        os.replace(self.root, aside)
+        return aside
+
+    def truncate_monitor(self, step: int) -> None:
+        """Drop the episodes that ended after checkpoint ``step`` (a killed run wrote them)."""
+        if not self.monitor.is_file():
+            return
+        lines = self.monitor.read_text().splitlines(keepends=True)
+        head, rows = lines[:2], lines[2:]
+        kept, total = [], 0
+        for line in rows:
+            total += int(float(next(csv.reader([line]))[1]))
+            if total > step:
+                break
+            kept.append(line)
+        self.monitor.write_text("".join(head + kept))
+
+
+def _fixed(config: dict) -> dict:
+    """The config fields a resumed run must share with the original (all but steps)."""
+    return {k: v for k, v in config.items() if k not in ("steps", "device")}

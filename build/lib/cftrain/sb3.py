@@ -1,0 +1,12 @@
+"""stable-baselines3 for this package, imported after gym is imported quietly: SB3 probes for gym,
+whose import prints a banner."""
+
+from cfdata.world import import_gym_quietly
+
+import_gym_quietly()
+
+from stable_baselines3 import SAC  # noqa: E402
+from stable_baselines3.common.callbacks import BaseCallback, CallbackList  # noqa: E402
+from stable_baselines3.common.monitor import Monitor  # noqa: E402
+
+__all__ = ["SAC", "BaseCallback", "CallbackList", "Monitor"]

@@ -1,0 +1,124 @@
+"""``cftrain sac``: stable-baselines3 SAC on a variant's environment, checkpointed, resumable."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from cfdata.lock import output_lock
+from cfdata.sb3file import load_agent, load_replay
+from cfmodels.fitting import device_for
+from cftrain.callbacks import REPLAY_FILE, Checkpoints, Iteration, Progress, ProgressReport
+from cftrain.config import TrainConfig, Variant
+from cftrain.curve import plot_curve
+from cftrain.envs import make_env
+from cftrain.iteration import IterationState, Refit
+from cftrain.representation import load_representation
+from cftrain.runfolder import RunFolder
+from cftrain.sb3 import SAC, CallbackList
+
+
+@dataclass
+class TrainResult:
+    run: RunFolder
+    steps: int
+    iterations: int
+
+
+def new_sac(cfg: TrainConfig, env, device) -> SAC:
+    s = cfg.sac
+    model = SAC(
+        "MlpPolicy",
+        env,
+        learning_rate=s.learning_rate,
+        buffer_size=s.buffer_size,
+        learning_starts=s.learning_starts,
+        batch_size=s.batch_size,
+        tau=s.tau,
+        gamma=s.gamma,
+        train_freq=s.train_freq,
+        gradient_steps=s.gradient_steps,
+        ent_coef=s.ent_coef,
+        policy_kwargs={"net_arch": list(s.net_arch)},
+        seed=cfg.seed,
+        device=device,
+        verbose=0,
+    )
+    if cfg.residual:
+        zero_mean_actions(model)
+    return model
+
+
+def zero_mean_actions(model: SAC) -> None:
+    """The actor's mean action starts at zero (its last layer's weights and bias zeroed), so a
+    residual agent starts exactly at the base actor's level; the exploration noise is SAC's."""
+    with torch.no_grad():
+        model.actor.mu.weight.zero_()
+        model.actor.mu.bias.zero_()
+
+
+def train(
+    cfg: TrainConfig,
+    out: Path,
+    *,
+    resume: bool = False,
+    force: bool = False,
+    progress: Progress | None = None,
+) -> TrainResult:
+    """Train SAC for ``cfg.steps`` environment steps in the run folder ``out``."""
+    cfg = cfg.validate()
+    with output_lock(Path(out)):
+        return _train(cfg, Path(out), resume, force, progress)
+
+
+def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> TrainResult:
+    torch.set_num_threads(cfg.threads)
+    device = device_for(cfg.device)
+    rep = load_representation(cfg) if cfg.variant.uses_representation else None
+    run = RunFolder(Path(out))
+    run.prepare(cfg.to_json(), resume, force)
+    latest = run.latest() if resume else None
+    state = IterationState(rep=rep.constant if rep is not None else None)
+    if latest is not None:
+        state, rep = _resumed(latest, state, rep)
+        run.truncate_monitor(latest[0])
+    env, wrapper = make_env(cfg, rep, run.monitor, append=latest is not None)
+    if wrapper is not None and state.rep is not None and hasattr(wrapper, "set_representation"):
+        wrapper.set_representation(state.rep)
+    if latest is not None:  # never unpickled: see cfdata.sb3file
+        model = load_agent(latest[1] / "sac.zip", env=env, device=device)
+        if cfg.save_replay_buffer and (latest[1] / REPLAY_FILE).is_file():
+            load_replay(model, latest[1] / REPLAY_FILE)
+    else:
+        model = new_sac(cfg, env, device)
+    checkpoints = Checkpoints(run, cfg.checkpoint_every, state, cfg.save_replay_buffer)
+    callbacks = []
+    if cfg.variant is Variant.CAUSALCF_ITER:
+        refit = Refit(cfg, run, state, wrapper)
+        callbacks.append(Iteration(cfg.iter_start, cfg.iter_every, cfg.steps, refit))
+    callbacks.append(checkpoints)
+    if progress is not None:
+        callbacks.append(ProgressReport(progress))
+    remaining = cfg.steps - model.num_timesteps
+    if remaining > 0:
+        model.learn(remaining, callback=CallbackList(callbacks), reset_num_timesteps=latest is None)
+    if run.latest() is None or run.latest()[0] != model.num_timesteps:
+        checkpoints.save()
+    env.close()
+    plot_curve(run.monitor, run.root / "curve.png", title=f"{cfg.task} {cfg.variant.value}")
+    return TrainResult(run, model.num_timesteps, state.iteration)
+
+
+def _resumed(latest: tuple[int, Path], state: IterationState, rep):
+    """The iteration state and representation of the checkpoint a run resumes from."""
+    folder = latest[1]
+    saved_rep = np.load(folder / "rep.npy") if state.rep is not None else None
+    state = IterationState.load(folder, saved_rep)  # rep width checked by the wrapper
+    if state.cf_dir is not None:
+        from cfmodels.rep import CausalRepresentation
+
+        rep = CausalRepresentation.load(state.cf_dir)
+    return state, rep
