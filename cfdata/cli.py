@@ -1,4 +1,5 @@
-"""``cfdata``: record, inspect, validate and recover counterfactual CausalWorld recordings."""
+"""``cfdata``: record, inspect, validate, recover and export counterfactual CausalWorld
+recordings."""
 
 from __future__ import annotations
 
@@ -14,9 +15,14 @@ from cfdata.config import RecordConfig
 from cfdata.export_config import ExportConfig
 from cfdata.viz.config import ViewConfig
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+app = typer.Typer(no_args_is_help=True, help=__doc__)
 Files = Annotated[list[Path], typer.Argument(help="recordings")]
 Force = Annotated[bool, typer.Option(help="overwrite existing outputs")]
+
+
+@app.callback()
+def _root(version: Annotated[bool, shell.version_option("cfdata")] = False) -> None:
+    """Recording commands."""
 
 
 @app.command()

@@ -10,7 +10,7 @@ from cfdata.errors import ConfigError
 from cfdata.options import option
 from cfdata.ranges import ConfounderRange, ranges_option
 from cfdata.targets import Space, Target, parse_targets
-from cfdata.tasks import task_spec
+from cfdata.tasks import TASK_NAMES, task_spec
 
 
 class Mode(StrEnum):
@@ -58,7 +58,7 @@ def parse_intervention(text: str) -> Target | None:
 class RecordConfig:
     """Everything that determines a recording. The same config records the same data."""
 
-    task: str = option("pushing", "pushing or picking")
+    task: str = option("pushing", "the task", choices=TASK_NAMES)
     mode: Mode = option(Mode.COUNTERFACTUAL, "counterfactual, paper or plain")
     count: int = option(10, "triplets, or episodes in plain mode")
     horizon: int = option(30, "T: observations in AB (A first); D holds the T-1 that follow C")

@@ -15,6 +15,9 @@ from collections.abc import Callable
 from dataclasses import MISSING, Field, field
 from typing import Any
 
+#: The ``--device`` choices of the commands that run torch.
+DEVICES = ("auto", "cpu", "cuda")
+
 
 def option(
     default: Any = MISSING,
@@ -25,15 +28,20 @@ def option(
     text: str | None = None,
     cli: bool = True,
     multiple: bool = False,
+    choices: tuple[str, ...] | None = None,
 ) -> Any:
     """A dataclass field with ``help``.
 
     ``parse``: the command line gives a string, turned into the value by ``parse``; ``text``: the
     string shown (and parsed) as the command-line default. ``multiple``: the option may be
     repeated; ``parse`` gets the list of strings. ``cli=False`` keeps the field off the command
-    line (set by the library, or by another option).
+    line (set by the library, or by another option). ``choices``: the values the command line
+    accepts (shown in ``--help``; anything else is a one-line usage error).
     """
-    meta = {"help": help, "parse": parse, "text": text, "cli": cli, "multiple": multiple}
+    meta = {
+        "help": help, "parse": parse, "text": text, "cli": cli, "multiple": multiple,
+        "choices": choices,
+    }  # fmt: skip
     if factory is not None:
         return field(default_factory=factory, metadata=meta)
     return field(default=default, metadata=meta)

@@ -195,6 +195,28 @@ def counter(description: str, total: int | None) -> Iterator[Callable[[int], Non
         yield lambda n: bar.advance(job, n)
 
 
+def version() -> str:
+    """The installed version of the toolkit."""
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("causalcf")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
+def version_option(tool: str) -> Any:
+    """A ``--version`` option for a tool's root callback: prints ``TOOL VERSION`` and exits."""
+
+    def show(value: bool) -> None:
+        if value:
+            typer.echo(f"{tool} {version()}")
+            raise typer.Exit()
+
+    return typer.Option("--version", callback=show, is_eager=True, help="print the version")
+
+
 # -- commands from config dataclasses ---------------------------------------------------------
 _NONE = type(None)
 
@@ -265,6 +287,10 @@ def _option(f: dataclasses.Field, tp: Any, presets: dict | None, path: tuple[str
         )
         default = None if len(set(map(str, values.values()))) > 1 else default
         cli_tp = cli_tp | None if default is None else cli_tp
+    choices = f.metadata.get("choices")
+    if choices:  # typer shows an Enum's values as the choices and refuses anything else
+        cli_tp = enum.StrEnum(f"{f.name}_choices", {c: c for c in choices})  # type: ignore[misc]
+        convert = str
     param = inspect.Parameter(
         f.name,
         inspect.Parameter.KEYWORD_ONLY,
@@ -277,7 +303,10 @@ def _option(f: dataclasses.Field, tp: Any, presets: dict | None, path: tuple[str
 def _option_with_default(o: _Opt, cls: type) -> _Opt:
     """The preset option itself defaults to the class's preset."""
     default = _get(cls(), o.path)
-    annotation = Annotated[str, typing.get_args(o.param.annotation)[1]]
+    tp, info = typing.get_args(o.param.annotation)
+    inner = next((a for a in typing.get_args(tp) if a is not _NONE), tp)
+    keep = isinstance(inner, type) and issubclass(inner, enum.Enum)  # its choices
+    annotation = Annotated[inner if keep else str, info]
     return dataclasses.replace(o, param=o.param.replace(default=default, annotation=annotation))
 
 

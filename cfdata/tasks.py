@@ -21,6 +21,9 @@ TASKS = {
     ),
 }
 
+#: The task names, for ``--task`` choices.
+TASK_NAMES = tuple(TASKS)
+
 #: skip_frame 3: dt = 0.012 s and 834 steps per 10 s episode.
 SKIP_FRAME = 3
 

@@ -13,7 +13,7 @@ from cfdata import shell
 from cfmodels.config import PRESETS, FitConfig
 from cfmodels.viz_config import VizConfig
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+app = typer.Typer(no_args_is_help=True, help=__doc__)
 MODEL = (*shell.READ, "torch", "pyarrow", "matplotlib")
 
 Files = Annotated[list[str], typer.Argument(help="recordings: files, folders or globs")]
@@ -27,7 +27,7 @@ CacheDir = Annotated[
 
 
 @app.callback()
-def _root() -> None:
+def _root(version: Annotated[bool, shell.version_option("cfmodels")] = False) -> None:
     """Counterfactual model commands."""
 
 

@@ -6,7 +6,10 @@ from dataclasses import asdict, dataclass, fields, replace
 from enum import StrEnum
 
 from cfdata.errors import ConfigError
-from cfdata.options import option
+from cfdata.options import DEVICES, option
+
+#: The presets of ``cfmodels fit --preset`` (:data:`PRESETS`).
+PRESET_NAMES = ("paper", "default")
 
 
 class Stability(StrEnum):
@@ -47,7 +50,7 @@ class LossConfig:
 class FitConfig:
     """Everything that determines a fit. The same config and data give the same model."""
 
-    preset: str = option("default", "paper or default: the model, objective and settings")
+    preset: str = option("default", "the model, objective and settings", choices=PRESET_NAMES)
     model: ModelConfig = option(factory=ModelConfig)
     loss: LossConfig = option(factory=LossConfig)
     epochs: int = option(40, "epochs")
@@ -65,7 +68,7 @@ class FitConfig:
         "recorded) or none",
     )
     holdout_fraction: float = option(0.1, "fraction of the triplets held out")
-    device: str = option("auto", "auto, cpu or cuda")
+    device: str = option("auto", "torch device", choices=DEVICES)
 
     def validate(self) -> FitConfig:
         if self.preset not in PRESETS:
@@ -119,6 +122,7 @@ DEFAULT = FitConfig(
 )
 
 PRESETS = {"paper": PAPER, "default": DEFAULT}
+assert tuple(PRESETS) == PRESET_NAMES
 
 
 def preset(name: str, **overrides) -> FitConfig:

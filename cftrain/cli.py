@@ -4,21 +4,24 @@ from __future__ import annotations
 
 import json
 from dataclasses import replace
+from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 
 from cfdata import shell
-from cftrain.config import EvalConfig, TrainConfig
+from cftrain.config import METRICS, EvalConfig, TrainConfig
 from cftrain.protocols import ConfounderEvalConfig
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+#: ``cftrain report --metric``: the metrics of scores.json.
+Metric = StrEnum("Metric", {m: m for m in METRICS.values()})
+app = typer.Typer(no_args_is_help=True, help=__doc__)
 AGENT = (*shell.SIMULATE, "stable_baselines3", "matplotlib")
 
 
 @app.callback()
-def _root() -> None:
+def _root(version: Annotated[bool, shell.version_option("cftrain")] = False) -> None:
     """Agent training commands."""
 
 
@@ -103,14 +106,14 @@ def report(
     runs: Annotated[list[Path], typer.Argument(help="run folders or scores.json files")],
     out: Annotated[Path, typer.Option(help="output folder")] = Path("runs/report"),
     metric: Annotated[
-        str, typer.Option(help="full_integrated, last or last_integrated")
-    ] = "full_integrated",
+        Metric, typer.Option(help="the fractional-success metric")
+    ] = Metric.full_integrated,
 ) -> None:
     """Aggregate evaluations by variant across seeds (mean +- std): Markdown, JSON, chart."""
     from cftrain.report import aggregate, load_scores, markdown, write_report
 
     with shell.guard():
-        table = aggregate(load_scores(runs), metric)
+        table = aggregate(load_scores(runs), metric.value)
         write_report(table, out)
     typer.echo(markdown(table))
 

@@ -7,9 +7,9 @@ from enum import StrEnum
 from pathlib import Path
 
 from cfdata.errors import ConfigError
-from cfdata.options import option
+from cfdata.options import DEVICES, option
 from cfdata.ranges import ConfounderRange, parse_ranges, ranges_option
-from cfdata.tasks import task_spec
+from cfdata.tasks import TASK_NAMES, task_spec
 
 
 class Variant(StrEnum):
@@ -122,7 +122,7 @@ _PARSED = ("sac", "variant", "rep_mode", "cf_model", "confounder_range", "heldou
 class TrainConfig:
     """Everything that determines a training run."""
 
-    task: str = option("pushing", "pushing or picking")
+    task: str = option("pushing", "the task", choices=TASK_NAMES)
     variant: Variant = option(Variant.INTERVENE, "training variant")
     steps: int = option(7_000_000, "environment steps in all (the paper: 7M)")
     seed: int = option(0, "seed of SAC and the environment")
@@ -162,7 +162,7 @@ class TrainConfig:
     checkpoint_every: int = option(100_000, "steps between checkpoints")
     save_replay_buffer: bool = option(False, "store the replay buffer with checkpoints")
     threads: int = option(1, "torch threads (1: the environment shares the cores)")
-    device: str = option("auto", "auto, cpu or cuda")
+    device: str = option("auto", "torch device", choices=DEVICES)
 
     def __post_init__(self) -> None:
         if self.rep_mode is None:
@@ -248,7 +248,9 @@ class EvalConfig:
     run: Path | None = option(None, "a `cftrain sac` run folder", cli=False)
     checkpoint: int | None = option(None, "checkpoint step (default: the latest)")
     actor: str | None = option(None, "evaluate `pretrained` (CausalWorld's actor) instead")
-    task: str = option("pushing", "task, with --actor (a run's own task otherwise)")
+    task: str = option(
+        "pushing", "task, with --actor (a run's own task otherwise)", choices=TASK_NAMES
+    )
     protocols: tuple[str, ...] = option(PROTOCOLS, "comma-separated, e.g. P0,P5")
     episodes: int = option(DEFAULT_EPISODES, "episodes per protocol (the paper: 200)")
     seed: int = option(0, "seed of the pipeline and protocols")

@@ -43,7 +43,6 @@ def test_cfdata_options(args, expected, cf_file, tmp_path):
         (["fit", "{fit}", "--seed", "-1"], "--seed"),
         (["fit", "{fit}", "--epochs", "0"], "epochs"),
         (["fit", "{fit}", "--val-fraction", "1.5"], "val fraction"),
-        (["fit", "{fit}", "--preset", "huge"], "unknown preset"),
         (["fit", "{fit}", "--hidden", "0"], "--hidden"),
         (["eval", "{fit}", "--model", "{tmp}/none", "--seed", "-1"], "--seed"),
         (["fit", "{fit}", "--contrastive", "-1"], "loss weights"),
@@ -86,3 +85,39 @@ def test_cftrain_options(args, expected, tmp_path):
     line = one_line_error(CliRunner().invoke(cftrain_app, args))
     assert expected in line
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize(
+    "tool,args,expected",
+    [
+        ("cfmodels", ["fit", "x.mcap", "--preset", "huge"], "is not one of 'paper', 'default'"),
+        ("cfmodels", ["fit", "x.mcap", "--device", "tpu"], "is not one of 'auto', 'cpu', 'cuda'"),
+        ("cfdata", ["record", "--task", "walking"], "is not one of 'pushing', 'picking'"),
+        ("cftrain", ["eval", "--task", "walking"], "is not one of 'pushing', 'picking'"),
+        ("cftrain", ["sac", "--task", "stacking"], "is not one of 'pushing', 'picking'"),
+        ("cftrain", ["report", "r", "--metric", "best"], "is not one of"),
+        ("cfdata", ["info", "--no-such-option"], "No such option"),
+        ("cfdata", ["info"], "Missing argument"),
+    ],
+)
+def test_usage_errors_are_one_line_from_the_real_entry_point(tool, args, expected, tmp_path):
+    import subprocess
+    import sys
+
+    r = subprocess.run(
+        [sys.executable, "-m", tool, *args], capture_output=True, text=True, cwd=tmp_path
+    )
+    lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
+    assert r.returncode == 2 and len(lines) == 1, r.stdout + r.stderr
+    assert lines[0].startswith("error:") and expected in lines[0]
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("tool", ["cfdata", "cfmodels", "cftrain"])
+def test_version(tool):
+    import subprocess
+    import sys
+    from importlib.metadata import version
+
+    r = subprocess.run([sys.executable, "-m", tool, "--version"], capture_output=True, text=True)
+    assert r.returncode == 0 and r.stdout.strip() == f"{tool} {version('causalcf')}"

@@ -60,7 +60,6 @@ def test_plain_mode_defaults_to_no_confounders(tmp_path):
 @pytest.mark.parametrize(
     "args,message",
     [
-        (["record", "--task", "stacking"], "unknown task 'stacking'"),
         (["record", "--confounders", "mass"], "unknown intervention target 'mass'"),
         (["record", "--count", "0"], "--count must be at least 1"),
         (["record", "--actor", "nope"], "unknown actor"),

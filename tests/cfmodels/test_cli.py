@@ -67,7 +67,6 @@ def test_bad_input_gives_one_line_and_exit_2(
     assert "mix tasks" in one_line_error(
         run("fit", fit_file, picking_file, "--out", tmp_path / "m")
     )
-    assert "unknown preset" in one_line_error(run("fit", fit_file, "--preset", "huge"))
     assert "no such model" in one_line_error(run("eval", fit_file, "--model", tmp_path / "none"))
     bad = tmp_path / "bad"
     bad.mkdir()

@@ -35,7 +35,6 @@ def test_sac_trains_and_refuses_bad_input(cf_model, picking_cf_model, tmp_path):
         )
 
     assert "needs --cf-model" in fails("--variant", "cf-intervene")
-    assert "unknown task" in fails("--task", "stacking")
     assert "another task" in fails("--variant", "transfer", "--cf-model", str(cf_model))
     assert "no such checkpoint" in fails("--variant", "cf-intervene", "--cf-model", str(tmp_path))
     wrong = tmp_path / "wrong"
