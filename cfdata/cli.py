@@ -28,7 +28,11 @@ def _root(version: Annotated[bool, shell.version_option("cfdata")] = False) -> N
 @app.command()
 @shell.needs(*shell.SIMULATE)
 @shell.config_command(RecordConfig)
-def record(config: RecordConfig, force: Force = False) -> None:
+def record(
+    config: RecordConfig,
+    force: Force = False,
+    as_json: Annotated[bool, typer.Option("--json", help="print the summaries as JSON")] = False,
+) -> None:
     """Record CausalWorld rollouts and interventions into MCAP."""
     from cfdata.recorder import record as run
 
@@ -36,6 +40,11 @@ def record(config: RecordConfig, force: Force = False) -> None:
         config = config.validate()
         with shell.counter(f"recording {config.mode.value}", config.count) as advance:
             paths = run(config, progress=advance, force=force)
+    if as_json:
+        from cfdata.summary import summaries
+
+        typer.echo(json.dumps(summaries(paths), indent=2))
+        return
     for p in paths:
         typer.echo(str(p))
 
@@ -69,12 +78,17 @@ def info(
 def validate(
     files: Files,
     resimulate: Annotated[int, typer.Option(help="replay N episodes per file")] = 0,
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
 ) -> None:
     """Check integrity and invariants; --resimulate N replays episodes (deviation 0 expected)."""
     from cfdata.validate import validate_files
 
-    with shell.guard():
-        reports = validate_files(files, resimulate, on_report=lambda r: typer.echo(r.describe()))
+    show = None if as_json else (lambda r: typer.echo(r.describe()))
+    total = resimulate * len(files) if resimulate > 0 else None
+    with shell.guard(), shell.counter("re-simulating", total) as advance:
+        reports = validate_files(files, resimulate, on_report=show, progress=advance)
+    if as_json:
+        typer.echo(json.dumps([r.to_json() for r in reports], indent=2))
     if not all(r.ok for r in reports):
         raise typer.Exit(code=1)
 
@@ -87,6 +101,7 @@ def recover(
         Path | None, typer.Option(help="output (default: the name without .partial)")
     ] = None,
     force: Force = False,
+    as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
 ) -> None:
     """Rewrite a partial recording as a clean indexed file (and re-read it)."""
     from cfdata.recover import recover as run
@@ -94,6 +109,9 @@ def recover(
     with shell.guard():
         rec = run(file, out, force=force)
         s = rec.summary()
+    if as_json:
+        typer.echo(json.dumps(s, indent=2))
+        return
     typer.echo(f"{rec.path}: {s['episodes']} episodes, {s['triplets']} triplets recovered")
 
 

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -44,6 +44,9 @@ class Report:
     @property
     def ok(self) -> bool:
         return not self.problems
+
+    def to_json(self) -> dict:
+        return {**asdict(self), "ok": self.ok}
 
     def describe(self) -> str:
         """``PATH: ok (counts...)`` and one ``  - problem`` line per problem."""
@@ -142,8 +145,9 @@ def _check_steps(rec: Recording, report: Report) -> None:
     report.checked["steps"] = n
 
 
-def validate(rec: Recording, resimulate: int = 0) -> Report:
-    """Check ``rec``; with ``resimulate > 0`` replay that many episodes and measure deviations."""
+def validate(rec: Recording, resimulate: int = 0, progress=None) -> Report:
+    """Check ``rec``; with ``resimulate > 0`` replay that many episodes and measure deviations
+    (``progress(1)`` after each)."""
     report = Report(str(rec.path))
     if not rec.complete:
         report.problems.append("recording is incomplete (writer did not finish)")
@@ -164,7 +168,11 @@ def validate(rec: Recording, resimulate: int = 0) -> Report:
         episodes = list(rec.episodes())[:resimulate]
         space = rec.header_json("config").get("intervene_space", "A")
         env = CausalWorldEnv(rec.task, space=space, seed=0, ranges=ranges_of(rec.header))
-        devs = [max_deviation(env, ep) for ep in episodes]
+        devs = []
+        for ep in episodes:
+            devs.append(max_deviation(env, ep))
+            if progress:
+                progress(1)
         env.close()
         report.resimulated = len(devs)
         report.max_deviation = max(devs) if devs else 0.0
@@ -174,16 +182,20 @@ def validate(rec: Recording, resimulate: int = 0) -> Report:
 
 
 def validate_files(
-    files: list[Path], resimulate: int = 0, on_report: Callable[[Report], None] | None = None
+    files: list[Path],
+    resimulate: int = 0,
+    on_report: Callable[[Report], None] | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> list[Report]:
-    """:func:`validate` every file in turn; ``on_report`` sees each report as it is made."""
+    """:func:`validate` every file in turn; ``on_report`` sees each report as it is made,
+    ``progress(1)`` follows every re-simulated episode."""
     if resimulate < 0:
         from cfdata.errors import ConfigError
 
         raise ConfigError(f"--resimulate must be 0 or more, got {resimulate}")
     reports = []
     for f in files:
-        reports.append(validate(open_recording(f), resimulate))
+        reports.append(validate(open_recording(f), resimulate, progress))
         if on_report:
             on_report(reports[-1])
     return reports

@@ -87,7 +87,9 @@ def evaluate(
 def rep(
     files: Files,
     model: Model,
-    out: Annotated[Path, typer.Option(help="output .npy, (N, K*H) float32")] = Path("reps.npy"),
+    out: Annotated[
+        Path, typer.Option(help="output: .npy (N, K*H) float32, or .parquet with triplet ids")
+    ] = Path("reps.npy"),
     force: Annotated[bool, typer.Option(help="overwrite --out")] = False,
     cache_dir: CacheDir = None,
     allow_incomplete: Incomplete = False,

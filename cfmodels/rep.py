@@ -69,19 +69,36 @@ def export_representations(
     cache_dir: Path | None = None,
     allow_incomplete: bool = False,
 ) -> np.ndarray:
-    """``cfmodels rep``: U (N, K*H) of every triplet of ``files`` written to ``out`` (.npy)."""
+    """``cfmodels rep``: U (N, K*H) of every triplet of ``files`` written to ``out``: a bare
+    ``.npy`` array, or a ``.parquet`` table with each triplet's recording and index beside its U
+    (``recording``, ``triplet``, ``u`` as a fixed-size list of K*H float32)."""
     from cfmodels import dataset
     from cfmodels.checkpoint import check_horizon, check_layout
 
     out = Path(out)
-    check_file(out, force, ".npy")
+    if out.suffix not in (".npy", ".parquet"):
+        raise CheckpointError(f"{out}: the output must be a .npy or .parquet file")
+    check_file(out, force, out.suffix)
     representation = CausalRepresentation.load(model_dir)
     data = dataset.load(files, cache_dir, allow_incomplete)
     check_layout(representation.loaded, data.layout)
     check_horizon(representation.loaded, data.horizon)
     u = representation.infer(data.ab)
     tmp = out.with_name(out.name + ".partial")
-    with open(tmp, "wb") as f:
-        np.save(f, u)
+    if out.suffix == ".parquet":
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        names = np.array([Path(f).name for f in data.files])[data.source]
+        flat = pa.array(u.astype(np.float32).ravel())
+        table = pa.table({
+            "recording": pa.array(names).dictionary_encode(),
+            "triplet": pa.array(data.triplet, pa.int64()),
+            "u": pa.FixedSizeListArray.from_arrays(flat, u.shape[1]),
+        })  # fmt: skip
+        pq.write_table(table, tmp)
+    else:
+        with open(tmp, "wb") as f:
+            np.save(f, u)
     os.replace(tmp, out)
     return u

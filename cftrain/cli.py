@@ -108,6 +108,7 @@ def report(
     metric: Annotated[
         Metric, typer.Option(help="the fractional-success metric")
     ] = Metric.full_integrated,
+    as_json: Annotated[bool, typer.Option("--json", help="print the table as JSON")] = False,
 ) -> None:
     """Aggregate evaluations by variant across seeds (mean +- std): Markdown, JSON, chart."""
     from cftrain.report import aggregate, load_scores, markdown, write_report
@@ -115,7 +116,7 @@ def report(
     with shell.guard():
         table = aggregate(load_scores(runs), metric.value)
         write_report(table, out)
-    typer.echo(markdown(table))
+    typer.echo(json.dumps(table, indent=2) if as_json else markdown(table))
 
 
 def main() -> None:

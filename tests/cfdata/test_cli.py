@@ -109,3 +109,23 @@ def test_validate_flags_an_incomplete_file(tmp_path, cf_file):
     cut.write_bytes(data[: len(data) // 2])
     r = run("validate", cut)
     assert r.exit_code == 1 and "incomplete" in r.output
+
+
+def test_json_from_validate_recover_and_record(cf_file, tmp_path):
+    import json
+
+    from cfdata.cli import app
+    from tests.cli import invoke
+
+    r = invoke(app, "validate", "--json", cf_file)
+    (report,) = json.loads(r.output)
+    assert r.exit_code == 0 and report["ok"] and report["checked"]["triplets"] > 0
+    partial = tmp_path / "x.mcap.partial"
+    partial.write_bytes(cf_file.read_bytes())
+    r = invoke(app, "recover", "--json", partial)
+    assert r.exit_code == 0 and json.loads(r.output)["complete"] is True
+    out = tmp_path / "r.mcap"
+    r = invoke(app, "record", "--json", "--count", 2, "--horizon", 5, "--out", out)
+    assert r.exit_code == 0, r.output
+    (summary,) = json.loads(r.output[r.output.index("[") :])
+    assert summary["triplets"] == 2 and summary["path"] == str(out)

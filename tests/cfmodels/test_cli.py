@@ -47,6 +47,17 @@ def test_fit_then_eval_and_rep(model_dir, fit_file, tmp_path):
     assert r.exit_code == 0, r.output
     assert np.load(out).shape == (12, DEFAULT.model.hidden)
     assert run("rep", fit_file, "--model", model_dir, "--out", out).exit_code == 2
+    table = tmp_path / "reps.parquet"
+    assert run("rep", fit_file, "--model", model_dir, "--out", table).exit_code == 0
+    import pyarrow.parquet as pq
+
+    rows = pq.read_table(table)
+    np.testing.assert_array_equal(np.stack(rows["u"].to_numpy(zero_copy_only=False)), np.load(out))
+    from cfdata.reader import open_recording
+
+    assert rows["triplet"].to_pylist() == [t.index for t in open_recording(fit_file).triplets()]
+    assert set(rows["recording"].to_pylist()) == {fit_file.name}
+    assert ".parquet" in run("rep", fit_file, "--model", model_dir, "--out", "r.txt").output
 
 
 def test_fit_resume_through_the_cli(model_dir, fit_file):
