@@ -97,6 +97,11 @@ class RecordConfig:
     episode_steps: int = option(EPISODE_STEPS, "plain mode: steps per episode")
     paper_epoch: int = option(40, "paper mode: triplets sharing one block mass (an 'epoch')")
     max_attempts: int = option(20, "draws of an intervention before giving up on refusals")
+    start_time: float | None = option(
+        None,
+        "Unix time (s) the log times start from (default: now); a recording is deterministic "
+        "apart from it",
+    )
 
     def __post_init__(self) -> None:
         if self.confounders is None:
@@ -123,6 +128,8 @@ class RecordConfig:
             )
         if self.seed < 0:
             raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
+        if self.start_time is not None and not 0 <= self.start_time < 4e9:
+            raise ConfigError(f"--start-time must be a Unix time in seconds, got {self.start_time}")
         if self.mode is Mode.COUNTERFACTUAL and self.intervene in self.confounders:
             raise ConfigError(
                 f"{self.intervene} cannot be both a confounder and the do-intervention"

@@ -142,7 +142,16 @@ ACTION_LOW, ACTION_HIGH = -1.0, 1.0
 
 #: Number of joints of the TriFinger robot (three fingers of three joints).
 N_JOINTS = 9
+#: The URDF joint of each ``robot.joint_positions`` value (finger 0, 120, 240; upper, middle,
+#: lower), as named in the TriFinger URDF that ships with causal-world.
 JOINT_NAMES = tuple(
-    f"finger_{finger}_{part}" for finger in (0, 120, 240) for part in ("upper", "middle", "lower")
+    f"{joint}_{finger}"
+    for finger in (0, 120, 240)
+    for joint in (
+        "finger_base_to_upper_joint",
+        "finger_upper_to_middle_joint",
+        "finger_middle_to_lower_joint",
+    )
 )
-TIP_FRAMES = ("tip_0", "tip_120", "tip_240")
+#: The URDF link of each fingertip in ``robot.end_effector_positions``.
+TIP_FRAMES = ("finger_tip_link_0", "finger_tip_link_120", "finger_tip_link_240")

@@ -11,7 +11,9 @@ import json
 import multiprocessing as mp
 import os
 import queue as queue_module
+import time
 from collections.abc import Callable
+from dataclasses import replace
 from pathlib import Path
 
 from cfdata import schema
@@ -25,6 +27,7 @@ from cfdata.interventions import Space
 from cfdata.layout import LAYOUT
 from cfdata.lock import output_lock
 from cfdata.modes import ItemGenerator
+from cfdata.urdf import trifinger_urdf
 from cfdata.writer import Denormaliser, RecordingWriter, partial_path
 
 _VERSIONED = ("causalcf", "causal-world", "pybullet", "numpy", "torch", "mcap", "protobuf")
@@ -74,6 +77,8 @@ def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> dict[str, str]
         "dt": repr(env.dt),
         "spaces": to_json({s.value: env.space_dict(s) for s in (Space.A, Space.B)}),
         "confounder_ranges": json.dumps([str(r) for r in cfg.confounder_range]),
+        "start_time_ns": str(int(round((cfg.start_time or 0.0) * 1e6)) * 1000),
+        "robot_urdf": trifinger_urdf(),
         **descriptive_header(cfg.task),
     }
 
@@ -151,6 +156,8 @@ def record(
     ``progress(n)`` after every ``n`` finished items.
     """
     cfg.validate()
+    if cfg.start_time is None:  # every shard's log times start from the same moment
+        cfg = replace(cfg, start_time=round(time.time(), 6))
     progress = progress or (lambda n: None)
     if actor is not None and cfg.workers != 1:
         raise ConfigError("recording with a given actor runs in this process: use one worker")

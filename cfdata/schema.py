@@ -37,6 +37,8 @@ TOPIC_INTERVENTION = "/cfdata/intervention"
 TOPIC_TRIPLET = "/cfdata/triplet"
 TOPIC_TF = "/tf"
 TOPIC_JOINTS = "/joint_states"
+TOPIC_SCENE = "/scene"
+TOPIC_ROBOT_DESCRIPTION = "/robot_description"
 
 EPISODE_ATTACHMENT_PREFIX = "episode-"
 EPISODE_BLOCK_MEDIA_TYPE = "application/x-protobuf; proto=cfdata.EpisodeBlock"

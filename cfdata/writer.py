@@ -14,17 +14,16 @@ from pathlib import Path
 from types import TracebackType
 
 import numpy as np
-from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
-from foxglove_schemas_protobuf.JointState_pb2 import JointState
 from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from cfdata import codec, schema
 from cfdata.errors import ConfigError
-from cfdata.layout import JOINT_NAMES, LAYOUT, TIP_FRAMES
 from cfdata.records import Episode, TripletLink
+from cfdata.scene_channels import STRING_SCHEMA, SceneChannels
 
 _NS = 1_000_000_000
 _CHUNK_SIZE = 1 << 20
@@ -93,8 +92,16 @@ class RecordingWriter:
             self._register(topic, cls)
         self._register(schema.TOPIC_TF, FrameTransforms)
         self._register(schema.TOPIC_JOINTS, JointStates)
+        self._register(schema.TOPIC_SCENE, SceneUpdate)
+        name, encoding, data = STRING_SCHEMA
+        sid = self._w.register_schema(name=name, encoding=encoding, data=data)
+        self._channels[schema.TOPIC_ROBOT_DESCRIPTION] = self._w.register_channel(
+            topic=schema.TOPIC_ROBOT_DESCRIPTION, message_encoding="cdr", schema_id=sid
+        )
         self._w.add_metadata(schema.RECORDING_METADATA, header)
-        self._clock_ns = 0
+        self._scene = SceneChannels(self._add, self._add_raw, header.get("robot_urdf"))
+        #: log times start at the recorded start time (the header's ``start_time_ns``)
+        self._clock_ns = int(header.get("start_time_ns", 0))
         self.counts = {"episodes": 0, "triplets": 0, "steps": 0, "interventions": 0}
         self._closed = False
 
@@ -116,6 +123,11 @@ class RecordingWriter:
             sequence=seq,
         )
 
+    def _add_raw(self, topic: str, t_ns: int, data: bytes, seq: int = 0) -> None:
+        self._w.add_message(
+            self._channels[topic], log_time=t_ns, data=data, publish_time=t_ns, sequence=seq
+        )
+
     def write_episode(self, ep: Episode, links: list[TripletLink] = ()) -> None:
         """Write one finished episode (and the triplets it completes), then flush it to disk."""
         base = self._clock_ns
@@ -123,7 +135,7 @@ class RecordingWriter:
         info = codec.info_to_proto(ep)
         self._add(schema.TOPIC_EPISODE, base, info)
         self._write_steps(ep, t_ns)
-        self._write_scene(ep, t_ns)
+        self._scene.episode(self._denorm(ep.observations), t_ns)
         for ev in ep.interventions:
             self._add(
                 schema.TOPIC_INTERVENTION,
@@ -159,70 +171,6 @@ class RecordingWriter:
             msg.observation[:] = obs[i]
             msg.action[:] = actions[i - 1] if i else ()
             self._add(schema.TOPIC_STEP, t, msg, seq=i)
-
-    def _write_scene(self, ep: Episode, t_ns: np.ndarray) -> None:
-        """Poses on ``/tf`` and joints on ``/joint_states``, in physical units, one per step.
-
-        One message object of each kind is filled in place per step (much cheaper than
-        building nested messages anew).
-        """
-        raw = self._denorm(ep.observations)
-        n = len(raw)
-        translations = (
-            np.concatenate(
-                [
-                    raw[:, LAYOUT.slice("tool_block.cartesian_position")],
-                    raw[:, LAYOUT.slice("goal_block.cartesian_position")],
-                    raw[:, LAYOUT.slice("robot.end_effector_positions")],
-                ],
-                axis=1,
-            )
-            .reshape(n, -1, 3)
-            .tolist()
-        )
-        rotations = (
-            np.concatenate(
-                [
-                    raw[:, LAYOUT.slice("tool_block.orientation")],
-                    raw[:, LAYOUT.slice("goal_block.orientation")],
-                ],
-                axis=1,
-            )
-            .reshape(n, -1, 4)
-            .tolist()
-        )
-        q = raw[:, LAYOUT.slice("robot.joint_positions")].tolist()
-        dq = raw[:, LAYOUT.slice("robot.joint_velocities")].tolist()
-        tf, frames = self._tf_template()
-        js = JointStates(joints=[JointState(name=name) for name in JOINT_NAMES])
-        joints = list(js.joints)
-        for i, t in enumerate(t_ns.tolist()):
-            sec, nanos = divmod(t, _NS)
-            for k, f in enumerate(frames):
-                f.timestamp.seconds, f.timestamp.nanos = sec, nanos
-                v = f.translation
-                v.x, v.y, v.z = translations[i][k]
-                if k < len(rotations[i]):
-                    r = f.rotation
-                    r.x, r.y, r.z, r.w = rotations[i][k]
-            self._add(schema.TOPIC_TF, t, tf, seq=i)
-            js.timestamp.seconds, js.timestamp.nanos = sec, nanos
-            for j, joint in enumerate(joints):
-                joint.position, joint.velocity = q[i][j], dq[i][j]
-            self._add(schema.TOPIC_JOINTS, t, js, seq=i)
-
-    @staticmethod
-    def _tf_template() -> tuple[FrameTransforms, list[FrameTransform]]:
-        names = ("tool_block", "goal_block", *TIP_FRAMES)
-        tf = FrameTransforms(
-            transforms=[
-                FrameTransform(
-                    parent_frame_id=schema.WORLD_FRAME, child_frame_id=name, rotation={"w": 1.0}
-                )
-                for name in names
-            ]
-        )
-        return tf, list(tf.transforms)
 
     def close(self, complete: bool = True, rename: bool = True) -> Path:
         """Finish the file. ``complete=False`` leaves the indexed file under its partial name;

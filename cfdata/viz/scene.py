@@ -22,7 +22,8 @@ from importlib.resources import files
 
 import numpy as np
 
-from cfdata.layout import LAYOUT, N_JOINTS
+from cfdata.layout import JOINT_NAMES, LAYOUT, N_JOINTS
+from cfdata.urdf import FLOOR_HEIGHT
 
 #: Colours (RGBA) of the tracks, the same in the 3D view and the plots.
 TRUTH = (44, 160, 44, 255)
@@ -30,16 +31,8 @@ PREDICTION = (255, 127, 14, 255)
 FACTUAL = (150, 150, 150, 110)
 COUNTERFACTUAL = (31, 119, 180, 255)
 
-#: URDF joint of each ``robot.joint_positions`` value (finger 0, 120, 240; upper, middle, lower).
-URDF_JOINTS = tuple(
-    f"{joint}_{finger}"
-    for finger in (0, 120, 240)
-    for joint in (
-        "finger_base_to_upper_joint",
-        "finger_upper_to_middle_joint",
-        "finger_middle_to_lower_joint",
-    )
-)
+#: URDF joint of each ``robot.joint_positions`` value.
+URDF_JOINTS = JOINT_NAMES
 assert len(URDF_JOINTS) == N_JOINTS
 
 _BLOCK_POS = LAYOUT.slice("tool_block.cartesian_position")
@@ -128,10 +121,15 @@ def log_robot(rr, rec, root: str, track: Track, dt: float) -> None:
         static_transform_entity_path=f"{root}/robot/tf_static",
     )
     tree.log_urdf_to_recording(rec)
-    # Hang the URDF's root link on the scene root's entity frame (the boxes live there too).
+    # Hang the URDF's root link on the scene root's entity frame (the boxes live there too): the
+    # observations' frame is the arena floor, 11 mm above the robot's base.
     rec.log(
         f"{root}/robot/mount",
-        rr.Transform3D(parent_frame=f"tf#{root}", child_frame=prefix + tree.root_link().name),
+        rr.Transform3D(
+            parent_frame=f"tf#{root}",
+            child_frame=prefix + tree.root_link().name,
+            translation=[0.0, 0.0, -FLOOR_HEIGHT],
+        ),
         static=True,
     )
     index = time_columns(rr, track.steps, dt)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
+from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
 from cfdata import schema
 from cfdata.errors import CorruptRecordingError, SchemaVersionError
@@ -16,7 +17,7 @@ from cfdata.writer import Denormaliser, RecordingWriter
 
 def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
     with open(cf_file, "rb") as f:
-        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        reader = make_reader(f, decoder_factories=[DecoderFactory(), Ros2DecoderFactory()])
         summary = reader.get_summary()
         schemas = {s.name for s in summary.schemas.values()}
         assert {
@@ -27,7 +28,9 @@ def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
             "cfdata.InterventionEvent",
             "cfdata.TripletLink",
         } <= schemas
-        assert all(s.encoding == "protobuf" for s in summary.schemas.values())
+        encodings = {s.name: s.encoding for s in summary.schemas.values()}
+        assert encodings.pop("std_msgs/msg/String") == "ros2msg"  # the robot description
+        assert set(encodings.values()) == {"protobuf"}
         topics = {}
         for _, channel, _, msg in reader.iter_decoded_messages():
             topics.setdefault(channel.topic, []).append(msg)
@@ -35,13 +38,16 @@ def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
     rec = open_recording(cf_file)
     assert len(steps) == sum(len(e) + 1 for e in rec.episodes())
     assert len(steps[0].observation) == 56 and len(steps[1].action) == 9
-    tf = topics[schema.TOPIC_TF][0]
+    fixed, tf = topics[schema.TOPIC_TF][:2]  # per episode the fixed joints, then every step
+    assert "base_link" in {t.child_frame_id for t in fixed.transforms}
     assert {t.child_frame_id for t in tf.transforms} == {
         "tool_block",
         "goal_block",
-        "tip_0",
-        "tip_120",
-        "tip_240",
+        *(
+            f"finger_{part}_link_{k}"
+            for k in (0, 120, 240)
+            for part in ("upper", "middle", "lower")
+        ),
     }
     block = next(t for t in tf.transforms if t.child_frame_id == "tool_block")
     start = rec.episode(0).initial_state["tool_block"]["cartesian_position"]
@@ -52,6 +58,12 @@ def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
     ivs = topics[schema.TOPIC_INTERVENTION]
     assert {m.target for m in ivs} == {"block_mass", "floor_friction", "goal_pose"}
     assert len(topics[schema.TOPIC_TRIPLET]) == 3
+    (description,) = topics[schema.TOPIC_ROBOT_DESCRIPTION]
+    assert (
+        description.data.rstrip().endswith("</robot>")
+        and 'link name="tool_block"' in description.data
+    )
+    assert len(topics[schema.TOPIC_SCENE]) == len(steps)
 
 
 def test_file_metadata_names_the_layout_and_versions(cf_file):

@@ -80,8 +80,8 @@ def _messages(path):
 
 
 def test_same_seed_same_messages_other_seed_other_data(tmp_path):
-    a = make(tmp_path, "a", count=2)
-    b = make(tmp_path, "b", count=2)
+    a = make(tmp_path, "a", count=2, start_time=1.8e9)
+    b = make(tmp_path, "b", count=2, start_time=1.8e9)
     c = make(tmp_path, "c", count=2, seed=8)
     (ma, ba), (mb, bb) = _messages(a), _messages(b)
     assert len(ma) > 100 and ma == mb and ba == bb  # every message byte-identical
