@@ -1,3 +1,0 @@
-from cfdata.cli import main
-
-main()

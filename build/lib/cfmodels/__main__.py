@@ -1,3 +1,0 @@
-from cfmodels.cli import main
-
-main()

@@ -1,3 +1,0 @@
-from cftrain.cli import main
-
-main()
