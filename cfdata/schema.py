@@ -3,7 +3,8 @@
 Writer and reader share this one module. The Python names of the protobuf classes end in ``Msg``
 (``TripletLinkMsg`` is the message of :class:`cfdata.records.TripletLink`), so that they never
 collide with the records they carry. Messages are protobuf, defined here in code (one
-``cfdata.proto`` file descriptor) and embedded in every file as a FileDescriptorSet, so any MCAP
+``cfdata.proto`` file descriptor; the commented source ships as ``cfdata/cfdata.proto``) and
+embedded in every file as a FileDescriptorSet, so any MCAP
 tool decodes them without this package. Poses and joints also go on the Foxglove well-known
 schemas so a file opens as a 3D scene.
 
@@ -13,8 +14,10 @@ Layout of a file:
     topic ``/cfdata/step``            Step, one per observation (step 0 is the reset observation)
     topic ``/cfdata/intervention``    InterventionEvent, every attempted intervention
     topic ``/cfdata/triplet``         TripletLink, links a factual and a counterfactual episode
-    topic ``/tf``                     foxglove.FrameTransforms: block, goal, fingertips
-    topic ``/joint_states``           foxglove.JointStates: the 9 joints
+    topic ``/robot_description``      std_msgs/msg/String (CDR): the scene URDF, once
+    topic ``/tf``                     foxglove.FrameTransforms: block, goal, every joint
+    topic ``/joint_states``           foxglove.JointStates: the 9 joints, by URDF name
+    topic ``/scene``                  foxglove.SceneUpdate: block and goal cubes
     attachment ``episode-NNNNNNNN``   EpisodeBlock: the whole episode as packed arrays, written last
                                       (one record per episode: the fast path of the reader)
     metadata ``cfdata.summary``       counts, written when the file is finished
@@ -173,3 +176,20 @@ def named_values(d: dict[str, tuple[float, ...] | float]) -> list:
 
 def from_named_values(items) -> dict[str, tuple[float, ...]]:
     return {nv.name: tuple(nv.value) for nv in items}
+
+
+def proto_text() -> str:
+    """The messages of :data:`_FILE` as ``.proto`` source without comments (what
+    ``cfdata/cfdata.proto`` says, comments aside)."""
+    names = {v: k for k, v in _TYPES.items()}
+    lines = ['syntax = "proto3";', "package cfdata;"]
+    for msg in _file_descriptor().message_type:
+        lines.append(f"message {msg.name} {{")
+        for f in msg.field:
+            kind = (
+                f.type_name.removeprefix(".cfdata.") if f.type == _F.TYPE_MESSAGE else names[f.type]
+            )
+            repeated = "repeated " if f.label == _F.LABEL_REPEATED else ""
+            lines.append(f"  {repeated}{kind} {f.name} = {f.number};")
+        lines.append("}")
+    return "\n".join(lines)
