@@ -24,6 +24,7 @@ _EXPORTS = {
     "Target": "cfdata.interventions",
     "Recording": "cfdata.reader",
     "open_recording": "cfdata.reader",
+    "open_dataset": "cfdata.manifest",
     "Episode": "cfdata.records",
     "Role": "cfdata.records",
     "Triplet": "cfdata.records",
@@ -46,6 +47,7 @@ __all__ = [
     "Triplet",
     "TripletLink",
     "WorldSpec",
+    "open_dataset",
     "open_recording",
     "record",
 ]
@@ -55,6 +57,7 @@ if TYPE_CHECKING:
     from cfdata.errors import CfdataError, RecordingError
     from cfdata.interventions import Intervention, InterventionEvent, Scope, Space, Target
     from cfdata.layout import LAYOUT
+    from cfdata.manifest import open_dataset
     from cfdata.policy import Policy
     from cfdata.reader import Recording, open_recording
     from cfdata.recorder import record

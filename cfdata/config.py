@@ -97,6 +97,11 @@ class RecordConfig:
     episode_steps: int = option(EPISODE_STEPS, "plain mode: steps per episode")
     paper_epoch: int = option(40, "paper mode: triplets sharing one block mass (an 'epoch')")
     max_attempts: int = option(20, "draws of an intervention before giving up on refusals")
+    ray: str | None = option(
+        None,
+        "run the shards (--workers) as Ray tasks: 'local', 'auto' (the running cluster) or "
+        "HOST:PORT",
+    )
     start_time: float | None = option(
         None,
         "Unix time (s) the log times start from (default: now); a recording is deterministic "

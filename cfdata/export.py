@@ -219,7 +219,9 @@ def describe(recordings: list[Recording]) -> dict:
 def open_all(files: list[Path], allow_incomplete: bool) -> tuple[list[Recording], list[str]]:
     """The recordings of ``files`` and the names of those whose writer did not finish (refused
     unless ``allow_incomplete``)."""
-    recordings = [open_recording(f) for f in files]
+    from cfdata.manifest import expand
+
+    recordings = [open_recording(f) for f in expand(files)]
     missing = [r.path.name for r in recordings if not r.complete]
     if missing and not allow_incomplete:
         raise ConfigError(

@@ -26,6 +26,7 @@ from cfdata.errors import CfdataError, ConfigError
 from cfdata.interventions import Space
 from cfdata.layout import LAYOUT
 from cfdata.lock import output_lock
+from cfdata.manifest import manifest_path, write_manifest
 from cfdata.modes import ItemGenerator
 from cfdata.urdf import trifinger_urdf
 from cfdata.writer import Denormaliser, RecordingWriter, partial_path
@@ -124,11 +125,12 @@ def _worker(cfg: RecordConfig, shard: int, queue) -> None:
 
 def check_outputs(cfg: RecordConfig, force: bool) -> None:
     """Refuse to overwrite recordings unless ``force``; check the folder is writable."""
-    for p in shard_paths(cfg):
+    outputs = shard_paths(cfg) + ([manifest_path(cfg.out)] if cfg.workers > 1 else [])
+    for p in outputs:
         if p.exists() and not force:
             raise ConfigError(f"{p} already exists (use --force to overwrite)")
         partial = partial_path(p)
-        if partial.exists() and not force:
+        if p.suffix == ".mcap" and partial.exists() and not force:
             raise ConfigError(
                 f"{partial} holds an unrecovered recording: run `cfdata recover {partial}` "
                 "first, or pass --force to discard it"
@@ -159,7 +161,7 @@ def record(
     if cfg.start_time is None:  # every shard's log times start from the same moment
         cfg = replace(cfg, start_time=round(time.time(), 6))
     progress = progress or (lambda n: None)
-    if actor is not None and cfg.workers != 1:
+    if actor is not None and (cfg.workers != 1 or cfg.ray is not None):
         raise ConfigError("recording with a given actor runs in this process: use one worker")
     with output_lock(cfg.out):
         check_outputs(cfg, force)
@@ -167,8 +169,22 @@ def record(
 
 
 def _record(cfg: RecordConfig, actor: Actor | None, progress: Callable[[int], None]) -> list[Path]:
-    if cfg.workers == 1:
+    if cfg.ray is not None:
+        from cfdata.ray_backend import record_on_ray
+
+        paths = record_on_ray(cfg, progress)
+    elif cfg.workers == 1:
         return [record_shard(cfg, 0, progress, actor)]
+    else:
+        paths = _record_local(cfg, progress)
+    if cfg.workers > 1:
+        items = [shard_items(cfg.count, cfg.workers, k) for k in range(cfg.workers)]
+        write_manifest(cfg.out, paths, items, cfg.to_json())
+    return paths
+
+
+def _record_local(cfg: RecordConfig, progress: Callable[[int], None]) -> list[Path]:
+    """Every shard in a process of its own."""
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
     procs = [

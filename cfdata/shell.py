@@ -48,6 +48,7 @@ PACKAGES = {
     "torch": "torch==2.13.0",
     "pyarrow": "pyarrow",
     "minari": "minari",
+    "ray": "ray[default]==2.61.0",
     "matplotlib": "matplotlib",
     "stable_baselines3": "stable-baselines3",
     "pybullet": "pybullet>=3.2.7",
@@ -60,6 +61,7 @@ EXTRAS = {
     "gymnasium": "sim", "pybullet": "sim", "gym": "sim", "causal_world": "sim",
     "torch": "models", "matplotlib": "models", "stable_baselines3": "train", "rerun": "viz",
     "minari": "minari",
+    "ray": "ray",
 }  # fmt: skip
 #: What reading a recording needs.
 READ = ("numpy", "mcap", "mcap_protobuf", "foxglove_schemas_protobuf", "google.protobuf")

@@ -8,8 +8,10 @@ from cfdata.reader import open_recording
 
 
 def summaries(files: list[Path]) -> list[dict]:
-    """One :meth:`Recording.summary` per file."""
-    return [open_recording(f).summary() for f in files]
+    """One :meth:`Recording.summary` per file (a manifest: one per shard)."""
+    from cfdata.manifest import expand
+
+    return [open_recording(f).summary() for f in expand(files)]
 
 
 def summary_table(rows: list[dict]) -> None:

@@ -193,8 +193,10 @@ def validate_files(
         from cfdata.errors import ConfigError
 
         raise ConfigError(f"--resimulate must be 0 or more, got {resimulate}")
+    from cfdata.manifest import expand
+
     reports = []
-    for f in files:
+    for f in expand(files):
         reports.append(validate(open_recording(f), resimulate, progress))
         if on_report:
             on_report(reports[-1])

@@ -8,17 +8,21 @@ from pathlib import Path
 
 import numpy as np
 
+from cfdata.manifest import is_manifest, shard_files
 from cfmodels import cache
 from cfmodels.errors import DatasetError
 
 
 def expand(patterns: list[str | Path]) -> list[Path]:
-    """Files, folders (their ``*.mcap``) and globs (expanded here when the shell did not)."""
+    """Files, folders (their ``*.mcap``), manifests (their shards) and globs (expanded here when
+    the shell did not)."""
     out: list[Path] = []
     for p in map(str, patterns):
         path = Path(p)
         if path.is_dir():
             found = sorted(path.glob("*.mcap"))
+        elif is_manifest(path) and path.exists():
+            found = shard_files(path)
         elif path.exists():
             found = [path]
         else:

@@ -1,0 +1,82 @@
+"""Recording on Ray: an in-process cluster of two nodes (one CPU each, 127.0.0.1 only, token
+authentication on) records exactly what the local processes record, and a node lost
+mid-recording loses nothing and duplicates nothing."""
+
+import os
+import threading
+import time
+
+import pytest
+
+from cfdata.config import RecordConfig
+from cfdata.errors import ConfigError
+from cfdata.manifest import manifest_path, open_dataset
+from cfdata.recorder import record
+from tests.cfdata.test_record import _messages
+from tests.conftest import TINY
+
+pytestmark = pytest.mark.slow
+# Every Ray address on the loopback (Ray otherwise swaps 127.0.0.1 for the machine's address);
+# read when ray is first imported, so set at collection. Token authentication stays on.
+os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+RUN = {**TINY, "count": 4, "workers": 2, "start_time": 1.8e9}
+
+
+@pytest.fixture()
+def cluster():
+    import ray
+    from ray.cluster_utils import Cluster
+
+    c = Cluster(
+        initialize_head=True,
+        head_node_args={"num_cpus": 1, "include_dashboard": False, "node_ip_address": "127.0.0.1"},
+    )
+    worker = c.add_node(num_cpus=1, node_ip_address="127.0.0.1")
+    ray.init(address=c.address, log_to_driver=False)
+    try:
+        yield c, worker
+    finally:
+        ray.shutdown()
+        c.shutdown()
+
+
+def test_a_ray_recording_equals_the_local_one_message_for_message(cluster, tmp_path):
+    c, _ = cluster
+    local = record(RecordConfig(out=tmp_path / "local.mcap", **RUN))
+    remote = record(RecordConfig(out=tmp_path / "ray.mcap", ray=c.address, **RUN))
+    assert [p.name for p in remote] == ["ray-01of02.mcap", "ray-02of02.mcap"]
+    for a, b in zip(local, remote, strict=True):
+        assert _messages(a) == _messages(b)  # every message and episode block
+    shards = open_dataset(manifest_path(tmp_path / "ray.mcap"))
+    assert sum(len(list(r.triplets())) for r in shards) == RUN["count"]
+
+
+def test_a_node_lost_mid_recording_loses_and_duplicates_nothing(cluster, tmp_path):
+    c, worker = cluster
+    out = tmp_path / "lost.mcap"
+    result: dict = {}
+
+    def run() -> None:
+        try:
+            result["paths"] = record(RecordConfig(out=out, ray=c.address, **RUN))
+        except Exception as exc:  # noqa: BLE001 - reported by the assertion below
+            result["error"] = exc
+
+    job = threading.Thread(target=run)
+    job.start()
+    deadline = time.monotonic() + 120
+    while not list(tmp_path.glob("*.partial")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    c.remove_node(worker)  # its shard is retried on the head node
+    job.join(timeout=600)
+    assert "paths" in result, f"the recording did not finish: {result.get('error')!r}"
+    triplets = [t.index for r in open_dataset(manifest_path(out)) for t in r.triplets()]
+    assert sorted(triplets) == list(range(RUN["count"]))  # complete, each item once
+    assert not list(tmp_path.glob("*.partial"))
+
+
+def test_an_unreachable_cluster_is_one_line(tmp_path):
+    with pytest.raises(ConfigError, match="cannot join the Ray cluster"):
+        record(RecordConfig(out=tmp_path / "x.mcap", ray="127.0.0.1:1", **RUN))
+    assert not list(tmp_path.glob("*.mcap"))
