@@ -12,8 +12,9 @@ can an agent that reads U adapt to confounders it cannot see?
    from the ranges minus a held-out corner; arms none, online, shuffled, oracle (privileged).
 5. Every final checkpoint on the confounder protocols (the same seeded episodes for every arm)
    and on P0-P11.
-6. The report: means with bootstrap 95% CIs, paired differences to `none`, training curves,
-   wall times (`OUT/report/robustness.md`).
+6. The report: means with bootstrap 95% CIs, paired differences to `none`, the pretrained
+   actor's reference row, training curves, wall times (`OUT/report/robustness.md`);
+   `--report-only` writes it from the runs evaluated so far.
 
 Every command is printed, so any single step can be redone by hand; a step whose output exists
 is skipped, and a killed SAC run resumes from its last checkpoint with its replay buffer (the
@@ -107,14 +108,48 @@ def train_job(arm: str, seed: int, args, cf_model: Path) -> tuple[str, float]:
 
 
 def eval_job(run_dir: Path, args) -> float:
+    """Both evaluations of a trained run (``--resume``: an interrupted one keeps its finished
+    protocols)."""
     t = 0.0
     if not list(run_dir.glob("eval/*/confounder_scores.json")):
         protocols = [a for p in PROTOCOLS for a in ("--protocols", p)]
         t += run([BIN / "cftrain", "eval-confounders", run_dir, *protocols,
-                  "--episodes", args.episodes, "--seed", 0])  # fmt: skip
+                  "--episodes", args.episodes, "--seed", 0, "--resume"])  # fmt: skip
     if not list(run_dir.glob("eval/*/scores.json")):
-        t += run([BIN / "cftrain", "eval", run_dir, "--episodes", args.p_episodes, "--seed", 0])
+        t += run([BIN / "cftrain", "eval", run_dir, "--episodes", args.p_episodes, "--seed", 0,
+                  "--resume"])  # fmt: skip
     return t
+
+
+def reference_job(args) -> Path:
+    """The pretrained actor on the same protocols and episodes: the level every arm starts at
+    (one "seed": the actor is deterministic and the episodes are the same for every seed)."""
+    out = args.out / "reference" / "pretrained-s0"
+    step = out / "eval" / "step-000000000"
+    scores = step / "confounder_scores.json"
+    if not scores.is_file():
+        from cfdata import jsonfile
+        from cfdata.actors import PretrainedActor
+        from cftrain.confounder_eval import evaluate_confounders
+        from cftrain.protocols import ConfounderProtocol
+
+        print("$ (pretrained actor on the confounder protocols)", flush=True)
+        protocols = tuple(ConfounderProtocol.parse(p) for p in PROTOCOLS)
+        result = evaluate_confounders(PretrainedActor("pushing"), protocols, args.episodes, 0)
+        step.mkdir(parents=True, exist_ok=True)
+        jsonfile.write(scores, {"label": "pretrained", "seed": 0, "protocols": result})
+    if not (step / "scores.json").is_file():
+        run([BIN / "cftrain", "eval", "--actor", "pretrained", "--episodes", args.p_episodes,
+             "--seed", 0, "--out", step, "--resume"])  # fmt: skip
+    return out
+
+
+def finished(args) -> list[Path]:
+    """The arm runs evaluated on the confounder protocols so far."""
+    return [
+        r for arm in args.arms for seed in args.seeds
+        if list((r := args.out / "arms" / f"{arm}-s{seed}").glob("eval/*/confounder_scores.json"))
+    ]  # fmt: skip
 
 
 def main() -> None:
@@ -134,6 +169,11 @@ def main() -> None:
     ap.add_argument("--fresh-triplets", type=int, default=600)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--quick", action="store_true", help="tiny sizes: a smoke run of every stage")
+    ap.add_argument(
+        "--report-only",
+        action="store_true",
+        help="train nothing: the report of the runs evaluated so far (and the reference)",
+    )
     args = ap.parse_args()
     if args.quick:
         args.steps, args.episode_steps, args.checkpoint_every = 400, 100, 200
@@ -143,6 +183,9 @@ def main() -> None:
     args.out.mkdir(parents=True, exist_ok=True)
     times_path = args.out / "times.json"
     times = json.loads(times_path.read_text()) if times_path.is_file() else {}
+    if args.report_only:
+        report(finished(args), args, times)
+        return
     t0 = time.perf_counter()
     cf_model = cf_stage(args, times)
     if not (args.out / "voi.json").is_file():
@@ -172,8 +215,14 @@ def main() -> None:
         runs = list(pool.map(train_then_eval, jobs))
     times["this invocation"] = time.perf_counter() - t0
     times_path.write_text(json.dumps(times, indent=2))
+    report(runs, args, times)
+
+
+def report(runs: list[Path], args, times: dict) -> None:
+    """``OUT/report/``: the arms and the pretrained actor's reference row."""
     from cftrain.robustness import write_report
 
+    runs = [*runs, reference_job(args)]
     meta = {"steps": args.steps, "seeds": args.seeds, "arms": args.arms, "times": times}
     write_report(runs, args.out / "report", meta=meta)
     print((args.out / "report/robustness.md").read_text())
