@@ -259,6 +259,9 @@ class EvalConfig:
         False, "continue an interrupted evaluation in the output folder (finished protocols kept)"
     )
     force: bool = option(False, "start over: replace an earlier evaluation in the output folder")
+    ray: str | None = option(
+        None, "run the protocols as Ray tasks: 'local', 'auto' (the running cluster) or HOST:PORT"
+    )
     trust_pickle: bool = option(
         False,
         "let stable-baselines3 unpickle agent entries that cannot be rebuilt safely; this RUNS "

@@ -196,11 +196,18 @@ def evaluate(cfg: EvalConfig, progress=None) -> EvalResult:
     with output_lock(out):
         log = ProtocolLog.open(out / "scores.json", identity, cfg.resume, cfg.force)
         if log.complete is None:
-            for name in cfg.protocols:
-                if name not in log.done:
+            todo = [name for name in cfg.protocols if name not in log.done]
+            if progress:
+                progress(len(cfg.protocols) - len(todo))
+            if cfg.ray is not None:
+                from cftrain.ray_eval import run_protocols
+
+                run_protocols(one, todo, cfg.ray, log.save, progress)
+            else:
+                for name in todo:
                     log.save(name, one(name))
-                if progress:
-                    progress(1)
+                    if progress:
+                        progress(1)
             content = {"label": label, "task": cfg.task, "seed": cfg.seed, "run": identity["run"]}
             deviations = [s["probe_start_deviation"] for s in log.done.values()
                           if "probe_start_deviation" in s]  # fmt: skip

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -94,3 +95,28 @@ def _rerun_analytics_off(tmp_path_factory):
         )
         assert '"analytics_enabled":false' in (config / "rerun" / "analytics.json").read_text()
         yield
+
+
+# Every Ray address on the loopback (Ray otherwise swaps 127.0.0.1 for the machine's address);
+# read when ray is first imported. Token authentication stays on; usage statistics off.
+os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
+os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+
+
+@pytest.fixture()
+def cluster():
+    """An in-process Ray cluster of two nodes of one CPU each; yields (cluster, worker node)."""
+    import ray
+    from ray.cluster_utils import Cluster
+
+    c = Cluster(
+        initialize_head=True,
+        head_node_args={"num_cpus": 1, "include_dashboard": False, "node_ip_address": "127.0.0.1"},
+    )
+    worker = c.add_node(num_cpus=1, node_ip_address="127.0.0.1")
+    ray.init(address=c.address, log_to_driver=False)
+    try:
+        yield c, worker
+    finally:
+        ray.shutdown()
+        c.shutdown()

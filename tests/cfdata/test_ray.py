@@ -2,7 +2,6 @@
 authentication on) records exactly what the local processes record, and a node lost
 mid-recording loses nothing and duplicates nothing."""
 
-import os
 import threading
 import time
 
@@ -16,29 +15,7 @@ from tests.cfdata.test_record import _messages
 from tests.conftest import TINY
 
 pytestmark = pytest.mark.slow
-# Every Ray address on the loopback (Ray otherwise swaps 127.0.0.1 for the machine's address);
-# read when ray is first imported, so set at collection. Token authentication stays on.
-os.environ["RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"] = "0"
-os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 RUN = {**TINY, "count": 4, "workers": 2, "start_time": 1.8e9}
-
-
-@pytest.fixture()
-def cluster():
-    import ray
-    from ray.cluster_utils import Cluster
-
-    c = Cluster(
-        initialize_head=True,
-        head_node_args={"num_cpus": 1, "include_dashboard": False, "node_ip_address": "127.0.0.1"},
-    )
-    worker = c.add_node(num_cpus=1, node_ip_address="127.0.0.1")
-    ray.init(address=c.address, log_to_driver=False)
-    try:
-        yield c, worker
-    finally:
-        ray.shutdown()
-        c.shutdown()
 
 
 def test_a_ray_recording_equals_the_local_one_message_for_message(cluster, tmp_path):
