@@ -197,7 +197,7 @@ def evaluate(cfg: EvalConfig, progress=None) -> EvalResult:
         log = ProtocolLog.open(out / "scores.json", identity, cfg.resume, cfg.force)
         if log.complete is None:
             todo = [name for name in cfg.protocols if name not in log.done]
-            if progress:
+            if progress and len(todo) < len(cfg.protocols):  # those kept from before
                 progress(len(cfg.protocols) - len(todo))
             if cfg.ray is not None:
                 from cftrain.ray_eval import run_protocols
