@@ -27,7 +27,6 @@ Example:
 
 from __future__ import annotations
 
-import json
 import os
 import shutil
 from collections.abc import Iterable
@@ -260,13 +259,14 @@ def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: 
             by_id = {e.episode: e for e in episodes}
             tables["triplets"].append(triplet_table(name, rec, by_id, confounders))
             tables["interventions"].append(intervention_table(name, episodes))
-        meta = {b"cfdata.export": jsonfile.dumps(describe(recordings)).encode()}
+        description = describe(recordings)
+        meta = {b"cfdata.export": jsonfile.dumps(description).encode()}
         counts = {}
         for kind, parts in tables.items():
             table = _concat(parts) if parts else pa.table({})
             counts[kind] = table.num_rows
             pq.write_table(table.replace_schema_metadata(meta), partial / f"{kind}.parquet")
-        jsonfile.write(partial / "dataset.json", describe(recordings))
+        jsonfile.write(partial / "dataset.json", description)
         (partial / "README.md").write_text("\n".join(card(r) for r in recordings))
         old = out.with_name(out.name + ".replaced")
         if out.exists():  # --force: the old export goes only once the new one is complete
@@ -274,7 +274,7 @@ def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: 
             os.replace(out, old)
         os.replace(partial, out)
         shutil.rmtree(old, ignore_errors=True)
-    episodes = sum(len(list(r.episodes())) for r in recordings)
+    episodes = int(sum(t.column("is_last").to_numpy().sum() for t in tables["steps"]))
     return ExportResult(
         out, len(recordings), episodes, counts["steps"], counts["triplets"], missing
     )
@@ -283,11 +283,6 @@ def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: 
 def _concat(parts: list[pa.Table]) -> pa.Table:
     """Tables of several recordings as one (dictionary columns unified)."""
     return pa.concat_tables(parts, promote_options="permissive").unify_dictionaries()
-
-
-def read_description(out: Path) -> dict:
-    """``dataset.json`` of an export."""
-    return json.loads((Path(out) / "dataset.json").read_text())
 
 
 def run_export(files: list[Path], cfg) -> str:

@@ -37,9 +37,8 @@ def test_every_agent_meets_the_same_seeded_episodes():
 def test_eval_confounders_keeps_each_protocol_and_resumes(tmp_path):
     import json
 
-    from typer.testing import CliRunner
-
     from cftrain.cli import app
+    from tests import cli
 
     run = tmp_path / "run"
     train = ["sac", "--out", run, "--steps", 40, "--learning-starts", 20, "--batch-size", 8]
@@ -50,7 +49,10 @@ def test_eval_confounders_keeps_each_protocol_and_resumes(tmp_path):
         "--confounder-range",
         "floor_friction=0.3:1.2",
     ]
-    invoke = lambda *a: CliRunner().invoke(app, [str(x) for x in a])  # noqa: E731
+
+    def invoke(*args):
+        return cli.invoke(app, *args)
+
     assert invoke(*train).exit_code == 0
     evaluation = ["eval-confounders", run, "--episodes", 1, "--seed", 2]
     evaluation += ["--protocols", "corner@block_mass=0.3:0.4,floor_friction=1.0:1.2"]
