@@ -14,13 +14,20 @@ $(STAMP): pyproject.toml requirements-causal-world.txt
 
 venv: $(STAMP)
 
-## Record a small counterfactual dataset into recordings/, print its summary, fit the CF model,
-## write its predictions as a Rerun recording (open it with: rerun runs/cf/demo/viz.rrd).
+## Record 1,500 counterfactual triplets (canonical starts, mass and friction over wide ranges) into
+## recordings/, print their summary, fit the CF model (15 epochs) into runs/cf/demo, record 20 new
+## triplets with another seed and write the model's predictions on them as a Rerun recording.
+## About 3 minutes on 2 cores.
+DEMO_RANGES := block_mass=0.015:0.2,floor_friction=0.3:1.2
 demo: $(STAMP)
-	$(VENV)/bin/cfdata record --count 200 --workers 2 --seed 0 --out recordings/demo.mcap --force
-	$(VENV)/bin/cfdata info recordings/demo*.mcap
-	$(VENV)/bin/cfmodels fit recordings/demo*.mcap --epochs 10 --seed 0 --out runs/cf/demo --force
-	$(VENV)/bin/cfmodels viz recordings/demo-01of02.mcap --model runs/cf/demo --out runs/cf/demo/viz.rrd --force
+	$(VENV)/bin/cfdata record --count 1500 --workers 2 --seed 0 --factual canonical \
+	  --confounder-range $(DEMO_RANGES) --out recordings/demo.mcap --force
+	$(VENV)/bin/cfdata info recordings/demo.manifest.json
+	$(VENV)/bin/cfmodels fit recordings/demo.manifest.json --epochs 15 --seed 0 --out runs/cf/demo --force
+	$(VENV)/bin/cfdata record --count 20 --seed 1 --factual canonical \
+	  --confounder-range $(DEMO_RANGES) --out recordings/demo-new.mcap --force
+	$(VENV)/bin/cfmodels viz recordings/demo-new.mcap --model runs/cf/demo --out runs/cf/demo/viz.rrd --force
+	@$(PY) scripts/demo_summary.py runs/cf/demo runs/cf/demo/viz.rrd
 
 test: $(STAMP)
 	$(PY) -m pytest

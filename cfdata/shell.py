@@ -48,20 +48,21 @@ PACKAGES = {
     "torch": "torch==2.13.0",
     "pyarrow": "pyarrow",
     "minari": "minari",
-    "ray": "ray[default]==2.61.0",
+    "ray": "ray[default,tune]==2.61.0",
     "matplotlib": "matplotlib",
     "stable_baselines3": "stable-baselines3",
     "pybullet": "pybullet>=3.2.7",
     "gym": "gym==0.26.2",
     "causal_world": "--no-deps causal-world==1.2",
     "rerun": "rerun-sdk==0.41.0",
+    "tensorboard": "tensorboard",
 }
 #: import name -> the extra of pyproject.toml that installs it (the base install has the rest).
 EXTRAS = {
     "gymnasium": "sim", "pybullet": "sim", "gym": "sim", "causal_world": "sim",
     "torch": "models", "matplotlib": "models", "stable_baselines3": "train", "rerun": "viz",
     "minari": "minari",
-    "ray": "ray",
+    "ray": "ray", "tensorboard": "tensorboard",
 }  # fmt: skip
 #: What reading a recording needs.
 READ = ("numpy", "mcap", "mcap_protobuf", "foxglove_schemas_protobuf", "google.protobuf")
@@ -189,12 +190,24 @@ def progress_bar(*extra: ProgressColumn) -> Progress:
     return Progress(*columns, console=console, disable=not console.is_terminal)
 
 
+class Advance:
+    """``advance(n)`` moves a bar on by n; ``advance.start(total)`` sets a total learned late."""
+
+    def __init__(self, bar: Progress, job: Any) -> None:
+        self.bar, self.job = bar, job
+
+    def __call__(self, n: int) -> None:
+        self.bar.advance(self.job, n)
+
+    def start(self, total: int) -> None:
+        self.bar.update(self.job, total=total)
+
+
 @contextlib.contextmanager
-def counter(description: str, total: int | None) -> Iterator[Callable[[int], None]]:
-    """A progress bar over ``total`` items, given as ``advance(n)``."""
+def counter(description: str, total: int | None) -> Iterator[Advance]:
+    """A progress bar over ``total`` items (None: not known yet, see :meth:`Advance.start`)."""
     with progress_bar() as bar:
-        job = bar.add_task(description, total=total)
-        yield lambda n: bar.advance(job, n)
+        yield Advance(bar, bar.add_task(description, total=total))
 
 
 def version() -> str:

@@ -45,16 +45,22 @@ def fit(
     ] = None,
     cache_dir: CacheDir = None,
     allow_incomplete: Incomplete = False,
+    tensorboard: Annotated[
+        bool, typer.Option(help="also write each epoch's losses for TensorBoard to OUT/tensorboard")
+    ] = False,
 ) -> None:
     """Fit the CF model on recorded triplets; writes model, metrics, curves, causal_rep.npy."""
     from cfmodels.fitting import fit as run
     from cfmodels.report import fit_progress, summary_lines
 
+    if tensorboard:
+        shell.require("tensorboard")
     hint = f"finished epochs are kept; continue with --resume --out {out}"
     with shell.guard(hint), fit_progress() as (progress, on_start):
         result = run(
             files, config.validate(), out, resume=resume, force=force, cache_dir=cache_dir,
             progress=progress, on_start=on_start, init=init, allow_incomplete=allow_incomplete,
+            tensorboard=tensorboard,
         )  # fmt: skip
     typer.echo("\n".join([*summary_lines(result.metrics), str(result.out)]))
 
@@ -97,10 +103,11 @@ def rep(
     """U for every triplet of FILES (files in the order given, triplets in recording order)."""
     from cfmodels.rep import export_representations
 
-    with shell.guard():
+    with shell.guard(), shell.counter("encoding", None) as advance:
         u = export_representations(
-            files, model, out, force=force, cache_dir=cache_dir, allow_incomplete=allow_incomplete
-        )
+            files, model, out, force=force, cache_dir=cache_dir,
+            allow_incomplete=allow_incomplete, on_start=advance.start, progress=advance,
+        )  # fmt: skip
     typer.echo(f"{out}: {u.shape[0]} representations of {u.shape[1]} values")
 
 

@@ -23,6 +23,7 @@ from cfmodels.evaluate import fit_metrics, flat_u
 from cfmodels.model import CFModel
 from cfmodels.normaliser import Normaliser
 from cfmodels.objectives import Objective
+from cfmodels.tblog import TB_DIR, EpochLog
 
 #: ``progress(batches_done, running_terms)`` after every batch.
 Progress = Callable[[int, dict[str, float]], None]
@@ -211,23 +212,26 @@ def fit(
     on_start: Callable[[int], None] | None = None,
     init: Path | None = None,
     allow_incomplete: bool = False,
+    tensorboard: bool = False,
 ) -> FitResult:
     """Fit on the triplets of ``files``; write the model folder ``out`` (created once the data
     has loaded, so bad input leaves nothing behind).
 
     ``on_start(total_batches)`` is called once the data is loaded, before the first batch.
     ``init``: a model folder to start from (its weights and training statistics; the same
-    architecture), e.g. to refit on new triplets.
+    architecture), e.g. to refit on new triplets. ``tensorboard``: also write each epoch's
+    losses to ``out/tensorboard`` (:mod:`cfmodels.tblog`).
     """
     cfg = cfg.validate()
     out = Path(out)
     with output_lock(out):
         prepare_out(out, resume, force)
         data = dataset.load(files, cache_dir, allow_incomplete)
-        return _fit(data, cfg, out, resume, progress, on_start, init)
+        tb = out / TB_DIR if tensorboard else None
+        return _fit(data, cfg, out, resume, progress, on_start, init, tb)
 
 
-def _fit(data, cfg, out, resume, progress, on_start, init) -> FitResult:
+def _fit(data, cfg, out, resume, progress, on_start, init, tb=None) -> FitResult:
     sp = dataset.split(data, cfg.seed, cfg.val_fraction, cfg.holdout, cfg.holdout_fraction)
     train, val = data.subset(sp.train), data.subset(sp.val)
     trainer = Trainer(cfg, train, val)
@@ -242,9 +246,11 @@ def _fit(data, cfg, out, resume, progress, on_start, init) -> FitResult:
     if on_start:
         on_start(per_epoch * max(cfg.epochs - trainer.epoch, 0))
     start_epoch = trainer.epoch
-    while trainer.epoch < cfg.epochs:
-        trainer.run_epoch(progress)
-        checkpoint.save_atomic(trainer.state(key), out / checkpoint.STATE_FILE)
+    with EpochLog(tb) as log:
+        while trainer.epoch < cfg.epochs:
+            record = trainer.run_epoch(progress)
+            checkpoint.save_atomic(trainer.state(key), out / checkpoint.STATE_FILE)
+            log.epoch(record)
     trainer.model.load_state_dict(trainer.best_model)
     checkpoint.save_atomic(
         checkpoint.model_record(trainer.model, cfg, data.task, data.horizon),

@@ -3,6 +3,8 @@ shuffled."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import torch
 
@@ -17,13 +19,17 @@ def _batches(n: int):
 
 
 @torch.no_grad()
-def infer_u(model: CFModel, ab: np.ndarray) -> np.ndarray:
-    """AB windows (N, T, D) -> U (N, K, H) float32."""
+def infer_u(
+    model: CFModel, ab: np.ndarray, progress: Callable[[int], None] | None = None
+) -> np.ndarray:
+    """AB windows (N, T, D) -> U (N, K, H) float32; ``progress(n)`` after each batch of n."""
     model.eval()
     dev = model.mean.device
-    out = [
-        model.encode(torch.as_tensor(ab[s], device=dev)).cpu().numpy() for s in _batches(len(ab))
-    ]
+    out = []
+    for s in _batches(len(ab)):
+        out.append(model.encode(torch.as_tensor(ab[s], device=dev)).cpu().numpy())
+        if progress is not None:
+            progress(s.stop - s.start)
     return np.concatenate(out) if out else np.zeros((0, model.objects, model.cfg.hidden), "f4")
 
 

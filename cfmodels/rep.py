@@ -8,6 +8,7 @@ or for many, and ``constant``: the paper's single vector appended to every obser
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -47,15 +48,16 @@ class CausalRepresentation:
         """T, the window length the model was trained on."""
         return self.loaded.horizon
 
-    def infer(self, ab: np.ndarray) -> np.ndarray:
-        """AB (T, D) -> U (K*H,), or (N, T, D) -> (N, K*H), float32."""
+    def infer(self, ab: np.ndarray, progress: Callable[[int], None] | None = None) -> np.ndarray:
+        """AB (T, D) -> U (K*H,), or (N, T, D) -> (N, K*H), float32 (``progress(n)`` after each
+        batch of n windows)."""
         ab = np.asarray(ab, dtype=np.float32)
         if ab.ndim not in (2, 3) or ab.shape[-1] != self.model.tok.dim:
             raise CheckpointError(
                 f"an AB window is (T, {self.model.tok.dim}) or (N, T, {self.model.tok.dim}), "
                 f"got {ab.shape}"
             )
-        u = predict.infer_u(self.model, ab if ab.ndim == 3 else ab[None])
+        u = predict.infer_u(self.model, ab if ab.ndim == 3 else ab[None], progress)
         u = u.reshape(len(u), -1)
         return u if ab.ndim == 3 else u[0]
 
@@ -68,10 +70,14 @@ def export_representations(
     force: bool = False,
     cache_dir: Path | None = None,
     allow_incomplete: bool = False,
+    on_start: Callable[[int], None] | None = None,
+    progress: Callable[[int], None] | None = None,
 ) -> np.ndarray:
     """``cfmodels rep``: U (N, K*H) of every triplet of ``files`` written to ``out``: a bare
     ``.npy`` array, or a ``.parquet`` table with each triplet's recording and index beside its U
-    (``recording``, ``triplet``, ``u`` as a fixed-size list of K*H float32)."""
+    (``recording``, ``triplet``, ``u`` as a fixed-size list of K*H float32).
+
+    ``on_start(N)`` once the triplets are read, then ``progress(n)`` as they are encoded."""
     from cfmodels import dataset
     from cfmodels.checkpoint import check_horizon, check_layout
 
@@ -83,7 +89,9 @@ def export_representations(
     data = dataset.load(files, cache_dir, allow_incomplete)
     check_layout(representation.loaded, data.layout)
     check_horizon(representation.loaded, data.horizon)
-    u = representation.infer(data.ab)
+    if on_start is not None:
+        on_start(len(data.ab))
+    u = representation.infer(data.ab, progress)
     tmp = out.with_name(out.name + ".partial")
     if out.suffix == ".parquet":
         import pyarrow as pa

@@ -155,6 +155,8 @@ def viz(cfg: VizConfig) -> VizResult:
         scene.log_scalar(rr, rec, metres, steps, dist.ravel(), dt, "block position error (m)")
         scene.clear_plots(rr, rec, gaps, dt)
         scene.log_events(rr, rec, "/events", starts, p.labels, dt)
+        key = [(t.name, t.color) for t in tracks] + [("errors", scene.ERROR)]
+        scene.log_key(rr, rec, key)
     if png is not None:
         from cfmodels.plot import plot_trajectories
 

@@ -56,6 +56,8 @@ def sac(
     from cftrain.train import train
 
     hint = f"checkpoints are kept; continue with --resume --out {out}"
+    if config.tensorboard:
+        shell.require("tensorboard")
     with shell.guard(hint):
         config = config.validate()
         with train_progress(config) as progress:
@@ -98,6 +100,35 @@ def eval_confounders(
     with shell.guard(), shell.counter("episodes", total) as advance:
         path = evaluate_run(config, progress=advance)
     typer.echo(str(path))
+
+
+@app.command()
+@shell.needs(*AGENT)
+def sweep(
+    config: Annotated[Path, typer.Argument(help="the sweep's TOML (see cftrain/sweep_config.py)")],
+    ray: Annotated[
+        str | None,
+        typer.Option(
+            help="run the trials on Ray Tune: 'local', 'auto' (the running cluster) or HOST:PORT"
+        ),
+    ] = None,
+) -> None:
+    """Train, evaluate and report a grid of runs (arms x seeds); a killed sweep resumes where it
+    stopped when started again."""
+    from cftrain.sweep import sweep as run_sweep
+    from cftrain.sweep_config import load
+
+    if ray is not None:
+        shell.require("ray")
+    hint = "finished trials and checkpoints are kept; run the same command to continue"
+    with shell.guard(hint):
+        cfg = load(config)
+        with shell.counter("trials", None) as advance:
+            result = run_sweep(cfg, ray, progress=advance, on_start=advance.start)
+    typer.echo(
+        f"{result.out}: {len(result.finished)} of {len(cfg.trials)} trials finished "
+        f"({len(result.ran)} run now)" + (f"; report in {result.report}" if result.report else "")
+    )
 
 
 @app.command()

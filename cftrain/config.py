@@ -163,6 +163,9 @@ class TrainConfig:
     save_replay_buffer: bool = option(False, "store the replay buffer with checkpoints")
     threads: int = option(1, "torch threads (1: the environment shares the cores)")
     device: str = option("auto", "torch device", choices=DEVICES)
+    tensorboard: bool = option(
+        False, "also write SB3's training scalars for TensorBoard to RUN/tensorboard"
+    )
 
     def __post_init__(self) -> None:
         if self.rep_mode is None:

@@ -4,6 +4,7 @@
 
     RUN/config.json                 the TrainConfig
     RUN/monitor.csv                 one row per episode (return, length, time, fractional success)
+    RUN/tensorboard/SAC_1/          SB3's scalars (--tensorboard); a resume appends to it
     RUN/curve.png                   mean fractional success over 100 episodes against steps
     RUN/checkpoints/step-000100000/ sac.zip, rep.npy (the representation active then),
                                     replay.pkl (with --save-replay-buffer), cf/ (causalcf-iter)
@@ -40,6 +41,10 @@ class RunFolder:
         return self.root / MONITOR
 
     @property
+    def tensorboard(self) -> Path:
+        return self.root / "tensorboard"
+
+    @property
     def checkpoints(self) -> Path:
         return self.root / "checkpoints"
 
@@ -73,7 +78,7 @@ class RunFolder:
                     f"{self.root} already holds a run; pass --resume to continue it or --force "
                     "to start over"
                 )
-            if _fixed(saved) != _fixed(config):
+            if fixed_fields(saved) != fixed_fields(config):
                 raise ConfigError(f"{self.root} holds a different run (its config differs)")
         elif resume:
             raise ConfigError(f"{self.root}: nothing to resume (no config.json)")
@@ -106,6 +111,7 @@ class RunFolder:
         self.monitor.write_text("".join(head + kept))
 
 
-def _fixed(config: dict) -> dict:
-    """The config fields a resumed run must share with the original (all but steps)."""
-    return {k: v for k, v in config.items() if k not in ("steps", "device")}
+def fixed_fields(config: dict) -> dict:
+    """The config fields a resumed run must share with the original (all but steps and where
+    it runs or logs)."""
+    return {k: v for k, v in config.items() if k not in ("steps", "device", "tensorboard")}

@@ -94,6 +94,8 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
             load_replay(model, latest[1] / REPLAY_FILE)
     else:
         model = new_sac(cfg, env, device)
+    # SB3's own TensorBoard output; a resume (reset_num_timesteps=False) appends to SAC_1
+    model.tensorboard_log = str(run.tensorboard) if cfg.tensorboard else None
     checkpoints = Checkpoints(run, cfg.checkpoint_every, state, cfg.save_replay_buffer)
     callbacks = []
     if cfg.variant is Variant.CAUSALCF_ITER:
@@ -104,7 +106,12 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
         callbacks.append(ProgressReport(progress))
     remaining = cfg.steps - model.num_timesteps
     if remaining > 0:
-        model.learn(remaining, callback=CallbackList(callbacks), reset_num_timesteps=latest is None)
+        model.learn(
+            remaining,
+            callback=CallbackList(callbacks),
+            reset_num_timesteps=latest is None,
+            tb_log_name="SAC",
+        )
     if run.latest() is None or run.latest()[0] != model.num_timesteps:
         checkpoints.save()
     env.close()

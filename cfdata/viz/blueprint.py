@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from cfdata.layout import LAYOUT
+from cfdata.viz.scene import KEY_ORIGIN
 
 ROBOT_NAME = "trifingeredu"  # the URDF's robot name: its meshes lie under ROOT/<name>
 #: Where the 3D views' camera starts (metres, z up): above the arena, looking at its centre.
@@ -40,7 +41,14 @@ def blueprint(rrb, scenes: list[tuple[str, str]], plots: list[str], window: int)
         name = p.split("/", 1)[-1].replace("_", " ") if "/" in p else p
         if p.startswith("error/"):
             name = "error: " + name
-        return rrb.TimeSeriesView(origin=f"/plots/{p}", name=name, time_ranges=around)
+        # no legend over the lines: the key (KEY_ORIGIN) names each colour, hovering a line
+        # names its dimension
+        return rrb.TimeSeriesView(
+            origin=f"/plots/{p}",
+            name=name,
+            time_ranges=around,
+            plot_legend=rrb.PlotLegend(visible=False),
+        )
 
     blocks = [b.prefix for b in LAYOUT.blocks]
     right = []
@@ -52,7 +60,11 @@ def blueprint(rrb, scenes: list[tuple[str, str]], plots: list[str], window: int)
     right += [series(p) for p in plots if p.split("/")[0] not in blocks]
     left = rrb.Vertical(
         rrb.Horizontal(*views),
-        rrb.TextLogView(origin="/events", name="events"),
+        rrb.Horizontal(
+            rrb.TextLogView(origin="/events", name="events"),
+            rrb.TextDocumentView(origin=KEY_ORIGIN, name="key"),
+            column_shares=[3, 1],
+        ),
         row_shares=[5, 1],
     )
     return rrb.Blueprint(

@@ -30,6 +30,17 @@ TRUTH = (44, 160, 44, 255)
 PREDICTION = (255, 127, 14, 255)
 FACTUAL = (150, 150, 150, 110)
 COUNTERFACTUAL = (31, 119, 180, 255)
+ERROR = (214, 39, 40, 255)
+#: The Markdown document naming the colour of every track (:func:`log_key`).
+KEY_ORIGIN = "/key"
+#: What the key calls each colour (by its RGB).
+COLOR_NAMES = {
+    TRUTH[:3]: "green",
+    PREDICTION[:3]: "orange",
+    FACTUAL[:3]: "grey",
+    COUNTERFACTUAL[:3]: "blue",
+    ERROR[:3]: "red",
+}
 
 #: URDF joint of each ``robot.joint_positions`` value.
 URDF_JOINTS = JOINT_NAMES
@@ -240,10 +251,29 @@ def log_scalar(
     rr, rec, path: str, steps: np.ndarray, values: np.ndarray, dt: float, name: str
 ) -> None:
     """One named time series (e.g. a per-step error)."""
-    rec.log(path, rr.SeriesLines(names=[name], colors=[(214, 39, 40, 255)]), static=True)
+    rec.log(path, rr.SeriesLines(names=[name], colors=[ERROR]), static=True)
     rec.send_columns(
         path, indexes=time_columns(rr, steps, dt), columns=rr.Scalars.columns(scalars=values)
     )
+
+
+def key_text(tracks: list[tuple[str, tuple]]) -> str:
+    """The key of the plots and scenes: each (name, colour) as ``- **name**: colour``.
+
+    Example:
+        >>> print(key_text([("truth", TRUTH), ("error: z", ERROR)]))
+        Colours (hover a line for its dimension):
+        - **truth**: green
+        - **error: z**: red
+    """
+    lines = [f"- **{n}**: {COLOR_NAMES.get(tuple(c[:3]), str(tuple(c[:3])))}" for n, c in tracks]
+    return "\n".join(["Colours (hover a line for its dimension):", *lines])
+
+
+def log_key(rr, rec, tracks: list[tuple[str, tuple]]) -> None:
+    """The key document at ``KEY_ORIGIN``, where the blueprint shows it."""
+    doc = rr.TextDocument(key_text(tracks), media_type=rr.MediaType.MARKDOWN)
+    rec.log(KEY_ORIGIN, doc, static=True)
 
 
 def clear_plots(rr, rec, gaps: np.ndarray, dt: float) -> None:

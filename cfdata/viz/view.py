@@ -105,4 +105,5 @@ def view(cfg: ViewConfig) -> ViewResult:
             scene.log_series(rr, rec, track, dims, dt)
         scene.clear_plots(rr, rec, gaps, dt)
         scene.log_events(rr, rec, "/events", [s for s, _ in events], [e for _, e in events], dt)
+        scene.log_key(rr, rec, [(name, COLORS[name]) for name in scenes])
     return ViewResult(Path(out), len(starts), int(gaps[-1]))

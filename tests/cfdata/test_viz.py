@@ -70,11 +70,14 @@ def test_view_logs_factual_and_counterfactual_windows_as_recorded(cf_file, cf_vi
     df, text = rrd.column(store, "/events", "TextLog:text")
     assert len(df) == len(triplets) and all("do(goal_pose" in t[0] for t in text)
     views = rrd.views(cf_view)
-    assert {k: views.pop(k) for k in ("/factual", "/counterfactual", "/events")} == {
+    assert {k: views.pop(k) for k in ("/factual", "/counterfactual", "/events", "/key")} == {
         "/factual": "3D",
         "/counterfactual": "3D",
         "/events": "TextLog",
+        "/key": "TextDocument",
     }
+    _, key = rrd.column(store, "/key", "TextDocument:text", index=None)
+    assert "**factual**: grey" in key.iloc[0][0] and "**counterfactual**: blue" in key.iloc[0][0]
     # one plot per variable that moves, and only those
     plotted = {c.name.split(":")[0].rsplit("/", 1)[0] for c in store.schema()}
     plotted = {p for p in plotted if p.startswith("/plots/")}

@@ -93,3 +93,14 @@ def test_bad_input_gives_one_line_and_exit_2(
         r = run("fit", fit_file, "--device", "cuda", "--out", tmp_path / "m")
         assert "CUDA is not available" in one_line_error(r)
     assert not (tmp_path / "m").exists()
+
+
+def test_rep_reports_its_progress_over_every_triplet(model_dir, fit_file, tmp_path):
+    from cfmodels.rep import export_representations
+
+    seen: dict[str, list[int]] = {"start": [], "step": []}
+    u = export_representations(
+        [fit_file], model_dir, tmp_path / "u.npy",
+        on_start=seen["start"].append, progress=seen["step"].append,
+    )  # fmt: skip
+    assert seen["start"] == [len(u)] == [sum(seen["step"])]

@@ -110,3 +110,16 @@ def test_a_resumed_run_drops_episodes_logged_after_its_checkpoint(tmp_path):
     run.truncate_monitor(1000)
     steps, success = read_monitor(run.monitor)
     assert steps.tolist() == [834] and success.tolist() == [0.5]
+
+
+def test_tensorboard_holds_sb3s_scalars_and_a_resume_appends_to_them(tmp_path):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    cfg = tiny(Variant.NO_INTERVENE, steps=100, episode_steps=20, tensorboard=True)
+    train(cfg, tmp_path / "run")
+    train(replace(cfg, steps=200), tmp_path / "run", resume=True)
+    assert [p.name for p in (tmp_path / "run/tensorboard").iterdir()] == ["SAC_1"]
+    acc = EventAccumulator(str(tmp_path / "run/tensorboard/SAC_1")).Reload()
+    steps = [e.step for e in acc.Scalars("rollout/ep_rew_mean")]
+    assert steps == sorted(steps) and steps[0] <= 100 < steps[-1] <= 200
+    assert "train/actor_loss" in acc.Tags()["scalars"]

@@ -1,0 +1,82 @@
+"""``cftrain sweep --ray``: the unfinished trials of a sweep as Ray Tune trials.
+
+Every trial is a grid point of one Tuner, with ``cpus_per_trial`` CPUs, retried when its worker
+or node dies (the retry resumes from the trial's last checkpoint in its run folder). Tune's own
+experiment state goes to ``OUT/.tune/run-K``; it is never restored with ``Tuner.restore`` (that
+unpickles it): a killed sweep is resumed from the run folders, by starting it again.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+from cfdata.errors import CfdataError
+from cfdata.ray_backend import MAX_RETRIES, connect
+from cftrain.sweep_config import SweepConfig, Trial
+
+
+def absolute(cfg: SweepConfig) -> SweepConfig:
+    """Every path of ``cfg`` made absolute (Tune runs a trial in a folder of its own)."""
+    trials = tuple(
+        replace(t, config=replace(t.config, cf_model=t.config.cf_model.resolve()))
+        if t.config.cf_model is not None
+        else t
+        for t in cfg.trials
+    )
+    return replace(cfg, out=cfg.out.resolve(), trials=trials)
+
+
+def _next_run(cfg: SweepConfig) -> str:
+    root = cfg.out / ".tune"
+    k = 1
+    while (root / f"run-{k}").exists():
+        k += 1
+    return f"run-{k}"
+
+
+def run_on_tune(
+    cfg: SweepConfig, todo: list[Trial], address: str, progress: Callable[[int], None] | None
+) -> None:
+    """Run ``todo`` as Tune trials on the cluster at ``address``; one line if any fails."""
+    from ray import tune
+
+    from cftrain.sweep import run_trial
+
+    connect(address)
+    cfg = absolute(cfg)
+    trials = {t.name: t for t in cfg.trials}
+
+    def trainable(params: dict) -> None:
+        tune.report(run_trial(cfg, trials[params["trial"]]))
+
+    class Advance(tune.Callback):
+        def on_trial_complete(self, iteration, trials, trial, **info) -> None:
+            if progress is not None:
+                progress(1)
+
+    tuner = tune.Tuner(
+        tune.with_resources(trainable, {"cpu": cfg.cpus_per_trial}),
+        param_space={"trial": tune.grid_search([t.name for t in todo])},
+        run_config=tune.RunConfig(
+            name=_next_run(cfg),
+            storage_path=str(cfg.out / ".tune"),
+            failure_config=tune.FailureConfig(max_failures=MAX_RETRIES),
+            callbacks=[Advance()],
+            verbose=0,
+        ),
+    )
+    results = tuner.fit()
+    failed = [(r.config["trial"], r.error) for r in results if r.error is not None]
+    if failed:
+        name, error = failed[0]
+        raise CfdataError(f"trial {name} failed: {_first_line(error)} ({len(failed)} failed)")
+
+
+def _first_line(error: BaseException) -> str:
+    cause = getattr(error, "cause", None)
+    if isinstance(cause, CfdataError):
+        return str(cause)
+    text = str(error).strip()
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    return lines[-1] if lines else type(error).__name__

@@ -1,0 +1,142 @@
+"""``cftrain sweep``: a grid of training runs (:mod:`cftrain.sweep_config`), each trial the run
+folder a plain ``cftrain sac`` writes, then evaluated and reported.
+
+A trial trains with :func:`cftrain.train.train` in ``OUT/ARM-sSEED`` (resumed from its last
+checkpoint when the folder holds one), then runs the sweep's evaluations there (kept protocol by
+protocol, resumed). A killed sweep is started again with the same command: finished trials are
+skipped (their checkpoints and scores are on disk), the others resume where their last
+checkpoint left them. Locally the trials run one after another; with ``--ray`` they are Ray Tune
+trials with ``cpus_per_trial`` CPUs each (Tune's own state in ``OUT/.tune``). The sweep folder
+must be on a filesystem every node reaches.
+
+At the end ``OUT/report`` holds ``cftrain report`` over the finished trials' P-protocol scores
+and, when the sweep evaluates confounder protocols, the robustness report (paired differences
+against the first arm).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+from cfdata.errors import CfdataError
+from cfdata.lock import output_lock
+from cftrain.runfolder import RunFolder, fixed_fields
+from cftrain.sweep_config import SweepConfig, Trial
+
+STATE = "sweep.json"
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    out: Path
+    finished: tuple[str, ...]
+    ran: tuple[str, ...]
+    report: Path | None
+
+
+def is_finished(cfg: SweepConfig, trial: Trial) -> bool:
+    """Trained to its steps and, where the sweep evaluates, evaluated (final score files)."""
+    run = RunFolder(cfg.folder(trial))
+    latest = run.latest()
+    if latest is None or latest[0] < trial.config.steps:
+        return False
+    step = latest[1].name
+    wanted = []
+    if cfg.eval is not None:
+        wanted.append(run.root / "eval" / step / "scores.json")
+    if cfg.eval_confounders is not None:
+        wanted.append(run.root / "eval" / step / "confounder_scores.json")
+    return all(p.is_file() for p in wanted)
+
+
+def run_trial(cfg: SweepConfig, trial: Trial) -> dict:
+    """Train (or resume) one trial, then evaluate its last checkpoint; returns its summary."""
+    from cftrain.confounder_eval import evaluate_run
+    from cftrain.evaluate import evaluate
+    from cftrain.train import train
+
+    folder = cfg.folder(trial)
+    resume = RunFolder(folder).config.is_file()
+    result = train(trial.config, folder, resume=resume)
+    summary: dict = {"trial": trial.name, "steps": result.steps}
+    if cfg.eval is not None:
+        scores = evaluate(replace(cfg.eval, run=folder, resume=True)).scores
+        summary["eval"] = {p: s["full_integrated"]["mean"] for p, s in scores.items()}
+    if cfg.eval_confounders is not None:
+        path = evaluate_run(replace(cfg.eval_confounders, run=folder, resume=True))
+        summary["eval_confounders"] = str(path)
+    return summary
+
+
+def sweep(
+    cfg: SweepConfig,
+    ray: str | None = None,
+    progress: Callable[[int], None] | None = None,
+    on_start: Callable[[int], None] | None = None,
+) -> SweepResult:
+    """Run every unfinished trial of ``cfg`` (locally, or on Ray Tune at ``ray``), then report.
+
+    ``on_start(total)`` with the number of trials, ``progress(n)`` as trials finish (the
+    finished ones first)."""
+    out = cfg.out
+    with output_lock(out):
+        _check_state(cfg)
+        todo = [t for t in cfg.trials if not is_finished(cfg, t)]
+        if on_start is not None:
+            on_start(len(cfg.trials))
+        if progress is not None and len(todo) < len(cfg.trials):
+            progress(len(cfg.trials) - len(todo))
+        if todo and ray is not None:
+            from cftrain.ray_sweep import run_on_tune
+
+            run_on_tune(cfg, todo, ray, progress)
+        else:
+            for trial in todo:
+                run_trial(cfg, trial)
+                if progress is not None:
+                    progress(1)
+        finished = tuple(t.name for t in cfg.trials if is_finished(cfg, t))
+        report = _report(cfg) if finished else None
+    return SweepResult(out, finished, tuple(t.name for t in todo), report)
+
+
+def _check_state(cfg: SweepConfig) -> None:
+    """``OUT/sweep.json`` names the trials and their configs; another grid in the same folder is
+    refused before anything runs (a changed trial would also be refused by its run folder)."""
+    state = {t.name: t.config.to_json() for t in cfg.trials}
+    path = cfg.out / STATE
+    if path.is_file():
+        try:
+            saved = json.loads(path.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise CfdataError(f"{path}: unreadable ({exc})") from None
+        changed = [
+            n for n in state if n in saved and fixed_fields(saved[n]) != fixed_fields(state[n])
+        ]
+        if changed:
+            raise CfdataError(
+                f"{cfg.out} holds a sweep whose trials {changed} had other settings; use another "
+                "out folder (finished trials are never retrained under a new config)"
+            )
+        state = {**saved, **state}
+    cfg.out.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(STATE + ".tmp")
+    tmp.write_text(json.dumps(state, indent=2))
+    tmp.replace(path)
+
+
+def _report(cfg: SweepConfig) -> Path:
+    from cftrain import report, robustness
+
+    folders = [cfg.folder(t) for t in cfg.trials if is_finished(cfg, t)]
+    out = cfg.out / "report"
+    if cfg.eval is not None:
+        report.write_report(report.aggregate(report.load_scores(folders)), out)
+    if cfg.eval_confounders is not None:
+        baseline = cfg.trials[0].arm
+        robustness.write_report(folders, out, baseline=baseline)
+    out.mkdir(parents=True, exist_ok=True)
+    return out

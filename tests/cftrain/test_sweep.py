@@ -1,0 +1,153 @@
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from cfdata.errors import CfdataError, ConfigError
+from cftrain.config import TrainConfig, Variant
+from cftrain.runfolder import RunFolder
+from cftrain.sweep import is_finished, sweep
+from cftrain.sweep_config import load, parse
+
+TINY = {
+    "steps": 60,
+    "checkpoint_every": 30,
+    "episode_steps": 30,
+    "sac": {"learning_starts": 20, "batch_size": 8, "buffer_size": 200},
+}
+
+
+def spec(out: Path, **extra) -> dict:
+    return {
+        "out": str(out),
+        "seeds": [0],
+        "base": TINY,
+        "arms": {"none": {"variant": "no-intervene"}, "goals": {"variant": "intervene"}},
+        "eval": {"protocols": ["P0"], "episodes": 1},
+        **extra,
+    }
+
+
+def toml(data: dict) -> str:
+    """The few TOML forms these specs use (tables, strings, numbers, lists)."""
+    lines, tables = [], []
+    for key, value in data.items():
+        if isinstance(value, dict):
+            tables.append((key, value))
+        else:
+            lines.append(f"{key} = {json.dumps(value)}")
+    for name, table in tables:
+        sub = {k: v for k, v in table.items() if isinstance(v, dict)}
+        lines.append(f"[{name}]")
+        lines += [f"{k} = {json.dumps(v)}" for k, v in table.items() if k not in sub]
+        for k, v in sub.items():
+            lines.append(toml({f"{name}.{k}": v}))
+    return "\n".join(lines)
+
+
+def test_a_spec_is_a_grid_of_arms_by_seeds_over_the_base():
+    cfg = parse(spec(Path("s"), seeds=[0, 2]))
+    assert [t.name for t in cfg.trials] == ["none-s0", "none-s2", "goals-s0", "goals-s2"]
+    trial = cfg.trials[3]
+    assert trial.config.variant is Variant.INTERVENE and trial.config.seed == 2
+    assert trial.config.steps == 60 and trial.config.sac.batch_size == 8
+    assert trial.config.sac.gamma == TrainConfig().sac.gamma  # the rest: the defaults
+    assert cfg.folder(trial) == Path("s/goals-s2")
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"stepz": 5}, "unknown keys \\['stepz'\\]"),
+        ({"arms": {}}, "at least one"),
+        ({"arms": {"a b": {}}}, "arm names"),
+        ({"seeds": [-1]}, "seeds must be"),
+        ({"cpus_per_trial": 0}, "cpus_per_trial"),
+        ({"base": {"steps": 0}}, "at least 1"),
+        ({"base": {"sac": {"gama": 0.9}}}, "\\[base\\].sac: unknown keys"),
+        ({"arms": {"x": {"variant": "nope"}}}, "\\[arms.x\\]"),
+        ({"eval": {"protocols": ["P99"]}}, "unknown protocols"),
+        ({"eval": {"episodez": 1}}, "\\[eval\\]: unknown keys"),
+    ],
+)
+def test_a_bad_spec_is_one_config_error(change, message, tmp_path):
+    with pytest.raises(ConfigError, match=message):
+        parse({**spec(tmp_path), **change})
+
+
+def test_a_bad_file_is_one_config_error(tmp_path):
+    with pytest.raises(ConfigError, match="cannot read"):
+        load(tmp_path / "missing.toml")
+    (tmp_path / "bad.toml").write_text("out = [")
+    with pytest.raises(ConfigError, match="not valid TOML"):
+        load(tmp_path / "bad.toml")
+
+
+def test_the_toml_helper_round_trips(tmp_path):
+    (tmp_path / "s.toml").write_text(toml(spec(tmp_path / "out")))
+    assert load(tmp_path / "s.toml") == parse(spec(tmp_path / "out"))
+
+
+@pytest.mark.slow
+def test_a_local_sweep_writes_plain_run_folders_evaluates_reports_and_skips_finished_trials(
+    tmp_path,
+):
+    cfg = parse(spec(tmp_path / "sweep"))
+    result = sweep(cfg)
+    assert result.finished == result.ran == ("none-s0", "goals-s0")
+    for trial in cfg.trials:
+        run = RunFolder(cfg.folder(trial))
+        # the run folder of a plain `cftrain sac` with the same config
+        assert json.loads(run.config.read_text()) == trial.config.to_json()
+        assert run.latest()[0] == 60
+        assert (run.root / "eval/step-000000060/scores.json").is_file()
+    report = json.loads((tmp_path / "sweep/report/report.json").read_text())
+    assert len(report) == 2 and all("P0" in row for row in report.values())
+    again = sweep(cfg)
+    assert again.ran == () and again.finished == result.finished
+    # another grid in the same folder is refused before anything runs
+    other = parse(spec(tmp_path / "sweep", base={**TINY, "sac": {"learning_starts": 10}}))
+    with pytest.raises(CfdataError, match="other settings"):
+        sweep(other)
+
+
+@pytest.mark.slow
+def test_a_killed_sweep_resumes_on_ray_tune_and_keeps_what_it_finished(tmp_path, cluster):
+    c, _ = cluster
+    steps = {**TINY, "steps": 120}
+    (tmp_path / "s.toml").write_text(toml(spec(tmp_path / "sweep", base=steps)))
+    cmd = [sys.executable, "-m", "cftrain", "sweep", str(tmp_path / "s.toml")]
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    first = RunFolder(tmp_path / "sweep/none-s0")
+    deadline = time.monotonic() + 300
+    while first.latest() is None and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    step, folder = first.latest()
+    assert step < 120
+    kept = {p.name: p.read_bytes() for p in folder.iterdir()}
+    cfg = load(tmp_path / "s.toml")
+    assert not any(is_finished(cfg, t) for t in cfg.trials)
+    result = sweep(cfg, ray=c.address)
+    assert set(result.ran) == set(result.finished) == {"none-s0", "goals-s0"}
+    assert {p.name: p.read_bytes() for p in folder.iterdir()} == kept
+    assert first.latest()[0] == 120
+    assert list((tmp_path / "sweep/.tune").iterdir()) == [tmp_path / "sweep/.tune/run-1"]
+    assert (tmp_path / "sweep/report/report.md").is_file()
+
+
+def test_the_cli_gives_one_line_for_a_bad_spec(tmp_path):
+    (tmp_path / "s.toml").write_text('out = "x"\nseeds = [0]\n')
+    r = subprocess.run(
+        [sys.executable, "-m", "cftrain", "sweep", str(tmp_path / "s.toml")],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 2
+    assert r.stderr.count("\n") + r.stdout.count("\n") == 1 and "[arms.NAME]" in r.stderr + r.stdout
