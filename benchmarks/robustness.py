@@ -12,6 +12,8 @@ can an agent that reads U adapt to confounders it cannot see?
    from the ranges minus a held-out corner; arms none, online, shuffled, oracle (privileged).
 5. Every final checkpoint on the confounder protocols (the same seeded episodes for every arm)
    and on P0-P11.
+   Stages 4-5 are one `cftrain sweep OUT/sweep.toml` (written from these options; with
+   --jobs > 1 on a local Ray, a trial per core at a time).
 6. The report: means with bootstrap 95% CIs, paired differences to `none`, the pretrained
    actor's reference row, training curves, wall times (`OUT/report/robustness.md`);
    `--report-only` writes it from the runs evaluated so far.
@@ -29,7 +31,6 @@ import shlex
 import subprocess
 import sys
 import time
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 BIN = Path(sys.executable).parent
@@ -90,35 +91,46 @@ def cf_stage(args, times: dict) -> Path:
     return model
 
 
-def train_job(arm: str, seed: int, args, cf_model: Path) -> tuple[str, float]:
-    out = args.out / "arms" / f"{arm}-s{seed}"
-    latest = out / "checkpoints/latest.json"
-    if latest.is_file() and json.loads(latest.read_text())["step"] >= args.steps:
-        return str(out), 0.0
-    cmd = [BIN / "cftrain", "sac", *ARMS[arm], "--steps", args.steps, "--seed", seed,
-           "--out", out, "--residual", "--episode-steps", args.episode_steps, *ranges(),
-           "--heldout-corner", CORNER, "--checkpoint-every", args.checkpoint_every,
-           "--learning-starts", 1000, "--buffer-size", args.steps,
-           "--save-replay-buffer"]  # fmt: skip
-    if ARMS[arm][1] == "cf-intervene":
-        cmd += ["--cf-model", cf_model]
-    if (out / "config.json").is_file():
-        cmd.append("--resume")
-    return str(out), run(cmd, log=out.with_suffix(".log"))
+#: arm -> the TrainConfig fields that make it (the sweep's [arms.*] tables).
+ARM_FIELDS = {
+    arm: {opts[i].removeprefix("--").replace("-", "_"): opts[i + 1] for i in (0, 2)}
+    for arm, opts in ARMS.items()
+}
 
 
-def eval_job(run_dir: Path, args) -> float:
-    """Both evaluations of a trained run (``--resume``: an interrupted one keeps its finished
-    protocols)."""
-    t = 0.0
-    if not list(run_dir.glob("eval/*/confounder_scores.json")):
-        protocols = [a for p in PROTOCOLS for a in ("--protocols", p)]
-        t += run([BIN / "cftrain", "eval-confounders", run_dir, *protocols,
-                  "--episodes", args.episodes, "--seed", 0, "--resume"])  # fmt: skip
-    if not list(run_dir.glob("eval/*/scores.json")):
-        t += run([BIN / "cftrain", "eval", run_dir, "--episodes", args.p_episodes, "--seed", 0,
-                  "--resume"])  # fmt: skip
-    return t
+def sweep_spec(args, cf_model: Path) -> dict:
+    """Stages 4-5 as a `cftrain sweep` config: arms x seeds, each trained then evaluated."""
+    arms = {}
+    for arm in args.arms:
+        fields = dict(ARM_FIELDS[arm])
+        if fields["variant"] == "cf-intervene":
+            fields["cf_model"] = str(cf_model)
+        arms[arm] = fields
+    return {
+        "out": str(args.out / "arms"),
+        "seeds": list(args.seeds),
+        "base": {
+            "steps": args.steps, "residual": True, "episode_steps": args.episode_steps,
+            "confounder_range": RANGES, "heldout_corner": [CORNER],
+            "checkpoint_every": args.checkpoint_every, "save_replay_buffer": True,
+            "sac": {"learning_starts": 1000, "buffer_size": args.steps},
+        },
+        "arms": arms,
+        "eval_confounders": {"protocols": PROTOCOLS, "episodes": args.episodes, "seed": 0},
+        "eval": {"episodes": args.p_episodes, "seed": 0},
+    }  # fmt: skip
+
+
+def sweep_stage(args, cf_model: Path, times: dict) -> list[Path]:
+    """`cftrain sweep` (with --jobs > 1 on a local Ray: a trial per core at a time); finished
+    trials are skipped, a killed one resumes from its last checkpoint."""
+    from cftrain.sweep_config import dumps
+
+    config = args.out / "sweep.toml"
+    config.write_text(dumps(sweep_spec(args, cf_model)) + "\n")
+    ray = ["--ray", "local"] if args.jobs > 1 else []
+    times["sweep (this invocation)"] = run([BIN / "cftrain", "sweep", config, *ray])
+    return finished(args)
 
 
 def reference_job(args) -> Path:
@@ -197,22 +209,7 @@ def main() -> None:
             args.out / "voi.json",
         ]
         times["voi"] = run([*voi, *quick], log=args.out / "voi.txt")
-    jobs = [(arm, seed) for seed in args.seeds for arm in args.arms]
-
-    def train_then_eval(job: tuple[str, int]) -> Path:
-        """A run is evaluated as soon as it is trained, so results arrive seed by seed."""
-        arm, seed = job
-        run_dir, seconds = train_job(arm, seed, args, cf_model)
-        if seconds:
-            times[f"train {arm}-s{seed}"] = seconds
-        seconds = eval_job(Path(run_dir), args)
-        if seconds:
-            times[f"eval {arm}-s{seed}"] = seconds
-        times_path.write_text(json.dumps(times, indent=2))
-        return Path(run_dir)
-
-    with ThreadPoolExecutor(args.jobs) as pool:
-        runs = list(pool.map(train_then_eval, jobs))
+    runs = sweep_stage(args, cf_model, times)
     times["this invocation"] = time.perf_counter() - t0
     times_path.write_text(json.dumps(times, indent=2))
     report(runs, args, times)

@@ -143,6 +143,34 @@ def parse(data: dict, source: str = "sweep config") -> SweepConfig:
     return cfg
 
 
+def dumps(data: dict, prefix: str = "") -> str:
+    """TOML text of ``data`` (scalars, lists of scalars and nested tables: what a sweep config
+    holds), e.g. for a script that writes its grid.
+
+    Example:
+        >>> print(dumps({"out": "runs/s", "seeds": [0, 1], "arms": {"none": {"steps": 5}}}))
+        out = "runs/s"
+        seeds = [0, 1]
+        [arms.none]
+        steps = 5
+    """
+    import json
+
+    lines = [
+        f"{k} = {json.dumps(v)}"
+        for k, v in data.items()
+        if not isinstance(v, dict)
+    ]
+    for key, value in data.items():
+        if isinstance(value, dict):
+            name = f"{prefix}{key}"
+            if any(not isinstance(v, dict) for v in value.values()) or not value:
+                lines.append(f"[{name}]")
+            body = dumps(value, f"{name}.")
+            lines += [body] if body else []
+    return "\n".join(lines)
+
+
 def load(path: Path) -> SweepConfig:
     """Read ``path`` (TOML); a missing file, bad TOML or a bad value is one ConfigError."""
     path = Path(path)

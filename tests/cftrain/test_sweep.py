@@ -12,7 +12,7 @@ from cfdata.errors import CfdataError, ConfigError
 from cftrain.config import TrainConfig, Variant
 from cftrain.runfolder import RunFolder
 from cftrain.sweep import is_finished, sweep
-from cftrain.sweep_config import load, parse
+from cftrain.sweep_config import dumps, load, parse
 
 TINY = {
     "steps": 60,
@@ -31,23 +31,6 @@ def spec(out: Path, **extra) -> dict:
         "eval": {"protocols": ["P0"], "episodes": 1},
         **extra,
     }
-
-
-def toml(data: dict) -> str:
-    """The few TOML forms these specs use (tables, strings, numbers, lists)."""
-    lines, tables = [], []
-    for key, value in data.items():
-        if isinstance(value, dict):
-            tables.append((key, value))
-        else:
-            lines.append(f"{key} = {json.dumps(value)}")
-    for name, table in tables:
-        sub = {k: v for k, v in table.items() if isinstance(v, dict)}
-        lines.append(f"[{name}]")
-        lines += [f"{k} = {json.dumps(v)}" for k, v in table.items() if k not in sub]
-        for k, v in sub.items():
-            lines.append(toml({f"{name}.{k}": v}))
-    return "\n".join(lines)
 
 
 def test_a_spec_is_a_grid_of_arms_by_seeds_over_the_base():
@@ -88,8 +71,8 @@ def test_a_bad_file_is_one_config_error(tmp_path):
         load(tmp_path / "bad.toml")
 
 
-def test_the_toml_helper_round_trips(tmp_path):
-    (tmp_path / "s.toml").write_text(toml(spec(tmp_path / "out")))
+def test_dumps_round_trips_through_tomllib(tmp_path):
+    (tmp_path / "s.toml").write_text(dumps(spec(tmp_path / "out")))
     assert load(tmp_path / "s.toml") == parse(spec(tmp_path / "out"))
 
 
@@ -120,7 +103,7 @@ def test_a_local_sweep_writes_plain_run_folders_evaluates_reports_and_skips_fini
 def test_a_killed_sweep_resumes_on_ray_tune_and_keeps_what_it_finished(tmp_path, cluster):
     c, _ = cluster
     steps = {**TINY, "steps": 120}
-    (tmp_path / "s.toml").write_text(toml(spec(tmp_path / "sweep", base=steps)))
+    (tmp_path / "s.toml").write_text(dumps(spec(tmp_path / "sweep", base=steps)))
     cmd = [sys.executable, "-m", "cftrain", "sweep", str(tmp_path / "s.toml")]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     first = RunFolder(tmp_path / "sweep/none-s0")
