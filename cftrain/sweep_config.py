@@ -156,11 +156,7 @@ def dumps(data: dict, prefix: str = "") -> str:
     """
     import json
 
-    lines = [
-        f"{k} = {json.dumps(v)}"
-        for k, v in data.items()
-        if not isinstance(v, dict)
-    ]
+    lines = [f"{k} = {json.dumps(v)}" for k, v in data.items() if not isinstance(v, dict)]
     for key, value in data.items():
         if isinstance(value, dict):
             name = f"{prefix}{key}"
