@@ -3,7 +3,9 @@
 1. Recording overhead: `record` of plain episodes against bare stepping of the same
    environment with the same actor and the same reset interventions. Target <= 1.05.
 2. Counterfactual triplets: ms per default triplet recorded against a bare loop doing the same
-   simulator work. Target: within 5%.
+   simulator work (target: within 5%), and against the stepping floor: the same environment
+   stepped with the recorded actions, nothing else (target: within 1.3x), with where the time
+   goes (``profile``: each part's ms per triplet, timed around its calls).
 3. Parallel recording: 2 workers against 1 on 2 cores. Target >= 1.7x.
 """
 
@@ -18,18 +20,20 @@ from pathlib import Path
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import bare_episode, bare_triplet, best_of, seeded  # noqa: E402
+from common import bare_episode, bare_triplet, best_of, profile, seeded, stepping_floor  # noqa: E402
 
 from cfdata.actors import PretrainedActor  # noqa: E402
 from cfdata.config import Mode, RecordConfig  # noqa: E402
 from cfdata.env import CausalWorldEnv  # noqa: E402
 from cfdata.interventions import Target  # noqa: E402
+from cfdata.reader import open_recording  # noqa: E402
 from cfdata.recorder import record, record_shard  # noqa: E402
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
+    ap.add_argument("--only", choices=["plain", "triplets", "parallel"], help="one part")
     args = ap.parse_args()
     episodes, triplets, parallel = (2, 20, 40) if args.quick else (6, 100, 400)
     torch.set_num_threads(1)
@@ -37,6 +41,16 @@ def main() -> None:
     env, actor = CausalWorldEnv(seed=0), PretrainedActor("pushing")
     out: dict[str, float] = {}
 
+    if args.only in (None, "plain"):
+        plain_overhead(env, actor, episodes, tmp, out)
+    if args.only in (None, "triplets"):
+        triplet_costs(env, actor, triplets, tmp, out)
+    if args.only in (None, "parallel"):
+        parallel_speedup(parallel, tmp, out)
+    print(json.dumps({k: round(v, 3) for k, v in out.items()}, indent=2))
+
+
+def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict) -> None:
     goal = dict(confounders=(), intervene=Target.GOAL_POSE)
     plain = RecordConfig(mode=Mode.PLAIN, count=episodes, out=tmp / "plain.mcap", **goal)
     bare = best_of(
@@ -51,13 +65,22 @@ def main() -> None:
     out["record_steps_per_s"] = steps / rec
     out["record_overhead_ratio"] = rec / bare
 
+
+def triplet_costs(env, actor, triplets: int, tmp: Path, out: dict) -> None:
     cf = RecordConfig(count=triplets, out=tmp / "cf.mcap")
     bare = best_of(lambda: [bare_triplet(seeded(env), actor, 30) for _ in range(triplets)])
     rec = best_of(lambda: record_shard(cf, 0, lambda n: None))
     out["bare_ms_per_triplet"] = 1000 * bare / triplets
     out["record_ms_per_triplet"] = 1000 * rec / triplets
     out["triplet_ratio"] = rec / bare
+    floor = best_of(lambda: stepping_floor(env, open_recording(cf.out)))
+    out["floor_ms_per_triplet"] = 1000 * floor / triplets
+    out["triplet_floor_ratio"] = rec / floor
+    parts = profile(lambda: record_shard(cf, 0, lambda n: None))
+    out.update({f"profile_{k}_ms_per_triplet": 1000 * v / triplets for k, v in parts.items()})
 
+
+def parallel_speedup(parallel: int, tmp: Path, out: dict) -> None:
     one = RecordConfig(count=parallel, out=tmp / "p1.mcap")
     two = RecordConfig(count=parallel, workers=2, out=tmp / "p2.mcap")
     t1 = best_of(lambda: record(one, force=True), 1)
@@ -65,7 +88,6 @@ def main() -> None:
     out["triplets_per_s_1_worker"] = parallel / t1
     out["triplets_per_s_2_workers"] = parallel / t2
     out["parallel_speedup"] = t1 / t2
-    print(json.dumps({k: round(v, 3) for k, v in out.items()}, indent=2))
 
 
 if __name__ == "__main__":

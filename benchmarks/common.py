@@ -39,6 +39,68 @@ def bare_triplet(env: CausalWorldEnv, actor: Actor, horizon: int) -> None:
     env.restore_start(snap)
 
 
+def stepping_floor(env: CausalWorldEnv, recording) -> None:
+    """Step ``env`` with every recorded episode's actions, nothing else: the simulator's own
+    cost of a recording (the resets between episodes are not timed)."""
+    total = 0.0
+    for ep in recording.episodes():
+        env.reset()
+        t = time.perf_counter()
+        for a in ep.actions:
+            env.step(a)
+        total += time.perf_counter() - t
+    return total
+
+
+#: The parts of a recording that ``profile`` times: name -> (class, method).
+PARTS = {
+    "stepping": ("cfdata.env:CausalWorldEnv", "step"),
+    "latching": ("cfdata.env:CausalWorldEnv", "_latch_all"),
+    "latching_c": ("cfdata.env:CausalWorldEnv", "latch"),
+    "default_reset": ("causal_world.envs.causalworld:CausalWorld", "reset_default_state"),
+    "actor": ("cfdata.actors:PretrainedActor", "act"),
+    "state_reads": ("cfdata.env:CausalWorldEnv", "state_variables"),
+    "writer": ("cfdata.writer:RecordingWriter", "write_episode"),
+}
+
+
+def profile(fn: Callable[[], object]) -> dict[str, float]:
+    """Seconds spent in each of ``PARTS`` during ``fn()`` (outermost calls only, so a part
+    called inside another is counted once, in the outer one), plus ``total`` and ``other``."""
+    import importlib
+
+    spent = dict.fromkeys(PARTS, 0.0)
+    depth = [0]
+    saved = []
+    for name, (where, method) in PARTS.items():
+        module, cls = where.split(":")
+        owner = getattr(importlib.import_module(module), cls)
+        original = getattr(owner, method)
+        saved.append((owner, method, original))
+
+        def timed(*a, _orig=original, _name=name, **kw):
+            if depth[0]:
+                return _orig(*a, **kw)
+            depth[0] += 1
+            t = time.perf_counter()
+            try:
+                return _orig(*a, **kw)
+            finally:
+                spent[_name] += time.perf_counter() - t
+                depth[0] -= 1
+
+        setattr(owner, method, timed)
+    try:
+        t = time.perf_counter()
+        fn()
+        spent["total"] = time.perf_counter() - t
+    finally:
+        for owner, method, original in saved:
+            setattr(owner, method, original)
+    spent["other"] = spent["total"] - sum(spent[k] for k in PARTS)
+    return spent
+
+
 def seeded(env: CausalWorldEnv, seed: int = 0) -> CausalWorldEnv:
     env.rng = np.random.default_rng(seed)
     return env

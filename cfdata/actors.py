@@ -1,7 +1,7 @@
 """Actors that drive rollouts: CausalWorld's pretrained PPO actors (in torch), random, or SB3.
 
 The pretrained actors ship in the causal-world wheel as stable-baselines v2 PPO2 zips (TensorFlow
-1). Their policy is a small MLP stored as an npz, loaded here into torch without TensorFlow:
+1). Their policy is a small MLP stored as an npz, run here in numpy without TensorFlow:
 ``tanh(fc0) -> tanh(fc1) -> pi``, the deterministic action being ``pi`` clipped to [-1, 1].
 """
 
@@ -12,8 +12,6 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
-import torch
-from torch import nn
 
 from cfdata.errors import ConfigError
 from cfdata.policy import Policy
@@ -25,7 +23,7 @@ Actor = Policy
 
 
 class PretrainedActor:
-    """A CausalWorld baseline PPO actor, run in torch (one thread, deterministic)."""
+    """A CausalWorld baseline PPO actor, run in numpy (float64, a few microseconds a step)."""
 
     _LAYERS = ("model/shared_fc0", "model/shared_fc1", "model/pi")
 
@@ -39,21 +37,22 @@ class PretrainedActor:
                 weights = {k: params[k] for k in params.files}
         except (OSError, KeyError, zipfile.BadZipFile) as exc:
             raise ConfigError(f"cannot load the pretrained actor {path}: {exc}") from None
-        linears = []
-        for layer in self._LAYERS:
-            w, b = weights[f"{layer}/w:0"], weights[f"{layer}/b:0"]
-            lin = nn.Linear(*w.shape)
-            with torch.no_grad():
-                lin.weight.copy_(torch.from_numpy(w.T))
-                lin.bias.copy_(torch.from_numpy(b))
-            linears.append(lin)
-        self.net = nn.Sequential(linears[0], nn.Tanh(), linears[1], nn.Tanh(), linears[2]).double()
-        self.net.eval()
+        #: (w (in, out), b (out,)) float64 per layer, as stored (TensorFlow's x @ w + b)
+        self.layers = [
+            (
+                np.ascontiguousarray(weights[f"{layer}/w:0"], np.float64),
+                np.ascontiguousarray(weights[f"{layer}/b:0"], np.float64),
+            )
+            for layer in self._LAYERS
+        ]
 
-    @torch.no_grad()
     def act(self, obs: np.ndarray) -> np.ndarray:
-        x = torch.from_numpy(np.asarray(obs, dtype=np.float64))
-        return self.net(x).clamp_(-1.0, 1.0).numpy().astype(np.float32)
+        """obs (56,) -> action (9,) float32: tanh(fc0), tanh(fc1), pi, clipped to [-1, 1]."""
+        (w0, b0), (w1, b1), (w2, b2) = self.layers
+        x = np.asarray(obs, dtype=np.float64)
+        h = np.tanh(x @ w0 + b0)
+        h = np.tanh(h @ w1 + b1)
+        return np.clip(h @ w2 + b2, -1.0, 1.0).astype(np.float32)
 
 
 class RandomActor:

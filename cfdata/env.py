@@ -78,11 +78,13 @@ class CausalWorldEnv(gym.Env):
         self.events = []
         self.step_index = 0
         options = options or {}
+        obs = None
         if "interventions" in options:
             self._cw.reset_default_state()
-            for iv in options["interventions"]:
-                self.latch(iv)
-        obs = self._cw.reset()
+            if options["interventions"]:
+                obs = self._latch_all(list(options["interventions"]))  # resets to the new start
+        if obs is None:
+            obs = self._cw.reset()
         return obs.astype(np.float32), {}
 
     def restart(self) -> np.ndarray:
@@ -127,6 +129,42 @@ class CausalWorldEnv(gym.Env):
         if iv.scope is not Scope.START:
             raise InterventionError(f"latch() takes start-scope interventions, got {iv.scope}")
         return self._apply(iv, latch=True)
+
+    def _latch_all(self, items: list[Intervention]) -> np.ndarray:
+        """Latch ``items`` in as few CausalWorld calls as give the same world
+        (:func:`cfdata.interventions.latch_groups`): each call runs CausalWorld's feasibility
+        check, whose pybullet ``saveState`` (about 4 ms) is most of a reset's cost. Events are
+        kept in the order of ``items``; a refused call raises for its whole group."""
+        for iv in items:
+            if iv.scope is not Scope.START:
+                raise InterventionError(f"latch() takes start-scope interventions, got {iv.scope}")
+            ivs.check_in_space(iv, self.space_dict(iv.space))
+        events: dict[int, InterventionEvent] = {}
+        obs = None
+        for group in ivs.latch_groups(items):
+            variables = self.state_variables()
+            before = [ivs.current_value(items[i].target, variables) for i in group]
+            ok = True
+            for d in ivs.merged_calls([items[i] for i in group]):
+                success, obs = self._cw.set_starting_state(d, check_bounds=False)
+                ok = ok and success is not False
+                if not ok:
+                    break
+            variables = self.state_variables()
+            for i, b in zip(group, before, strict=True):
+                iv = items[i]
+                after = ivs.current_value(iv.target, variables)
+                read_back = iv.target not in _READ_BACK or np.allclose(
+                    after, iv.value, rtol=0, atol=1e-9
+                )
+                events[i] = InterventionEvent(iv, b, after, ok and read_back, 0, None)
+            if not all(events[i].accepted for i in group):
+                self.events.extend(events[i] for i in sorted(events))
+                refused = ", ".join(f"{items[i].target}={list(items[i].value)}" for i in group)
+                raise InterventionError(f"CausalWorld refused {refused} (infeasible)")
+        self.events.extend(events[i] for i in range(len(items)))
+        self.step_index = 0
+        return np.asarray(obs, dtype=np.float32)
 
     def intervene(self, iv: Intervention) -> np.ndarray:
         """Apply a step-scope intervention to the current world; returns the new observation."""

@@ -167,6 +167,52 @@ def to_causal_world(iv: Intervention) -> list[dict]:
     ]
 
 
+def latch_groups(items: list[Intervention]) -> list[list[int]]:
+    """Positions of ``items`` grouped into the CausalWorld calls that latch them: interventions
+    on different objects share one dict (one call, one feasibility check), anything else (a
+    friction, a second target of the same object) gets a call of its own. Friction goes first:
+    the recorded world is then the one the items give one by one, bit for bit (tested).
+
+    Example:
+        >>> mass, friction, goal = (
+        ...     Intervention(Target.BLOCK_MASS, (0.05,)),
+        ...     Intervention(Target.FLOOR_FRICTION, (0.5,)),
+        ...     Intervention(Target.GOAL_POSE, (0.1, 0.0, 0.0325, 0.0)),
+        ... )
+        >>> latch_groups([mass, friction, goal])
+        [[1], [0, 2]]
+    """
+    alone = [[i] for i, iv in enumerate(items) if iv.target not in _OBJECT]
+    shared: list[list[int]] = []
+    for i, iv in enumerate(items):
+        if iv.target in _OBJECT:
+            group = next(
+                (
+                    g
+                    for g in shared
+                    if _OBJECT[iv.target] not in {_OBJECT[items[j].target] for j in g}
+                ),
+                None,
+            )
+            if group is None:
+                shared.append([i])
+            else:
+                group.append(i)
+    return alone + shared
+
+
+def merged_calls(group: list[Intervention]) -> list[dict]:
+    """The CausalWorld dicts that apply one group of :func:`latch_groups`: an intervention's own
+    dicts, or one dict holding every object of the group."""
+    if len(group) == 1:
+        return to_causal_world(group[0])
+    out: dict = {}
+    for iv in group:
+        (d,) = to_causal_world(iv)
+        out.update(d)
+    return [out]
+
+
 def current_value(target: Target, variables: dict) -> tuple[float, ...]:
     """The present value of ``target`` read from ``get_current_state_variables()``."""
     if target in (Target.FLOOR_FRICTION, Target.STAGE_FRICTION):

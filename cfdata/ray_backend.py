@@ -55,14 +55,25 @@ def _reachable(address: str, timeout: float = 3.0) -> None:
         raise ConfigError(f"cannot join the Ray cluster at {address}: {why}") from None
 
 
+def write_shard(cfg: RecordConfig, k: int, progress: Callable[[int], None]) -> str:
+    """Record shard ``k`` where this worker runs; a destination it cannot write is one line
+    naming the node (on a cluster the path must be one every node reaches)."""
+    from cfdata.recorder import record_shard, shard_paths
+
+    try:
+        return str(record_shard(cfg, k, progress))
+    except OSError as exc:
+        node = socket.gethostname()
+        why = exc.strerror or type(exc).__name__
+        raise ConfigError(f"node {node} cannot write {shard_paths(cfg)[k]}: {why}") from None
+
+
 def _shard_task():
     import ray
 
     @ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)
     def shard(cfg: RecordConfig, k: int, counter) -> str:
-        from cfdata.recorder import record_shard
-
-        return str(record_shard(cfg, k, lambda n: counter.add.remote(n)))
+        return write_shard(cfg, k, lambda n: counter.add.remote(n))
 
     return shard
 

@@ -57,3 +57,47 @@ def test_an_unreachable_cluster_is_one_line(tmp_path):
     with pytest.raises(ConfigError, match="cannot join the Ray cluster"):
         record(RecordConfig(out=tmp_path / "x.mcap", ray="127.0.0.1:1", **RUN))
     assert not list(tmp_path.glob("*.mcap"))
+
+
+def test_a_destination_a_worker_cannot_write_is_one_line_naming_its_node(tmp_path):
+    from cfdata.ray_backend import write_shard
+
+    blocker = tmp_path / "file"
+    blocker.write_text("not a folder")
+    cfg = RecordConfig(out=blocker / "x.mcap", **RUN)
+    with pytest.raises(ConfigError, match="node .* cannot write .*x-01of02.mcap"):
+        write_shard(cfg, 0, lambda n: None)
+    assert blocker.read_text() == "not a folder"
+
+
+def test_a_manifest_naming_a_missing_shard_is_one_line_and_the_rest_stays(tmp_path):
+    from cfdata.cli import app
+    from tests.cli import invoke, one_line_error
+
+    paths = record(RecordConfig(out=tmp_path / "m.mcap", **{**RUN, "count": 2}))
+    kept = paths[0].read_bytes()
+    paths[1].unlink()
+    for command in ("info", "validate"):
+        line = one_line_error(invoke(app, command, manifest_path(tmp_path / "m.mcap")))
+        assert "names missing shards: m-02of02.mcap" in line
+    assert paths[0].read_bytes() == kept
+
+
+def test_a_cluster_joined_without_its_token_is_one_line(cluster, tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    c, _ = cluster
+    wrong = tmp_path / "token"
+    wrong.write_text("0" * 64)
+    env = {**os.environ, "RAY_AUTH_TOKEN_PATH": str(wrong)}
+    env.pop("RAY_AUTH_TOKEN", None)
+    out = tmp_path / "t.mcap"
+    cmd = [sys.executable, "-m", "cfdata", "record", "--count", "2", "--horizon", "4"]
+    cmd += ["--ray", c.address, "--out", str(out)]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=120)
+    lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
+    assert r.returncode == 2 and len(lines) == 1, r.stdout + r.stderr
+    assert lines[0].startswith("error: cannot join the Ray cluster")
+    assert not list(tmp_path.glob("t*.mcap*"))
