@@ -12,9 +12,11 @@ Ray instance in this process, ``auto`` joins the running cluster, ``HOST:PORT`` 
 
 from __future__ import annotations
 
+import contextlib
 import os
 import socket
-from collections.abc import Callable
+import sys
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 from cfdata.config import RecordConfig
@@ -27,20 +29,44 @@ MAX_RETRIES = 3
 def connect(address: str) -> None:
     """Join (or start, for ``local``) a Ray cluster; one line if it cannot be reached."""
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
+    import logging
+
     import ray
 
     if ray.is_initialized():
         return
     if address not in ("local", "auto"):
         _reachable(address)
+    quiet = {"log_to_driver": False, "logging_level": logging.WARNING}
     try:
-        if address == "local":
-            ray.init(include_dashboard=False, log_to_driver=False)
-        else:
-            ray.init(address=address, log_to_driver=False)
+        with _native_stderr_muted():  # Ray's C++ client logs a failed join itself
+            if address == "local":
+                ray.init(include_dashboard=False, **quiet)
+            else:
+                ray.init(address=address, **quiet)
     except (ConnectionError, RuntimeError, ValueError) as exc:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        if "InvalidAuthToken" in first:
+            first = (
+                "this machine lacks the cluster's authentication token (copy the output of "
+                "`ray get-auth-token` on the head node to ~/.ray/auth_token, or to the file "
+                "RAY_AUTH_TOKEN_PATH names)"
+            )
         raise ConfigError(f"cannot join the Ray cluster at {address}: {first}") from None
+
+
+@contextlib.contextmanager
+def _native_stderr_muted() -> Iterator[None]:
+    """File descriptor 2 to /dev/null for the block (what native code writes there too)."""
+    sys.stderr.flush()
+    saved = os.dup(2)
+    try:
+        with open(os.devnull, "w") as null:
+            os.dup2(null.fileno(), 2)
+            yield
+    finally:
+        os.dup2(saved, 2)
+        os.close(saved)
 
 
 def _reachable(address: str, timeout: float = 3.0) -> None:
@@ -56,16 +82,19 @@ def _reachable(address: str, timeout: float = 3.0) -> None:
 
 
 def write_shard(cfg: RecordConfig, k: int, progress: Callable[[int], None]) -> str:
-    """Record shard ``k`` where this worker runs; a destination it cannot write is one line
-    naming the node (on a cluster the path must be one every node reaches)."""
+    """Record shard ``k`` where this worker runs; what fails there (a destination this node
+    cannot write: on a cluster the path must be one every node reaches) is one line naming the
+    node."""
     from cfdata.recorder import record_shard, shard_paths
 
+    node = socket.gethostname()
     try:
         return str(record_shard(cfg, k, progress))
+    except CfdataError as exc:
+        raise type(exc)(f"on node {node}: {exc}") from None
     except OSError as exc:
-        node = socket.gethostname()
         why = exc.strerror or type(exc).__name__
-        raise ConfigError(f"node {node} cannot write {shard_paths(cfg)[k]}: {why}") from None
+        raise ConfigError(f"on node {node}: cannot write {shard_paths(cfg)[k]}: {why}") from None
 
 
 def _shard_task():

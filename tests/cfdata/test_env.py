@@ -98,3 +98,40 @@ def test_seeded_reset_makes_sampling_reproducible(env):
     a = env.sample(Target.GOAL_POSE)
     env.reset(seed=5)
     assert env.sample(Target.GOAL_POSE) == a
+
+
+@pytest.mark.parametrize(
+    "targets",
+    [
+        (Target.BLOCK_MASS, Target.FLOOR_FRICTION, Target.GOAL_POSE),
+        (Target.BLOCK_MASS, Target.FLOOR_FRICTION, Target.GOAL_POSE, Target.BLOCK_POSE),
+        (Target.GOAL_POSE, Target.BLOCK_MASS),
+    ],
+)
+def test_a_reset_latching_in_groups_equals_latching_one_by_one(targets):
+    """reset(options=...) latches interventions on different objects in one CausalWorld call
+    and skips the reset that would follow: the world, its events and a rollout from it are bit
+    for bit those of one latch per intervention and a final reset."""
+    grouped, single = CausalWorldEnv(seed=0), CausalWorldEnv(seed=0)
+    actor = PretrainedActor("pushing")
+    items = [grouped.sample(t) for t in targets]
+    obs_g, _ = grouped.reset(options={"interventions": items})
+    single._cw.reset_default_state()
+    for iv in items:
+        single.latch(iv)
+    obs_s = single._cw.reset().astype(np.float32)
+    np.testing.assert_array_equal(obs_g, obs_s)
+    assert grouped.events == single.events and [e.intervention for e in grouped.events] == items
+    ra, rb = rollout(grouped, actor, obs_g, 20), rollout(single, actor, obs_s, 20)
+    np.testing.assert_array_equal(ra.observations, rb.observations)
+    np.testing.assert_array_equal(ra.rewards, rb.rewards)
+
+
+def test_an_item_out_of_space_is_refused_before_anything_is_latched(env):
+    env.reset(options={"interventions": [env.sample(Target.BLOCK_MASS)]})
+    start, events = env.snapshot_start(), list(env.events)
+    sunk = Intervention(Target.GOAL_POSE, (0.0, 0.0, -0.5, 0.0), space=env.space)
+    with pytest.raises(InterventionError):
+        env._latch_all([env.sample(Target.FLOOR_FRICTION), sunk])
+    assert env.events == events
+    assert str(env.snapshot_start()) == str(start)

@@ -65,7 +65,7 @@ def test_a_destination_a_worker_cannot_write_is_one_line_naming_its_node(tmp_pat
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
     cfg = RecordConfig(out=blocker / "x.mcap", **RUN)
-    with pytest.raises(ConfigError, match="node .* cannot write .*x-01of02.mcap"):
+    with pytest.raises(ConfigError, match="on node .*: cannot write .*x-01of02.mcap"):
         write_shard(cfg, 0, lambda n: None)
     assert blocker.read_text() == "not a folder"
 
@@ -100,4 +100,5 @@ def test_a_cluster_joined_without_its_token_is_one_line(cluster, tmp_path):
     lines = [ln for ln in (r.stdout + r.stderr).splitlines() if ln.strip()]
     assert r.returncode == 2 and len(lines) == 1, r.stdout + r.stderr
     assert lines[0].startswith("error: cannot join the Ray cluster")
-    assert not list(tmp_path.glob("t*.mcap*"))
+    assert "authentication token" in lines[0]
+    assert not list(tmp_path.glob("t*.mcap")) and not list(tmp_path.glob("*.partial"))
