@@ -42,6 +42,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/bench_sac.py
 	$(PY) benchmarks/bench_viz.py
 	$(PY) benchmarks/bench_startup.py
+	$(PY) benchmarks/bench_ray.py
 
 clean:
 	rm -rf $(VENV) .pytest_cache
