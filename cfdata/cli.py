@@ -50,6 +50,24 @@ def record(
 
 
 @app.command()
+@shell.needs(*shell.READ, "pyarrow")
+def fetch(
+    uri: Annotated[str, typer.Argument(help="a manifest or recording: s3://, gs://, file://, ...")],
+    out: Annotated[Path, typer.Option(help="local folder")] = Path("recordings"),
+) -> None:
+    """Copy a recording, or a manifest and its shards, from a pyarrow.fs filesystem."""
+    from cfdata.remote import fetch as run
+    from cfdata.remote import is_uri
+
+    with shell.guard():
+        if not is_uri(uri):
+            from cfdata.errors import ConfigError
+
+            raise ConfigError(f"{uri!r} is not a URI (s3://, gs://, file://, ...)")
+        typer.echo(str(run(uri, out)))
+
+
+@app.command()
 @shell.needs(*shell.READ)
 def info(
     files: Files,

@@ -107,6 +107,11 @@ class RecordConfig:
         "Unix time (s) the log times start from (default: now); a recording is deterministic "
         "apart from it",
     )
+    upload: str | None = option(
+        None,
+        "also copy each finished shard (by the worker that wrote it) and the manifest to this "
+        "folder on a pyarrow.fs filesystem: s3://, gs://, abfs://, hdfs:// or file://",
+    )
 
     def __post_init__(self) -> None:
         if self.confounders is None:
@@ -133,6 +138,13 @@ class RecordConfig:
             )
         if self.seed < 0:
             raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
+        if self.upload is not None:
+            from cfdata.remote import SCHEMES, is_uri
+
+            if not is_uri(self.upload):
+                raise ConfigError(
+                    f"--upload takes a URI ({', '.join(SCHEMES)}), got {self.upload!r}"
+                )
         if self.start_time is not None and not 0 <= self.start_time < 4e9:
             raise ConfigError(f"--start-time must be a Unix time in seconds, got {self.start_time}")
         if self.mode is Mode.COUNTERFACTUAL and self.intervene in self.confounders:

@@ -68,8 +68,11 @@ def expand(paths: list[Path]) -> list[Path]:
     return out
 
 
-def open_dataset(path: Path) -> list:
-    """The recordings of a manifest (or one recording), in item order."""
+def open_dataset(path: Path | str) -> list:
+    """The recordings of a manifest (or one recording), in item order. A URI (``s3://...``,
+    :mod:`cfdata.remote`) is fetched into the local cache first."""
     from cfdata.reader import open_recording
+    from cfdata.remote import fetch, is_uri
 
-    return [open_recording(f) for f in expand([Path(path)])]
+    local = fetch(path) if is_uri(path) else Path(path)
+    return [open_recording(f) for f in expand([local])]

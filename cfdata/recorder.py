@@ -110,6 +110,10 @@ def record_shard(
                 w.write_episode(ep, item.links if k == len(item.episodes) - 1 else [])
             progress(1)
     env.close()
+    if cfg.upload is not None:  # from the worker that wrote it, once it is complete
+        from cfdata.remote import upload
+
+        upload(path, cfg.upload)
     return path
 
 
@@ -142,6 +146,10 @@ def check_outputs(cfg: RecordConfig, force: bool) -> None:
         raise ConfigError(f"cannot create {parent}: {exc.strerror}") from None
     if not os.access(parent, os.W_OK):
         raise ConfigError(f"cannot write to {parent}")
+    if cfg.upload is not None:
+        from cfdata.remote import check_destination
+
+        check_destination(cfg.upload, [p.name for p in outputs], force)
 
 
 def record(
@@ -179,7 +187,11 @@ def _record(cfg: RecordConfig, actor: Actor | None, progress: Callable[[int], No
         paths = _record_local(cfg, progress)
     if cfg.workers > 1:
         items = [shard_items(cfg.count, cfg.workers, k) for k in range(cfg.workers)]
-        write_manifest(cfg.out, paths, items, cfg.to_json())
+        manifest = write_manifest(cfg.out, paths, items, cfg.to_json())
+        if cfg.upload is not None:
+            from cfdata.remote import upload
+
+            upload(manifest, cfg.upload)
     return paths
 
 

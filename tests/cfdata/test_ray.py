@@ -21,10 +21,13 @@ RUN = {**TINY, "count": 4, "workers": 2, "start_time": 1.8e9}
 def test_a_ray_recording_equals_the_local_one_message_for_message(cluster, tmp_path):
     c, _ = cluster
     local = record(RecordConfig(out=tmp_path / "local.mcap", **RUN))
-    remote = record(RecordConfig(out=tmp_path / "ray.mcap", ray=c.address, **RUN))
+    bucket = f"file://{tmp_path}/bucket"  # each worker uploads its own shard through pyarrow.fs
+    remote = record(RecordConfig(out=tmp_path / "ray.mcap", ray=c.address, upload=bucket, **RUN))
     assert [p.name for p in remote] == ["ray-01of02.mcap", "ray-02of02.mcap"]
     for a, b in zip(local, remote, strict=True):
         assert _messages(a) == _messages(b)  # every message and episode block
+        assert (tmp_path / "bucket" / b.name).read_bytes() == b.read_bytes()
+    assert (tmp_path / "bucket/ray.manifest.json").is_file()
     shards = open_dataset(manifest_path(tmp_path / "ray.mcap"))
     assert sum(len(list(r.triplets())) for r in shards) == RUN["count"]
 

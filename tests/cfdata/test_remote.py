@@ -1,0 +1,53 @@
+"""Recordings through pyarrow.fs (here its file:// filesystem: the code path object stores take)."""
+
+import pytest
+
+from cfdata.cli import app
+from cfdata.config import RecordConfig
+from cfdata.errors import ConfigError
+from cfdata.manifest import manifest_path, open_dataset
+from cfdata.recorder import record
+from tests.cfdata.test_record import _messages
+from tests.cli import invoke, one_line_error
+from tests.conftest import TINY
+
+RUN = {**TINY, "count": 4, "workers": 2, "start_time": 1.8e9}
+
+
+def test_uploaded_shards_and_manifest_read_back_as_the_local_dataset(tmp_path):
+    dest = f"file://{tmp_path}/bucket/push"
+    local = record(RecordConfig(out=tmp_path / "stage/push.mcap", upload=dest, **RUN))
+    remote = sorted(p.name for p in (tmp_path / "bucket/push").iterdir())
+    assert remote == ["push-01of02.mcap", "push-02of02.mcap", "push.manifest.json"]
+    fetched = open_dataset(f"{dest}/push.manifest.json")  # through the cache
+    for a, b in zip(local, [r.path for r in fetched], strict=True):
+        assert _messages(a) == _messages(b)
+    r = invoke(app, "fetch", f"{dest}/push.manifest.json", "--out", tmp_path / "copy")
+    assert r.exit_code == 0, r.output
+    got = open_dataset(tmp_path / "copy/push.manifest.json")
+    assert [len(x.triplet_links()) for x in got] == [2, 2]
+
+
+def test_an_existing_destination_is_refused_before_anything_runs(tmp_path):
+    dest = f"file://{tmp_path}/bucket"
+    record(RecordConfig(out=tmp_path / "a/r.mcap", upload=dest, **{**RUN, "workers": 1}))
+    kept = (tmp_path / "bucket/r.mcap").read_bytes()
+    with pytest.raises(ConfigError, match="already exists"):
+        record(RecordConfig(out=tmp_path / "b/r.mcap", upload=dest, **{**RUN, "workers": 1}))
+    assert (tmp_path / "bucket/r.mcap").read_bytes() == kept
+    assert not (tmp_path / "b/r.mcap").exists()
+
+
+def test_bad_destinations_and_sources_are_one_line(tmp_path):
+    (tmp_path / "file").write_text("x")
+    bad = [
+        ["record", "--upload", "bucket/x", "--out", tmp_path / "x.mcap"],
+        ["record", "--upload", f"file://{tmp_path}/file/sub", "--out", tmp_path / "x.mcap"],
+        ["record", "--upload", "nope://b/x", "--out", tmp_path / "x.mcap"],
+        ["fetch", "recordings/x.manifest.json"],
+        ["fetch", f"file://{tmp_path}/missing.manifest.json", "--out", tmp_path / "c"],
+    ]
+    for args in bad:
+        one_line_error(invoke(app, *args))
+    assert not (tmp_path / "x.mcap").exists()
+    assert manifest_path(tmp_path / "x.mcap").exists() is False
