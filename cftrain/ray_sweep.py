@@ -3,28 +3,19 @@
 Every trial is a grid point of one Tuner, with ``cpus_per_trial`` CPUs, retried when its worker
 or node dies (the retry resumes from the trial's last checkpoint in its run folder). Tune's own
 experiment state goes to ``OUT/.tune/run-K``; it is never restored with ``Tuner.restore`` (that
-unpickles it): a killed sweep is resumed from the run folders, by starting it again.
+unpickles it): a killed sweep is resumed from the run folders, by starting it again. A trial runs
+in the driver's working folder, so relative paths mean the same on every node (the sweep folder
+and the CF models must be on a filesystem they all reach).
 """
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable
-from dataclasses import replace
 
 from cfdata.errors import CfdataError
 from cfdata.ray_backend import MAX_RETRIES, connect
 from cftrain.sweep_config import SweepConfig, Trial
-
-
-def absolute(cfg: SweepConfig) -> SweepConfig:
-    """Every path of ``cfg`` made absolute (Tune runs a trial in a folder of its own)."""
-    trials = tuple(
-        replace(t, config=replace(t.config, cf_model=t.config.cf_model.resolve()))
-        if t.config.cf_model is not None
-        else t
-        for t in cfg.trials
-    )
-    return replace(cfg, out=cfg.out.resolve(), trials=trials)
 
 
 def _next_run(cfg: SweepConfig) -> str:
@@ -44,10 +35,11 @@ def run_on_tune(
     from cftrain.sweep import run_trial
 
     connect(address)
-    cfg = absolute(cfg)
     trials = {t.name: t for t in cfg.trials}
+    cwd = os.getcwd()  # relative paths (out, cf_model) mean what they mean here
 
     def trainable(params: dict) -> None:
+        os.chdir(cwd)  # Tune starts a trial in a folder of its own
         tune.report(run_trial(cfg, trials[params["trial"]]))
 
     class Advance(tune.Callback):
@@ -60,7 +52,7 @@ def run_on_tune(
         param_space={"trial": tune.grid_search([t.name for t in todo])},
         run_config=tune.RunConfig(
             name=_next_run(cfg),
-            storage_path=str(cfg.out / ".tune"),
+            storage_path=str((cfg.out / ".tune").resolve()),
             failure_config=tune.FailureConfig(max_failures=MAX_RETRIES),
             callbacks=[Advance()],
             verbose=0,

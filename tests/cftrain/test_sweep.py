@@ -100,12 +100,16 @@ def test_a_local_sweep_writes_plain_run_folders_evaluates_reports_and_skips_fini
 
 
 @pytest.mark.slow
-def test_a_killed_sweep_resumes_on_ray_tune_and_keeps_what_it_finished(tmp_path, cluster):
+def test_a_killed_sweep_resumes_on_ray_tune_and_keeps_what_it_finished(
+    tmp_path, cluster, monkeypatch
+):
     c, _ = cluster
     steps = {**TINY, "steps": 120}
-    (tmp_path / "s.toml").write_text(dumps(spec(tmp_path / "sweep", base=steps)))
-    cmd = [sys.executable, "-m", "cftrain", "sweep", str(tmp_path / "s.toml")]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    monkeypatch.chdir(tmp_path)  # a relative sweep folder means the same in every Tune trial
+    (tmp_path / "s.toml").write_text(dumps(spec(Path("sweep"), base=steps)))
+    cmd = [sys.executable, "-m", "cftrain", "sweep", "s.toml"]
+    env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[2])}
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, env=env)
     first = RunFolder(tmp_path / "sweep/none-s0")
     deadline = time.monotonic() + 300
     while first.latest() is None and proc.poll() is None and time.monotonic() < deadline:
@@ -115,13 +119,13 @@ def test_a_killed_sweep_resumes_on_ray_tune_and_keeps_what_it_finished(tmp_path,
     step, folder = first.latest()
     assert step < 120
     kept = {p.name: p.read_bytes() for p in folder.iterdir()}
-    cfg = load(tmp_path / "s.toml")
+    cfg = load(Path("s.toml"))
     assert not any(is_finished(cfg, t) for t in cfg.trials)
     result = sweep(cfg, ray=c.address)
     assert set(result.ran) == set(result.finished) == {"none-s0", "goals-s0"}
     assert {p.name: p.read_bytes() for p in folder.iterdir()} == kept
     assert first.latest()[0] == 120
-    assert list((tmp_path / "sweep/.tune").iterdir()) == [tmp_path / "sweep/.tune/run-1"]
+    assert [p.name for p in (tmp_path / "sweep/.tune").iterdir()] == ["run-1"]
     assert (tmp_path / "sweep/report/report.md").is_file()
 
 
