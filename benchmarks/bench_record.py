@@ -37,6 +37,9 @@ def main() -> None:
     args = ap.parse_args()
     episodes, triplets, parallel = (2, 20, 40) if args.quick else (6, 100, 400)
     torch.set_num_threads(1)
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(1, user_api="blas")  # as in every recording worker: both sides alike
     tmp = Path(tempfile.mkdtemp(prefix="cfdata-bench-"))
     env, actor = CausalWorldEnv(seed=0), PretrainedActor("pushing")
     out: dict[str, float] = {}

@@ -94,8 +94,16 @@ def record_shard(
 
     ``actor`` replaces the one ``cfg.actor`` names (an agent being trained, in-process)."""
     import torch
+    from threadpoolctl import threadpool_limits
 
     torch.set_num_threads(1)
+    with threadpool_limits(1, user_api="blas"):  # one core per worker: no BLAS threads
+        return _record_shard(cfg, shard, progress, actor)
+
+
+def _record_shard(
+    cfg: RecordConfig, shard: int, progress: Callable[[int], None], actor: Actor | None
+) -> Path:
     env = CausalWorldEnv(
         cfg.task, space=cfg.intervene_space, seed=cfg.seed, ranges=cfg.confounder_range
     )
