@@ -1,11 +1,12 @@
 """``cftrain sweep --ray``: the unfinished trials of a sweep as Ray Tune trials.
 
 Every trial is a grid point of one Tuner, with ``cpus_per_trial`` CPUs, retried when its worker
-or node dies (the retry resumes from the trial's last checkpoint in its run folder). Tune's own
-experiment state goes to ``OUT/.tune/run-K``; it is never restored with ``Tuner.restore`` (that
-unpickles it): a killed sweep is resumed from the run folders, by starting it again. A trial runs
-in the driver's working folder, so relative paths mean the same on every node (the sweep folder
-and the CF models must be on a filesystem they all reach).
+or node dies (the retry resumes from the trial's last checkpoint in its run folder); a trial
+that fails on bad input (a :class:`CfdataError`, the same on every try) is reported, not
+retried. Tune's own experiment state goes to ``OUT/.tune/run-K``; it is never restored with
+``Tuner.restore`` (that unpickles it): a killed sweep is resumed from the run folders, by
+starting it again. A trial runs in the driver's working folder, so relative paths mean the same
+on every node (the sweep folder and the CF models must be on a filesystem they all reach).
 """
 
 from __future__ import annotations
@@ -40,7 +41,10 @@ def run_on_tune(
 
     def trainable(params: dict) -> None:
         os.chdir(cwd)  # Tune starts a trial in a folder of its own
-        tune.report(run_trial(cfg, trials[params["trial"]]))
+        try:
+            tune.report(run_trial(cfg, trials[params["trial"]]))
+        except CfdataError as exc:  # bad input, the same on every retry: reported, not retried
+            tune.report({"cfdata_error": str(exc)})
 
     class Advance(tune.Callback):
         def on_trial_complete(self, iteration, trials, trial, **info) -> None:
@@ -59,10 +63,14 @@ def run_on_tune(
         ),
     )
     results = tuner.fit()
-    failed = [(r.config["trial"], r.error) for r in results if r.error is not None]
+    failed = [
+        (r.config["trial"], (r.metrics or {}).get("cfdata_error") or _first_line(r.error))
+        for r in results
+        if r.error is not None or (r.metrics or {}).get("cfdata_error")
+    ]
     if failed:
-        name, error = failed[0]
-        raise CfdataError(f"trial {name} failed: {_first_line(error)} ({len(failed)} failed)")
+        name, why = failed[0]
+        raise CfdataError(f"trial {name} failed: {why} ({len(failed)} of {len(todo)} failed)")
 
 
 def _first_line(error: BaseException) -> str:

@@ -80,12 +80,16 @@ def _train_config(base: dict, arm: dict, seed: int, cpus: int, where: str) -> Tr
         _unknown(part, known, f"{name}")
         _unknown(part.get("sac", {}), sac_known, f"{name}.sac")
     data = TrainConfig().to_json()
+    data["rep_mode"] = None  # unless given, derived from the variant, as on the command line
     for part in (base, arm):
         data.update({k: v for k, v in part.items() if k != "sac"})
         data["sac"] = {**data["sac"], **part.get("sac", {})}
     data["seed"], data["threads"] = seed, cpus
     try:
-        return TrainConfig.from_json(data).validate()
+        cfg = TrainConfig.from_json({**data, "rep_mode": data["rep_mode"] or "none"})
+        if data["rep_mode"] is None:
+            cfg = replace(cfg, rep_mode=None)  # TrainConfig.__post_init__ derives it
+        return cfg.validate()
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"{where}: {exc}") from None
 

@@ -138,3 +138,20 @@ def test_the_cli_gives_one_line_for_a_bad_spec(tmp_path):
     )
     assert r.returncode == 2
     assert r.stderr.count("\n") + r.stdout.count("\n") == 1 and "[arms.NAME]" in r.stderr + r.stdout
+
+
+@pytest.mark.slow
+def test_a_trial_failing_on_bad_input_on_tune_is_one_error_and_not_retried(tmp_path, cluster):
+    c, _ = cluster
+    data = spec(tmp_path / "sweep")
+    data["arms"] = {"cf": {"variant": "cf-intervene", "cf_model": str(tmp_path / "no-model")}}
+    with pytest.raises(CfdataError, match="trial cf-s0 failed: .*no-model.* \\(1 of 1 failed\\)"):
+        sweep(parse(data), ray=c.address)
+    assert not (tmp_path / "sweep/cf-s0/checkpoints").exists()
+
+
+def test_an_arm_without_rep_mode_gets_the_variants_default_as_on_the_command_line():
+    data = spec(Path("s"))
+    data["arms"] = {"cf": {"variant": "cf-intervene", "cf_model": "m"}}
+    (trial,) = parse(data).trials
+    assert trial.config.rep_mode == TrainConfig(variant=Variant.CF_INTERVENE).rep_mode
