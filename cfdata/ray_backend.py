@@ -16,6 +16,7 @@ import contextlib
 import os
 import socket
 import sys
+import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
@@ -97,12 +98,36 @@ def write_shard(cfg: RecordConfig, k: int, progress: Callable[[int], None]) -> s
         raise ConfigError(f"on node {node}: cannot write {shard_paths(cfg)[k]}: {why}") from None
 
 
+class Batched:
+    """``progress(n)`` passed on at most once every ``period`` seconds, summed (and the rest by
+    :meth:`flush`): a worker's progress costs the driver's counter a few calls a second, not one
+    per item."""
+
+    def __init__(self, send: Callable[[int], None], period: float = 0.25) -> None:
+        self.send, self.period = send, period
+        self.pending, self.last = 0, time.monotonic()
+
+    def __call__(self, n: int) -> None:
+        self.pending += n
+        if time.monotonic() - self.last >= self.period:
+            self.flush()
+
+    def flush(self) -> None:
+        if self.pending:
+            self.send(self.pending)
+        self.pending, self.last = 0, time.monotonic()
+
+
 def _shard_task():
     import ray
 
     @ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)
     def shard(cfg: RecordConfig, k: int, counter) -> str:
-        return write_shard(cfg, k, lambda n: counter.add.remote(n))
+        progress = Batched(lambda n: counter.add.remote(n))
+        try:
+            return write_shard(cfg, k, progress)
+        finally:
+            progress.flush()
 
     return shard
 

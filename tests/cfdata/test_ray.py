@@ -105,3 +105,19 @@ def test_a_cluster_joined_without_its_token_is_one_line(cluster, tmp_path):
     assert lines[0].startswith("error: cannot join the Ray cluster")
     assert "authentication token" in lines[0]
     assert not list(tmp_path.glob("t*.mcap")) and not list(tmp_path.glob("*.partial"))
+
+
+def test_progress_reaches_the_driver_batched_and_complete():
+    from cfdata.ray_backend import Batched
+
+    sent: list[int] = []
+    progress = Batched(sent.append, period=3600)
+    for _ in range(7):
+        progress(1)
+    assert sent == []  # within the period: nothing sent yet
+    progress.flush()
+    progress.flush()
+    assert sent == [7]
+    eager = Batched(sent.append, period=0)
+    eager(2)
+    assert sent == [7, 2]
