@@ -11,6 +11,7 @@ import json
 import multiprocessing as mp
 import os
 import queue as queue_module
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -93,10 +94,8 @@ def record_shard(
     """Record shard ``shard`` of ``cfg`` into its file; ``progress(1)`` after every item.
 
     ``actor`` replaces the one ``cfg.actor`` names (an agent being trained, in-process)."""
-    import torch
     from threadpoolctl import threadpool_limits
 
-    torch.set_num_threads(1)
     with threadpool_limits(1, user_api="blas"):  # one core per worker: no BLAS threads
         return _record_shard(cfg, shard, progress, actor)
 
@@ -108,6 +107,9 @@ def _record_shard(
         cfg.task, space=cfg.intervene_space, seed=cfg.seed, ranges=cfg.confounder_range
     )
     actor = actor or load_actor(cfg.actor, cfg.task, cfg.seed, cfg.trust_pickle)
+    torch = sys.modules.get("torch")  # loaded by an SB3 actor; the pretrained one is numpy
+    if torch is not None:
+        torch.set_num_threads(1)
     gen = ItemGenerator(cfg, env, actor)
     path = shard_paths(cfg)[shard]
     low, high, normalised = env.observation_bounds()

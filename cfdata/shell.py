@@ -56,10 +56,12 @@ PACKAGES = {
     "causal_world": "--no-deps causal-world==1.2",
     "rerun": "rerun-sdk==0.41.0",
     "tensorboard": "tensorboard",
+    "threadpoolctl": "threadpoolctl",
 }
 #: import name -> the extra of pyproject.toml that installs it (the base install has the rest).
 EXTRAS = {
     "gymnasium": "sim", "pybullet": "sim", "gym": "sim", "causal_world": "sim",
+    "threadpoolctl": "sim",
     "torch": "models", "matplotlib": "models", "stable_baselines3": "train", "rerun": "viz",
     "minari": "minari",
     "ray": "ray", "tensorboard": "tensorboard",
@@ -67,7 +69,7 @@ EXTRAS = {
 #: What reading a recording needs.
 READ = ("numpy", "mcap", "mcap_protobuf", "foxglove_schemas_protobuf", "google.protobuf")
 #: What stepping the simulator needs.
-SIMULATE = (*READ, "gymnasium", "torch", "pybullet", "gym", "causal_world")
+SIMULATE = (*READ, "gymnasium", "pybullet", "gym", "causal_world", "threadpoolctl")
 
 
 def _missing(name: str) -> bool:

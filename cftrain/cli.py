@@ -17,7 +17,7 @@ from cftrain.protocols import ConfounderEvalConfig
 #: ``cftrain report --metric``: the metrics of scores.json.
 Metric = StrEnum("Metric", {m: m for m in METRICS.values()})
 app = typer.Typer(no_args_is_help=True, help=__doc__)
-AGENT = (*shell.SIMULATE, "stable_baselines3", "matplotlib")
+AGENT = (*shell.SIMULATE, "torch", "stable_baselines3", "matplotlib")
 
 
 @app.callback()

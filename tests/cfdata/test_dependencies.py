@@ -70,3 +70,39 @@ def test_messages_are_printed_as_written_brackets_included(capsys):
 
     shell.fail(ConfigError("install [models] or pass --net-arch [256, 256]"))
     assert "install [models] or pass --net-arch [256, 256]" in capsys.readouterr().err
+
+
+NO_TORCH = """
+import sys
+class NoTorch:  # as if torch were not installed (nothing in sys.modules, unlike PROGRAM)
+    def find_spec(self, name, path=None, target=None):
+        if name.split(".")[0] == "torch":
+            raise ModuleNotFoundError(f"No module named {{name!r}}", name=name)
+sys.meta_path.insert(0, NoTorch())
+sys.argv = ["cfdata", *{args!r}]
+from cfdata.cli import main
+main()
+"""
+
+
+def _without_torch(args: list[str]) -> subprocess.CompletedProcess:
+    code = NO_TORCH.format(args=args)
+    return subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+
+
+def test_recording_with_the_pretrained_actor_needs_no_torch(tmp_path):
+    """The `sim` extra has no torch: recording and re-simulating run without it (in this
+    process: one worker)."""
+    out = tmp_path / "r.mcap"
+    r = _without_torch(["record", "--count", "2", "--horizon", "4", "--out", str(out)])
+    assert r.returncode == 0, r.stderr
+    r = _without_torch(["validate", str(out), "--resimulate", "2"])
+    assert r.returncode == 0, r.stderr
+
+
+def test_an_sb3_actor_without_torch_is_one_line(tmp_path):
+    (tmp_path / "agent.zip").write_bytes(b"")
+    args = ["record", "--count", "1", "--actor", str(tmp_path / "agent.zip")]
+    r = _without_torch([*args, "--out", str(tmp_path / "r.mcap")])
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert r.returncode == 2 and len(lines) == 1 and "torch" in lines[0], r.stderr
