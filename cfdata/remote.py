@@ -37,8 +37,7 @@ def _fs(uri: str):
     try:
         return pyarrow.fs.FileSystem.from_uri(uri)
     except (ValueError, OSError, pyarrow.ArrowException) as exc:
-        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ConfigError(f"cannot open {uri}: {first}") from None
+        raise ConfigError(f"cannot open {uri}: {_why(exc)}") from None
 
 
 def join(uri: str, name: str) -> str:
@@ -83,13 +82,16 @@ def upload(local: Path, uri: str) -> str:
 
 def fetch(uri: str, folder: Path | None = None) -> Path:
     """Copy the manifest (or single recording) ``uri`` and its shards into ``folder`` (default:
-    a folder of the cache named after ``uri``); the local path of what ``uri`` names. A file
-    already there with the same size is kept."""
+    a folder of the cache named after ``uri``); the local path of what ``uri`` names.
+
+    A file already there with the size of its source is kept (fetched before). In ``folder``, a
+    file of another size is never overwritten (one line); in the cache it is replaced."""
     import pyarrow
     import pyarrow.fs
 
     fs, path = _fs(uri)
-    folder = Path(folder) if folder is not None else _cache(uri)
+    cached = folder is None
+    folder = _cache(uri) if cached else Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     parent, name = path.rsplit("/", 1) if "/" in path else ("", path)
     try:
@@ -104,8 +106,10 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
             if info.type == pyarrow.fs.FileType.NotFound:
                 raise ConfigError(f"{uri} names {n}, which is not there")
             dst = folder / n
-            if dst.is_file() and dst.stat().st_size == info.size and n != name:
+            if dst.is_file() and dst.stat().st_size == info.size:
                 continue
+            if dst.exists() and not cached:
+                raise ConfigError(f"{dst} exists and differs from {join(uri, n)}; fetch elsewhere")
             tmp = dst.with_name(dst.name + ".partial")
             pyarrow.fs.copy_files(src, str(tmp), source_filesystem=fs)
             os.replace(tmp, dst)

@@ -26,6 +26,14 @@ def test_uploaded_shards_and_manifest_read_back_as_the_local_dataset(tmp_path):
     assert r.exit_code == 0, r.output
     got = open_dataset(tmp_path / "copy/push.manifest.json")
     assert [len(x.triplet_links()) for x in got] == [2, 2]
+    # fetched again: kept; a local file that differs is never overwritten
+    again = invoke(app, "fetch", f"{dest}/push.manifest.json", "--out", tmp_path / "copy")
+    assert again.exit_code == 0, again.output
+    (tmp_path / "copy/push-02of02.mcap").write_bytes(b"mine")
+    line = one_line_error(
+        invoke(app, "fetch", f"{dest}/push.manifest.json", "--out", tmp_path / "copy")
+    )
+    assert "differs" in line and (tmp_path / "copy/push-02of02.mcap").read_bytes() == b"mine"
 
 
 def test_an_existing_destination_is_refused_before_anything_runs(tmp_path):
