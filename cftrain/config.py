@@ -212,7 +212,7 @@ class TrainConfig:
     @classmethod
     def from_json(cls, data: dict) -> TrainConfig:
         """The config a run folder's ``config.json`` holds (older runs: the defaults of the
-        fields they lack)."""
+        fields they lack; a ``rep_mode`` of None: the variant's default)."""
         data = dict(data)
         sac = dict(data.pop("sac"))
         sac["net_arch"] = tuple(sac["net_arch"])
@@ -221,7 +221,7 @@ class TrainConfig:
             **{k: v for k, v in data.items() if k in known and k not in _PARSED},
             sac=SACConfig(**sac),
             variant=Variant(data["variant"]),
-            rep_mode=RepMode.of(data["rep_mode"]),
+            rep_mode=RepMode.of(data["rep_mode"]) if data.get("rep_mode") else None,
             cf_model=Path(data["cf_model"]) if data.get("cf_model") else None,
             confounder_range=parse_ranges(data.get("confounder_range", [])),
             heldout_corner=parse_ranges(data.get("heldout_corner", [])),

@@ -64,7 +64,7 @@ def run_on_tune(
     )
     results = tuner.fit()
     failed = [
-        (r.config["trial"], (r.metrics or {}).get("cfdata_error") or _first_line(r.error))
+        (r.config["trial"], (r.metrics or {}).get("cfdata_error") or _reason(r.error))
         for r in results
         if r.error is not None or (r.metrics or {}).get("cfdata_error")
     ]
@@ -73,7 +73,8 @@ def run_on_tune(
         raise CfdataError(f"trial {name} failed: {why} ({len(failed)} of {len(todo)} failed)")
 
 
-def _first_line(error: BaseException) -> str:
+def _reason(error: BaseException) -> str:
+    """Our own error's message, or the last line of what Tune hands back (the traceback's)."""
     cause = getattr(error, "cause", None)
     if isinstance(cause, CfdataError):
         return str(cause)

@@ -16,11 +16,11 @@ against the first arm).
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from cfdata import jsonfile
 from cfdata.errors import CfdataError
 from cfdata.lock import output_lock
 from cftrain.runfolder import RunFolder, fixed_fields
@@ -110,8 +110,8 @@ def _check_state(cfg: SweepConfig) -> None:
     path = cfg.out / STATE
     if path.is_file():
         try:
-            saved = json.loads(path.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
+            saved = jsonfile.read(path)
+        except (OSError, ValueError) as exc:
             raise CfdataError(f"{path}: unreadable ({exc})") from None
         changed = [
             n for n in state if n in saved and fixed_fields(saved[n]) != fixed_fields(state[n])
@@ -123,20 +123,19 @@ def _check_state(cfg: SweepConfig) -> None:
             )
         state = {**saved, **state}
     cfg.out.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(STATE + ".tmp")
-    tmp.write_text(json.dumps(state, indent=2))
-    tmp.replace(path)
+    jsonfile.write(path, state)
 
 
-def _report(cfg: SweepConfig) -> Path:
+def _report(cfg: SweepConfig) -> Path | None:
+    """``OUT/report`` over the finished trials' evaluations (None: the sweep evaluates none)."""
     from cftrain import report, robustness
 
+    if cfg.eval is None and cfg.eval_confounders is None:
+        return None
     folders = [cfg.folder(t) for t in cfg.trials if is_finished(cfg, t)]
     out = cfg.out / "report"
     if cfg.eval is not None:
         report.write_report(report.aggregate(report.load_scores(folders)), out)
     if cfg.eval_confounders is not None:
-        baseline = cfg.trials[0].arm
-        robustness.write_report(folders, out, baseline=baseline)
-    out.mkdir(parents=True, exist_ok=True)
+        robustness.write_report(folders, out, baseline=cfg.trials[0].arm)
     return out

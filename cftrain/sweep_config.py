@@ -86,10 +86,7 @@ def _train_config(base: dict, arm: dict, seed: int, cpus: int, where: str) -> Tr
         data["sac"] = {**data["sac"], **part.get("sac", {})}
     data["seed"], data["threads"] = seed, cpus
     try:
-        cfg = TrainConfig.from_json({**data, "rep_mode": data["rep_mode"] or "none"})
-        if data["rep_mode"] is None:
-            cfg = replace(cfg, rep_mode=None)  # TrainConfig.__post_init__ derives it
-        return cfg.validate()
+        return TrainConfig.from_json(data).validate()
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"{where}: {exc}") from None
 
