@@ -1,4 +1,4 @@
-"""Actors that drive rollouts: CausalWorld's pretrained PPO actors (in torch), random, or SB3.
+"""Actors that drive rollouts: CausalWorld's pretrained PPO actors (in numpy), random, or SB3.
 
 The pretrained actors ship in the causal-world wheel as stable-baselines v2 PPO2 zips (TensorFlow
 1). Their policy is a small MLP stored as an npz, run here in numpy without TensorFlow:

@@ -57,13 +57,8 @@ def fetch(
 ) -> None:
     """Copy a recording, or a manifest and its shards, from a pyarrow.fs filesystem."""
     from cfdata.remote import fetch as run
-    from cfdata.remote import is_uri
 
     with shell.guard():
-        if not is_uri(uri):
-            from cfdata.errors import ConfigError
-
-            raise ConfigError(f"{uri!r} is not a URI (s3://, gs://, file://, ...)")
         typer.echo(str(run(uri, out)))
 
 

@@ -89,6 +89,8 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
     import pyarrow
     import pyarrow.fs
 
+    if not is_uri(uri):
+        raise ConfigError(f"{uri!r} is not a URI ({', '.join(SCHEMES)})")
     fs, path = _fs(uri)
     cached = folder is None
     folder = _cache(uri) if cached else Path(folder)
