@@ -10,15 +10,18 @@ from __future__ import annotations
 
 import re
 from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from cfdata import jsonfile
 from cfdata.errors import ConfigError
-from cftrain.stats import paired_difference, summary
+from cftrain.stats import MIN_EPISODES_FOR_STARS, difference, holm, summary
 
 _RUN = re.compile(r"^(?P<arm>.+)-s(?P<seed>\d+)$")
+#: The do-nothing floor's arm name (the score of holding still): shown, never contrasted.
+FLOOR = "hold"
 
 
 def _natural(name: str) -> tuple:
@@ -32,13 +35,14 @@ def _latest(run: Path, name: str) -> Path | None:
 
 
 def collect(runs: list[Path]) -> dict:
-    """arm -> seed -> {"confounders": {protocol: scores (E,)}, "protocols": {P: mean}}."""
+    """arm -> seed -> {"confounders": {protocol: scores (E,)}, "protocols": {P: mean},
+    "episodes": {"protocols": {P: episodes behind that mean}}}."""
     table: dict = defaultdict(dict)
     for run in runs:
         m = _RUN.match(run.name)
         if m is None:
             raise ConfigError(f"{run}: run folders are named ARM-sSEED")
-        entry: dict = {"confounders": {}, "protocols": {}}
+        entry: dict = {"confounders": {}, "protocols": {}, "episodes": {"protocols": {}}}
         conf = _latest(run, "confounder_scores.json")
         if conf is not None:
             for name, p in jsonfile.read(conf)["protocols"].items():
@@ -47,20 +51,59 @@ def collect(runs: list[Path]) -> dict:
         if scores is not None:
             for name, p in jsonfile.read(scores)["protocols"].items():
                 entry["protocols"][name] = p["full_integrated"]["mean"]
+                if "episodes" in p:
+                    entry["episodes"]["protocols"][name] = int(p["episodes"])
         table[m["arm"]][int(m["seed"])] = entry
     return dict(table)
 
 
-def _paired(table: dict, arm: str, key: str, protocol: str) -> tuple[list[int], np.ndarray]:
-    seeds = sorted(s for s, e in table[arm].items() if protocol in e[key])
-    rows = [np.atleast_1d(table[arm][s][key][protocol]) for s in seeds]
-    return seeds, np.stack(rows) if rows else np.zeros((0, 0))
+@dataclass(frozen=True)
+class Contrast:
+    """The one contrast an experiment declares primary before it runs: ``arm`` minus
+    ``baseline`` on ``protocol``. Reported with its unadjusted interval; every other contrast is
+    Holm-adjusted."""
+
+    arm: str
+    baseline: str
+    protocol: str
+
+    @classmethod
+    def from_json(cls, data: dict, where: str = "[primary]") -> Contrast:
+        if not isinstance(data, dict) or set(data) != {"arm", "baseline", "protocol"}:
+            raise ConfigError(f"{where}: give exactly arm, baseline and protocol")
+        if not all(isinstance(v, str) and v for v in data.values()):
+            raise ConfigError(f"{where}: arm, baseline and protocol are names")
+        return cls(**data)
+
+    def to_json(self) -> dict:
+        return {"arm": self.arm, "baseline": self.baseline, "protocol": self.protocol}
 
 
-def analyse(table: dict, baseline: str = "none") -> dict:
-    """Per protocol and arm: mean and 95% CI; the paired difference to ``baseline`` (the same
-    seeds and, for the confounder protocols, the same episodes)."""
+def _scores(table: dict, arm: str, key: str, protocol: str) -> np.ndarray:
+    """(S, E) of one arm on one protocol: every seed that has it (E = 1 for P0-P11, whose
+    files keep only the mean)."""
+    rows = [
+        np.atleast_1d(e[key][protocol]) for _, e in sorted(table[arm].items()) if protocol in e[key]
+    ]
+    return np.stack(rows) if rows else np.zeros((0, 0))
+
+
+def _has(table: dict, arm: str, key: str, protocol: str) -> bool:
+    return arm in table and any(protocol in e[key] for e in table[arm].values())
+
+
+def analyse(table: dict, baseline: str = "none", primary: Contrast | None = None) -> dict:
+    """Per protocol and arm: mean with the crossed-bootstrap 95% CI and the t-interval over
+    seeds; the difference to ``baseline`` on the same episodes (each arm's seeds drawn on
+    their own, so a one-row reference is compared with the baseline's mean over all its seeds).
+
+    Every difference except ``primary``'s carries a Holm-adjusted p-value over all of them
+    (``p_holm``); ``star`` marks an adjusted p below 0.05 on a cell of at least
+    ``MIN_EPISODES_FOR_STARS`` episodes per seed. The floor (:data:`FLOOR`) gets no difference.
+    """
     out: dict = {"confounders": {}, "protocols": {}, "baseline": baseline}
+    out["primary"] = primary.to_json() if primary else None
+    family: list[dict] = []
     for key in ("confounders", "protocols"):
         names = sorted(
             {p for arm in table.values() for e in arm.values() for p in e[key]}, key=_natural
@@ -68,22 +111,37 @@ def analyse(table: dict, baseline: str = "none") -> dict:
         for protocol in names:
             row = {}
             for arm in table:
-                seeds, scores = _paired(table, arm, key, protocol)
-                if not len(seeds):
+                if not _has(table, arm, key, protocol):
                     continue
-                cell = summary(scores if key == "confounders" else scores.reshape(-1, 1))
-                if arm != baseline and baseline in table:
-                    base_seeds, base = _paired(table, baseline, key, protocol)
-                    common = [s for s in seeds if s in base_seeds]
-                    if common:
-                        a = scores[[seeds.index(s) for s in common]]
-                        b = base[[base_seeds.index(s) for s in common]]
-                        if key == "protocols":
-                            a, b = a.reshape(-1, 1), b.reshape(-1, 1)
-                        cell["minus_" + baseline] = paired_difference(a, b)
+                scores = _scores(table, arm, key, protocol)
+                scores = scores if key == "confounders" else scores.reshape(-1, 1)
+                cell = summary(scores)
+                cell["episodes"] = _episodes(table, arm, key, protocol)
+                if arm not in (baseline, FLOOR) and _has(table, baseline, key, protocol):
+                    base = _scores(table, baseline, key, protocol)
+                    base = base if key == "confounders" else base.reshape(-1, 1)
+                    d = difference(scores, base)
+                    d["episodes"] = cell["episodes"]
+                    d["primary"] = primary == Contrast(arm, baseline, protocol)
+                    cell["minus_" + baseline] = d
+                    if not d["primary"] and d["p"] is not None:
+                        family.append(d)
                 row[arm] = cell
             out[key][protocol] = row
+    for d, p in zip(family, holm([d["p"] for d in family]), strict=True):
+        d["p_holm"] = p
+        d["star"] = p < 0.05 and d["episodes"] >= MIN_EPISODES_FOR_STARS
+    out["contrasts"] = len(family)
     return out
+
+
+def _episodes(table: dict, arm: str, key: str, protocol: str) -> int:
+    """Episodes behind each seed's number (for P0-P11, the count its scores file gives)."""
+    counts = [e.get("episodes", {}).get(key, {}).get(protocol) for e in table[arm].values()]
+    counts = [c for c in counts if c is not None]
+    if counts:
+        return int(min(counts))
+    return int(_scores(table, arm, key, protocol).shape[1]) if key == "confounders" else 0
 
 
 def _cell(c: dict) -> str:
@@ -93,10 +151,27 @@ def _cell(c: dict) -> str:
     return f"{c['mean']:.3f} [{lo:.3f}, {hi:.3f}]"
 
 
+def _difference_cell(d: dict) -> str:
+    text = _cell(d)
+    if d.get("primary"):
+        return f"**{text}** (primary, p={d['p']:.3f})"
+    if "p_holm" in d:
+        text += f" p_holm={d['p_holm']:.2f}"
+    return text + (" *" if d.get("star") else "")
+
+
 def markdown(result: dict) -> str:
-    """Two tables per kind of protocol: means [95% CI], and paired differences to the
-    baseline (marked * when the interval excludes zero)."""
+    """Two tables per kind of protocol: means [95% CI], and differences to the baseline (the
+    primary contrast in bold; * : Holm-adjusted p < 0.05 on cells of at least 10 episodes)."""
     lines, base = [], result["baseline"]
+    primary = result.get("primary")
+    if primary:
+        lines += [
+            f"Primary contrast (declared before the run): `{primary['arm']}` minus "
+            f"`{primary['baseline']}` on `{primary['protocol']}`. Every other difference is "
+            f"Holm-adjusted over the {result['contrasts']} others.",
+            "",
+        ]
     for key, title in (("confounders", "Confounder protocols"), ("protocols", "P0-P11")):
         rows = result[key]
         if not rows:
@@ -108,14 +183,20 @@ def markdown(result: dict) -> str:
             lines.append(
                 f"| {name} | " + " | ".join(_cell(r[a]) if a in r else "" for a in arms) + " |"
             )
-        others = [a for a in arms if a != base]
-        lines += ["", f"Paired difference to `{base}` (* : the 95% interval excludes zero)", ""]
+        others = [a for a in arms if a not in (base, FLOOR)]
+        lines += [
+            "",
+            f"Difference to `{base}` on the same episodes [crossed-bootstrap 95% CI] (* : "
+            f"Holm-adjusted p < 0.05, on cells of at least {MIN_EPISODES_FOR_STARS} episodes "
+            "per seed)",
+            "",
+        ]
         lines += ["| protocol | " + " | ".join(others) + " |", "|---|" + "---|" * len(others)]
         for name, r in rows.items():
             cells = []
             for a in others:
                 d = r.get(a, {}).get("minus_" + base)
-                cells.append(_cell(d) + (" *" if d["excludes_zero"] else "") if d else "")
+                cells.append(_difference_cell(d) if d else "")
             lines.append(f"| {name} | " + " | ".join(cells) + " |")
         lines.append("")
     return "\n".join(lines)
@@ -154,9 +235,13 @@ def plot_curves(runs: list[Path], out: Path) -> None:
 
 
 def write_report(
-    runs: list[Path], out: Path, baseline: str = "none", meta: dict | None = None
+    runs: list[Path],
+    out: Path,
+    baseline: str = "none",
+    meta: dict | None = None,
+    primary: Contrast | None = None,
 ) -> dict:
-    result = {**(meta or {}), **analyse(collect(runs), baseline)}
+    result = {**(meta or {}), **analyse(collect(runs), baseline, primary)}
     out.mkdir(parents=True, exist_ok=True)
     jsonfile.write(out / "robustness.json", result)
     (out / "robustness.md").write_text(markdown(result))

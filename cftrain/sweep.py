@@ -137,5 +137,6 @@ def _report(cfg: SweepConfig) -> Path | None:
     if cfg.eval is not None:
         report.write_report(report.aggregate(report.load_scores(folders)), out)
     if cfg.eval_confounders is not None:
-        robustness.write_report(folders, out, baseline=cfg.trials[0].arm)
+        base = cfg.primary.baseline if cfg.primary else cfg.trials[0].arm
+        robustness.write_report(folders, out, baseline=base, primary=cfg.primary)
     return out

@@ -25,6 +25,10 @@
     [eval_confounders]          # optional: `cftrain eval-confounders`
     protocols = ["corner@block_mass=0.3:0.4,floor_friction=1.0:1.2"]
     episodes = 20
+    [primary]                   # optional: the contrast declared primary before the sweep runs
+    arm = "oracle"
+    baseline = "none"
+    protocol = "corner"
 
 Relative paths (``out``, ``cf_model``) are taken from the current folder, as on the command line.
 """
@@ -39,8 +43,9 @@ from pathlib import Path
 from cfdata.errors import ConfigError
 from cftrain.config import EvalConfig, SACConfig, TrainConfig
 from cftrain.protocols import ConfounderEvalConfig, ConfounderProtocol
+from cftrain.robustness import Contrast
 
-_TOP = {"out", "seeds", "cpus_per_trial", "base", "arms", "eval", "eval_confounders"}
+_TOP = {"out", "seeds", "cpus_per_trial", "base", "arms", "eval", "eval_confounders", "primary"}
 _EVAL = {"protocols", "episodes", "seed"}
 _ARM = re.compile(r"^[A-Za-z0-9_.]+$")  # ARM-sSEED must parse back (cftrain.robustness)
 
@@ -62,6 +67,7 @@ class SweepConfig:
     cpus_per_trial: int = 1
     eval: EvalConfig | None = None
     eval_confounders: ConfounderEvalConfig | None = None
+    primary: Contrast | None = None
 
     def folder(self, trial: Trial) -> Path:
         return self.out / trial.name
@@ -104,6 +110,23 @@ def _eval(data: dict | None, cls: type, where: str):
     return cls(protocols=protocols, **kw)
 
 
+def _protocol_names(data: dict) -> set[str]:
+    """Names of the confounder protocols a sweep config evaluates."""
+    given = (data.get("eval_confounders") or {}).get("protocols", [])
+    return {p.partition("@")[0] for p in given if isinstance(p, str)}
+
+
+def _primary(data, arms: set[str], protocols: set[str], source: str) -> Contrast | None:
+    if data is None:
+        return None
+    contrast = Contrast.from_json(data, f"{source}: [primary]")
+    if contrast.arm not in arms or contrast.baseline not in arms:
+        raise ConfigError(f"{source}: [primary] names arms the sweep does not have")
+    if contrast.protocol not in protocols:
+        raise ConfigError(f"{source}: [primary] protocol {contrast.protocol!r} is not evaluated")
+    return contrast
+
+
 def parse(data: dict, source: str = "sweep config") -> SweepConfig:
     """A :class:`SweepConfig` from the TOML's table (every key checked)."""
     _unknown(data, _TOP, source)
@@ -136,6 +159,7 @@ def parse(data: dict, source: str = "sweep config") -> SweepConfig:
         eval_confounders=_eval(
             data.get("eval_confounders"), ConfounderEvalConfig, "[eval_confounders]"
         ),
+        primary=_primary(data.get("primary"), set(arms), _protocol_names(data), source),
     )
     if cfg.eval is not None:
         replace(cfg.eval, actor="pretrained").validate()  # its protocols and episodes

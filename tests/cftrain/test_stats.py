@@ -1,9 +1,43 @@
-"""Bootstrap intervals over seeds and paired episodes."""
+"""Bootstrap intervals over seeds and paired episodes, in a crossed design."""
 
 import numpy as np
 import pytest
 
-from cftrain.stats import bootstrap_ci, paired_difference, summary
+from cftrain.stats import (
+    MIN_EPISODES_FOR_STARS,
+    bootstrap_ci,
+    coverage,
+    difference,
+    holm,
+    paired_difference,
+    summary,
+    t_interval,
+    welch_interval,
+)
+
+
+def _within_seed_bootstrap(y, n=1000):
+    """The earlier interval: episodes resampled independently within each seed."""
+    rng = np.random.default_rng(0)
+    s, e = y.shape
+    seeds, episodes = rng.integers(s, size=(n, s)), rng.integers(e, size=(n, s, e))
+    return np.percentile(y[seeds[..., None], episodes].mean(axis=(1, 2)), [2.5, 97.5])
+
+
+def test_the_crossed_bootstrap_covers_the_true_mean_about_95_percent_of_the_time():
+    """3 seeds x 20 shared episodes with a strong episode effect, as in the experiment."""
+    crossed = coverage(lambda y: bootstrap_ci(y, resamples=1000))
+    assert 0.90 <= crossed <= 0.99
+    assert coverage(_within_seed_bootstrap) < 0.85  # what the shared episodes break
+
+
+def test_a_difference_of_crossed_tables_covers_the_true_difference():
+    def method(y):  # two arms, the same episodes, independent seeds; true difference 0
+        rng = np.random.default_rng(int(abs(y[0, 0]) * 1e6))
+        other = y.mean(axis=0) + rng.normal(0, 0.05, y.shape) + rng.normal(0, 0.03, (3, 1))
+        return difference(y, other, resamples=1000)["ci95"]
+
+    assert 0.90 <= coverage(method, tables=200) <= 1.0
 
 
 def test_the_interval_holds_the_mean_and_narrows_with_more_episodes():
@@ -19,21 +53,48 @@ def test_the_interval_holds_the_mean_and_narrows_with_more_episodes():
 def test_a_constant_table_has_a_zero_width_interval():
     s = summary(np.full((3, 5), 0.4))
     assert s["mean"] == pytest.approx(0.4) and s["ci95"] == pytest.approx([0.4, 0.4])
+    assert s["t95"] == pytest.approx([0.4, 0.4])
     assert (s["seeds"], s["episodes"]) == (3, 5)
+
+
+def test_the_t_interval_is_over_seed_means():
+    table = np.array([[0.1, 0.3], [0.5, 0.7], [0.3, 0.5]])  # seed means 0.2, 0.6, 0.4
+    lo, hi = t_interval(table)
+    half = 4.302652729911275 * 0.2 / np.sqrt(3)  # t(0.975, 2) * sd / sqrt(3)
+    assert (lo, hi) == pytest.approx((0.4 - half, 0.4 + half))
+    assert t_interval(table[:1]) is None
+    assert welch_interval(np.array([0.2, 0.6, 0.4]), np.array([0.1])) == pytest.approx(
+        (0.3 - half, 0.3 + half)
+    )
 
 
 def test_paired_differences_see_a_shift_that_unpaired_noise_would_hide():
     rng = np.random.default_rng(1)
-    episode_difficulty = rng.uniform(0, 1, size=(3, 40))  # shared by both arms: paired
+    episode_difficulty = rng.uniform(0, 1, size=(1, 40)) + rng.normal(0, 0.01, (3, 40))
     a, b = episode_difficulty + 0.05, episode_difficulty
     d = paired_difference(a, b)
-    assert d["mean"] == pytest.approx(0.05) and d["excludes_zero"]
+    assert d["mean"] == pytest.approx(0.05) and d["excludes_zero"] and d["p"] < 0.01
     assert not paired_difference(b, b)["excludes_zero"]
     with pytest.raises(ValueError, match="paired"):
         paired_difference(a, b[:, :10])
+
+
+def test_a_reference_row_is_compared_with_the_mean_over_all_seeds():
+    none = np.array([[0.5] * 20, [0.6] * 20, [0.7] * 20])
+    reference = np.full((1, 20), 0.65)
+    d = difference(reference, none)
+    assert d["mean"] == pytest.approx(0.65 - 0.6)  # not 0.65 - 0.5 (seed 0 alone)
+    assert d["seeds"] == [1, 3]
 
 
 def test_a_single_value_has_no_interval():
     s = summary(np.array([[0.7]]))
     assert s["mean"] == 0.7 and s["ci95"] is None
     assert not paired_difference(np.array([[0.7]]), np.array([[0.5]]))["excludes_zero"]
+
+
+def test_holm_adjusts_step_down_and_keeps_the_order():
+    assert holm([0.01, 0.04, 0.03]) == pytest.approx([0.03, 0.06, 0.06])
+    assert holm([0.5]) == [0.5]
+    assert holm([0.001, 0.9]) == pytest.approx([0.002, 0.9])
+    assert MIN_EPISODES_FOR_STARS == 10

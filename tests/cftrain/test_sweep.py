@@ -56,11 +56,26 @@ def test_a_spec_is_a_grid_of_arms_by_seeds_over_the_base():
         ({"arms": {"x": {"variant": "nope"}}}, "\\[arms.x\\]"),
         ({"eval": {"protocols": ["P99"]}}, "unknown protocols"),
         ({"eval": {"episodez": 1}}, "\\[eval\\]: unknown keys"),
+        ({"primary": {"arm": "none"}}, "arm, baseline and protocol"),
+        ({"primary": {"arm": "x", "baseline": "none", "protocol": "c"}}, "arms the sweep"),
+        ({"primary": {"arm": "goals", "baseline": "none", "protocol": "c"}}, "not evaluated"),
     ],
 )
 def test_a_bad_spec_is_one_config_error(change, message, tmp_path):
     with pytest.raises(ConfigError, match=message):
         parse({**spec(tmp_path), **change})
+
+
+def test_a_primary_contrast_is_declared_in_the_config():
+    data = spec(Path("s"), eval_confounders={"protocols": ["corner@block_mass=0.3:0.4"]})
+    data["primary"] = {"arm": "goals", "baseline": "none", "protocol": "corner"}
+    cfg = parse(data)
+    assert (cfg.primary.arm, cfg.primary.baseline, cfg.primary.protocol) == (
+        "goals",
+        "none",
+        "corner",
+    )
+    assert parse(spec(Path("s"))).primary is None
 
 
 def test_a_bad_file_is_one_config_error(tmp_path):
