@@ -7,15 +7,17 @@ can an agent that reads U adapt to confounders it cannot see?
 1. CF data: counterfactual triplets over the wide ranges, pretrained actor (seed 21).
 2. CF model: `cfmodels fit` (default preset); its U probes scored on a fresh recording (seed 22)
    that no design choice was tuned on.
-3. The value-of-information check (no learning), `benchmarks/voi_check.py`.
+3. The value-of-information map (no learning), `benchmarks/voi_map.py` into OUT/voi.
 4. Arms x seeds: SAC as a residual over the pretrained actor, confounders latched per episode
    from the ranges minus a held-out corner; arms none, online, shuffled, oracle (privileged).
-5. Every final checkpoint on the confounder protocols (the same seeded episodes for every arm)
-   and on P0-P11.
+5. Every final checkpoint on the confounder protocols (the same seeded episodes for every arm,
+   as long as a training episode) and on P0-P11.
    Stages 4-5 are one `cftrain sweep OUT/sweep.toml` (written from these options; with
    --jobs > 1 on a local Ray, a trial per core at a time).
-6. The report: means with bootstrap 95% CIs, paired differences to `none`, the pretrained
-   actor's reference row, training curves, wall times (`OUT/report/robustness.md`);
+6. The report: means with crossed-bootstrap 95% CIs, differences to `none` (the primary
+   contrast, oracle minus none in range, declared here before the runs; the rest Holm-adjusted),
+   the pretrained actor's and the do-nothing floor's rows, training curves, wall times
+   (`OUT/report/robustness.md`);
    `--report-only` writes it from the runs evaluated so far.
 
 Every command is printed, so any single step can be redone by hand; a step whose output exists
@@ -41,6 +43,8 @@ PROTOCOLS = [
     f"corner@{CORNER}",
     "beyond@block_mass=0.4:0.6,floor_friction=0.3:1.2",
 ]
+#: The contrast declared primary before the experiment runs; every other one is Holm-adjusted.
+PRIMARY = {"arm": "oracle", "baseline": "none", "protocol": "in-range"}
 #: arm -> the options of `cftrain sac` that make it.
 ARMS = {
     "none": ["--variant", "intervene", "--rep-mode", "none"],
@@ -98,6 +102,10 @@ ARM_FIELDS = {
 }
 
 
+def has_primary(args) -> bool:
+    return {PRIMARY["arm"], PRIMARY["baseline"]} <= set(args.arms)
+
+
 def sweep_spec(args, cf_model: Path) -> dict:
     """Stages 4-5 as a `cftrain sweep` config: arms x seeds, each trained then evaluated."""
     arms = {}
@@ -116,8 +124,12 @@ def sweep_spec(args, cf_model: Path) -> dict:
             "sac": {"learning_starts": 1000, "buffer_size": args.steps},
         },
         "arms": arms,
-        "eval_confounders": {"protocols": PROTOCOLS, "episodes": args.episodes, "seed": 0},
+        "eval_confounders": {
+            "protocols": PROTOCOLS, "episodes": args.episodes, "seed": 0,
+            "steps": args.episode_steps,
+        },
         "eval": {"episodes": args.p_episodes, "seed": 0},
+        **({"primary": PRIMARY} if has_primary(args) else {}),
     }  # fmt: skip
 
 
@@ -133,26 +145,34 @@ def sweep_stage(args, cf_model: Path, times: dict) -> list[Path]:
     return finished(args)
 
 
-def reference_job(args) -> Path:
-    """The pretrained actor on the same protocols and episodes: the level every arm starts at
-    (one "seed": the actor is deterministic and the episodes are the same for every seed)."""
-    out = args.out / "reference" / "pretrained-s0"
-    step = out / "eval" / "step-000000000"
-    scores = step / "confounder_scores.json"
-    if not scores.is_file():
-        from cfdata import jsonfile
-        from cfdata.actors import PretrainedActor
-        from cftrain.confounder_eval import evaluate_confounders
-        from cftrain.protocols import ConfounderProtocol
+def reference_jobs(args) -> list[Path]:
+    """The pretrained actor (the level every arm starts at) and the do-nothing floor (holding
+    still) on the same protocols, episodes and horizon; one "seed" each: both are deterministic
+    and the episodes are the same for every seed."""
+    from cfdata import jsonfile
+    from cfdata.actors import PretrainedActor
+    from cftrain.confounder_eval import evaluate_confounders
+    from cftrain.knobs import HoldStill
+    from cftrain.protocols import ConfounderProtocol
 
-        print("$ (pretrained actor on the confounder protocols)", flush=True)
-        protocols = tuple(ConfounderProtocol.parse(p) for p in PROTOCOLS)
-        result = evaluate_confounders(PretrainedActor("pushing"), protocols, args.episodes, 0)
-        step.mkdir(parents=True, exist_ok=True)
-        jsonfile.write(scores, {"label": "pretrained", "seed": 0, "protocols": result})
-    if not (step / "scores.json").is_file():
-        run([BIN / "cftrain", "eval", "--actor", "pretrained", "--episodes", args.p_episodes,
-             "--seed", 0, "--out", step, "--resume"])  # fmt: skip
+    out = []
+    for name, make in (("pretrained", lambda: PretrainedActor("pushing")), ("hold", HoldStill)):
+        run = args.out / "reference" / f"{name}-s0"
+        step = run / "eval" / "step-000000000"
+        scores = step / "confounder_scores.json"
+        if not scores.is_file():
+            print(f"$ ({name} on the confounder protocols)", flush=True)
+            protocols = tuple(ConfounderProtocol.parse(p) for p in PROTOCOLS)
+            result = evaluate_confounders(
+                make(), protocols, args.episodes, 0, steps=args.episode_steps
+            )
+            step.mkdir(parents=True, exist_ok=True)
+            meta = {"label": name, "seed": 0, "steps": args.episode_steps}
+            jsonfile.write(scores, {**meta, "protocols": result})
+        if name == "pretrained" and not (step / "scores.json").is_file():
+            run_cmd = [BIN / "cftrain", "eval", "--actor", "pretrained", "--episodes"]
+            run([*run_cmd, args.p_episodes, "--seed", 0, "--out", step, "--resume"])
+        out.append(run)
     return out
 
 
@@ -200,14 +220,9 @@ def main() -> None:
         return
     t0 = time.perf_counter()
     cf_model = cf_stage(args, times)
-    if not (args.out / "voi.json").is_file():
-        quick = ["--episodes", 2, "--gains", 1.0, 2.0] if args.quick else []
-        voi = [
-            sys.executable,
-            Path(__file__).parent / "voi_check.py",
-            "--out",
-            args.out / "voi.json",
-        ]
+    if not (args.out / "voi" / "voi.json").is_file():
+        voi = [sys.executable, Path(__file__).parent / "voi_map.py", "--out", args.out / "voi"]
+        quick = ["--quick"] if args.quick else []
         times["voi"] = run([*voi, *quick], log=args.out / "voi.txt")
     runs = sweep_stage(args, cf_model, times)
     times["this invocation"] = time.perf_counter() - t0
@@ -217,11 +232,12 @@ def main() -> None:
 
 def report(runs: list[Path], args, times: dict) -> None:
     """``OUT/report/``: the arms and the pretrained actor's reference row."""
-    from cftrain.robustness import write_report
+    from cftrain.robustness import Contrast, write_report
 
-    runs = [*runs, reference_job(args)]
+    runs = [*runs, *reference_jobs(args)]
     meta = {"steps": args.steps, "seeds": args.seeds, "arms": args.arms, "times": times}
-    write_report(runs, args.out / "report", meta=meta)
+    primary = Contrast(**PRIMARY) if has_primary(args) else None
+    write_report(runs, args.out / "report", meta=meta, primary=primary)
     print((args.out / "report/robustness.md").read_text())
 
 

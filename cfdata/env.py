@@ -154,6 +154,8 @@ class CausalWorldEnv(gym.Env):
             for i, b in zip(group, before, strict=True):
                 iv = items[i]
                 after = ivs.current_value(iv.target, variables)
+                if iv.target in _READ_BACK:
+                    after = self.physical_value(iv.target)  # what pybullet holds
                 read_back = iv.target not in _READ_BACK or np.allclose(
                     after, iv.value, rtol=0, atol=1e-9
                 )
@@ -185,6 +187,8 @@ class CausalWorldEnv(gym.Env):
             if not ok:
                 break
         after = ivs.current_value(iv.target, self.state_variables())
+        if iv.target in _READ_BACK:
+            after = self.physical_value(iv.target)  # what pybullet holds
         if ok and iv.target in _READ_BACK and not np.allclose(after, iv.value, rtol=0, atol=1e-9):
             ok = False  # the simulator did not apply it: never record a value it does not have
         step = 0 if latch else self.step_index
@@ -197,6 +201,41 @@ class CausalWorldEnv(gym.Env):
         if latch:
             self.step_index = 0
         return np.asarray(obs, dtype=np.float32)
+
+    def physical_value(self, target: ivs.Target) -> tuple[float, ...]:
+        """What pybullet itself holds for a read-back target (block mass, floor or stage
+        friction), in every physics client CausalWorld keeps, not CausalWorld's stored copy
+        (its state variables report the block mass it stored). Clients that disagree raise."""
+        import pybullet
+        from causal_world.configs.world_constants import WorldConstants
+
+        if target not in _READ_BACK:
+            raise ValueError(f"{target} is not read back from pybullet")
+        if target is ivs.Target.BLOCK_MASS:
+            block = self._cw._stage.get_rigid_objects()["tool_block"]
+            pairs = zip(block._block_ids, block._pybullet_client_ids, strict=True)
+            values = {pybullet.getDynamicsInfo(b, -1, physicsClientId=c)[0] for b, c in pairs}
+        else:
+            floor = target is ivs.Target.FLOOR_FRICTION
+            body = WorldConstants.FLOOR_ID if floor else WorldConstants.STAGE_ID
+            clients = self._cw._stage._rigid_objects_client_instances
+            values = {pybullet.getDynamicsInfo(body, -1, physicsClientId=c)[1] for c in clients}
+        if len(values) != 1:
+            raise InterventionError(f"pybullet's clients hold different {target}: {values}")
+        return (float(values.pop()),)
+
+    def applied_value(self, target: ivs.Target) -> tuple[float, ...]:
+        """The present value of ``target``: from pybullet for the read-back targets (and
+        refused where CausalWorld's stored copy differs from it), else from CausalWorld."""
+        stored = ivs.current_value(target, self.state_variables())
+        if target not in _READ_BACK:
+            return stored
+        held = self.physical_value(target)
+        if not np.allclose(held, stored, rtol=0, atol=1e-9):
+            raise InterventionError(
+                f"CausalWorld stores {target}={list(stored)} but pybullet holds {list(held)}"
+            )
+        return held
 
     # -- exact branching -------------------------------------------------------------------
     def snapshot_start(self) -> dict:

@@ -12,9 +12,10 @@ from __future__ import annotations
 
 import json
 import math
-import os
 from pathlib import Path
 from typing import Any
+
+from cfdata.atomic import write_text
 
 
 def finite(obj: Any) -> Any:
@@ -36,10 +37,7 @@ def dumps(obj: Any, indent: int | None = None) -> str:
 
 def write(path: Path, obj: Any) -> None:
     """Write ``obj`` as strict JSON to ``path`` through a temporary name."""
-    path = Path(path)
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(dumps(obj, indent=2))
-    os.replace(tmp, path)
+    write_text(path, dumps(obj, indent=2))
 
 
 def read(path: Path) -> Any:

@@ -4,7 +4,9 @@ with the same episode seeds (starts, goals, confounders) for every arm.
 Each protocol is a set of confounder ranges (and an optional corner left out); episode ``k`` of
 protocol ``p`` is seeded from ``(seed, p, k)`` alone, so every agent meets exactly the same
 episodes and the differences between arms are paired. The score is CausalWorld's
-full-integrated fractional success (the mean fractional success over the 834 steps).
+full-integrated fractional success (the mean fractional success over the episode's steps: by
+default a run's own training episode length, so that the evaluation never shows the agent inputs,
+the time feature among them, outside the ranges it trained on).
 """
 
 from __future__ import annotations
@@ -14,11 +16,13 @@ from pathlib import Path
 
 import numpy as np
 
+from cfdata.config import EPISODE_STEPS
 from cfdata.env import CausalWorldEnv
 from cfdata.errors import ConfigError
 from cfdata.interventions import Space
 from cfdata.modes import item_seed
 from cfdata.policy import Policy
+from cfdata.ranges import ConfounderRange
 from cfdata.rollout import rollout
 from cftrain.protocols import ConfounderEvalConfig, ConfounderProtocol
 from cftrain.wrappers import LatchedConfounders, NewGoalEveryReset
@@ -49,7 +53,7 @@ def episode_seeds(seed: int, protocol_index: int, episodes: int) -> list[int]:
     return [item_seed(seed, k, protocol_index, 7) for k in range(episodes)]
 
 
-def run_episode(world: EpisodeWorld, agent: Policy, seed: int, steps: int = 834) -> dict:
+def run_episode(world: EpisodeWorld, agent: Policy, seed: int, steps: int = EPISODE_STEPS) -> dict:
     """One seeded episode; the agent is told where it starts (``begin``, with the true values
     for an oracle; ``start_episode`` for a privileged probe)."""
     obs, info = world.reset(seed)
@@ -66,13 +70,18 @@ def run_episode(world: EpisodeWorld, agent: Policy, seed: int, steps: int = 834)
 
 
 def evaluate_protocol(
-    agent: Policy, protocol: ConfounderProtocol, seeds: list[int], task: str, progress=None
+    agent: Policy,
+    protocol: ConfounderProtocol,
+    seeds: list[int],
+    task: str,
+    progress=None,
+    steps: int = EPISODE_STEPS,
 ) -> dict:
-    """One protocol: its ranges and every episode's confounders and scores."""
+    """One protocol: its ranges and every episode's confounders and scores over ``steps``."""
     world = EpisodeWorld(protocol, task)
     rows = []
     for s in seeds:
-        rows.append(run_episode(world, agent, s))
+        rows.append(run_episode(world, agent, s, steps))
         if progress:
             progress(1)
     world.close()
@@ -86,14 +95,26 @@ def evaluate_confounders(
     seed: int = 0,
     task: str = "pushing",
     progress=None,
+    steps: int = EPISODE_STEPS,
 ) -> dict:
     """Per protocol: its ranges and every episode's confounders and scores."""
     return {
         protocol.name: evaluate_protocol(
-            agent, protocol, episode_seeds(seed, p, episodes), task, progress
+            agent, protocol, episode_seeds(seed, p, episodes), task, progress, steps
         )
         for p, protocol in enumerate(protocols)
     }
+
+
+def beyond(protocol: ConfounderProtocol, trained: tuple[ConfounderRange, ...]) -> list[str]:
+    """The confounders ``protocol`` draws outside the ``trained`` ranges (an oracle is shown
+    them clipped to those ranges)."""
+    known = {r.target: r for r in trained}
+    return [
+        str(r)
+        for r in protocol.ranges
+        if r.target in known and (r.low < known[r.target].low or r.high > known[r.target].high)
+    ]
 
 
 def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
@@ -108,13 +129,16 @@ def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
     cfg = cfg.validate()
     train_cfg, path = checkpoint_of(cfg)
     names = {r.target for r in train_cfg.confounder_range}
+    oracle = train_cfg.rep_mode.value == "oracle"
     for p in cfg.protocols:
-        if train_cfg.rep_mode.value == "oracle" and {r.target for r in p.ranges} != names:
+        if oracle and {r.target for r in p.ranges} != names:
             raise ConfigError(f"protocol {p.name} varies other confounders than the oracle's")
     meta = {"label": label_of(train_cfg), "seed": cfg.seed, "run": str(cfg.run), "step": path.name}
+    steps = cfg.steps or train_cfg.episode_steps
     identity = {
         **meta,
         "episodes": cfg.episodes,
+        "steps": steps,
         "protocols": [{"name": p.name, **p.to_json()} for p in cfg.protocols],
     }
     out = cfg.out or cfg.run / "eval" / path.name
@@ -129,8 +153,9 @@ def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
                     progress(len(seeds))
                 continue
             agent, _ = run_agent(train_cfg, path, cfg.seed)
-            log.save(
-                protocol.name, evaluate_protocol(agent, protocol, seeds, train_cfg.task, progress)
-            )
+            result = evaluate_protocol(agent, protocol, seeds, train_cfg.task, progress, steps)
+            if oracle:  # values beyond the training ranges were shown clipped to them
+                result["oracle_clipped"] = beyond(protocol, train_cfg.confounder_range)
+            log.save(protocol.name, result)
         log.finish(meta, [p.name for p in cfg.protocols])
     return log.final

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import gymnasium as gym
+import numpy as np
 
 from cfdata.actors import PretrainedActor
 from cfdata.env import CausalWorldEnv
@@ -22,27 +23,35 @@ from cftrain.wrappers import (
 )
 
 
-def episode_rep(cfg: TrainConfig, rep=None, seed: int = 0):
+def episode_rep(cfg: TrainConfig, rep=None, seed: int = 0, pool: np.ndarray | None = None):
     """The :mod:`cftrain.episode_reps` object of ``cfg.rep_mode`` (None for ``none``, and for
-    the modes handled by their own wrappers: ``constant``, ``probe-privileged``)."""
+    the modes handled by their own wrappers: ``constant``, ``probe-privileged``). ``shuffled``
+    needs its run's ``pool`` (:mod:`cftrain.shuffle_pool`)."""
     if cfg.rep_mode is RepMode.ORACLE:
         return episode_reps.OracleRep(cfg.confounder_range)
-    if cfg.rep_mode in (RepMode.ONLINE, RepMode.SHUFFLED):
-        online = episode_reps.OnlineRep(rep.infer, rep.horizon, rep.dim)
-        if cfg.rep_mode is RepMode.SHUFFLED:
-            return episode_reps.ShuffledRep(online, seed)
-        return online
+    if cfg.rep_mode is RepMode.SHUFFLED:
+        if pool is None:
+            raise ValueError("the shuffled mode needs its run's shuffle pool")
+        return episode_reps.ShuffledRep(pool, rep.horizon, seed)
+    if cfg.rep_mode is RepMode.ONLINE:
+        return episode_reps.OnlineRep(rep.infer, rep.horizon, rep.dim)
     return None
 
 
-def make_env(cfg: TrainConfig, rep=None, monitor: Path | None = None, append: bool = False):
+def make_env(
+    cfg: TrainConfig,
+    rep=None,
+    monitor: Path | None = None,
+    append: bool = False,
+    pool: np.ndarray | None = None,
+):
     """CausalWorld ``cfg.task`` -> time limit -> goal curriculum (all variants but no-intervene)
     -> confounders latched per episode (with ``--confounder-range``) -> representation ->
     residual action (``--residual``) -> Monitor (outermost, so that probing steps are not
     counted). Returns the env and the representation wrapper (or None).
 
     ``rep``: a :class:`cfmodels.CausalRepresentation`; ``monitor``: the CSV file, appended to
-    when ``append``.
+    when ``append``; ``pool``: the shuffled mode's pool.
     """
     env: gym.Env = CausalWorldEnv(
         cfg.task, space=Space.A, seed=cfg.seed, ranges=cfg.confounder_range
@@ -53,7 +62,7 @@ def make_env(cfg: TrainConfig, rep=None, monitor: Path | None = None, append: bo
         env = NewGoalEveryReset(env, Space.A)
     if cfg.confounder_range:
         env = LatchedConfounders(env, cfg.confounder_range, cfg.excluded)
-    env, rep_wrapper = _with_representation(env, cfg, rep)
+    env, rep_wrapper = _with_representation(env, cfg, rep, pool)
     if cfg.residual:
         env = ResidualAction(env, PretrainedActor(cfg.task), cfg.residual_alpha)
     if monitor is not None:
@@ -66,7 +75,7 @@ def make_env(cfg: TrainConfig, rep=None, monitor: Path | None = None, append: bo
     return env, rep_wrapper
 
 
-def _with_representation(env: gym.Env, cfg: TrainConfig, rep):
+def _with_representation(env: gym.Env, cfg: TrainConfig, rep, pool):
     if cfg.rep_mode is RepMode.NONE:
         return env, None
     if cfg.rep_mode is RepMode.CONSTANT:
@@ -75,7 +84,7 @@ def _with_representation(env: gym.Env, cfg: TrainConfig, rep):
         probe = PretrainedActor(cfg.task)
         wrapper = EpisodeRepresentation(env, rep.infer, rep.horizon, probe, rep.constant)
     else:
-        wrapper = AppendRepresentation(env, episode_rep(cfg, rep, cfg.seed))
+        wrapper = AppendRepresentation(env, episode_rep(cfg, rep, cfg.seed, pool))
     return wrapper, wrapper
 
 

@@ -9,8 +9,8 @@ objects run in training (:class:`cftrain.wrappers.AppendRepresentation`) and in 
 - :class:`OnlineRep`: U inferred by the CF model from the agent's own first T observations of
   the episode, appended from the T-th observation on; zeros and an indicator of 0 before. No
   rewind, no twin, no simulator access.
-- :class:`ShuffledRep`: the online U of another (earlier) episode, on the same schedule: the
-  control for the wider input.
+- :class:`ShuffledRep`: a U from a fixed pool of training-distribution episodes, on the same
+  schedule: the control for the wider input.
 - :class:`OracleRep`: the true confounder values of the episode, normalised to [-1, 1] over
   their ranges (PRIVILEGED: the upper bound, what knowing them is worth).
 - :class:`ConstantRep`: the paper's one vector.
@@ -20,7 +20,6 @@ Shapes: observations (D,) float32; every vector appended (width,) float32.
 
 from __future__ import annotations
 
-from collections import deque
 from collections.abc import Callable
 
 import numpy as np
@@ -60,8 +59,6 @@ class OnlineRep:
         self.width = dim + 1
         self.window: list[np.ndarray] = []
         self.current: np.ndarray = np.zeros(self.width, np.float32)
-        #: U of each episode that reached T observations, oldest first (read by ShuffledRep).
-        self.done: deque[np.ndarray] = deque(maxlen=1000)
 
     def reset(self, obs: np.ndarray, info: dict) -> np.ndarray:
         self.window = []
@@ -73,47 +70,50 @@ class OnlineRep:
             self.window.append(np.asarray(obs, np.float32))
             if len(self.window) == self.horizon:
                 u = np.asarray(self.encoder(np.stack(self.window)), np.float32)
-                self.done.append(u)
                 self.current = np.append(u, np.float32(1.0))
         return self.current
 
 
 class ShuffledRep:
-    """The online U of a randomly drawn earlier episode, on the online schedule: (R + 1,).
+    """One U of a fixed pool (:mod:`cftrain.shuffle_pool`: online U of training-distribution
+    episodes, saved with the run), drawn at random per episode and shown on the online
+    schedule: ``[U, 1]`` from the T-th observation on, ``[0, 0]`` before: (R + 1,).
 
-    The episode's own U is computed (so that later episodes can draw it) but never shown; before
-    any earlier episode has one, the indicator stays 0.
+    The control for the wider input: the same kind of vector as ``online``, unrelated to the
+    episode it is shown in. The episode's own observations are never encoded.
     """
 
     privileged = False
 
-    def __init__(self, online: OnlineRep, seed: int) -> None:
-        self.online = online
-        self.width = online.width
+    def __init__(self, pool: np.ndarray, horizon: int, seed: int) -> None:
+        self.pool = np.asarray(pool, np.float32)
+        self.horizon = horizon
+        self.width = self.pool.shape[1] + 1
         self.rng = np.random.default_rng(seed)
+        self.seen = 0
+        self.drawn: np.ndarray = np.zeros(self.width, np.float32)
         self.shown: np.ndarray = np.zeros(self.width, np.float32)
-        self._pool = 0
 
     def reset(self, obs: np.ndarray, info: dict) -> np.ndarray:
-        self._pool = len(self.online.done)  # earlier episodes only
+        self.seen = 0
+        self.drawn = np.append(self.pool[self.rng.integers(len(self.pool))], np.float32(1.0))
         self.shown = np.zeros(self.width, np.float32)
-        self.online.reset(obs, info)
-        return self._shown()
+        return self.step(obs, info)
 
     def step(self, obs: np.ndarray, info: dict) -> np.ndarray:
-        self.online.step(obs, info)
-        return self._shown()
-
-    def _shown(self) -> np.ndarray:
-        if self.online.current[-1] == 1.0 and self.shown[-1] == 0.0 and self._pool:
-            other = list(self.online.done)[int(self.rng.integers(self._pool))]
-            self.shown = np.append(other, np.float32(1.0))
+        self.seen += 1
+        if self.seen == self.horizon:
+            self.shown = self.drawn
         return self.shown
 
 
 class OracleRep:
-    """The episode's true confounder values (``info["confounders"]``), normalised over
-    ``ranges``: (len(ranges),). PRIVILEGED."""
+    """The episode's true confounder values (``info["confounders"]``), normalised over the
+    training ``ranges`` and clipped to [-1, 1]: (len(ranges),). PRIVILEGED.
+
+    A value outside the training ranges is shown as the nearest end of its range, never as an
+    input the agent never saw; ``clipped`` counts the episodes where that happened.
+    """
 
     privileged = True
 
@@ -121,12 +121,13 @@ class OracleRep:
         self.ranges = ranges
         self.width = len(ranges)
         self.current = np.zeros(self.width, np.float32)
+        self.clipped = 0
 
     def reset(self, obs: np.ndarray, info: dict) -> np.ndarray:
         values = info["confounders"]
-        self.current = np.array(
-            [r.normalise(values[r.target.value][0]) for r in self.ranges], np.float32
-        )
+        raw = np.array([r.normalise(values[r.target.value][0]) for r in self.ranges])
+        self.current = np.clip(raw, -1.0, 1.0).astype(np.float32)
+        self.clipped += bool((np.abs(raw) > 1.0 + 1e-9).any())
         return self.current
 
     def step(self, obs: np.ndarray, info: dict) -> np.ndarray:

@@ -83,6 +83,11 @@ def _agent(checkpoint: Path, width: int, trust_pickle: bool = False):
     return model
 
 
+def run_of(checkpoint: Path) -> Path:
+    """The run folder of a checkpoint folder ``RUN/checkpoints/step-N``."""
+    return Path(checkpoint).parents[1]
+
+
 def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: bool = False):
     """The agent of a run checkpoint exactly as it trained, and the CF model active at that
     checkpoint (or None): its representation mode and its residual over the pretrained actor."""
@@ -103,7 +108,12 @@ def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: b
         width = 0 if constant is None else len(constant)
         agent = AgentPolicy(_agent(checkpoint, width, trust_pickle), constant, residual=residual)
     else:
-        per_episode = episode_rep(cfg, rep, seed)
+        pool = None
+        if cfg.rep_mode is RepMode.SHUFFLED:
+            from cftrain import shuffle_pool
+
+            pool = shuffle_pool.load(run_of(checkpoint) / shuffle_pool.FILE, rep.dim)
+        per_episode = episode_rep(cfg, rep, seed, pool)
         model = _agent(checkpoint, per_episode.width, trust_pickle)
         agent = AgentPolicy(model, episode_rep=per_episode, residual=residual)
     return agent, rep

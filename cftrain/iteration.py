@@ -99,7 +99,12 @@ class Refit:
         episodes = None
         if cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
             episodes = EpisodeEncoder(rep.infer, rep.horizon, PretrainedActor(cfg.task))
-        per_episode = episode_rep(cfg, rep, cfg.seed * 1000 + k)
+        pool = None
+        if cfg.rep_mode is RepMode.SHUFFLED:
+            from cftrain import shuffle_pool
+
+            pool = shuffle_pool.load(self.run.root / shuffle_pool.FILE, rep.dim)
+        per_episode = episode_rep(cfg, rep, cfg.seed * 1000 + k, pool)
         residual = Residual(PretrainedActor(cfg.task), cfg.residual_alpha) if cfg.residual else None
         fixed = cfg.rep_mode in (RepMode.CONSTANT, RepMode.PROBE_PRIVILEGED)
         constant = self.state.rep if fixed else None

@@ -54,6 +54,11 @@ class ConfounderEvalConfig:
         multiple=True,
     )
     episodes: int = option(20, "episodes per protocol (the same seeded episodes for every run)")
+    steps: int | None = option(
+        None,
+        "steps per episode (default: the run's training episode length, so that every input, "
+        "the time feature among them, lies in the ranges it trained on)",
+    )
     seed: int = option(0, "seed of the episodes")
     out: Path | None = option(None, "output folder (default: RUN/eval/step-N)")
     resume: bool = option(
@@ -66,6 +71,8 @@ class ConfounderEvalConfig:
             raise ConfigError("give a run folder and at least one --protocols NAME@RANGES")
         if self.episodes < 1 or self.seed < 0:
             raise ConfigError("need --episodes >= 1 and --seed >= 0")
+        if self.steps is not None and not 1 <= self.steps <= 834:
+            raise ConfigError(f"need 1 <= --steps <= 834, got {self.steps}")
         names = [p.name for p in self.protocols]
         if len(set(names)) != len(names):
             raise ConfigError(f"protocol names repeat: {names}")

@@ -46,7 +46,7 @@ from cftrain.protocols import ConfounderEvalConfig, ConfounderProtocol
 from cftrain.robustness import Contrast
 
 _TOP = {"out", "seeds", "cpus_per_trial", "base", "arms", "eval", "eval_confounders", "primary"}
-_EVAL = {"protocols", "episodes", "seed"}
+_EVAL = {"protocols", "episodes", "seed", "steps"}
 _ARM = re.compile(r"^[A-Za-z0-9_.]+$")  # ARM-sSEED must parse back (cftrain.robustness)
 
 
@@ -100,8 +100,8 @@ def _train_config(base: dict, arm: dict, seed: int, cpus: int, where: str) -> Tr
 def _eval(data: dict | None, cls: type, where: str):
     if data is None:
         return None
-    _unknown(data, _EVAL, where)
-    kw = {k: data[k] for k in ("episodes", "seed") if k in data}
+    _unknown(data, _EVAL if cls is ConfounderEvalConfig else _EVAL - {"steps"}, where)
+    kw = {k: data[k] for k in ("episodes", "seed", "steps") if k in data}
     protocols = tuple(data.get("protocols", ()))
     if cls is ConfounderEvalConfig:
         protocols = tuple(ConfounderProtocol.parse(p) for p in protocols)

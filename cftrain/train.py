@@ -12,7 +12,7 @@ from cfdata.lock import output_lock
 from cfdata.sb3file import load_agent, load_replay
 from cfmodels.fitting import device_for
 from cftrain.callbacks import REPLAY_FILE, Checkpoints, Iteration, Progress, ProgressReport
-from cftrain.config import TrainConfig, Variant
+from cftrain.config import RepMode, TrainConfig, Variant
 from cftrain.curve import plot_curve
 from cftrain.envs import make_env
 from cftrain.iteration import IterationState, Refit
@@ -85,7 +85,12 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     if latest is not None:
         state, rep = _resumed(latest, state, rep)
         run.truncate_monitor(latest[0])
-    env, wrapper = make_env(cfg, rep, run.monitor, append=latest is not None)
+    pool = None
+    if cfg.rep_mode is RepMode.SHUFFLED:  # fixed when the run starts, saved with it
+        from cftrain import shuffle_pool
+
+        pool = shuffle_pool.load_or_build(run.root, cfg, rep)
+    env, wrapper = make_env(cfg, rep, run.monitor, append=latest is not None, pool=pool)
     if wrapper is not None and state.rep is not None and hasattr(wrapper, "set_representation"):
         wrapper.set_representation(state.rep)
     if latest is not None:  # never unpickled: see cfdata.sb3file

@@ -11,7 +11,7 @@ import numpy as np
 
 from cfdata.actors import Actor
 from cfdata.errors import ConfigError
-from cfdata.interventions import Space, Target, current_value
+from cfdata.interventions import Space, Target
 from cfdata.layout import LAYOUT
 from cfdata.ranges import ConfounderRange
 from cftrain.agent import EpisodeEncoder, Residual
@@ -36,7 +36,8 @@ class NewGoalEveryReset(gym.Wrapper):
 
 class LatchedConfounders(gym.Wrapper):
     """Confounders drawn per episode from their ranges (seeded, the environment's generator),
-    latched into its start; ``info["confounders"]`` holds the values the simulator applied.
+    latched into its start; ``info["confounders"]`` holds the values the simulator applied (read
+    from pybullet itself; a value CausalWorld stores but pybullet does not hold is refused).
 
     ``exclude(values) -> bool`` redraws a combination never to be trained on (a held-out
     corner), at most 1000 times.
@@ -57,8 +58,7 @@ class LatchedConfounders(gym.Wrapper):
                 break
         given = list((options or {}).get("interventions", []))
         obs, info = self.env.reset(options={**(options or {}), "interventions": [*drawn, *given]})
-        state = self.unwrapped.state_variables()
-        applied = {r.target.value: current_value(r.target, state) for r in self.ranges}
+        applied = {r.target.value: self.unwrapped.applied_value(r.target) for r in self.ranges}
         return obs, {**info, "confounders": applied}
 
 

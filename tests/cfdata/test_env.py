@@ -135,3 +135,22 @@ def test_an_item_out_of_space_is_refused_before_anything_is_latched(env):
         env._latch_all([env.sample(Target.FLOOR_FRICTION), sunk])
     assert env.events == events
     assert str(env.snapshot_start()) == str(start)
+
+
+def test_mass_and_friction_are_read_back_from_pybullet_and_a_stored_only_value_is_refused(env):
+    import pybullet
+
+    mass = Intervention(Target.BLOCK_MASS, (0.03,), Scope.START)
+    env.reset(options={"interventions": [mass]})
+    assert env.physical_value(Target.BLOCK_MASS) == (0.03,)
+    assert env.applied_value(Target.BLOCK_MASS) == (0.03,)
+    assert env.applied_value(Target.FLOOR_FRICTION) == env.physical_value(Target.FLOOR_FRICTION)
+    block = env._cw._stage.get_rigid_objects()["tool_block"]
+    block._mass = 0.04  # CausalWorld's stored copy says 0.04, pybullet still holds 0.03
+    with pytest.raises(InterventionError, match="stores block_mass=\\[0.04\\] but pybullet holds"):
+        env.applied_value(Target.BLOCK_MASS)
+    pybullet.changeDynamics(
+        block._block_ids[0], -1, mass=0.04, physicsClientId=block._pybullet_client_ids[0]
+    )
+    assert env.applied_value(Target.BLOCK_MASS) == (0.04,)
+    env.reset(options={"interventions": []})  # the shared environment back to its defaults

@@ -43,6 +43,7 @@ def test_eval_confounders_keeps_each_protocol_and_resumes(tmp_path):
     run = tmp_path / "run"
     train = ["sac", "--out", run, "--steps", 40, "--learning-starts", 20, "--batch-size", 8]
     train += ["--checkpoint-every", 20, "--rep-mode", "oracle", "--residual"]
+    train += ["--episode-steps", 30]
     train += [
         "--confounder-range",
         "block_mass=0.015:0.4",
@@ -60,6 +61,7 @@ def test_eval_confounders_keeps_each_protocol_and_resumes(tmp_path):
     r = invoke(*evaluation, "--out", tmp_path / "whole")
     assert r.exit_code == 0, r.output
     whole = json.loads((tmp_path / "whole/confounder_scores.json").read_text())
+    assert whole["identity"]["steps"] == 30  # the run's own episode length
 
     # an evaluation stopped after its first protocol: that protocol is kept (marked here, to
     # see that it is not run again), the rest runs on resume
@@ -77,3 +79,38 @@ def test_eval_confounders_keeps_each_protocol_and_resumes(tmp_path):
     assert not partial.exists()
     assert invoke(*evaluation, "--out", cut).exit_code == 2  # an earlier result is kept
     assert invoke(*evaluation, "--out", cut, "--force").exit_code == 0
+
+
+class _Seen:
+    """The pretrained actor, keeping the time feature of every observation it is shown."""
+
+    def __init__(self):
+        self.actor, self.times = PretrainedActor("pushing"), []
+
+    def act(self, obs):
+        self.times.append(float(obs[0]))
+        return self.actor.act(obs)
+
+
+def test_the_evaluation_shows_no_input_outside_what_training_showed():
+    from cftrain.config import TrainConfig
+    from cftrain.envs import make_env
+
+    ranges = parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")
+    cfg = TrainConfig(episode_steps=40, confounder_range=ranges).validate()
+    env, _ = make_env(cfg)
+    seen = _Seen()
+    for seed in (0, 1):
+        obs, _ = env.reset(seed=seed)
+        done = False
+        while not done:
+            obs, _, terminated, truncated, _ = env.step(seen.act(obs))
+            done = terminated or truncated
+    env.close()
+    trained = (min(seen.times), max(seen.times))
+    protocol = ConfounderProtocol("in", ranges)
+    matched, longer = _Seen(), _Seen()
+    evaluate_confounders(matched, (protocol,), 2, steps=cfg.episode_steps)
+    evaluate_confounders(longer, (protocol,), 1, steps=80)
+    assert trained[0] - 1e-6 <= min(matched.times) and max(matched.times) <= trained[1] + 1e-6
+    assert min(longer.times) < trained[0] - 0.01  # a longer episode leaves the trained range

@@ -72,26 +72,40 @@ def test_online_u_is_the_encoders_u_of_the_agents_own_first_t_observations(cf_mo
     env.close()
 
 
-def test_shuffled_shows_an_earlier_episodes_online_u_never_its_own(cf_model):
-    rep = CausalRepresentation.load(cf_model)
-    T = rep.horizon
-    shuffled = ShuffledRep(OnlineRep(rep.infer, T, rep.dim), seed=0)
+def test_shuffled_shows_a_u_of_its_fixed_pool_on_the_online_schedule():
+    T = 5
+    pool = np.arange(12, dtype=np.float32).reshape(3, 4)
+    shuffled = ShuffledRep(pool, T, seed=0)
     env = _env(shuffled)
     actor = PretrainedActor("pushing")
     shown = []
-    for episode in range(3):
+    for episode in range(6):
         obs, _ = env.reset(seed=10 + episode)
-        for _ in range(T):
+        assert not obs[D:].any()  # nothing before the T-th observation
+        for _ in range(T - 2):
             obs, *_ = env.step(actor.act(obs[:D]))
-        shown.append(obs[D:].copy())
-    own = list(shuffled.online.done)
-    assert len(own) == 3
-    assert shown[0][-1] == 0.0 and not shown[0].any()  # nothing earlier to show yet
-    for k in (1, 2):
-        assert shown[k][-1] == 1.0
-        assert any(np.array_equal(shown[k][:-1], u) for u in own[:k])
-        assert not np.array_equal(shown[k][:-1], own[k])
+            assert not obs[D:].any()
+        obs, *_ = env.step(actor.act(obs[:D]))  # the T-th observation
+        assert obs[-1] == 1.0 and any(np.array_equal(obs[D:-1], u) for u in pool)
+        later, *_ = env.step(actor.act(obs[:D]))
+        np.testing.assert_array_equal(later[D:], obs[D:])
+        shown.append(tuple(obs[D:-1]))
+    assert len(set(shown)) > 1  # drawn per episode
+    again = ShuffledRep(pool, T, seed=0)
+    drawn = []
+    for _ in range(6):
+        again.reset(None, {})
+        drawn.append(tuple(again.drawn[:-1]))
+    assert drawn == shown  # seeded: the same draws whatever the episodes held
     env.close()
+
+
+def test_the_oracle_clips_values_beyond_its_training_ranges_and_counts_them():
+    oracle = OracleRep(WIDE)
+    inside = oracle.reset(None, {"confounders": {"block_mass": (0.2,), "floor_friction": (0.5,)}})
+    assert np.all(np.abs(inside) < 1) and oracle.clipped == 0
+    beyond = oracle.reset(None, {"confounders": {"block_mass": (0.6,), "floor_friction": (0.5,)}})
+    assert beyond[0] == 1.0 and oracle.clipped == 1
 
 
 def test_the_oracle_appends_the_true_values_normalised():

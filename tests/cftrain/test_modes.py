@@ -54,6 +54,7 @@ def test_every_mode_trains_and_evaluates_as_it_trained(variant, mode, width, cf_
     saved = json.loads((run / "config.json").read_text())
     assert saved["rep_mode"] == mode.value and saved["confounder_range"] == [str(r) for r in WIDE]
     assert TrainConfig.from_json(saved) == cfg
+    assert (run / "shuffle_pool.npy").is_file() == (mode is RepMode.SHUFFLED)
     result = evaluate(EvalConfig(run=run, protocols=("P0",), episodes=1))
     scores = json.loads((result.out / "scores.json").read_text())
     assert 0.0 <= scores["protocols"]["P0"]["full_integrated"]["mean"] <= 1.0
