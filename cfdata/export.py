@@ -42,6 +42,7 @@ from cfdata.card import card
 from cfdata.errors import ConfigError
 from cfdata.layout import ACTION_HIGH, ACTION_LOW, ACTIONS, LAYOUT, WORLD_FRAME
 from cfdata.lock import output_lock
+from cfdata.outputs import check_replaceable, mark_written
 from cfdata.reader import Recording, open_recording
 from cfdata.records import Episode
 from cfdata.writer import Denormaliser
@@ -238,10 +239,7 @@ def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: 
     names = [Path(f).name for f in files]
     if len(set(names)) != len(names):
         raise ConfigError("two recordings share a file name; export them separately")
-    if out.exists() and not force:
-        raise ConfigError(f"{out} exists; pass --force to replace it")
-    if out.exists() and not out.is_dir():
-        raise ConfigError(f"{out} is a file, not a folder")
+    check_replaceable(out, force)
     recordings, missing = open_all(files, allow_incomplete)
     confounders = sorted({c for r in recordings for ep in r.episodes() for c in ep.confounders})
     with output_lock(out):
@@ -268,6 +266,7 @@ def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: 
             pq.write_table(table.replace_schema_metadata(meta), partial / f"{kind}.parquet")
         jsonfile.write(partial / "dataset.json", description)
         (partial / "README.md").write_text("\n".join(card(r) for r in recordings))
+        mark_written(partial, "cfdata export")
         old = out.with_name(out.name + ".replaced")
         if out.exists():  # --force: the old export goes only once the new one is complete
             shutil.rmtree(old, ignore_errors=True)

@@ -27,6 +27,7 @@ from cfdata.errors import ConfigError
 from cfdata.export import NORMALISATION, PRIVILEGED, open_all
 from cfdata.layout import ACTION_HIGH, ACTION_LOW, ACTIONS, LAYOUT
 from cfdata.lock import output_lock
+from cfdata.outputs import check_replaceable, mark_written
 from cfdata.records import Episode, Role
 
 ROLES = {Role.FACTUAL: 0, Role.COUNTERFACTUAL: 1, Role.PLAIN: 2}
@@ -98,8 +99,7 @@ def export_minari(
 
     out = Path(out)
     target = out / dataset_id
-    if target.exists() and not force:
-        raise ConfigError(f"{target} exists; pass --force to replace it")
+    check_replaceable(target, force)
     recordings, _ = open_all(files, allow_incomplete)
     episodes = [ep for r in recordings for ep in r.episodes()]
     if not episodes:
@@ -125,6 +125,7 @@ def export_minari(
                 ),
                 data_format="arrow",
             )
+        mark_written(partial / dataset_id, "cfdata export --format minari")
         if target.exists():
             shutil.rmtree(target)
         target.parent.mkdir(parents=True, exist_ok=True)

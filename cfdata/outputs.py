@@ -43,3 +43,50 @@ def check_file(path: Path, force: bool = False, suffix: str | None = None) -> No
     if path.exists() and not force:
         raise ConfigError(f"{path} exists; pass --force to overwrite it")
     _writable(path.parent, path)
+
+
+#: The file in a folder the toolkit wrote (an export) that lists what it wrote there.
+MARKER = ".cfdata-written.json"
+
+
+def _files(folder: Path) -> set[str]:
+    return {p.relative_to(folder).as_posix() for p in folder.rglob("*") if not p.is_dir()} - {
+        MARKER
+    }
+
+
+def mark_written(folder: Path, tool: str) -> None:
+    """Record in ``folder`` every file in it as written by ``tool`` (before it is renamed into
+    place), so that a later ``--force`` knows what it may replace."""
+    from cfdata import jsonfile
+
+    jsonfile.write(Path(folder) / MARKER, {"tool": tool, "files": sorted(_files(Path(folder)))})
+
+
+def check_replaceable(folder: Path, force: bool) -> None:
+    """``folder`` may be written: it does not exist, or ``force`` is given and it holds exactly
+    what the toolkit wrote there (its :data:`MARKER` lists every file). A folder without the
+    marker, or with anything else in it, is never replaced."""
+    from cfdata import jsonfile
+
+    folder = Path(folder)
+    if not folder.exists():
+        return
+    if not folder.is_dir():
+        raise ConfigError(f"{folder} is a file, not a folder")
+    if not force:
+        raise ConfigError(f"{folder} exists; pass --force to replace it")
+    try:
+        written = set(jsonfile.read(folder / MARKER)["files"])
+    except (OSError, ValueError, KeyError, TypeError):
+        raise ConfigError(
+            f"{folder} was not written by this toolkit (no {MARKER}); --force replaces only an "
+            "earlier export: choose another --out"
+        ) from None
+    extra = sorted(_files(folder) - written)
+    if extra:
+        shown = ", ".join(extra[:3]) + (", ..." if len(extra) > 3 else "")
+        raise ConfigError(
+            f"{folder} holds files the toolkit did not write ({shown}); --force never deletes "
+            "them: move them away or choose another --out"
+        )

@@ -15,3 +15,31 @@ def invoke(app, *args):
     from typer.testing import CliRunner
 
     return CliRunner().invoke(app, [str(a) for a in args])
+
+
+class Completed:
+    """What a command run in a subprocess gave: ``exit_code`` and ``output`` (stdout then
+    stderr), like typer's result."""
+
+    def __init__(self, proc) -> None:
+        self.exit_code = proc.returncode
+        self.output = proc.stdout + proc.stderr
+
+
+def run(tool: str, *args, cwd=None, env=None) -> Completed:
+    """The real entry point ``python -m TOOL ARGS`` in a subprocess (paths and numbers as
+    text)."""
+    import os
+    import subprocess
+    import sys
+
+    environment = {**os.environ, **(env or {})}
+    proc = subprocess.run(
+        [sys.executable, "-m", tool, *(str(a) for a in args)],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        env=environment,
+        timeout=600,
+    )
+    return Completed(proc)

@@ -85,6 +85,38 @@ def test_a_second_writer_of_the_same_output_is_refused(tmp_path):
         holder.wait()
     with output_lock(out):  # released when its holder died
         pass
+    assert not (tmp_path / "z.mcap.lock").exists()
+
+
+def test_a_lock_file_is_gone_after_its_block_even_when_the_block_fails(tmp_path):
+    out = tmp_path / "o.mcap"
+    with pytest.raises(RuntimeError), output_lock(out):
+        assert (tmp_path / "o.mcap.lock").is_file()
+        raise RuntimeError("refused")
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_writer_that_locked_a_removed_lock_file_locks_the_path_afresh(tmp_path):
+    """The race removal opens: B opens the file, A unlinks it and lets go, B locks the unlinked
+    inode. B must see that and lock the file at the path, which a third writer then contends."""
+    import fcntl
+    import os
+
+    from cfdata.lock import _open_locked, lock_path
+
+    out = tmp_path / "r.mcap"
+    path = lock_path(out)
+    stale = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    path.unlink()  # as a finishing holder does
+    fd = _open_locked(path, out)
+    try:
+        assert os.fstat(fd).st_ino == os.stat(path).st_ino
+        fcntl.flock(stale, fcntl.LOCK_EX | fcntl.LOCK_NB)  # the old inode is free, unused
+        with pytest.raises(ConfigError, match="another process"), output_lock(out):
+            pass
+    finally:
+        os.close(fd)
+        os.close(stale)
 
 
 def test_two_fits_into_one_folder_are_refused(fit_file, tmp_path):

@@ -148,3 +148,21 @@ def test_the_card_states_the_files_metadata(cf_file, parquet):
     assert rec.header["licence"] in text and "@inproceedings{ahmed2021causalworld" in text
     assert "for evaluation only" in text
     assert (parquet / "README.md").read_text().startswith(f"# {cf_file.name}")
+
+
+def test_force_replaces_an_earlier_export_and_nothing_else(cf_file, tmp_path):
+    out = tmp_path / "e"
+    assert cli.run("cfdata", "export", cf_file, "--out", out).exit_code == 0
+    assert (out / ".cfdata-written.json").is_file()
+    assert cli.run("cfdata", "export", cf_file, "--out", out, "--force").exit_code == 0
+    (out / "notes.txt").write_text("mine")  # a user's file in the earlier export
+    r = cli.run("cfdata", "export", cf_file, "--out", out, "--force")
+    assert "did not write (notes.txt)" in cli.one_line_error(r)
+    assert (out / "notes.txt").read_text() == "mine" and (out / "steps.parquet").is_file()
+    own = tmp_path / "mine"
+    own.mkdir()
+    (own / "notes.txt").write_text("mine")  # a folder the export never wrote
+    r = cli.run("cfdata", "export", cf_file, "--out", own, "--force")
+    assert "not written by this toolkit" in cli.one_line_error(r)
+    assert [p.name for p in own.iterdir()] == ["notes.txt"]
+    assert not list(tmp_path.glob("*.lock"))  # refused commands leave no lock behind
