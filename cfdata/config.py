@@ -81,6 +81,7 @@ class RecordConfig:
         "at every reset. 'default': goal_pose, none in plain mode",
         parse=parse_intervention,
         text="default",
+        choices=("default", "none", *(t.value for t in Target)),
     )
     space: Space = option(Space.A, "space the confounders are drawn from: A, B or AB")
     confounder_range: tuple[ConfounderRange, ...] = ranges_option(

@@ -31,13 +31,27 @@ def is_manifest(path: Path) -> bool:
     return Path(path).name.endswith(SUFFIX)
 
 
+def sha256_file(path: Path) -> str:
+    """Hex SHA-256 of a file's content (read in 1 MiB blocks)."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
 def write_manifest(out: Path, shards: list[Path], items: list[range], config: dict) -> Path:
     path = manifest_path(out)
     jsonfile.write(path, {
         "manifest_version": MANIFEST_VERSION,
         "count": sum(len(r) for r in items),
         "shards": [
-            {"file": Path(s).name, "first_item": r.start, "item_count": len(r)}
+            {
+                "file": Path(s).name, "first_item": r.start, "item_count": len(r),
+                "sha256": sha256_file(Path(s)),
+            }
             for s, r in zip(shards, items, strict=True)
         ],
         "config": config,

@@ -19,8 +19,9 @@ import json
 import os
 from pathlib import Path
 
+from cfdata.atomic import write_text
 from cfdata.errors import ConfigError
-from cfdata.manifest import is_manifest
+from cfdata.manifest import is_manifest, sha256_file
 
 #: How a destination names its filesystem.
 SCHEMES = ("s3://", "gs://", "gcs://", "abfs://", "abfss://", "hdfs://", "viewfs://", "file://")
@@ -80,14 +81,20 @@ def upload(local: Path, uri: str) -> str:
     return join(uri, local.name)
 
 
+#: Beside fetched files: what each was fetched from (the source's size and mtime) and its hash.
+FETCHED = ".cfdata-fetched.json"
+
+
 def fetch(uri: str, folder: Path | None = None) -> Path:
     """Copy the manifest (or single recording) ``uri`` and its shards into ``folder`` (default:
     a folder of the cache named after ``uri``); the local path of what ``uri`` names.
 
-    A file already there with the size of its source is kept (fetched before). In ``folder``, a
-    file of another size is never overwritten (one line); in the cache it is replaced."""
+    A file already there is kept only when its content is the source's: a shard's SHA-256
+    against the one its manifest gives, any other file against its hash when it was fetched
+    from a source of the same size and mtime (and, for a file fetched by nobody, against the
+    source's own content). In ``folder`` a differing file is never overwritten (one line); in
+    the cache it is replaced. A copy whose hash is not the manifest's is refused."""
     import pyarrow
-    import pyarrow.fs
 
     if not is_uri(uri):
         raise ConfigError(f"{uri!r} is not a URI ({', '.join(SCHEMES)})")
@@ -96,34 +103,78 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
     folder = _cache(uri) if cached else Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     parent, name = path.rsplit("/", 1) if "/" in path else ("", path)
+    fetched = _read_fetched(folder)
+    base = uri.rsplit("/", 1)[0]  # the folder the manifest and its shards are in
     try:
-        names = [name]
+        expected: dict[str, str | None] = {name: None}
         if is_manifest(Path(name)):
             with fs.open_input_stream(path) as f:
                 manifest = json.loads(f.read())
-            names += [s["file"] for s in manifest["shards"]]
-        for n in names:
+            expected.update({s["file"]: s.get("sha256") for s in manifest["shards"]})
+        for n, sha in expected.items():
             src = f"{parent}/{n}" if parent else n
-            info = fs.get_file_info(src)
-            if info.type == pyarrow.fs.FileType.NotFound:
-                raise ConfigError(f"{uri} names {n}, which is not there")
-            dst = folder / n
-            if dst.is_file() and dst.stat().st_size == info.size:
-                continue
-            if dst.exists() and not cached:
-                raise ConfigError(f"{dst} exists and differs from {join(uri, n)}; fetch elsewhere")
-            tmp = dst.with_name(dst.name + ".partial")
-            pyarrow.fs.copy_files(src, str(tmp), source_filesystem=fs)
-            os.replace(tmp, dst)
+            fetched[n] = _fetch_one(fs, src, folder / n, sha, fetched.get(n), cached, base)
     except (OSError, pyarrow.ArrowException) as exc:
         raise ConfigError(f"cannot fetch {uri}: {_why(exc)}") from None
     except (ValueError, KeyError, TypeError):
         raise ConfigError(f"{uri}: not a readable cfdata manifest") from None
+    finally:
+        write_text(folder / FETCHED, json.dumps(fetched, indent=2, sort_keys=True))
     return folder / name
 
 
+def _fetch_one(fs, src: str, dst: Path, sha: str | None, record, cached: bool, base: str) -> dict:
+    """Fetch ``base``/NAME to ``dst`` unless ``dst`` already holds its content; its new
+    :data:`FETCHED` entry."""
+    import pyarrow.fs
+
+    info = fs.get_file_info(src)
+    if info.type == pyarrow.fs.FileType.NotFound:
+        raise ConfigError(f"{join(base, dst.name)} is not there")
+    source = {"size": info.size, "mtime_ns": info.mtime_ns}
+    if dst.is_file():
+        local = sha256_file(dst)
+        if sha is not None:
+            same = local == sha
+        elif record is not None and record.get("source") == source:
+            same = local == record.get("sha256")
+        else:
+            same = local == _stream_sha256(fs, src)
+        if same:
+            return {"source": source, "sha256": local}
+        if not cached:
+            there = join(base, dst.name)
+            raise ConfigError(f"{dst} exists and differs from {there}; fetch elsewhere")
+    tmp = dst.with_name(dst.name + ".partial")
+    pyarrow.fs.copy_files(src, str(tmp), source_filesystem=fs)
+    digest = sha256_file(tmp)
+    if sha is not None and digest != sha:
+        tmp.unlink()
+        raise ConfigError(f"{join(base, dst.name)} does not match the SHA-256 its manifest gives")
+    os.replace(tmp, dst)
+    return {"source": source, "sha256": digest}
+
+
+def _stream_sha256(fs, src: str) -> str:
+    digest = hashlib.sha256()
+    with fs.open_input_stream(src) as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def _read_fetched(folder: Path) -> dict:
+    try:
+        data = json.loads((folder / FETCHED).read_text())
+    except (OSError, ValueError):
+        return {}
+    return data if isinstance(data, dict) else {}
+
+
 def _cache(uri: str) -> Path:
-    root = Path(os.environ.get("CFDATA_CACHE", Path.home() / ".cache" / "causalcf" / "remote"))
+    from cfdata.cachedir import cache_root
+
+    root = Path(os.environ.get("CFDATA_CACHE") or cache_root() / "remote")
     return root / hashlib.sha1(uri.encode()).hexdigest()[:16]
 
 

@@ -305,9 +305,16 @@ def _option(f: dataclasses.Field, tp: Any, presets: dict | None, path: tuple[str
         default = None if len(set(map(str, values.values()))) > 1 else default
         cli_tp = cli_tp | None if default is None else cli_tp
     choices = f.metadata.get("choices")
+    inner = next((a for a in typing.get_args(tp) if a is not _NONE), tp)
+    if choices is None and parse and isinstance(inner, type) and issubclass(inner, enum.Enum):
+        text = f.metadata.get("text")  # e.g. "default"
+        choices = (*([text] if text else []), *(m.value for m in inner))
     if choices:  # typer shows an Enum's values as the choices and refuses anything else
         cli_tp = enum.StrEnum(f"{f.name}_choices", {c: c for c in choices})  # type: ignore[misc]
-        convert = str
+        if default is not None and str(default) not in choices:
+            default = None
+        cli_tp = cli_tp | None if default is None else cli_tp
+        convert = (lambda v, p=parse: p(str(v))) if parse else str
     param = inspect.Parameter(
         f.name,
         inspect.Parameter.KEYWORD_ONLY,
@@ -315,6 +322,17 @@ def _option(f: dataclasses.Field, tp: Any, presets: dict | None, path: tuple[str
         annotation=Annotated[cli_tp, typer.Option(help=help_text)],
     )
     return _Opt(f.name, path, param, convert)
+
+
+def _converted(o: _Opt, value: Any) -> Any:
+    """An option's value as its field wants it; a value that cannot be read is one line."""
+    if o.convert is None:
+        return value
+    try:
+        return o.convert(value)
+    except (ValueError, TypeError) as exc:
+        flag = "--" + o.name.replace("_", "-")
+        raise CfdataError(f"{flag}: cannot read {value!r} ({exc})") from None
 
 
 def _option_with_default(o: _Opt, cls: type) -> _Opt:
@@ -387,11 +405,7 @@ def config_command(
                     raise fail(CfdataError(f"unknown preset {name!r}; known: {', '.join(presets)}"))
                 given = {k: v for k, v in given.items() if v is not None}
             with guard():
-                values = {
-                    o.path: (o.convert(given[o.path]) if o.convert else given[o.path])
-                    for o in opts
-                    if o.path in given
-                }
+                values = {o.path: _converted(o, given[o.path]) for o in opts if o.path in given}
                 config = _build(base, values)
             return fn(config=config, **kwargs)
 

@@ -25,6 +25,7 @@ import numpy as np
 import pyarrow as pa
 
 from cfdata import schema
+from cfdata.cachedir import cache_root
 from cfdata.errors import RecordingNotFoundError
 from cfdata.outputs import check_folder
 from cfmodels.errors import DatasetError
@@ -35,9 +36,10 @@ CONFOUNDER_PREFIX = "confounder."
 
 
 def default_cache_dir() -> Path:
-    """``$CFMODELS_CACHE``, else ``~/.cache/causalcf/triplets``."""
+    """``$CFMODELS_CACHE``, else ``triplets`` in the user's cache folder
+    (:func:`cfdata.cachedir.cache_root`: ``$XDG_CACHE_HOME/causalcf``)."""
     env = os.environ.get("CFMODELS_CACHE")
-    return Path(env) if env else Path.home() / ".cache" / "causalcf" / "triplets"
+    return Path(env) if env else cache_root() / "triplets"
 
 
 def content_key(path: Path) -> str:

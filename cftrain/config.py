@@ -139,6 +139,7 @@ class TrainConfig:
         "default) or oracle (PRIVILEGED: the true confounder values)",
         parse=lambda v: None if v == "default" else RepMode.of(v),
         text="default",
+        choices=("default", *(m.value for m in RepMode)),
     )
     confounder_range: tuple[ConfounderRange, ...] = ranges_option(
         "confounders drawn per training episode from this range, e.g. block_mass=0.015:0.4 "

@@ -140,3 +140,66 @@ def test_confounder_protocols_and_their_options(name, episodes, seed):
         assert "\n" not in str(exc)
         return
     assert "/" not in protocol.name and episodes >= 1 and seed >= 0
+
+
+def _string_options():
+    """(command, option) of every option a command line gives as text and a parser reads."""
+    import enum
+    import typing
+
+    from cfdata.export_config import ExportConfig
+    from cfdata.shell import _options
+    from cfdata.viz.config import ViewConfig
+    from cfmodels.viz_config import VizConfig
+
+    classes = {
+        "record": RecordConfig, "export": ExportConfig, "view": ViewConfig, "fit": FitConfig,
+        "viz": VizConfig, "sac": TrainConfig, "eval": EvalConfig,
+        "eval-confounders": ConfounderEvalConfig,
+    }  # fmt: skip
+    for command, cls in classes.items():
+        for o in _options(cls, None):
+            shown = typing.get_args(o.param.annotation)[0]
+            inner = next((a for a in typing.get_args(shown) if a is not type(None)), shown)
+            is_enum = isinstance(inner, type) and issubclass(inner, enum.Enum)
+            if o.convert is not None or is_enum:
+                yield command, o, is_enum
+
+
+STRING_OPTIONS = list(_string_options())
+
+
+def test_every_enum_like_option_shows_its_choices():
+    """A field whose type is an Enum, or which lists choices, is a choice on the command line."""
+    import enum
+    import typing
+
+    names = {(c, o.name) for c, o, is_enum in STRING_OPTIONS if is_enum}
+    assert {("sac", "rep_mode"), ("sac", "variant"), ("sac", "task"), ("fit", "objective")} <= (
+        names
+    ) or {("sac", "rep_mode"), ("sac", "variant"), ("sac", "task")} <= names
+    for cls in (TrainConfig, RecordConfig, FitConfig):
+        hints = typing.get_type_hints(cls)
+        for f in dataclasses.fields(cls):
+            tp = hints[f.name]
+            inner = next((a for a in typing.get_args(tp) if a is not type(None)), tp)
+            if isinstance(inner, type) and issubclass(inner, enum.Enum) and f.metadata.get("cli"):
+                assert any(o.name == f.name for _, o, e in STRING_OPTIONS if e), f.name
+
+
+@pytest.mark.parametrize(
+    "command,option",
+    [(c, o) for c, o, _ in STRING_OPTIONS],
+    ids=[f"{c}.{o.name}" for c, o, _ in STRING_OPTIONS],
+)
+@settings(max_examples=60, deadline=None)
+@given(text=st.text(max_size=40) | st.sampled_from(["abc", "1,x", "-1", "nan", "a=b:c", ",", ""]))
+def test_any_text_for_a_string_option_is_read_or_refused_in_one_line(command, option, text):
+    from cfdata.shell import _converted
+
+    if option.convert is None:
+        return  # an Enum without a parser: typer itself refuses anything but its choices
+    try:
+        _converted(option, text)
+    except CfdataError as exc:
+        assert "\n" not in str(exc) and str(exc)

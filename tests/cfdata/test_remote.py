@@ -59,3 +59,45 @@ def test_bad_destinations_and_sources_are_one_line(tmp_path):
         one_line_error(invoke(app, *args))
     assert not (tmp_path / "x.mcap").exists()
     assert manifest_path(tmp_path / "x.mcap").exists() is False
+
+
+def _flip_one_byte(path):
+    data = bytearray(path.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    path.write_bytes(bytes(data))
+
+
+def test_a_same_size_change_at_the_source_is_fetched_anew(tmp_path, monkeypatch):
+    import json
+
+    from cfdata.manifest import sha256_file
+    from cfdata.reader import open_recording
+    from cfdata.remote import fetch
+
+    monkeypatch.setenv("CFDATA_CACHE", str(tmp_path / "cache"))
+    dest = f"file://{tmp_path}/bucket"
+    record(RecordConfig(out=tmp_path / "stage/one.mcap", upload=dest, **{**RUN, "workers": 1}))
+    remote = tmp_path / "bucket/one.mcap"
+    (first,) = open_dataset(f"{dest}/one.mcap")  # a single recording: no manifest hash
+    assert first.path.read_bytes() == remote.read_bytes()
+    size = remote.stat().st_size
+    _flip_one_byte(remote)
+    assert remote.stat().st_size == size
+    (again,) = open_dataset(f"{dest}/one.mcap")
+    assert again.path.read_bytes() == remote.read_bytes()  # not the old bytes
+
+    record(RecordConfig(out=tmp_path / "stage/two.mcap", upload=dest, **RUN))
+    manifest = f"{dest}/two.manifest.json"
+    open_dataset(manifest)
+    shard = tmp_path / "bucket/two-01of02.mcap"
+    kept = (tmp_path / "cache").rglob("two-01of02.mcap").__next__().read_bytes()
+    _flip_one_byte(shard)  # the shard changed, its manifest did not
+    assert open_dataset(manifest)[0].path.read_bytes() == kept  # the copy the manifest names
+    with pytest.raises(ConfigError, match="does not match the SHA-256"):
+        fetch(manifest, tmp_path / "elsewhere")  # a fresh copy of a corrupt source: refused
+    entry = json.loads((tmp_path / "bucket/two.manifest.json").read_text())
+    entry["shards"][0]["sha256"] = sha256_file(shard)  # a new version of the dataset
+    (tmp_path / "bucket/two.manifest.json").write_text(json.dumps(entry))
+    got = open_dataset(manifest)
+    assert got[0].path.read_bytes() == shard.read_bytes()
+    assert open_recording(got[1].path).complete
