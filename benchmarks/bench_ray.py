@@ -106,7 +106,9 @@ def main() -> None:
         ray.shutdown()
         c.shutdown()
     manifest = manifest_path(tmp / "ray.mcap")
-    t_index = best_of(lambda: sum(len(r.triplet_links()) for r in open_dataset(manifest)))
+    t_index = best_of(
+        lambda: sum(len(r.triplet_links()) for r in open_dataset(manifest).recordings)
+    )
     out["driver_index_triplets_per_s"] = n / t_index
     shards = sorted(tmp.glob("ray-*of*.mcap"))
     size = sum(p.stat().st_size for p in shards)

@@ -23,6 +23,7 @@ _EXPORTS = {
     "Space": "cfdata.interventions",
     "Target": "cfdata.interventions",
     "Recording": "cfdata.reader",
+    "Dataset": "cfdata.dataset",
     "open_recording": "cfdata.reader",
     "open_dataset": "cfdata.manifest",
     "Episode": "cfdata.records",
@@ -32,6 +33,7 @@ _EXPORTS = {
 }
 __all__ = [
     "CfdataError",
+    "Dataset",
     "Episode",
     "Intervention",
     "InterventionEvent",
@@ -54,6 +56,7 @@ __all__ = [
 
 if TYPE_CHECKING:
     from cfdata.config import RecordConfig
+    from cfdata.dataset import Dataset
     from cfdata.errors import CfdataError, RecordingError
     from cfdata.interventions import Intervention, InterventionEvent, Scope, Space, Target
     from cfdata.layout import LAYOUT
@@ -69,3 +72,7 @@ def __getattr__(name: str):
     if name in _EXPORTS:
         return getattr(importlib.import_module(_EXPORTS[name]), name)
     raise AttributeError(f"module 'cfdata' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

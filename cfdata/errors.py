@@ -21,6 +21,10 @@ class RecordingNotFoundError(RecordingError):
     pass
 
 
+class ItemNotFoundError(CfdataError, IndexError):
+    """An episode or triplet index a recording or dataset does not hold."""
+
+
 class CorruptRecordingError(RecordingError):
     pass
 

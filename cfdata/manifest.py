@@ -6,7 +6,7 @@ so that a sharded dataset is read as one (``cfdata info``, ``cfmodels fit``,
 complete, whatever the backend (local processes or Ray). Shard paths are relative to it.
 
 Example:
-    recordings = open_dataset("recordings/push.manifest.json")  # every shard, in item order
+    ds = open_dataset("recordings/push.manifest.json")  # every shard, in item order
 """
 
 from __future__ import annotations
@@ -74,19 +74,43 @@ def shard_files(path: Path) -> list[Path]:
     return files
 
 
-def expand(paths: list[Path]) -> list[Path]:
-    """``paths`` with every manifest replaced by its shard files."""
-    out: list[Path] = []
-    for p in map(Path, paths):
-        out.extend(shard_files(p) if is_manifest(p) else [p])
-    return out
+def expand(patterns: list[str | Path]) -> list[Path]:
+    """The recording files that ``patterns`` name, in order and without repeats: files, folders
+    (their ``*.mcap``), manifests (their shards, in item order), globs (expanded here when the
+    shell did not) and URIs (fetched into the local cache, :mod:`cfdata.remote`). The one
+    reading of file arguments for every command and :func:`open_dataset`."""
+    import glob
 
-
-def open_dataset(path: Path | str) -> list:
-    """The recordings of a manifest (or one recording), in item order. A URI (``s3://...``,
-    :mod:`cfdata.remote`) is fetched into the local cache first."""
-    from cfdata.reader import open_recording
+    from cfdata.errors import RecordingNotFoundError
     from cfdata.remote import fetch, is_uri
 
-    local = fetch(path) if is_uri(path) else Path(path)
-    return [open_recording(f) for f in expand([local])]
+    out: list[Path] = []
+    for p in patterns:
+        path = fetch(p) if is_uri(p) else Path(p)
+        if path.is_dir():
+            found = sorted(path.glob("*.mcap"))
+        elif is_manifest(path) and path.exists():
+            found = shard_files(path)
+        elif path.exists():
+            found = [path]
+        else:
+            found = sorted(Path(m) for m in glob.glob(str(p)))
+            found = [f for m in found for f in (shard_files(m) if is_manifest(m) else [m])]
+        if not found and not glob.has_magic(str(p)):
+            raise RecordingNotFoundError(f"{p}: no such recording")
+        if not found:
+            raise RecordingNotFoundError(f"no recordings match {str(p)!r}")
+        out.extend(found)
+    if not out:
+        raise RecordingNotFoundError("no recordings given")
+    return list(dict.fromkeys(out))
+
+
+def open_dataset(path: Path | str | list):
+    """One :class:`cfdata.dataset.Dataset` over what ``path`` names (a file, glob, folder,
+    manifest or URI, or a list of them; see :func:`expand`)."""
+    from cfdata.dataset import Dataset
+    from cfdata.reader import open_recording
+
+    paths = path if isinstance(path, list | tuple) else [path]
+    return Dataset([open_recording(f) for f in expand(paths)])

@@ -23,7 +23,12 @@ from mcap.records import Attachment, Metadata
 from mcap.stream_reader import StreamReader
 
 from cfdata import codec, schema
-from cfdata.errors import CorruptRecordingError, RecordingNotFoundError, SchemaVersionError
+from cfdata.errors import (
+    CorruptRecordingError,
+    ItemNotFoundError,
+    RecordingNotFoundError,
+    SchemaVersionError,
+)
 from cfdata.integrity import attachment_ok
 from cfdata.records import Episode, Triplet, TripletLink
 
@@ -192,7 +197,16 @@ class Recording:
         yield from self._decoded[0].values()
 
     def episode(self, index: int) -> Episode:
-        return self._decoded[0][index]
+        """The complete episode numbered ``index``; a number it does not hold is an
+        :class:`~cfdata.errors.ItemNotFoundError` that says which it holds."""
+        episodes = self._decoded[0]
+        if index not in episodes:
+            held = f"{min(episodes)}-{max(episodes)}" if episodes else "none"
+            raise ItemNotFoundError(
+                f"{self.path.name} has no complete episode {index} (it holds {len(episodes)}: "
+                f"{held})"
+            )
+        return episodes[index]
 
     def triplet_links(self) -> list[TripletLink]:
         return list(self._decoded[1])

@@ -9,7 +9,7 @@ the final name; the manifest follows from the driver. ``cfdata fetch URI`` (and
 folder, where every reader opens them. Credentials are pyarrow's (environment, config files).
 
 Example:
-    recordings = open_dataset("s3://bucket/push.manifest.json")  # fetched to the local cache
+    ds = open_dataset("s3://bucket/push.manifest.json")  # fetched to the local cache
 """
 
 from __future__ import annotations

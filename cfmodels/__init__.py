@@ -17,6 +17,7 @@ _EXPORTS = {
     "FitConfig": "cfmodels.config",
     "preset": "cfmodels.config",
     "CausalRepresentation": "cfmodels.rep",
+    "TripletDataset": "cfmodels.torch_dataset",
 }
 __all__ = [
     "CausalRepresentation",
@@ -24,15 +25,21 @@ __all__ = [
     "FitResult",
     "fit",
     "preset",
+    "TripletDataset",
 ]
 
 if TYPE_CHECKING:
     from cfmodels.config import FitConfig, preset
     from cfmodels.fitting import FitResult, fit
     from cfmodels.rep import CausalRepresentation
+    from cfmodels.torch_dataset import TripletDataset
 
 
 def __getattr__(name: str):
     if name in _EXPORTS:
         return getattr(importlib.import_module(_EXPORTS[name]), name)
     raise AttributeError(f"module 'cfmodels' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *__all__})

@@ -2,37 +2,24 @@
 
 from __future__ import annotations
 
-import glob
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from cfdata.manifest import is_manifest, shard_files
+from cfdata import manifest
+from cfdata.errors import RecordingNotFoundError
 from cfmodels import cache
 from cfmodels.errors import DatasetError
 
 
 def expand(patterns: list[str | Path]) -> list[Path]:
-    """Files, folders (their ``*.mcap``), manifests (their shards) and globs (expanded here when
-    the shell did not)."""
-    out: list[Path] = []
-    for p in map(str, patterns):
-        path = Path(p)
-        if path.is_dir():
-            found = sorted(path.glob("*.mcap"))
-        elif is_manifest(path) and path.exists():
-            found = shard_files(path)
-        elif path.exists():
-            found = [path]
-        else:
-            found = sorted(Path(m) for m in glob.glob(p))
-        if not found:
-            raise DatasetError(f"no recordings match {p!r}")
-        out.extend(found)
-    if not out:
-        raise DatasetError("no recordings given")
-    return list(dict.fromkeys(out))
+    """:func:`cfdata.manifest.expand` (files, folders, manifests, globs, URIs), its refusal as
+    a :class:`DatasetError`."""
+    try:
+        return manifest.expand(patterns)
+    except RecordingNotFoundError as exc:
+        raise DatasetError(str(exc)) from None
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ def test_a_ray_recording_equals_the_local_one_message_for_message(cluster, tmp_p
         assert _messages(a) == _messages(b)  # every message and episode block
         assert (tmp_path / "bucket" / b.name).read_bytes() == b.read_bytes()
     assert (tmp_path / "bucket/ray.manifest.json").is_file()
-    shards = open_dataset(manifest_path(tmp_path / "ray.mcap"))
+    shards = open_dataset(manifest_path(tmp_path / "ray.mcap")).recordings
     assert sum(len(list(r.triplets())) for r in shards) == RUN["count"]
 
 
@@ -51,7 +51,7 @@ def test_a_node_lost_mid_recording_loses_and_duplicates_nothing(cluster, tmp_pat
     c.remove_node(worker)  # its shard is retried on the head node
     job.join(timeout=600)
     assert "paths" in result, f"the recording did not finish: {result.get('error')!r}"
-    triplets = [t.index for r in open_dataset(manifest_path(out)) for t in r.triplets()]
+    triplets = [t.index for t in open_dataset(manifest_path(out)).triplets()]
     assert sorted(triplets) == list(range(RUN["count"]))  # complete, each item once
     assert not list(tmp_path.glob("*.partial"))
 

@@ -20,12 +20,12 @@ def test_uploaded_shards_and_manifest_read_back_as_the_local_dataset(tmp_path):
     remote = sorted(p.name for p in (tmp_path / "bucket/push").iterdir())
     assert remote == ["push-01of02.mcap", "push-02of02.mcap", "push.manifest.json"]
     fetched = open_dataset(f"{dest}/push.manifest.json")  # through the cache
-    for a, b in zip(local, [r.path for r in fetched], strict=True):
+    for a, b in zip(local, [r.path for r in fetched.recordings], strict=True):
         assert _messages(a) == _messages(b)
     r = invoke(app, "fetch", f"{dest}/push.manifest.json", "--out", tmp_path / "copy")
     assert r.exit_code == 0, r.output
     got = open_dataset(tmp_path / "copy/push.manifest.json")
-    assert [len(x.triplet_links()) for x in got] == [2, 2]
+    assert [len(x.triplet_links()) for x in got.recordings] == [2, 2]
     # fetched again: kept; a local file that differs is never overwritten
     again = invoke(app, "fetch", f"{dest}/push.manifest.json", "--out", tmp_path / "copy")
     assert again.exit_code == 0, again.output
@@ -78,12 +78,12 @@ def test_a_same_size_change_at_the_source_is_fetched_anew(tmp_path, monkeypatch)
     dest = f"file://{tmp_path}/bucket"
     record(RecordConfig(out=tmp_path / "stage/one.mcap", upload=dest, **{**RUN, "workers": 1}))
     remote = tmp_path / "bucket/one.mcap"
-    (first,) = open_dataset(f"{dest}/one.mcap")  # a single recording: no manifest hash
+    (first,) = open_dataset(f"{dest}/one.mcap").recordings  # a single recording: no manifest hash
     assert first.path.read_bytes() == remote.read_bytes()
     size = remote.stat().st_size
     _flip_one_byte(remote)
     assert remote.stat().st_size == size
-    (again,) = open_dataset(f"{dest}/one.mcap")
+    (again,) = open_dataset(f"{dest}/one.mcap").recordings
     assert again.path.read_bytes() == remote.read_bytes()  # not the old bytes
 
     record(RecordConfig(out=tmp_path / "stage/two.mcap", upload=dest, **RUN))
@@ -92,12 +92,14 @@ def test_a_same_size_change_at_the_source_is_fetched_anew(tmp_path, monkeypatch)
     shard = tmp_path / "bucket/two-01of02.mcap"
     kept = (tmp_path / "cache").rglob("two-01of02.mcap").__next__().read_bytes()
     _flip_one_byte(shard)  # the shard changed, its manifest did not
-    assert open_dataset(manifest)[0].path.read_bytes() == kept  # the copy the manifest names
+    assert (
+        open_dataset(manifest).recordings[0].path.read_bytes() == kept
+    )  # the copy the manifest names
     with pytest.raises(ConfigError, match="does not match the SHA-256"):
         fetch(manifest, tmp_path / "elsewhere")  # a fresh copy of a corrupt source: refused
     entry = json.loads((tmp_path / "bucket/two.manifest.json").read_text())
     entry["shards"][0]["sha256"] = sha256_file(shard)  # a new version of the dataset
     (tmp_path / "bucket/two.manifest.json").write_text(json.dumps(entry))
-    got = open_dataset(manifest)
+    got = open_dataset(manifest).recordings
     assert got[0].path.read_bytes() == shard.read_bytes()
     assert open_recording(got[1].path).complete
