@@ -13,7 +13,9 @@ import dataclasses
 import enum
 import importlib.util
 import inspect
+import os
 import sys
+import time
 import types
 import typing
 from collections.abc import Callable, Iterator
@@ -179,9 +181,46 @@ def guard(interrupted: str | None = None) -> Iterator[None]:
         raise typer.Exit(code=130) from None
 
 
+class PlainProgress(Progress):
+    """Progress for a log, not a terminal (``nohup``, a batch scheduler, a pipe): no bar, but
+    one plain line per task on stderr every ``interval`` seconds (``$CFDATA_PROGRESS_INTERVAL``,
+    default 10) and a last one when it stops after doing something."""
+
+    def __init__(self, *columns: ProgressColumn, interval: float | None = None) -> None:
+        super().__init__(*columns, console=console, disable=True)
+        env = os.environ.get("CFDATA_PROGRESS_INTERVAL", "")
+        self.interval = interval if interval is not None else float(env or 10.0)
+        self._last = time.monotonic()
+
+    def update(self, task_id: Any, **kwargs: Any) -> None:
+        super().update(task_id, **kwargs)
+        self._tick()
+
+    def advance(self, task_id: Any, advance: float = 1) -> None:
+        super().advance(task_id, advance)
+        self._tick()
+
+    def stop(self) -> None:
+        super().stop()
+        if any(task.completed for task in self.tasks):  # nothing for a refused command
+            self.print_lines()
+
+    def _tick(self) -> None:
+        if time.monotonic() - self._last >= self.interval:
+            self.print_lines()
+
+    def print_lines(self) -> None:
+        self._last = time.monotonic()
+        for task in self.tasks:
+            done = f"{task.completed:g}" + (f"/{task.total:g}" if task.total else "")
+            extra = " ".join(str(v) for v in task.fields.values() if str(v).strip())
+            line = f"{task.description}: {done}, {task.elapsed or 0.0:.0f} s {extra}".rstrip()
+            print(line, file=sys.stderr, flush=True)
+
+
 def progress_bar(*extra: ProgressColumn) -> Progress:
-    """A bar with the task description, count and time left, then ``extra`` columns; silent
-    when stderr is not a terminal."""
+    """A bar with the task description, count and time left, then ``extra`` columns; when
+    stderr is not a terminal, a plain line every 10 s instead (:class:`PlainProgress`)."""
     columns = (
         TextColumn("{task.description}"),
         BarColumn(),
@@ -189,7 +228,9 @@ def progress_bar(*extra: ProgressColumn) -> Progress:
         TimeRemainingColumn(),
         *extra,
     )
-    return Progress(*columns, console=console, disable=not console.is_terminal)
+    if not console.is_terminal:
+        return PlainProgress(*columns)
+    return Progress(*columns, console=console)
 
 
 class Advance:

@@ -76,7 +76,10 @@ def evaluate(
     from cftrain.evaluate import evaluate as run_eval
 
     hint = "finished protocols are kept; continue with --resume"
-    with shell.guard(hint), shell.counter("protocols", len(config.protocols)) as advance:
+    with (
+        shell.guard(hint),
+        shell.counter("episodes", len(config.protocols) * config.episodes) as advance,
+    ):
         result = run_eval(replace(config, run=run), progress=advance)
     for name, s in result.scores.items():
         fi = s["full_integrated"]

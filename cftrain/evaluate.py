@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 
 from cfdata import jsonfile
+from cfdata.config import EPISODE_STEPS
 from cfdata.errors import CfdataError, ConfigError
 from cfdata.layout import LAYOUT
 from cfdata.modes import item_seed
@@ -44,18 +45,28 @@ def protocol_seed(seed: int, protocol: str) -> int:
     return item_seed(seed, PROTOCOLS.index(protocol), 13) % 2**32
 
 
-def evaluate_protocol(policy: Policy, cfg: EvalConfig, protocol: str, make_pipeline=None) -> dict:
+def evaluate_protocol(
+    policy: Policy, cfg: EvalConfig, protocol: str, make_pipeline=None, progress=None
+) -> dict:
     """Run ``policy`` (obs (56,) -> action (9,)) through a pipeline of one protocol
     (``make_pipeline(**kwargs)``, CausalWorld's own by default); returns
     ``{metric: {"mean", "std"}}`` for the three fractional-success metrics and the number of
-    episodes."""
+    episodes. ``progress(1)`` after each episode (every 834 steps of the pipeline's)."""
     make_pipeline = make_pipeline or evaluation_module().EvaluationPipeline
     pipeline = make_pipeline(**pipeline_kwargs(cfg, protocol))
     np.random.seed(protocol_seed(cfg.seed, protocol))  # the protocols sample from global numpy
-    act = policy.act
-    raw = pipeline.evaluate_policy(
-        lambda obs: act(np.asarray(obs, np.float32)), fraction=cfg.episodes / DEFAULT_EPISODES
-    )
+    act, steps = policy.act, [0]
+
+    def step(obs):
+        steps[0] += 1
+        if progress and steps[0] % EPISODE_STEPS == 0 and steps[0] // EPISODE_STEPS <= cfg.episodes:
+            progress(1)
+        return act(np.asarray(obs, np.float32))
+
+    raw = pipeline.evaluate_policy(step, fraction=cfg.episodes / DEFAULT_EPISODES)
+    unreported = cfg.episodes - min(cfg.episodes, steps[0] // EPISODE_STEPS)
+    if progress and unreported:  # episodes the step count did not see end
+        progress(unreported)
     scores = raw[protocol]
     out: dict = {
         short: {"mean": float(scores[f"mean_{m}"]), "std": float(scores[f"std_{m}"])}
@@ -127,7 +138,9 @@ def _true_confounders(env, names: list[str]) -> dict[str, tuple[float, ...]]:
     return {n: current_value(Target(n), state) for n in names}
 
 
-def run_protocol(train_cfg: TrainConfig, checkpoint: Path, cfg: EvalConfig, protocol: str) -> dict:
+def run_protocol(
+    train_cfg: TrainConfig, checkpoint: Path, cfg: EvalConfig, protocol: str, progress=None
+) -> dict:
     """One protocol through CausalWorld's pipeline with a fresh agent of a run checkpoint (so that
     no state crosses protocols); every episode starts with what the agent's mode sees at a start.
     Returns the protocol's scores (with the twin's start deviation for a privileged probe)."""
@@ -140,10 +153,10 @@ def run_protocol(train_cfg: TrainConfig, checkpoint: Path, cfg: EvalConfig, prot
         def make(**kwargs):
             return probing_pipeline(probe, lambda u: setattr(agent, "rep", u), **kwargs)
 
-        scores = evaluate_protocol(agent, cfg, protocol, make)
+        scores = evaluate_protocol(agent, cfg, protocol, make, progress)
         return {**scores, "probe_start_deviation": probe.deviation}
     if agent.episode_rep is None:
-        return evaluate_protocol(agent, cfg, protocol)
+        return evaluate_protocol(agent, cfg, protocol, progress=progress)
     from cftrain.probing import episode_pipeline
 
     names = [r.target.value for r in train_cfg.confounder_range]
@@ -152,7 +165,9 @@ def run_protocol(train_cfg: TrainConfig, checkpoint: Path, cfg: EvalConfig, prot
         info = {"confounders": _true_confounders(env, names)} if names else {}
         agent.begin(obs, info)
 
-    return evaluate_protocol(agent, cfg, protocol, lambda **kw: episode_pipeline(on_start, **kw))
+    return evaluate_protocol(
+        agent, cfg, protocol, lambda **kw: episode_pipeline(on_start, **kw), progress
+    )
 
 
 def label_of(cfg: TrainConfig) -> str:
@@ -177,7 +192,7 @@ class EvalResult:
 def evaluate(cfg: EvalConfig, progress=None) -> EvalResult:
     """``cftrain eval``: evaluate a run's checkpoint (or the pretrained actor), protocol by
     protocol (kept as each finishes, see :mod:`cftrain.protocol_log`); writes ``scores.json``
-    and ``scores.png`` into the output folder. ``progress(1)`` after each protocol."""
+    and ``scores.png`` into the output folder. ``progress(1)`` after each episode."""
     from cfdata.lock import output_lock
     from cftrain.protocol_log import ProtocolLog
 
@@ -189,15 +204,15 @@ def evaluate(cfg: EvalConfig, progress=None) -> EvalResult:
         out = cfg.out or Path("runs/eval") / f"pretrained-{cfg.task}"
         step = None
 
-        def one(name: str) -> dict:
-            return evaluate_protocol(PretrainedActor(cfg.task), cfg, name)
+        def one(name: str, progress=None) -> dict:
+            return evaluate_protocol(PretrainedActor(cfg.task), cfg, name, progress=progress)
     else:
         config, path = checkpoint_of(cfg)
         cfg = replace(cfg, task=config.task)
         label, out, step = label_of(config), cfg.out or cfg.run / "eval" / path.name, path.name
 
-        def one(name: str) -> dict:
-            return run_protocol(config, path, cfg, name)
+        def one(name: str, progress=None) -> dict:
+            return run_protocol(config, path, cfg, name, progress)
 
     identity = {
         "label": label, "task": cfg.task, "run": str(cfg.run) if cfg.run else None, "step": step,
@@ -208,16 +223,15 @@ def evaluate(cfg: EvalConfig, progress=None) -> EvalResult:
         if log.complete is None:
             todo = [name for name in cfg.protocols if name not in log.done]
             if progress and len(todo) < len(cfg.protocols):  # those kept from before
-                progress(len(cfg.protocols) - len(todo))
+                progress((len(cfg.protocols) - len(todo)) * cfg.episodes)
             if cfg.ray is not None:
                 from cftrain.ray_eval import run_protocols
 
-                run_protocols(one, todo, cfg.ray, log.save, progress)
+                each = (lambda n: progress(n * cfg.episodes)) if progress else None
+                run_protocols(one, todo, cfg.ray, log.save, each)
             else:
                 for name in todo:
-                    log.save(name, one(name))
-                    if progress:
-                        progress(1)
+                    log.save(name, one(name, progress))
             content = {"label": label, "task": cfg.task, "seed": cfg.seed, "run": identity["run"]}
             deviations = [s["probe_start_deviation"] for s in log.done.values()
                           if "probe_start_deviation" in s]  # fmt: skip

@@ -123,17 +123,24 @@ def test_an_earlier_evaluation_is_kept_and_an_unwritable_output_refused_before_a
 
 
 class _Stop(KeyboardInterrupt):
-    """Ctrl-C after the first protocol."""
+    """Ctrl-C during the second protocol."""
 
 
 def _interrupted_after_first(cfg):
+    """Progress moves per episode: with one episode per protocol, its second call comes in the
+    second protocol, after the first was kept."""
     from cftrain.evaluate import evaluate
 
-    def stop(_):
-        raise _Stop
+    calls = []
+
+    def stop(n):
+        calls.append(n)
+        if len(calls) == 2:
+            raise _Stop
 
     with pytest.raises(_Stop):
         evaluate(cfg, progress=stop)
+    assert calls == [1, 1]
 
 
 @pytest.mark.slow
