@@ -8,6 +8,7 @@ generator of the project's own, and exact factual/counterfactual branching from 
 from __future__ import annotations
 
 import copy
+import dataclasses
 from typing import Any
 
 import gymnasium as gym
@@ -23,6 +24,16 @@ from cfdata.world import FAST_RESET_PERIOD, WorldSpec
 
 __all__ = ["FAST_RESET_PERIOD", "CausalWorldEnv"]
 
+#: Targets latched without CausalWorld's feasibility check: changes of dynamics (no pose moves)
+#: and of the goal, a visual object with no collision (:meth:`CausalWorldEnv._latch_all`).
+UNCHECKED = frozenset(
+    {
+        ivs.Target.BLOCK_MASS,
+        ivs.Target.FLOOR_FRICTION,
+        ivs.Target.STAGE_FRICTION,
+        ivs.Target.GOAL_POSE,
+    }
+)
 #: Scalar targets whose applied value is read back from the simulator and must equal the request.
 _READ_BACK = (ivs.Target.BLOCK_MASS, ivs.Target.FLOOR_FRICTION, ivs.Target.STAGE_FRICTION)
 
@@ -43,6 +54,9 @@ class CausalWorldEnv(gym.Env):
     """
 
     metadata = {"render_modes": []}
+    #: Latch :data:`UNCHECKED` targets without CausalWorld's feasibility check (False: every
+    #: latch through CausalWorld's ``set_starting_state``, the reference path).
+    unchecked = True
 
     def __init__(
         self,
@@ -126,22 +140,36 @@ class CausalWorldEnv(gym.Env):
 
     def latch(self, iv: Intervention) -> np.ndarray:
         """Latch a start-scope intervention into the episode start (this resets the episode)."""
-        if iv.scope is not Scope.START:
-            raise InterventionError(f"latch() takes start-scope interventions, got {iv.scope}")
-        return self._apply(iv, latch=True)
+        return self._latch_all([iv])
 
     def _latch_all(self, items: list[Intervention]) -> np.ndarray:
-        """Latch ``items`` in as few CausalWorld calls as give the same world
-        (:func:`cfdata.interventions.latch_groups`): each call runs CausalWorld's feasibility
-        check, whose pybullet ``saveState`` (about 4 ms) is most of a reset's cost. Events are
-        kept in the order of ``items``; a refused call raises for its whole group."""
+        """Latch ``items`` into the episode start, in as few CausalWorld calls as give the same
+        world. Events are kept in the order of ``items``; a refused call raises for its whole
+        group.
+
+        Block mass, the frictions and the goal pose (:data:`UNCHECKED`) are latched together
+        without CausalWorld's feasibility check (:meth:`_latch_unchecked`); that check (a pybullet
+        ``saveState``, one step and a restore: about 7.5 ms a call) cannot refuse them: a
+        dynamics change leaves every pose as it was, and the goal is a visual object with no
+        collision. Anything that moves or resizes the block goes through CausalWorld's own
+        ``set_starting_state``, check included, grouped by
+        :func:`cfdata.interventions.latch_groups`.
+        """
         for iv in items:
             if iv.scope is not Scope.START:
                 raise InterventionError(f"latch() takes start-scope interventions, got {iv.scope}")
             ivs.check_in_space(iv, self.space_dict(iv.space))
         events: dict[int, InterventionEvent] = {}
         obs = None
-        for group in ivs.latch_groups(items):
+        fast = [i for i, iv in enumerate(items) if iv.target in UNCHECKED and self.unchecked]
+        checked = [i for i in range(len(items)) if i not in fast]
+        if fast:
+            variables = self.state_variables()
+            before = {i: ivs.current_value(items[i].target, variables) for i in fast}
+            obs = self._latch_unchecked([items[i] for i in fast])
+            self._read_back(items, {i: (before[i], True) for i in fast}, events)
+        for group in ivs.latch_groups([items[i] for i in checked]):
+            group = [checked[g] for g in group]
             variables = self.state_variables()
             before = [ivs.current_value(items[i].target, variables) for i in group]
             ok = True
@@ -150,16 +178,7 @@ class CausalWorldEnv(gym.Env):
                 ok = ok and success is not False
                 if not ok:
                     break
-            variables = self.state_variables()
-            for i, b in zip(group, before, strict=True):
-                iv = items[i]
-                after = ivs.current_value(iv.target, variables)
-                if iv.target in _READ_BACK:
-                    after = self.physical_value(iv.target)  # what pybullet holds
-                read_back = iv.target not in _READ_BACK or np.allclose(
-                    after, iv.value, rtol=0, atol=1e-9
-                )
-                events[i] = InterventionEvent(iv, b, after, ok and read_back, 0, None)
+            self._read_back(items, {i: (b, ok) for i, b in zip(group, before, strict=True)}, events)
             if not all(events[i].accepted for i in group):
                 self.events.extend(events[i] for i in sorted(events))
                 refused = ", ".join(f"{items[i].target}={list(items[i].value)}" for i in group)
@@ -168,38 +187,73 @@ class CausalWorldEnv(gym.Env):
         self.step_index = 0
         return np.asarray(obs, dtype=np.float32)
 
+    def _read_back(
+        self,
+        items: list[Intervention],
+        done: dict[int, tuple],
+        events: dict[int, InterventionEvent],
+    ) -> None:
+        """Events of the latched ``items[i]`` for ``i`` in ``done`` (-> (value before, call
+        succeeded)): the value after as the simulator holds it (pybullet's own for the read-back
+        targets, which must equal the request)."""
+        variables = self.state_variables()
+        for i, (before, ok) in done.items():
+            iv = items[i]
+            after = ivs.current_value(iv.target, variables)
+            if iv.target in _READ_BACK:
+                after = self.physical_value(iv.target)  # what pybullet holds
+            read_back = iv.target not in _READ_BACK or np.allclose(
+                after, iv.value, rtol=0, atol=1e-9
+            )
+            events[i] = InterventionEvent(iv, before, after, ok and read_back, 0, None)
+
+    def _latch_unchecked(self, items: list[Intervention]) -> np.ndarray:
+        """CausalWorld's ``set_starting_state`` for interventions of :data:`UNCHECKED`, without
+        its feasibility check: the latched start is restored, each intervention applied through
+        the stage (as CausalWorld applies it), the new start saved, and the episode reset.
+        CausalWorld's own bookkeeping (its tracker, the stored start) is kept as its call
+        keeps it."""
+        task = self._task
+        task._robot.clear()
+        if task.restore_state(task._current_starting_state):
+            self._cw._reset_observations_space()
+        task._task_solved = False
+        for d in sorted(
+            (d for iv in items for d in ivs.to_causal_world(iv)),
+            key=lambda d: not any(k.endswith("friction") for k in d),  # as latch_groups orders
+        ):
+            d = dict(task._handle_contradictory_interventions(copy.deepcopy(d)))
+            robot, stage, generator = task.divide_intervention_dict(d)
+            if robot or generator:
+                raise RuntimeError(f"not a stage intervention: {d}")
+            self._cw._tracker.do_intervention(task, d)
+            task._stage.apply_interventions(stage)
+            task._adjust_variable_spaces_after_intervention(d)
+        task._current_starting_state = task.save_state()
+        task._set_task_state()
+        return self._cw.reset()
+
     def intervene(self, iv: Intervention) -> np.ndarray:
         """Apply a step-scope intervention to the current world; returns the new observation."""
         if iv.scope is not Scope.STEP:
             raise InterventionError(f"intervene() takes step-scope interventions, got {iv.scope}")
-        return self._apply(iv, latch=False)
-
-    def _apply(self, iv: Intervention, latch: bool) -> np.ndarray:
         ivs.check_in_space(iv, self.space_dict(iv.space))
         before = ivs.current_value(iv.target, self.state_variables())
         ok, obs = True, None
         for d in ivs.to_causal_world(iv):
-            if latch:
-                success, obs = self._cw.set_starting_state(d, check_bounds=False)
-            else:
-                success, obs = self._cw.do_intervention(d, check_bounds=False)
+            success, obs = self._cw.do_intervention(d, check_bounds=False)
             ok = ok and success is not False
             if not ok:
                 break
-        after = ivs.current_value(iv.target, self.state_variables())
-        if iv.target in _READ_BACK:
-            after = self.physical_value(iv.target)  # what pybullet holds
-        if ok and iv.target in _READ_BACK and not np.allclose(after, iv.value, rtol=0, atol=1e-9):
-            ok = False  # the simulator did not apply it: never record a value it does not have
-        step = 0 if latch else self.step_index
-        seen = None if latch or obs is None else tuple(np.asarray(obs, np.float32).tolist())
-        self.events.append(InterventionEvent(iv, before, after, ok, step, seen))
-        if not ok:
+        events: dict[int, InterventionEvent] = {}
+        self._read_back([iv], {0: (before, ok)}, events)
+        seen = None if obs is None else tuple(np.asarray(obs, np.float32).tolist())
+        event = dataclasses.replace(events[0], episode_step=self.step_index, observation=seen)
+        self.events.append(event)
+        if not event.accepted:
             raise InterventionError(
                 f"CausalWorld refused {iv.target}={list(iv.value)} (infeasible)"
             )
-        if latch:
-            self.step_index = 0
         return np.asarray(obs, dtype=np.float32)
 
     def physical_value(self, target: ivs.Target) -> tuple[float, ...]:
