@@ -5,7 +5,8 @@
 2. Counterfactual triplets: ms per default triplet recorded against a bare loop doing the same
    simulator work (target: within 5%), and against the stepping floor: the same environment
    stepped with the recorded actions, nothing else (target: within 1.3x), with where the time
-   goes (``profile``: each part's ms per triplet, timed around its calls).
+   goes (``profile``: each part's ms per triplet, timed around its calls), and the same recording
+   with every latch through CausalWorld's checked ``set_starting_state`` (the reference path).
 3. Parallel recording: 2 workers against 1 on 2 cores. Target >= 1.7x.
 """
 
@@ -79,6 +80,11 @@ def triplet_costs(env, actor, triplets: int, tmp: Path, out: dict) -> None:
     floor = best_of(lambda: stepping_floor(env, open_recording(cf.out)))
     out["floor_ms_per_triplet"] = 1000 * floor / triplets
     out["triplet_floor_ratio"] = rec / floor
+    CausalWorldEnv.unchecked = False  # every latch through CausalWorld's checked call
+    reference = best_of(lambda: record_shard(cf, 0, lambda n: None))
+    CausalWorldEnv.unchecked = True
+    out["record_reference_ms_per_triplet"] = 1000 * reference / triplets
+    out["reference_floor_ratio"] = reference / floor
     parts = profile(lambda: record_shard(cf, 0, lambda n: None))
     out.update({f"profile_{k}_ms_per_triplet": 1000 * v / triplets for k, v in parts.items()})
 
