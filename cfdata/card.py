@@ -71,7 +71,7 @@ def card(rec: Recording) -> str:
         f"{s['episodes']} episodes, {s['triplets']} (AB, C, D) triplets, {s['steps']} steps; "
         + ("complete." if rec.complete else "**incomplete** (its writer did not finish)."),
         f"Schema version {h.get('schema_version')}; shard {int(h.get('shard', 0)) + 1} of "
-        f"{h.get('shards', 1)} (items {h.get('first_item')}.. , {h.get('item_count')} items).",
+        f"{h.get('shards', 1)} (items {_items(h)}).",
         "",
         "## How it was made",
         "",
@@ -125,3 +125,9 @@ def card(rec: Recording) -> str:
         "",
     ]
     return "\n".join(lines)
+
+
+def _items(header) -> str:
+    """``first-last`` of a shard's items, e.g. ``0-19`` for 20 items from 0."""
+    first, count = int(header.get("first_item", 0)), int(header.get("item_count", 0))
+    return f"{first}-{first + count - 1}" if count else "none"

@@ -44,10 +44,16 @@ def parse_confounders(text: str) -> tuple[Target, ...] | None:
     return () if text == "none" else tuple(parse_targets(text))
 
 
-def parse_intervention(text: str) -> Target | None:
-    """``default``/``none`` (None: the mode's) or one target."""
-    if text in ("default", "none"):
+#: ``--intervene none``: no do-intervention (plain mode only; a triplet needs one).
+NO_INTERVENTION = "none"
+
+
+def parse_intervention(text: str) -> Target | str | None:
+    """``default`` (None: the mode's), ``none`` (:data:`NO_INTERVENTION`) or one target."""
+    if text == "default":
         return None
+    if text == NO_INTERVENTION:
+        return NO_INTERVENTION
     targets = parse_targets(text)
     if len(targets) != 1:
         raise ConfigError(f"--intervene takes one target, got {text!r}")
@@ -118,6 +124,13 @@ class RecordConfig:
         if self.confounders is None:
             default = DEFAULT_CONFOUNDERS if self.mode is Mode.COUNTERFACTUAL else ()
             object.__setattr__(self, "confounders", default)
+        if self.intervene == NO_INTERVENTION:
+            if self.mode is not Mode.PLAIN:
+                raise ConfigError(
+                    f"--intervene none: a {self.mode.value} triplet needs a do-intervention "
+                    "(goal_pose by default); no intervention is for plain mode"
+                )
+            object.__setattr__(self, "intervene", None)
         if self.intervene is None and self.mode is not Mode.PLAIN:
             object.__setattr__(self, "intervene", Target.GOAL_POSE)
 

@@ -29,6 +29,10 @@ from cfmodels.tblog import TB_DIR, EpochLog
 Progress = Callable[[int, dict[str, float]], None]
 
 
+#: Fewer validation triplets than this make the fit's validation figures noise (warned).
+MIN_VALIDATION = 50
+
+
 @dataclass
 class FitResult:
     out: Path
@@ -260,6 +264,11 @@ def _fit(data, cfg, out, resume, progress, on_start, init, tb=None) -> FitResult
     metrics = fit_metrics(
         trainer.model, initial, cfg, data, sp, trainer.history, trainer.best_epoch
     )
+    if len(val) < MIN_VALIDATION:
+        metrics["warnings"] = [
+            f"only {len(val)} validation triplets: below about {MIN_VALIDATION} the validation "
+            "loss, the model selection and the U probes mean little; record more triplets"
+        ]
     write_outputs(out, metrics, flat_u(trainer.model, train.ab).mean(axis=0))
     return FitResult(out, metrics, trainer.epoch - start_epoch)
 

@@ -22,6 +22,8 @@ from tests.cli import one_line_error
         (["view", "{cf}", "--triplets", "5-2", "--out", "{tmp}/v.rrd"], "cannot read the indices"),
         (["view", "{cf}", "--triplets", "", "--out", "{tmp}/v.rrd"], "--triplets is empty"),
         (["record", "--confounders", "mass"], "unknown intervention target"),
+        (["record", "--intervene", "none"], "needs a do-intervention"),
+        (["record", "--intervene", "none", "--mode", "paper"], "needs a do-intervention"),
         (["validate", "{cf}", "--resimulate", "-1"], "--resimulate"),
         (["view", "{cf}", "--seed", "-1", "--out", "{tmp}/v.rrd"], "--seed"),
         (["view", "{cf}", "--limit", "0", "--out", "{tmp}/v.rrd"], "--limit"),

@@ -92,12 +92,15 @@ def describe_triplet(t: Triplet) -> str:
     return f"triplet {t.index}: {what}; confounders {describe_confounders(t.confounders)}"
 
 
-def open_viewer(path: Path) -> None:
-    """Start the Rerun viewer on ``path`` in the background, where a display exists."""
+def open_viewer(path: Path) -> bool:
+    """Start the Rerun viewer on ``path`` in the background, where a display exists; without
+    one, say so on stderr and return False (the file is written: nothing failed)."""
     if sys.platform.startswith("linux") and not (
         os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
     ):
-        raise ConfigError(f"no display to open the viewer on; {path} is written: rerun {path}")
+        print(f"warning: no display to open the viewer on; open it with: rerun {path}",
+              file=sys.stderr)  # fmt: skip
+        return False
     # the viewer of the rerun-sdk this Python imports (its console script), else rerun's module
     exe = shutil.which("rerun", path=str(Path(sys.executable).parent))
     cmd = [exe] if exe else [sys.executable, "-m", "rerun"]
@@ -106,6 +109,7 @@ def open_viewer(path: Path) -> None:
     subprocess.Popen(
         cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
     )
+    return True
 
 
 def step_period(recording) -> float:

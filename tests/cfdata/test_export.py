@@ -142,6 +142,7 @@ def test_the_card_states_the_files_metadata(cf_file, parquet):
     s = rec.summary()
     assert f"CausalWorld {rec.task}, {rec.mode} recording" in text
     assert f"{s['episodes']} episodes, {s['triplets']} (AB, C, D) triplets" in text
+    assert f"shard 1 of 1 (items 0-{s['triplets'] - 1})." in text
     units = json.loads(rec.header["observation_units"])
     for variable in LAYOUT.variables:
         assert f"| `{variable}` |" in text and units[variable] in text

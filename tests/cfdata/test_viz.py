@@ -129,8 +129,8 @@ def test_spawn_without_a_display_says_so_after_writing(cf_file, tmp_path, monkey
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     out = tmp_path / "s.rrd"
     r = run("view", cf_file, "--out", out, "--spawn")
-    assert r.exit_code == 2 and "Traceback" not in r.output
-    assert r.output.splitlines()[-1].startswith("error: no display to open the viewer on")
+    assert r.exit_code == 0 and "Traceback" not in r.output  # the file is written: no failure
+    assert "warning: no display to open the viewer on" in r.output
     assert out.is_file() and rrd.recording(out) is not None
 
 

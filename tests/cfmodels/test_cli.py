@@ -65,7 +65,9 @@ def test_fit_resume_through_the_cli(model_dir, fit_file):
     assert r.exit_code == 2 and "--resume" in r.output
     r = run("fit", fit_file, "--out", model_dir, "--seed", 1, "--resume", "--epochs", 3, *SPLIT)
     assert r.exit_code == 0, r.output
-    assert json.loads((model_dir / "metrics.json").read_text())["epochs"] == 3
+    metrics = json.loads((model_dir / "metrics.json").read_text())
+    assert metrics["epochs"] == 3
+    assert "warning: only" in r.output and "validation triplets" in metrics["warnings"][0]
 
 
 def test_bad_input_gives_one_line_and_exit_2(
