@@ -8,6 +8,10 @@ from pathlib import Path
 from cfdata import schema
 from cfdata.errors import ConfigError, CorruptRecordingError
 from cfdata.lock import output_lock
+from cfdata.outputs import check_file
+
+#: The name a recovery writes under before it renames the finished file.
+RECOVERING_SUFFIX = ".recovering"
 from cfdata.reader import Recording, open_recording
 from cfdata.writer import Denormaliser, RecordingWriter
 
@@ -30,14 +34,15 @@ def recover(path: str | Path, out: str | Path | None = None, force: bool = False
     dst = Path(out) if out is not None else default_output(src.path)
     if dst.resolve() == src.path.resolve():
         raise ConfigError(f"--out {dst} is the input file")
-    if dst.exists() and not force:
-        raise ConfigError(f"{dst} already exists (use --force to overwrite)")
+    check_file(dst, force, ".mcap")
     with output_lock(dst):
         return _rewrite(src, dst)
 
 
 def _rewrite(src: Recording, dst: Path) -> Recording:
-    temp = dst.with_name(f"{dst.name}.recovering-{os.getpid()}")
+    # one name per output, written under its lock: a killed recovery's leftover is replaced by
+    # the next recovery of the same output, never left beside it
+    temp = dst.with_name(f"{dst.name}{RECOVERING_SUFFIX}")
     if temp.resolve() == src.path.resolve():  # pragma: no cover - a name no writer uses
         raise ConfigError(f"{temp} is the input file")
     h = src.header

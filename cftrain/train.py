@@ -18,7 +18,7 @@ from cftrain.envs import make_env
 from cftrain.iteration import IterationState, Refit
 from cftrain.representation import load_representation
 from cftrain.runfolder import RunFolder
-from cftrain.sb3 import SAC, CallbackList
+from cftrain.sb3 import SAC, CallbackList, Logger
 
 
 @dataclass
@@ -101,6 +101,8 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
         model = new_sac(cfg, env, device)
     # SB3's own TensorBoard output; a resume (reset_num_timesteps=False) appends to SAC_1
     model.tensorboard_log = str(run.tensorboard) if cfg.tensorboard else None
+    if not cfg.tensorboard:  # SB3's default logger would make an empty SB3-<time> temp folder
+        model.set_logger(Logger(folder=None, output_formats=[]))
     checkpoints = Checkpoints(run, cfg.checkpoint_every, state, cfg.save_replay_buffer)
     callbacks = []
     if cfg.variant is Variant.CAUSALCF_ITER:

@@ -32,7 +32,7 @@ def test_recover_never_writes_its_input(cf_file, tmp_path):
     assert rec.path == tmp_path / "x.mcap" and rec.complete
     assert partial.read_bytes() == before  # the input is untouched
     assert len(list(rec.episodes())) == len(list(open_recording(partial).episodes()))
-    assert not list(tmp_path.glob("*.recovering-*"))
+    assert not list(tmp_path.glob("*.recovering*"))
 
 
 @pytest.mark.slow
@@ -50,6 +50,19 @@ def test_a_recover_killed_at_any_moment_leaves_its_input_whole(cf_file, tmp_path
     proc.wait()
     assert partial.read_bytes() == before
     assert not (tmp_path / "x.mcap").exists() or open_recording(tmp_path / "x.mcap").complete
+    # whatever the killed one left under its working name, the next recovery replaces it
+    r = subprocess.run([sys.executable, "-m", "cfdata", "recover", str(partial), "--force"])
+    assert r.returncode == 0 and open_recording(tmp_path / "x.mcap").complete
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.mcap", "x.mcap.partial"]
+
+
+def test_recover_refuses_an_output_that_is_not_an_mcap_file(cf_file, tmp_path):
+    from tests import cli
+
+    partial = _partial_copy(cf_file, tmp_path / "x.mcap.partial")
+    r = cli.run("cfdata", "recover", partial, "--out", tmp_path / "r.txt")
+    assert ".mcap" in cli.one_line_error(r)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["x.mcap.partial"]
 
 
 def test_an_unrecovered_partial_is_never_overwritten(cf_file, tmp_path):

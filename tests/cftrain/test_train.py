@@ -123,3 +123,15 @@ def test_tensorboard_holds_sb3s_scalars_and_a_resume_appends_to_them(tmp_path):
     steps = [e.step for e in acc.Scalars("rollout/ep_rew_mean")]
     assert steps == sorted(steps) and steps[0] <= 100 < steps[-1] <= 200
     assert "train/actor_loss" in acc.Tags()["scalars"]
+
+
+def test_training_leaves_nothing_in_the_temp_folder(tmp_path, monkeypatch):
+    """SB3's default logger makes an empty SB3-<time> folder in the temp folder per run."""
+    import tempfile
+
+    temp = tmp_path / "temp"
+    temp.mkdir()
+    monkeypatch.setenv("TMPDIR", str(temp))
+    monkeypatch.setattr(tempfile, "tempdir", None)  # re-read TMPDIR
+    train(tiny(Variant.INTERVENE, steps=60, checkpoint_every=60), tmp_path / "run")
+    assert not list(temp.glob("SB3-*"))
