@@ -9,11 +9,11 @@ from cfdata import schema
 from cfdata.errors import ConfigError, CorruptRecordingError
 from cfdata.lock import output_lock
 from cfdata.outputs import check_file
+from cfdata.reader import Recording, open_recording
+from cfdata.writer import Denormaliser, RecordingWriter
 
 #: The name a recovery writes under before it renames the finished file.
 RECOVERING_SUFFIX = ".recovering"
-from cfdata.reader import Recording, open_recording
-from cfdata.writer import Denormaliser, RecordingWriter
 
 
 def default_output(path: Path) -> Path:
