@@ -43,6 +43,17 @@ def test_the_base_install_reads_validates_and_exports(base_env, cf_file, tmp_pat
     path = str(cf_file)
     code = f"import cfdata; print(len(list(cfdata.open_recording({path!r}).triplets())))"
     assert int(run(base_env / "python", "-c", code).stdout) > 0
+    generic = (  # a generic MCAP reader with the decoders the base install brings
+        "from mcap.reader import make_reader; "
+        "from mcap_protobuf.decoder import DecoderFactory as P; "
+        "from mcap_ros2.decoder import DecoderFactory as R; import collections; "
+        f"f = open({path!r}, 'rb'); n = collections.Counter(); "
+        "[n.update([c.topic]) for _, c, m, d in make_reader(f, decoder_factories=[P(), R()])"
+        ".iter_decoded_messages()]; print(sorted(n))"
+    )
+    topics = run(base_env / "python", "-c", generic)
+    assert topics.returncode == 0, topics.stderr
+    assert "/robot_description" in topics.stdout and "/tf" in topics.stdout
     fit = run(base_env / "cfmodels", "fit", cf_file, "--out", tmp_path / "m")
     assert fit.returncode == 2 and "pip install -e '.[models]'" in fit.stderr
     assert not (tmp_path / "m").exists()
