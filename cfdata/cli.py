@@ -68,17 +68,30 @@ def info(
     files: Files,
     as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
     card: Annotated[bool, typer.Option("--card", help="print each file's dataset card")] = False,
+    stats: Annotated[
+        bool, typer.Option("--stats", help="per-value statistics of observations and actions")
+    ] = False,
 ) -> None:
     """Counts of episodes, triplets, steps and interventions; task, mode, completeness."""
     from cfdata.summary import summaries, summary_table
 
     with shell.guard():
         rows = summaries(files)
+        if stats:
+            from cfdata.manifest import expand
+            from cfdata.reader import open_recording
+            from cfdata.stats import dataset_stats
+            from cfdata.summary import stats_table
+
+            result = dataset_stats([open_recording(f) for f in expand(files)])
+            typer.echo(json.dumps(result)) if as_json else stats_table(result)
+            return
         if card:
             from cfdata.card import card as make_card
+            from cfdata.manifest import expand
             from cfdata.reader import open_recording
 
-            typer.echo("\n".join(make_card(open_recording(f)) for f in files))
+            typer.echo("\n".join(make_card(open_recording(f)) for f in expand(files)))
             return
     if as_json:
         typer.echo(json.dumps(rows[0] if len(rows) == 1 else rows, indent=2))

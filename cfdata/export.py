@@ -45,6 +45,7 @@ from cfdata.lock import output_lock
 from cfdata.outputs import check_replaceable, mark_written
 from cfdata.reader import Recording, open_recording
 from cfdata.records import Episode
+from cfdata.stats import dataset_stats
 from cfdata.writer import Denormaliser
 
 EXPORT_VERSION = 1
@@ -265,6 +266,7 @@ def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: 
             counts[kind] = table.num_rows
             pq.write_table(table.replace_schema_metadata(meta), partial / f"{kind}.parquet")
         jsonfile.write(partial / "dataset.json", description)
+        jsonfile.write(partial / "stats.json", dataset_stats(recordings))
         (partial / "README.md").write_text("\n".join(card(r) for r in recordings))
         mark_written(partial, "cfdata export")
         old = out.with_name(out.name + ".replaced")

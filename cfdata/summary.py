@@ -29,3 +29,22 @@ def summary_table(rows: list[dict]) -> None:
         table.add_row(Path(s["path"]).name, *(str(s[c]) for c in columns), ivs, done)
     out = Console()
     (out if out.is_terminal else Console(width=160)).print(table)
+
+
+def stats_table(stats: dict) -> None:
+    """Print :func:`cfdata.stats.dataset_stats` as one table of every value on stdout."""
+    from rich.console import Console
+    from rich.table import Table
+
+    columns = ("mean", "std", "min", "q01", "q50", "q99", "max")
+    table = Table("value", *columns, title=f"{stats['episodes']} episodes")
+    for kind in ("observation", "action"):
+        s = stats[kind]
+        table.add_section()
+        for i, name in enumerate(s["names"]):
+            cells = [f"{s[c][i]:.4g}" for c in columns] if "mean" in s else ["-"] * len(columns)
+            table.add_row(f"{kind} {name}", *cells)
+    out = Console()
+    if not out.is_terminal:
+        out = Console(width=160)
+    out.print(table)

@@ -167,3 +167,22 @@ def test_force_replaces_an_earlier_export_and_nothing_else(cf_file, tmp_path):
     assert "not written by this toolkit" in cli.one_line_error(r)
     assert [p.name for p in own.iterdir()] == ["notes.txt"]
     assert not list(tmp_path.glob("*.lock"))  # refused commands leave no lock behind
+
+
+def test_statistics_of_every_value_in_the_export_and_from_info(cf_file, parquet):
+    rec = open_recording(cf_file)
+    episodes = list(rec.episodes())
+    obs = np.concatenate([e.observations for e in episodes]).astype(np.float64)
+    actions = np.concatenate([e.actions for e in episodes])
+    written = json.loads((parquet / "stats.json").read_text())
+    r = invoke("info", cf_file, "--stats", "--json")
+    assert r.exit_code == 0, r.output
+    shown = json.loads(r.output)
+    assert shown == written
+    assert shown["episodes"] == len(episodes)
+    o, a = shown["observation"], shown["action"]
+    assert o["names"] == list(LAYOUT.names()) and len(a["names"]) == actions.shape[1]
+    np.testing.assert_allclose(o["mean"], obs.mean(axis=0))
+    np.testing.assert_allclose(a["q50"], np.quantile(actions, 0.5, axis=0))
+    assert o["count"] == [len(obs)] and a["count"] == [len(actions)]
+    assert "observation robot.time_left_for_task" in invoke("info", cf_file, "--stats").output
