@@ -78,14 +78,9 @@ def info(
     with shell.guard():
         rows = summaries(files)
         if stats:
-            from cfdata.manifest import expand
-            from cfdata.reader import open_recording
-            from cfdata.stats import dataset_stats
-            from cfdata.summary import stats_table
+            from cfdata.summary import print_stats
 
-            result = dataset_stats([open_recording(f) for f in expand(files)])
-            typer.echo(json.dumps(result)) if as_json else stats_table(result)
-            return
+            return print_stats(files, as_json)
         if card:
             from cfdata.card import card as make_card
             from cfdata.manifest import expand

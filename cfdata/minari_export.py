@@ -78,6 +78,34 @@ def buffer(ep: Episode, episode_id: int, confounders: list[str]):
     )
 
 
+#: Who made a dataset, in Minari's metadata.
+AUTHOR = "cfdata (the causalcf toolkit)"
+
+
+def permalink() -> str:
+    """The code that wrote a dataset: the toolkit's version and the exporting module."""
+    from cfdata.shell import version
+
+    return f"causalcf {version()}: cfdata.minari_export"
+
+
+def _described_env(task: str, observation_space, action_space):
+    """A gymnasium environment that only names its spec and spaces: Minari records the spec
+    (``causalcf/Pushing-v0``, :mod:`cfdata.gym_envs`) without the exporter building the
+    simulator, and ``recover_environment()`` builds it where it is installed."""
+    import gymnasium as gym
+
+    from cfdata.gym_envs import env_spec
+
+    class Described(gym.Env):
+        spec = env_spec(task)
+
+        def __init__(self) -> None:
+            self.observation_space, self.action_space = observation_space, action_space
+
+    return Described()
+
+
 def spaces(action_dim: int):
     import gymnasium as gym
 
@@ -110,14 +138,15 @@ def export_minari(
         partial = out.with_name(out.name + ".partial")
         shutil.rmtree(partial, ignore_errors=True)
         with _datasets_path(partial), warnings.catch_warnings():
-            # no env (the spaces are given), no permalink, author or evaluation env to name
+            # no evaluation env of its own: the recording's is the one to evaluate in
             warnings.filterwarnings("ignore", category=UserWarning, module="minari")
             minari.create_dataset_from_buffers(
                 dataset_id,
                 [buffer(ep, k, confounders) for k, ep in enumerate(episodes)],
-                observation_space=observation_space,
-                action_space=action_space,
+                env=_described_env(recordings[0].task, observation_space, action_space),
                 algorithm_name=", ".join(sorted({ep.actor for ep in episodes})),
+                author={AUTHOR},
+                code_permalink=permalink(),
                 description=(
                     f"CausalWorld {recordings[0].task} ({recordings[0].mode}) recorded by "
                     f"cfdata: {ACTIONS}. Observations as the agent saw them; {NORMALISATION}. "

@@ -31,6 +31,21 @@ def summary_table(rows: list[dict]) -> None:
     (out if out.is_terminal else Console(width=160)).print(table)
 
 
+def print_stats(files: list[Path], as_json: bool) -> None:
+    """``cfdata info --stats``: :func:`cfdata.stats.dataset_stats` of ``files`` as JSON or a
+    table."""
+    import json
+
+    from cfdata.manifest import expand
+    from cfdata.stats import dataset_stats
+
+    result = dataset_stats([open_recording(f) for f in expand(files)])
+    if as_json:
+        print(json.dumps(result))
+    else:
+        stats_table(result)
+
+
 def stats_table(stats: dict) -> None:
     """Print :func:`cfdata.stats.dataset_stats` as one table of every value on stdout."""
     from rich.console import Console

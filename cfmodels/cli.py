@@ -63,8 +63,6 @@ def fit(
             tensorboard=tensorboard,
         )  # fmt: skip
     typer.echo("\n".join([*summary_lines(result.metrics), str(result.out)]))
-    for warning in result.metrics.get("warnings", []):
-        shell.console.print(f"warning: {warning}", highlight=False)
 
 
 @app.command("eval")

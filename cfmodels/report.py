@@ -27,7 +27,8 @@ def _f(x: float | None) -> str:
 
 
 def summary_lines(m: dict) -> list[str]:
-    """Prediction against copy-C, the U ablations and the probes, a line each."""
+    """Prediction against copy-C, the U ablations and the probes, a line each; then the fit's
+    warnings."""
     model, copy_c = m.get("val_mse_moving"), m.get("copy_c_mse_moving")
     ratio = model / copy_c if model is not None and copy_c else None
     lines = [
@@ -43,4 +44,4 @@ def summary_lines(m: dict) -> list[str]:
     ):
         if key in m:
             lines.append(f"{key}: " + ", ".join(f"{k} {_f(v)}" for k, v in m[key].items()))
-    return lines
+    return lines + [f"warning: {w}" for w in m.get("warnings", [])]

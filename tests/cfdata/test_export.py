@@ -103,6 +103,13 @@ def test_minari_opens_the_export_with_its_spaces(cf_file, tmp_path, monkeypatch)
         assert got.truncations[-1] and not got.truncations[:-1].any()
         assert got.infos["episode"][0, 0] == ep.episode
         assert got.infos["privileged_block_mass"][0, 0] == ep.confounders["block_mass"][0]
+    assert dataset.spec.env_spec.id == "causalcf/Pushing-v0"
+    meta = dataset.storage.metadata
+    assert "cfdata" in str(meta["author"]) and "causalcf" in meta["code_permalink"]
+    env = dataset.recover_environment()  # the simulator, built from the recorded spec
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == dataset.observation_space.shape and env.unwrapped.task_name == "pushing"
+    env.close()
 
 
 def test_a_killed_recording_exports_its_complete_episodes_when_asked(cf_file, tmp_path):
