@@ -59,12 +59,19 @@ NORMALISATION = (
 
 @dataclass(frozen=True)
 class ExportResult:
+    """``observations``: rows of the steps table, one per observation; ``steps``: transitions
+    (actions), as ``cfdata info`` counts them (observations = steps + episodes)."""
+
     out: Path
     recordings: int
     episodes: int
-    steps: int
+    observations: int
     triplets: int
     missing: list[str]
+
+    @property
+    def steps(self) -> int:
+        return self.observations - self.episodes
 
 
 def _fixed(values: np.ndarray, dtype: pa.DataType | None = None) -> pa.FixedSizeListArray:
@@ -296,7 +303,10 @@ def run_export(files: list[Path], cfg) -> str:
     if cfg.format is ExportFormat.PARQUET:
         r = export(files, cfg.out, cfg.force, cfg.allow_incomplete)
         torn = f" ({', '.join(r.missing)} incomplete: complete episodes only)" if r.missing else ""
-        return f"{r.out}: {r.episodes} episodes, {r.steps} rows, {r.triplets} triplets{torn}"
+        return (
+            f"{r.out}: {r.episodes} episodes, {r.steps} steps ({r.observations} observation rows),"
+            f" {r.triplets} triplets{torn}"
+        )
     import minari  # noqa: F401 - before any work: a missing package is one line
 
     from cfdata.minari_export import export_minari

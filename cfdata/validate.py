@@ -142,7 +142,7 @@ def _check_steps(rec: Recording, report: Report) -> None:
         report.problems.append(f"{n} step messages for {expected} recorded observations")
     for e in sorted(bad):
         report.problems.append(f"episode {e}: step messages differ from its block")
-    report.checked["steps"] = n
+    report.checked["observations"] = n  # one step message per observation: steps + episodes
 
 
 def validate(rec: Recording, resimulate: int = 0, progress=None) -> Report:

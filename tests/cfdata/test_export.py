@@ -193,3 +193,16 @@ def test_statistics_of_every_value_in_the_export_and_from_info(cf_file, parquet)
     np.testing.assert_allclose(a["q50"], np.quantile(actions, 0.5, axis=0))
     assert o["count"] == [len(obs)] and a["count"] == [len(actions)]
     assert "observation robot.time_left_for_task" in invoke("info", cf_file, "--stats").output
+
+
+def test_steps_mean_transitions_everywhere_and_observations_are_named_as_such(cf_file, tmp_path):
+    """info, the card, the export's line and Minari count steps (actions); the steps table and
+    validate count observations, and say so."""
+    from cfdata.validate import validate
+
+    s = open_recording(cf_file).summary()
+    report = validate(open_recording(cf_file))
+    assert report.checked["observations"] == s["steps"] + s["episodes"]
+    r = invoke("export", cf_file, "--out", tmp_path / "e")
+    assert f"{s['steps']} steps ({s['steps'] + s['episodes']} observation rows)" in r.output
+    assert pq.read_table(tmp_path / "e/steps.parquet").num_rows == s["steps"] + s["episodes"]
