@@ -32,6 +32,24 @@ def check_folder(folder: Path) -> None:
     _writable(folder, folder)
 
 
+def check_output_folder(folder: Path) -> None:
+    """``folder`` can become the output folder, without creating anything: not a file, and its
+    nearest existing parent a writable folder (a command that must not leave an empty folder
+    behind on bad input checks this first and creates the folder later)."""
+    folder = Path(folder)
+    if folder.exists():
+        if not folder.is_dir():
+            raise ConfigError(f"{folder} is a file, not a folder")
+        return
+    parent = folder.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir():
+        raise ConfigError(f"cannot write {folder}: {parent} is a file")
+    if not os.access(parent, os.W_OK):
+        raise ConfigError(f"cannot write {folder}: {parent} is not writable")
+
+
 def check_file(path: Path, force: bool = False, suffix: str | None = None) -> None:
     """``path`` can be written as a file: the suffix asked for, not a folder, not an existing
     file unless ``force``, and its folder writable."""

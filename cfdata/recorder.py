@@ -141,6 +141,9 @@ def check_outputs(cfg: RecordConfig, force: bool) -> None:
     """Refuse to overwrite recordings unless ``force``; check the folder is writable."""
     outputs = shard_paths(cfg) + ([manifest_path(cfg.out)] if cfg.workers > 1 else [])
     for p in outputs:
+        for path in (p, partial_path(p)):
+            if path.is_dir():  # os.replace would fail on it at the very end
+                raise ConfigError(f"{path} is a folder, not a file: choose another --out")
         if p.exists() and not force:
             raise ConfigError(f"{p} already exists (use --force to overwrite)")
         partial = partial_path(p)

@@ -22,6 +22,7 @@ from pathlib import Path
 from cfdata.atomic import write_text
 from cfdata.errors import ConfigError
 from cfdata.manifest import is_manifest, sha256_file
+from cfdata.outputs import check_output_folder
 
 #: How a destination names its filesystem.
 SCHEMES = ("s3://", "gs://", "gcs://", "abfs://", "abfss://", "hdfs://", "viewfs://", "file://")
@@ -101,6 +102,7 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
     fs, path = _fs(uri)
     cached = folder is None
     folder = _cache(uri) if cached else Path(folder)
+    check_output_folder(folder)
     folder.mkdir(parents=True, exist_ok=True)
     parent, name = path.rsplit("/", 1) if "/" in path else ("", path)
     fetched = _read_fetched(folder)

@@ -16,6 +16,7 @@ import torch
 from cfdata import jsonfile
 from cfdata.errors import ConfigError
 from cfdata.lock import output_lock
+from cfdata.outputs import check_output_folder
 from cfmodels import checkpoint, dataset
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError, FitError
@@ -228,6 +229,7 @@ def fit(
     """
     cfg = cfg.validate()
     out = Path(out)
+    check_output_folder(out)
     with output_lock(out):
         prepare_out(out, resume, force)
         data = dataset.load(files, cache_dir, allow_incomplete)

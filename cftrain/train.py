@@ -9,6 +9,7 @@ import numpy as np
 import torch
 
 from cfdata.lock import output_lock
+from cfdata.outputs import check_output_folder
 from cfdata.sb3file import load_agent, load_replay
 from cfmodels.fitting import device_for
 from cftrain.callbacks import REPLAY_FILE, Checkpoints, Iteration, Progress, ProgressReport
@@ -70,6 +71,7 @@ def train(
 ) -> TrainResult:
     """Train SAC for ``cfg.steps`` environment steps in the run folder ``out``."""
     cfg = cfg.validate()
+    check_output_folder(Path(out))
     with output_lock(Path(out)):
         return _train(cfg, Path(out), resume, force, progress)
 

@@ -140,3 +140,46 @@ def test_no_command_fails_badly_on_any_hostile_input(corpus, cf_model, tmp_path)
         assert _snapshot(path) == before, f"{name}: an input was changed"
     print(f"{len(corpus)} hostile inputs, {tried} invocations")
     assert tried >= 400
+
+
+def _output_cases(cf: Path, model: Path) -> list[tuple[str, list]]:
+    """(tool, arguments) writing to ``{dir}`` (an existing folder where a file is wanted),
+    ``{file}`` (a file where a folder is wanted) or under a file (``{file}/sub``)."""
+    rec = ["record", "--count", 1, "--horizon", 3]
+    return [
+        ("cfdata", [*rec, "--out", "{dir}.mcap", "--force"]),
+        ("cfdata", [*rec, "--out", "{file}/x.mcap"]),
+        ("cfdata", ["export", cf, "--out", "{file}"]),
+        ("cfdata", ["export", cf, "--out", "{file}/sub"]),
+        ("cfdata", ["view", cf, "--out", "{dir}.rrd"]),
+        ("cfdata", ["recover", cf, "--out", "{dir}.mcap", "--force"]),
+        ("cfdata", ["fetch", f"file://{cf}", "--out", "{file}"]),
+        ("cfmodels", ["fit", cf, "--epochs", 1, "--out", "{file}"]),
+        ("cfmodels", ["fit", cf, "--epochs", 1, "--out", "{file}/sub"]),
+        ("cfmodels", ["rep", cf, "--model", model, "--out", "{dir}.npy"]),
+        ("cfmodels", ["viz", cf, "--model", model, "--out", "{dir}.rrd"]),
+        ("cftrain", ["sac", "--steps", 10, "--out", "{file}"]),
+        ("cftrain", ["eval", "--actor", "pretrained", "--episodes", 1, "--out", "{file}"]),
+    ]
+
+
+def test_an_output_that_cannot_be_written_is_one_line_and_leaves_nothing(
+    cf_file, cf_model, tmp_path
+):
+    """Class 13 of the hostile corpus: every command's output checked before any work."""
+    from tests import cli
+
+    for k, (tool, args) in enumerate(_output_cases(cf_file, cf_model)):
+        work = tmp_path / f"case-{k}"
+        work.mkdir()
+        (work / "taken").write_text("a file")
+        for name in ("taken-dir.mcap", "taken-dir.rrd", "taken-dir.npy"):
+            (work / name).mkdir()
+        given = [str(a).format(dir=work / "taken-dir", file=work / "taken") for a in args]
+        before = sorted(p.name for p in work.iterdir())
+        r = cli.run(tool, *given)
+        where = f"{tool} {' '.join(given)}\n{r.output[-600:]}"
+        assert r.exit_code == 2, where
+        cli.one_line_error(r)
+        assert sorted(p.name for p in work.iterdir()) == before, where
+        assert (work / "taken").read_text() == "a file"
