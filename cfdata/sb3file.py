@@ -166,13 +166,17 @@ def save_replay(model, path: Path) -> None:
 
 def load_replay(model, path: Path) -> None:
     b = model.replay_buffer
-    with np.load(path, allow_pickle=False) as f:
-        for k in _BUFFER:
-            if k in f.files:
-                if getattr(b, k).shape != f[k].shape:
-                    raise ConfigError(f"{path}: replay buffer of another shape than the run's")
-                getattr(b, k)[...] = f[k]
-        b.pos, b.full = int(f["pos"]), bool(f["full"])
+    try:
+        with np.load(path, allow_pickle=False) as f:
+            for k in _BUFFER:
+                if k in f.files:
+                    if getattr(b, k).shape != f[k].shape or f[k].dtype.kind not in "fiub":
+                        raise ConfigError(f"{path}: replay buffer of another shape than the run's")
+                    getattr(b, k)[...] = f[k]
+            b.pos, b.full = int(f["pos"]), bool(f["full"])
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
+        why = "it holds pickled objects, never loaded" if "pickle" in str(exc) else "unreadable"
+        raise ConfigError(f"{path}: not a replay buffer of this toolkit ({why})") from None
 
 
 _BUFFER = ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")

@@ -17,6 +17,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import shutil
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
@@ -184,6 +185,8 @@ def load(
         raise RecordingNotFoundError(f"{path}: no such recording")
     key = content_key(path)
     entry = cache_dir / f"{key}.arrow"
+    if entry.is_dir():  # not an entry: the cache is ours to rebuild
+        shutil.rmtree(entry)
     table = _read(entry, key) if entry.is_file() else None
     hit = table is not None
     if table is None:  # missing or untrustworthy: (re)build it

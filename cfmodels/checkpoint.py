@@ -86,19 +86,38 @@ def load_model(folder: str | Path, device: str = "cpu") -> LoadedModel:
     if not folder.exists():
         raise CheckpointError(f"{folder}: no such model folder")
     obj = read(path)
-    if json.loads(obj["layout"]) != LAYOUT.to_json():
-        raise CheckpointError(
-            f"{path}: trained on another observation layout "
-            f"({json.loads(obj['layout'])['dim']} dims) than this toolkit's ({LAYOUT.dim})"
-        )
     try:
+        layout = json.loads(obj["layout"])
+        if layout != LAYOUT.to_json():
+            raise CheckpointError(
+                f"{path}: trained on another observation layout ({layout.get('dim')} dims) "
+                f"than this toolkit's ({LAYOUT.dim})"
+            )
         cfg = FitConfig.from_json(json.loads(obj["config"]))
         model = CFModel(cfg.model, _stats(obj["model"]))
         model.load_state_dict(obj["model"])
-    except (KeyError, TypeError, ValueError, RuntimeError) as exc:
-        raise CheckpointError(f"{path}: checkpoint does not match the model ({exc})") from None
+        task, horizon = str(obj["task"]), int(obj["horizon"])
+    except (KeyError, TypeError, ValueError, RuntimeError, AttributeError) as exc:
+        raise CheckpointError(f"{path}: checkpoint does not match the model ({exc!r})") from None
     model.eval()
-    return LoadedModel(model.to(device), cfg, obj["task"], int(obj["horizon"]), obj["layout"])
+    return LoadedModel(model.to(device), cfg, task, horizon, obj["layout"])
+
+
+def load_array(path: Path, ndim: int = 1) -> np.ndarray:
+    """A saved representation (``causal_rep.npy``, ``rep.npy``): a plain, finite float array of
+    ``ndim`` dimensions, never unpickled; anything else is a one-line CheckpointError."""
+    try:
+        array = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as exc:
+        why = "it holds pickled objects, never loaded" if "pickle" in str(exc) else "unreadable"
+        raise CheckpointError(f"{path}: not a plain numpy array file ({why})") from None
+    if not isinstance(array, np.ndarray) or array.dtype.kind != "f" or array.ndim != ndim:
+        raise CheckpointError(
+            f"{path}: expected a {ndim}-d float array, got {array.dtype} {array.shape}"
+        )
+    if not np.isfinite(array).all():
+        raise CheckpointError(f"{path}: the array has non-finite values")
+    return array
 
 
 def check_layout(loaded: LoadedModel, data_layout: str) -> None:

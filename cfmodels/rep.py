@@ -35,7 +35,7 @@ class CausalRepresentation:
     def load(cls, folder: str | Path, device: str = "cpu") -> CausalRepresentation:
         loaded = checkpoint.load_model(folder, device)
         path = Path(folder) / "causal_rep.npy"
-        constant = np.load(path) if path.is_file() else None
+        constant = checkpoint.load_array(path) if path.is_file() else None
         return cls(loaded, constant)
 
     @property

@@ -115,7 +115,9 @@ def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: b
     if cfg.rep_mode in (RepMode.NONE, RepMode.CONSTANT, RepMode.PROBE_PRIVILEGED):
         constant = rep.constant if rep is not None else None
         if cfg.rep_mode is RepMode.CONSTANT and (checkpoint / "rep.npy").is_file():
-            constant = np.load(checkpoint / "rep.npy").astype(np.float32)
+            from cfmodels.checkpoint import load_array
+
+            constant = load_array(checkpoint / "rep.npy").astype(np.float32)
         width = 0 if constant is None else len(constant)
         agent = AgentPolicy(_agent(checkpoint, width, trust_pickle), constant, residual=residual)
     else:

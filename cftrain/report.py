@@ -26,10 +26,28 @@ def load_scores(paths: list[Path]) -> list[dict]:
     out = []
     for p in map(find_scores, paths):
         try:
-            out.append(json.loads(p.read_text()))
-        except (json.JSONDecodeError, OSError) as exc:
-            raise ConfigError(f"{p}: unreadable scores ({exc})") from None
+            scores = json.loads(p.read_text())
+        except (json.JSONDecodeError, OSError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"{p}: unreadable scores ({type(exc).__name__})") from None
+        if not _is_scores(scores):
+            raise ConfigError(f"{p}: not a `cftrain eval` scores.json (label and protocols)")
+        out.append(scores)
     return out
+
+
+def _is_scores(obj) -> bool:
+    """The shape :func:`aggregate` reads: a label and protocol -> metric -> mean."""
+    return (
+        isinstance(obj, dict)
+        and isinstance(obj.get("label"), str)
+        and isinstance(obj.get("protocols"), dict)
+        and all(
+            isinstance(s, dict)
+            and all(isinstance(v, dict) and isinstance(v.get("mean"), int | float)
+                    for k, v in s.items() if k in ("full_integrated", "last", "last_integrated"))
+            for s in obj["protocols"].values()
+        )
+    )  # fmt: skip
 
 
 def aggregate(runs: list[dict], metric: str = "full_integrated") -> dict:

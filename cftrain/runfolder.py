@@ -60,19 +60,31 @@ class RunFolder:
         path = self.checkpoints / "latest.json"
         if not path.is_file():
             return None
-        data = json.loads(path.read_text())
-        return int(data["step"]), self.checkpoints / data["dir"]
+        try:
+            data = json.loads(path.read_text())
+            step, name = int(data["step"]), str(data["dir"])
+        except (OSError, ValueError, KeyError, TypeError) as exc:  # UnicodeDecodeError too
+            raise ConfigError(
+                f"{path}: not a readable checkpoint index ({type(exc).__name__}); the run's "
+                f"checkpoints are the step-* folders beside it"
+            ) from None
+        if Path(name).name != name or not name.startswith("step-"):
+            raise ConfigError(f"{path}: names {name!r}, not a checkpoint folder of this run")
+        return step, self.checkpoints / name
 
     def mark_latest(self, step: int) -> None:
         tmp = self.checkpoints / "latest.json.tmp"
         tmp.write_text(json.dumps({"step": step, "dir": self.checkpoint(step).name}))
         os.replace(tmp, self.checkpoints / "latest.json")
 
-    def prepare(self, config: dict, resume: bool, force: bool) -> None:
-        """Refuse to mix runs: a folder holding another run needs --force, resuming needs the
-        same config (steps may grow)."""
+    def check(self, config: dict, resume: bool, force: bool) -> None:
+        """Refuse to mix runs, writing nothing: a folder holding another run needs --force,
+        resuming needs the same config (steps may grow)."""
         if self.config.exists() and not force:
-            saved = json.loads(self.config.read_text())
+            try:
+                saved = json.loads(self.config.read_text())
+            except (OSError, ValueError) as exc:
+                raise ConfigError(f"{self.config}: unreadable ({type(exc).__name__})") from None
             if not resume:
                 raise ConfigError(
                     f"{self.root} already holds a run; pass --resume to continue it or --force "
@@ -82,6 +94,11 @@ class RunFolder:
                 raise ConfigError(f"{self.root} holds a different run (its config differs)")
         elif resume:
             raise ConfigError(f"{self.root}: nothing to resume (no config.json)")
+
+    def prepare(self, config: dict, resume: bool, force: bool) -> None:
+        """:meth:`check`, then the run's config written (a run ``--force`` replaces moved
+        aside first)."""
+        self.check(config, resume, force)
         if force and self.root.exists() and any(self.root.iterdir()):
             self.move_aside()
         self.root.mkdir(parents=True, exist_ok=True)

@@ -5,9 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import numpy as np
 import torch
 
+from cfdata.errors import ConfigError
 from cfdata.lock import output_lock
 from cfdata.outputs import check_output_folder
 from cfdata.sb3file import load_agent, load_replay
@@ -81,11 +81,17 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     device = device_for(cfg.device)
     rep = load_representation(cfg) if cfg.variant.uses_representation else None
     run = RunFolder(Path(out))
-    run.prepare(cfg.to_json(), resume, force)
+    run.check(cfg.to_json(), resume, force)
     latest = run.latest() if resume else None
     state = IterationState(rep=rep.constant if rep is not None else None)
-    if latest is not None:
+    model = None
+    if latest is not None:  # everything a resume reads, before anything is written
         state, rep = _resumed(latest, state, rep)
+        model = load_agent(latest[1] / "sac.zip", device=device)  # never unpickled
+        if cfg.save_replay_buffer and (latest[1] / REPLAY_FILE).is_file():
+            load_replay(model, latest[1] / REPLAY_FILE)
+    run.prepare(cfg.to_json(), resume, force)
+    if latest is not None:
         run.truncate_monitor(latest[0])
     pool = None
     if cfg.rep_mode is RepMode.SHUFFLED:  # fixed when the run starts, saved with it
@@ -95,12 +101,10 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     env, wrapper = make_env(cfg, rep, run.monitor, append=latest is not None, pool=pool)
     if wrapper is not None and state.rep is not None and hasattr(wrapper, "set_representation"):
         wrapper.set_representation(state.rep)
-    if latest is not None:  # never unpickled: see cfdata.sb3file
-        model = load_agent(latest[1] / "sac.zip", env=env, device=device)
-        if cfg.save_replay_buffer and (latest[1] / REPLAY_FILE).is_file():
-            load_replay(model, latest[1] / REPLAY_FILE)
-    else:
+    if model is None:
         model = new_sac(cfg, env, device)
+    else:
+        set_env(model, env)
     # SB3's own TensorBoard output; a resume (reset_num_timesteps=False) appends to SAC_1
     model.tensorboard_log = str(run.tensorboard) if cfg.tensorboard else None
     if not cfg.tensorboard:  # SB3's default logger would make an empty SB3-<time> temp folder
@@ -128,10 +132,21 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     return TrainResult(run, model.num_timesteps, state.iteration)
 
 
+def set_env(model: SAC, env) -> None:
+    """The resumed agent on this run's environment (its spaces must be the checkpoint's)."""
+    try:
+        model.set_env(env)
+    except (ValueError, AssertionError) as exc:
+        msg = f"the checkpoint's agent does not fit this run's environment ({exc})"
+        raise ConfigError(msg) from None
+
+
 def _resumed(latest: tuple[int, Path], state: IterationState, rep):
     """The iteration state and representation of the checkpoint a run resumes from."""
     folder = latest[1]
-    saved_rep = np.load(folder / "rep.npy") if state.rep is not None else None
+    from cfmodels.checkpoint import load_array
+
+    saved_rep = load_array(folder / "rep.npy") if state.rep is not None else None
     state = IterationState.load(folder, saved_rep)  # rep width checked by the wrapper
     if state.cf_dir is not None:
         from cfmodels.rep import CausalRepresentation

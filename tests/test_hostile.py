@@ -183,3 +183,116 @@ def test_an_output_that_cannot_be_written_is_one_line_and_leaves_nothing(
         cli.one_line_error(r)
         assert sorted(p.name for p in work.iterdir()) == before, where
         assert (work / "taken").read_text() == "a file"
+
+
+@pytest.fixture(scope="module")
+def small_run(tmp_path_factory) -> Path:
+    from cftrain.config import SACConfig, TrainConfig, Variant
+    from cftrain.train import train
+
+    sac = SACConfig(learning_starts=10, batch_size=8, buffer_size=100)
+    cfg = TrainConfig(
+        variant=Variant.INTERVENE, steps=40, checkpoint_every=20, episode_steps=20, sac=sac,
+        save_replay_buffer=True,
+    )  # fmt: skip
+    run = tmp_path_factory.mktemp("hostile-run") / "run"
+    train(cfg, run)
+    return run
+
+
+def _damaged(cf_model: Path, run: Path, fit_file: Path):
+    """(name, what to break in a copy at ``d``, the command reading it), class 14: files that
+    are not what they claim."""
+    import os
+
+    import numpy as np
+    import torch
+
+    def drop(key):
+        def f(d):
+            record = torch.load(d / "m/model.pt", weights_only=True)
+            record.pop(key)
+            torch.save(record, d / "m/model.pt")
+
+        return f
+
+    def write(rel, data):
+        return lambda d: (d / rel).write_bytes(data)
+
+    def object_npy(rel):
+        return lambda d: np.save(d / rel, np.array([{"a": 1}], dtype=object), allow_pickle=True)
+
+    def object_buffer(d):
+        path = d / "run/checkpoints/step-000000040/replay.npz"
+        arrays = dict(np.load(path, allow_pickle=False))
+        arrays["observations"] = np.array([{"a": 1}] * 3, dtype=object)
+        np.savez(path, **arrays)
+
+    sac = ["cftrain", "sac", "--variant", "cf-intervene", "--cf-model", "{d}/m", "--steps", 5]
+    sac += ["--out", "{d}/new"]
+    resume = ["cftrain", "sac", "--out", "{d}/run", "--steps", 60, "--checkpoint-every", 20]
+    resume += ["--learning-starts", 10, "--batch-size", 8, "--buffer-size", 100]
+    resume += ["--save-replay-buffer", "--episode-steps", 20, "--resume"]
+    evaluate = ["cftrain", "eval", "{d}/run", "--episodes", 1, "--protocols", "P0"]
+    report = ["cftrain", "report", "{d}/s.json", "--out", "{d}/r"]
+    cases = [
+        ("model without task", drop("task"), ["cfmodels", "eval", fit_file, "--model", "{d}/m"]),
+        ("model without horizon", drop("horizon"), sac),
+        ("rep of objects", object_npy("m/causal_rep.npy"), sac),
+        ("rep of random bytes", write("m/causal_rep.npy", os.urandom(200)), sac),
+        ("replay buffer of objects", object_buffer, resume),
+        (
+            "replay buffer of bytes",
+            write("run/checkpoints/step-000000040/replay.npz", b"x" * 99),
+            resume,
+        ),
+        ("config.json not JSON", write("run/config.json", b"{"), resume),
+    ]
+    for name, data in (
+        ("not JSON", b"{x"),
+        ("a list", b"[]"),
+        ("empty", b"{}"),
+        ("binary", os.urandom(40)),
+    ):
+        cases.append((f"latest.json {name}", write("run/checkpoints/latest.json", data), evaluate))
+        cases.append(
+            (f"latest.json {name}, resume", write("run/checkpoints/latest.json", data), resume)
+        )
+        cases.append((f"report input {name}", write("s.json", data), report))
+    return cases
+
+
+def test_files_that_are_not_what_they_claim_are_refused_in_one_line_changing_nothing(
+    cf_model, small_run, fit_file, tmp_path
+):
+    """Class 14 and 16: model folders, representations, replay buffers, run indexes and report
+    inputs that are not what they claim; a refused command leaves every file as it was."""
+    import shutil
+
+    from tests import cli
+
+    for k, (name, damage, command) in enumerate(_damaged(cf_model, small_run, fit_file)):
+        d = tmp_path / f"case-{k}"
+        shutil.copytree(cf_model, d / "m")
+        shutil.copytree(small_run, d / "run")
+        damage(d)
+        before = {p: p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+        r = cli.run(command[0], *[str(c).format(d=d) for c in command[1:]])
+        where = f"{name}: {r.output[-600:]}"
+        assert r.exit_code == 2, where
+        line = cli.one_line_error(r)
+        assert "weights_only=False" not in line and "allow_pickle=True" not in line, where
+        after = {p: p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+        assert after == before, f"{name}: a refused command changed files"
+
+
+def test_a_cache_entry_that_is_a_folder_is_rebuilt(cf_model, fit_file, tmp_path):
+    from cfmodels.cache import content_key
+    from tests import cli
+
+    (tmp_path / "cache" / f"{content_key(fit_file)}.arrow").mkdir(parents=True)
+    r = cli.run(
+        "cfmodels", "eval", fit_file, "--model", cf_model, "--cache-dir", tmp_path / "cache"
+    )
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "cache" / f"{content_key(fit_file)}.arrow").is_file()
