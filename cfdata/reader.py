@@ -261,3 +261,17 @@ class Recording:
 def open_recording(path: str | Path) -> Recording:
     """Open a cfdata recording (finished, or partial after a crash)."""
     return Recording(path)
+
+
+def open_complete(path: str | Path, allow_incomplete: bool = False) -> Recording:
+    """:func:`open_recording`, refusing a recording whose writer did not finish unless
+    ``allow_incomplete`` (then its complete episodes are read)."""
+    rec = open_recording(path)
+    if not rec.complete and not allow_incomplete:
+        from cfdata.errors import ConfigError
+
+        raise ConfigError(
+            f"{rec.path} is incomplete (its writer did not finish): recover it with "
+            "`cfdata recover`, or pass --allow-incomplete to read its complete episodes"
+        )
+    return rec

@@ -94,6 +94,11 @@ def load_model(folder: str | Path, device: str = "cpu") -> LoadedModel:
                 f"than this toolkit's ({LAYOUT.dim})"
             )
         cfg = FitConfig.from_json(json.loads(obj["config"]))
+        bad = [
+            k for k, v in obj["model"].items() if v.is_floating_point() and not v.isfinite().all()
+        ]
+        if bad:
+            raise CheckpointError(f"{path}: non-finite weights ({', '.join(bad[:3])})")
         model = CFModel(cfg.model, _stats(obj["model"]))
         model.load_state_dict(obj["model"])
         task, horizon = str(obj["task"]), int(obj["horizon"])

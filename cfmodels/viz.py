@@ -17,7 +17,7 @@ import numpy as np
 from cfdata.errors import ConfigError
 from cfdata.layout import LAYOUT
 from cfdata.outputs import check_file
-from cfdata.reader import open_recording
+from cfdata.reader import open_complete
 from cfdata.viz import blueprint, rrd, scene
 from cfdata.writer import Denormaliser
 from cfmodels import checkpoint, predict
@@ -55,10 +55,11 @@ def predictions(
     wanted: list[int] | None = None,
     limit: int = 100,
     seed: int | None = None,
+    allow_incomplete: bool = False,
 ) -> tuple[Predictions, object]:
     """The model's rollouts for the chosen triplets of ``path`` (and the opened recording)."""
     loaded = checkpoint.load_model(model_dir)
-    recording = open_recording(path)
+    recording = open_complete(path, allow_incomplete)
     checkpoint.check_layout(loaded, recording.header["observation_layout"])
     triplets = list(recording.triplets())
     if not triplets:
@@ -70,6 +71,7 @@ def predictions(
     ts = [triplets[i] for i in chosen]
     if len({len(t.ab) for t in ts}) > 1 or len({len(t.d) for t in ts}) > 1:
         raise DatasetError(f"{path}: the chosen triplets have different horizons")
+    checkpoint.check_horizon(loaded, len(ts[0].ab))
     ab = np.stack([t.ab for t in ts]).astype(np.float32)
     c = np.stack([t.c for t in ts]).astype(np.float32)
     d = np.stack([t.d for t in ts]).astype(np.float32)
@@ -116,7 +118,7 @@ def viz(cfg: VizConfig) -> VizResult:
     check_file(out, force, ".rrd")  # both outputs before any work
     if png is not None:
         check_file(png, force, ".png")
-    p, recording = predictions(model_dir, path, wanted, limit, seed)
+    p, recording = predictions(model_dir, path, wanted, limit, seed, cfg.allow_incomplete)
     denorm = Denormaliser.from_header(recording.header)
     dt = rrd.step_period(recording)
     starts, gaps = scene.place([p.truth.shape[1]] * len(p.indices))

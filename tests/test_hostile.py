@@ -296,3 +296,37 @@ def test_a_cache_entry_that_is_a_folder_is_rebuilt(cf_model, fit_file, tmp_path)
     )
     assert r.exit_code == 0, r.output
     assert (tmp_path / "cache" / f"{content_key(fit_file)}.arrow").is_file()
+
+
+def test_viz_checks_what_its_siblings_check(cf_model, fit_file, cf_file, tmp_path):
+    """Class 15: viz refuses an incomplete recording without --allow-incomplete, a model of
+    another horizon and non-finite weights, as eval and rep do; sac refuses such a model."""
+    import shutil
+
+    import torch
+
+    from tests import cli
+
+    partial = tmp_path / "x.mcap.partial"
+    partial.write_bytes(fit_file.read_bytes()[: int(fit_file.stat().st_size * 0.8)])
+    nan_model = tmp_path / "nan"
+    shutil.copytree(cf_model, nan_model)
+    record = torch.load(nan_model / "model.pt", weights_only=True)
+    name = next(k for k, v in record["model"].items() if v.is_floating_point())
+    record["model"][name] = torch.full_like(record["model"][name], float("nan"))
+    torch.save(record, nan_model / "model.pt")
+    viz = ["viz", "--out", tmp_path / "v.rrd"]
+    cases = [
+        ("cfmodels", [*viz, partial, "--model", cf_model], "is incomplete"),
+        ("cfmodels", [*viz, cf_file, "--model", cf_model], "fitted on T ="),
+        ("cfmodels", [*viz, fit_file, "--model", nan_model], "non-finite weights"),
+        ("cfmodels", ["eval", fit_file, "--model", nan_model], "non-finite weights"),
+        ("cftrain", ["sac", "--variant", "cf-intervene", "--cf-model", nan_model, "--out",
+                     tmp_path / "run"], "non-finite weights"),
+    ]  # fmt: skip
+    for tool, args, expected in cases:
+        line = cli.one_line_error(cli.run(tool, *args))
+        assert expected in line, line
+    assert not (tmp_path / "v.rrd").exists() and not (tmp_path / "run").exists()
+    r = cli.run("cfmodels", *viz, partial, "--model", cf_model, "--allow-incomplete")
+    assert r.exit_code == 0, r.output

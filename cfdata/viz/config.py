@@ -53,6 +53,9 @@ class ViewConfig:
     seed: int | None = option(None, "without --triplets: draw --limit at random with this seed")
     spawn: bool = option(False, "open the Rerun viewer on the file")
     force: bool = option(False, "overwrite the outputs")
+    allow_incomplete: bool = option(
+        False, "read a recording whose writer did not finish (its complete episodes)"
+    )
 
     def validate(self) -> ViewConfig:
         if self.file is None:

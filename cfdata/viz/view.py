@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.reader import open_recording
+from cfdata.reader import open_complete
 from cfdata.viz import blueprint, rrd, scene
 from cfdata.viz.config import ViewConfig
 from cfdata.writer import Denormaliser
@@ -75,7 +75,7 @@ def view(cfg: ViewConfig) -> ViewResult:
         cfg.force,
         cfg.seed,
     )
-    recording = open_recording(path)
+    recording = open_complete(path, cfg.allow_incomplete)
     denorm = Denormaliser.from_header(recording.header)
     dt = rrd.step_period(recording)
     items = list(recording.triplets())
