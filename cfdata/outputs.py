@@ -63,6 +63,17 @@ def check_file(path: Path, force: bool = False, suffix: str | None = None) -> No
     _writable(path.parent, path)
 
 
+def move_aside(folder: Path) -> Path:
+    """``--force`` on a folder of results (a fit, a run): it moves to ``FOLDER.replaced-N``,
+    nothing is deleted and nothing of it is resumed by mistake under the new settings."""
+    folder = Path(folder)
+    k = 1
+    while (aside := folder.with_name(f"{folder.name}.replaced-{k}")).exists():
+        k += 1
+    os.replace(folder, aside)
+    return aside
+
+
 #: The file in a folder the toolkit wrote (an export) that lists what it wrote there.
 MARKER = ".cfdata-written.json"
 

@@ -16,7 +16,7 @@ import torch
 from cfdata import jsonfile
 from cfdata.errors import ConfigError
 from cfdata.lock import output_lock
-from cfdata.outputs import check_output_folder
+from cfdata.outputs import check_output_folder, move_aside
 from cfmodels import checkpoint, dataset
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError, FitError
@@ -233,6 +233,8 @@ def fit(
     with output_lock(out):
         prepare_out(out, resume, force)
         data = dataset.load(files, cache_dir, allow_incomplete)
+        if force and not resume and out.is_dir() and any(out.iterdir()):
+            move_aside(out)  # the fit it replaces, kept as OUT.replaced-N (as `cftrain sac`)
         tb = out / TB_DIR if tensorboard else None
         return _fit(data, cfg, out, resume, progress, on_start, init, tb)
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from cfdata.errors import ConfigError
+from cfdata.outputs import move_aside
 
 MONITOR = "monitor.csv"
 
@@ -105,13 +106,9 @@ class RunFolder:
         self.config.write_text(json.dumps(config, indent=2))
 
     def move_aside(self) -> Path:
-        """``--force``: the run it replaces moves to ``RUN.replaced-N`` (nothing is deleted, and
-        nothing of it can be resumed by mistake under the new config)."""
-        k = 1
-        while (aside := self.root.with_name(f"{self.root.name}.replaced-{k}")).exists():
-            k += 1
-        os.replace(self.root, aside)
-        return aside
+        """``--force``: the run it replaces moves to ``RUN.replaced-N``
+        (:func:`cfdata.outputs.move_aside`)."""
+        return move_aside(self.root)
 
     def truncate_monitor(self, step: int) -> None:
         """Drop the episodes that ended after checkpoint ``step`` (a killed run wrote them)."""

@@ -12,7 +12,7 @@ import torch
 
 from cfmodels import checkpoint
 from cfmodels.config import DEFAULT, preset
-from cfmodels.errors import CheckpointError
+from cfmodels.errors import CheckpointError, DatasetError
 from cfmodels.fitting import fit
 
 TINY_FIT = dict(epochs=2, batch_size=4, val_fraction=0.25, holdout_fraction=0.25)
@@ -89,7 +89,13 @@ def test_an_existing_fit_is_never_overwritten_silently(fit_file, tmp_path):
         fit([fit_file], replace(cfg, lr=0.1), tmp_path / "m", resume=True)
     with pytest.raises(CheckpointError, match="nothing to resume"):
         fit([fit_file], cfg, tmp_path / "new", resume=True)
+    before = (tmp_path / "m/model.pt").read_bytes()
     assert fit([fit_file], cfg, tmp_path / "m", force=True).epochs_run == 1
+    # --force keeps the fit it replaces beside it, as `cftrain sac --force` keeps a run
+    assert (tmp_path / "m.replaced-1/model.pt").read_bytes() == before
+    with pytest.raises(DatasetError):  # bad input after --force: nothing moved
+        fit([tmp_path / "none*.mcap"], cfg, tmp_path / "m", force=True)
+    assert not (tmp_path / "m.replaced-2").exists() and (tmp_path / "m/model.pt").is_file()
 
 
 @pytest.mark.slow
