@@ -45,6 +45,7 @@ def _rewrite(src: Recording, dst: Path) -> Recording:
     temp = dst.with_name(f"{dst.name}{RECOVERING_SUFFIX}")
     if temp.resolve() == src.path.resolve():  # pragma: no cover - a name no writer uses
         raise ConfigError(f"{temp} is the input file")
+    temp.unlink(missing_ok=True)  # a killed recovery's leftover (ours: the lock is held)
     h = src.header
     denorm = Denormaliser.from_header(h)
     episodes = list(src.episodes())

@@ -33,6 +33,9 @@ def test_recover_never_writes_its_input(cf_file, tmp_path):
     assert partial.read_bytes() == before  # the input is untouched
     assert len(list(rec.episodes())) == len(list(open_recording(partial).episodes()))
     assert not list(tmp_path.glob("*.recovering*"))
+    (tmp_path / "x.mcap.recovering").write_bytes(b"left by a killed recovery")
+    assert recover(partial, force=True).complete
+    assert not list(tmp_path.glob("*.recovering*"))
 
 
 @pytest.mark.slow
