@@ -10,6 +10,7 @@ from collections.abc import Callable
 import numpy as np
 
 from cfdata.sb3file import save_replay
+from cftrain import replayable
 from cftrain.runfolder import RunFolder
 from cftrain.sb3 import BaseCallback
 
@@ -30,10 +31,21 @@ class Checkpoints(BaseCallback):
 
     def _on_step(self) -> bool:
         if self.num_timesteps % self.every == 0:
-            self.save()
+            self.save(pending=self._pending())
         return True
 
-    def save(self) -> None:
+    def _pending(self) -> dict:
+        """The transition of this step, which SB3 stores only after the callbacks."""
+        loc = self.locals
+        return {
+            "last_obs": self.model._last_obs, "buffer_action": loc["buffer_actions"],
+            "new_obs": loc["new_obs"], "reward": loc["rewards"], "done": loc["dones"],
+            "infos": loc["infos"],
+        }  # fmt: skip
+
+    def save(self, pending: dict | None = None) -> None:
+        """The checkpoint of this step, with what an exact resume needs
+        (:mod:`cftrain.replayable`; ``pending``: see :func:`cftrain.replayable.save`)."""
         step = self.num_timesteps
         folder = self.run.checkpoint(step)
         folder.mkdir(parents=True, exist_ok=True)
@@ -45,6 +57,7 @@ class Checkpoints(BaseCallback):
         if self.state.cf_dir is not None and self.state.cf_dir != folder / "cf":
             shutil.copytree(self.state.cf_dir, folder / "cf", dirs_exist_ok=True)
         self.state.save(folder)
+        replayable.save(self.model, folder, pending)
         self.run.mark_latest(step)
 
 

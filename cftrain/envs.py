@@ -12,6 +12,7 @@ from cfdata.env import CausalWorldEnv
 from cfdata.interventions import Space
 from cftrain import episode_reps
 from cftrain.config import RepMode, TrainConfig
+from cftrain.replayable import Replayable
 from cftrain.sb3 import Monitor
 from cftrain.wrappers import (
     AppendRepresentation,
@@ -47,8 +48,9 @@ def make_env(
 ):
     """CausalWorld ``cfg.task`` -> time limit -> goal curriculum (all variants but no-intervene)
     -> confounders latched per episode (with ``--confounder-range``) -> representation ->
-    residual action (``--residual``) -> Monitor (outermost, so that probing steps are not
-    counted). Returns the env and the representation wrapper (or None).
+    residual action (``--residual``) -> Monitor (so that probing steps are not counted) ->
+    :class:`cftrain.replayable.Replayable` (what an exact resume replays). Returns the env and
+    the representation wrapper (or None).
 
     ``rep``: a :class:`cfmodels.CausalRepresentation`; ``monitor``: the CSV file, appended to
     when ``append``; ``pool``: the shuffled mode's pool.
@@ -72,7 +74,7 @@ def make_env(
             info_keywords=("fractional_success",),
             override_existing=not append,
         )
-    return env, rep_wrapper
+    return Replayable(env), rep_wrapper
 
 
 def _with_representation(env: gym.Env, cfg: TrainConfig, rep, pool):

@@ -12,6 +12,7 @@ from cfdata.lock import output_lock
 from cfdata.outputs import check_output_folder
 from cfdata.sb3file import load_agent, load_replay
 from cfmodels.fitting import device_for
+from cftrain import replayable
 from cftrain.callbacks import REPLAY_FILE, Checkpoints, Iteration, Progress, ProgressReport
 from cftrain.config import RepMode, TrainConfig, Variant
 from cftrain.curve import plot_curve
@@ -19,7 +20,7 @@ from cftrain.envs import make_env
 from cftrain.iteration import IterationState, Refit
 from cftrain.representation import load_representation
 from cftrain.runfolder import RunFolder
-from cftrain.sb3 import SAC, CallbackList, Logger
+from cftrain.sb3 import SAC, CallbackList, Logger, configure_logger
 
 
 @dataclass
@@ -105,10 +106,16 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
         model = new_sac(cfg, env, device)
     else:
         set_env(model, env)
-    # SB3's own TensorBoard output; a resume (reset_num_timesteps=False) appends to SAC_1
+    # SB3's own TensorBoard output (a resume appends to SAC_1); without it, a logger with no
+    # outputs (SB3's default one would make an empty SB3-<time> temp folder)
     model.tensorboard_log = str(run.tensorboard) if cfg.tensorboard else None
-    if not cfg.tensorboard:  # SB3's default logger would make an empty SB3-<time> temp folder
-        model.set_logger(Logger(folder=None, output_formats=[]))
+    if cfg.tensorboard:
+        logger = configure_logger(model.verbose, model.tensorboard_log, "SAC", latest is None)
+    else:
+        logger = Logger(folder=None, output_formats=[])
+    model.set_logger(logger)
+    if latest is not None:  # the episode in progress and everything random, as they were
+        replayable.restore(model, latest[1], cfg.steps)
     checkpoints = Checkpoints(run, cfg.checkpoint_every, state, cfg.save_replay_buffer)
     callbacks = []
     if cfg.variant is Variant.CAUSALCF_ITER:

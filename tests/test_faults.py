@@ -191,3 +191,58 @@ def test_a_sac_run_killed_by_sigkill_keeps_its_checkpoints_and_resumes(tmp_path,
         assert _files(step_dir) == kept
     final = run / "checkpoints/step-000000120"
     assert (final / "sac.zip").is_file() and (final / "replay.npz").is_file()
+
+
+def _weights_and_buffer(step_dir):
+    import numpy as np
+    import torch
+
+    from cfdata.sb3file import load_agent
+
+    model = load_agent(step_dir / "sac.zip", device="cpu")
+    params = {k: v.clone() for k, v in model.policy.state_dict().items()}
+    if model.log_ent_coef is not None:  # a learned entropy coefficient
+        params["log_ent_coef"] = model.log_ent_coef.detach().clone()
+    with np.load(step_dir / "replay.npz", allow_pickle=False) as f:
+        buffer = {k: f[k].copy() for k in f.files}
+    return params, buffer, torch
+
+
+@pytest.mark.slow
+def test_a_sac_run_killed_by_sigkill_resumes_bit_for_bit_as_if_never_stopped(tmp_path):
+    """Kill -9 after a checkpoint taken mid-episode, resume: the weights, the entropy
+    coefficient and the replay buffer at the end equal those of a run never stopped (the
+    episode in progress replayed, the pending transition stored and trained on, every random
+    state restored)."""
+    import numpy as np
+
+    def cmd(run):
+        c = [sys.executable, "-m", "cftrain", "sac", "--out", str(run), "--variant", "intervene"]
+        c += ["--steps", "130", "--checkpoint-every", "45", "--learning-starts", "20"]
+        c += ["--batch-size", "8", "--save-replay-buffer", "--buffer-size", "200"]
+        return c + ["--episode-steps", "30", "--seed", "5"]
+
+    whole, cut = tmp_path / "whole", tmp_path / "cut"
+    assert subprocess.run(cmd(whole), capture_output=True).returncode == 0
+    proc = subprocess.Popen(cmd(cut), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    latest = cut / "checkpoints/latest.json"
+    deadline = time.monotonic() + 300
+    while not latest.exists() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert latest.exists(), "killed before its first checkpoint"
+    resumed_from = json.loads(latest.read_text())["step"]
+    assert resumed_from % 30 != 0  # mid-episode (episodes of 30 steps)
+    r = subprocess.run([*cmd(cut), "--resume"], capture_output=True)
+    assert r.returncode == 0, r.stderr.decode()[-2000:]
+    a, buf_a, torch = _weights_and_buffer(whole / "checkpoints/step-000000130")
+    b, buf_b, _ = _weights_and_buffer(cut / "checkpoints/step-000000130")
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+    assert buf_a.keys() == buf_b.keys()
+    for k in buf_a:
+        np.testing.assert_array_equal(buf_a[k], buf_b[k], err_msg=k)
+    monitor = lambda run: [
+        ln.split(",")[:2] for ln in (run / "monitor.csv").read_text().splitlines()[2:]
+    ]  # noqa: E731
+    assert monitor(whole) == monitor(cut)  # the same episodes, the same returns and lengths
