@@ -242,7 +242,8 @@ def test_a_sac_run_killed_by_sigkill_resumes_bit_for_bit_as_if_never_stopped(tmp
     assert buf_a.keys() == buf_b.keys()
     for k in buf_a:
         np.testing.assert_array_equal(buf_a[k], buf_b[k], err_msg=k)
-    monitor = lambda run: [
-        ln.split(",")[:2] for ln in (run / "monitor.csv").read_text().splitlines()[2:]
-    ]  # noqa: E731
+
+    def monitor(run):  # return and length of every finished episode
+        return [ln.split(",")[:2] for ln in (run / "monitor.csv").read_text().splitlines()[2:]]
+
     assert monitor(whole) == monitor(cut)  # the same episodes, the same returns and lengths
