@@ -1,6 +1,7 @@
 """The cfdata CLI through typer's CliRunner: happy paths and bad input (exit 2, one line)."""
 
 import json
+from pathlib import Path
 
 import pytest
 from typer.testing import CliRunner
@@ -143,3 +144,12 @@ def test_off_a_terminal_progress_is_a_plain_line_at_an_interval(tmp_path):
     lines = [ln for ln in r.output.splitlines() if ln.startswith("recording counterfactual:")]
     assert "recording counterfactual: 2/2" in lines[-1]  # the last line when it stops
     assert len(lines) >= 2  # and lines along the way
+
+
+def test_info_takes_a_folder_as_every_command_does(cf_file):
+    r = run("info", "--json", cf_file.parent)
+    assert r.exit_code == 0, r.output
+    rows = json.loads(r.output)
+    assert cf_file.name in {
+        Path(row["path"]).name for row in (rows if isinstance(rows, list) else [rows])
+    }

@@ -103,3 +103,35 @@ def test_a_same_size_change_at_the_source_is_fetched_anew(tmp_path, monkeypatch)
     got = open_dataset(manifest).recordings
     assert got[0].path.read_bytes() == shard.read_bytes()
     assert open_recording(got[1].path).complete
+
+
+def test_caches_follow_xdg_cache_home_and_fetch_from_the_command_line_refuses_a_differing_file(
+    tmp_path,
+):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "XDG_CACHE_HOME": str(tmp_path / "xdg")}
+    env.pop("CFMODELS_CACHE", None)
+    env.pop("CFDATA_CACHE", None)
+    code = (
+        "from cfmodels.cache import default_cache_dir; from cfdata.remote import _cache; "
+        "print(default_cache_dir()); print(_cache('file:///x.mcap').parent)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+    assert out.stdout.split() == [
+        str(tmp_path / "xdg/causalcf/triplets"),
+        str(tmp_path / "xdg/causalcf/remote"),
+    ]
+
+    from tests import cli
+
+    dest = f"file://{tmp_path}/bucket"
+    record(RecordConfig(out=tmp_path / "stage/one.mcap", upload=dest, **{**RUN, "workers": 1}))
+    assert cli.run("cfdata", "fetch", f"{dest}/one.mcap", "--out", tmp_path / "mine").exit_code == 0
+    _flip_one_byte(tmp_path / "bucket/one.mcap")  # the source changed, same size
+    line = cli.one_line_error(
+        cli.run("cfdata", "fetch", f"{dest}/one.mcap", "--out", tmp_path / "mine")
+    )
+    assert "differs" in line  # a user's folder: never overwritten
