@@ -168,6 +168,7 @@ class CausalWorldEnv(gym.Env):
             before = {i: ivs.current_value(items[i].target, variables) for i in fast}
             obs = self._latch_unchecked([items[i] for i in fast])
             self._read_back(items, {i: (before[i], True) for i in fast}, events)
+            self._refuse_unapplied(items, fast, events)
         for group in ivs.latch_groups([items[i] for i in checked]):
             group = [checked[g] for g in group]
             variables = self.state_variables()
@@ -179,13 +180,21 @@ class CausalWorldEnv(gym.Env):
                 if not ok:
                     break
             self._read_back(items, {i: (b, ok) for i, b in zip(group, before, strict=True)}, events)
-            if not all(events[i].accepted for i in group):
-                self.events.extend(events[i] for i in sorted(events))
-                refused = ", ".join(f"{items[i].target}={list(items[i].value)}" for i in group)
-                raise InterventionError(f"CausalWorld refused {refused} (infeasible)")
+            self._refuse_unapplied(items, group, events)
         self.events.extend(events[i] for i in range(len(items)))
         self.step_index = 0
         return np.asarray(obs, dtype=np.float32)
+
+    def _refuse_unapplied(
+        self, items: list[Intervention], group: list[int], events: dict[int, InterventionEvent]
+    ) -> None:
+        """Raise for ``group`` when any of its events was refused or not applied (the events so
+        far are kept): never record a value the simulator does not hold."""
+        if all(events[i].accepted for i in group):
+            return
+        self.events.extend(events[i] for i in sorted(events))
+        refused = ", ".join(f"{items[i].target}={list(items[i].value)}" for i in group)
+        raise InterventionError(f"CausalWorld refused {refused} (infeasible or not applied)")
 
     def _read_back(
         self,

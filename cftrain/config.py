@@ -194,6 +194,12 @@ class TrainConfig:
         self.sac.validate()
         if self.steps < 1 or self.checkpoint_every < 1:
             raise ConfigError("steps and checkpoint interval must be at least 1")
+        if self.checkpoint_every % self.sac.train_freq:
+            raise ConfigError(
+                f"--checkpoint-every {self.checkpoint_every} must be a multiple of --train-freq "
+                f"{self.sac.train_freq}: a checkpoint falls where SB3 trains, so that a resume "
+                "continues exactly"
+            )
         if self.variant.uses_representation and self.cf_model is None:
             raise ConfigError(f"variant {self.variant.value} needs --cf-model DIR")
         if not self.variant.uses_representation and self.cf_model is not None:

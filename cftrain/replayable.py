@@ -177,8 +177,10 @@ def restore(model, folder: Path, total_steps: int) -> bool:
     model._total_timesteps = total_steps
     if pending is not None:
         model._update_current_progress_remaining(model.num_timesteps, total_steps)
-        if model.num_timesteps > model.learning_starts:  # what SB3 does after that step
-            steps = model.gradient_steps if model.gradient_steps >= 0 else 1
+        every = model.train_freq.frequency  # steps a rollout collects before SB3 trains
+        ends_rollout = model.num_timesteps % every == 0  # checkpoints fall on multiples of it
+        if ends_rollout and model.num_timesteps > model.learning_starts:  # SB3's next move
+            steps = model.gradient_steps if model.gradient_steps >= 0 else every
             if steps > 0:
                 model.train(batch_size=model.batch_size, gradient_steps=steps)
     return True

@@ -89,6 +89,9 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     if latest is not None:  # everything a resume reads, before anything is written
         state, rep = _resumed(latest, state, rep)
         model = load_agent(latest[1] / "sac.zip", device=device)  # never unpickled
+        # its train_freq is pickled in the zip and not rebuilt (cfdata.sb3file): the run's own
+        model.train_freq = cfg.sac.train_freq
+        model._convert_train_freq()
         if cfg.save_replay_buffer and (latest[1] / REPLAY_FILE).is_file():
             load_replay(model, latest[1] / REPLAY_FILE)
     run.prepare(cfg.to_json(), resume, force)

@@ -193,6 +193,14 @@ def test_a_sac_run_killed_by_sigkill_keeps_its_checkpoints_and_resumes(tmp_path,
     assert (final / "sac.zip").is_file() and (final / "replay.npz").is_file()
 
 
+def test_checkpoints_fall_where_sb3_trains():
+    from cftrain.config import SACConfig, TrainConfig
+
+    with pytest.raises(ConfigError, match="multiple of --train-freq"):
+        TrainConfig(checkpoint_every=45, sac=SACConfig(train_freq=2)).validate()
+    TrainConfig(checkpoint_every=46, sac=SACConfig(train_freq=2)).validate()
+
+
 def _weights_and_buffer(step_dir):
     import numpy as np
     import torch
@@ -209,7 +217,10 @@ def _weights_and_buffer(step_dir):
 
 
 @pytest.mark.slow
-def test_a_sac_run_killed_by_sigkill_resumes_bit_for_bit_as_if_never_stopped(tmp_path):
+@pytest.mark.parametrize(("train_freq", "every"), [(1, 45), (2, 46)])
+def test_a_sac_run_killed_by_sigkill_resumes_bit_for_bit_as_if_never_stopped(
+    tmp_path, train_freq, every
+):
     """Kill -9 after a checkpoint taken mid-episode, resume: the weights, the entropy
     coefficient and the replay buffer at the end equal those of a run never stopped (the
     episode in progress replayed, the pending transition stored and trained on, every random
@@ -218,9 +229,9 @@ def test_a_sac_run_killed_by_sigkill_resumes_bit_for_bit_as_if_never_stopped(tmp
 
     def cmd(run):
         c = [sys.executable, "-m", "cftrain", "sac", "--out", str(run), "--variant", "intervene"]
-        c += ["--steps", "130", "--checkpoint-every", "45", "--learning-starts", "20"]
+        c += ["--steps", "130", "--checkpoint-every", str(every), "--learning-starts", "20"]
         c += ["--batch-size", "8", "--save-replay-buffer", "--buffer-size", "200"]
-        return c + ["--episode-steps", "30", "--seed", "5"]
+        return c + ["--episode-steps", "30", "--seed", "5", "--train-freq", str(train_freq)]
 
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert subprocess.run(cmd(whole), capture_output=True).returncode == 0

@@ -154,3 +154,17 @@ def test_mass_and_friction_are_read_back_from_pybullet_and_a_stored_only_value_i
     )
     assert env.applied_value(Target.BLOCK_MASS) == (0.04,)
     env.reset(options={"interventions": []})  # the shared environment back to its defaults
+
+
+@pytest.mark.parametrize("unchecked", [True, False])
+def test_a_value_pybullet_does_not_hold_after_a_latch_is_refused(env, monkeypatch, unchecked):
+    """Both latching paths: the read-back must equal the request."""
+    monkeypatch.setattr(CausalWorldEnv, "unchecked", unchecked)
+    real = env.physical_value
+    monkeypatch.setattr(env, "physical_value", lambda t: (real(t)[0] + 0.01,))
+    mass = Intervention(Target.BLOCK_MASS, (0.03,), Scope.START)
+    with pytest.raises(InterventionError, match="not applied"):
+        env.reset(options={"interventions": [mass]})
+    assert not env.events[-1].accepted
+    monkeypatch.undo()
+    env.reset(options={"interventions": []})
