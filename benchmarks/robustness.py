@@ -160,6 +160,9 @@ def reference_jobs(args) -> list[Path]:
         run = args.out / "reference" / f"{name}-s0"
         step = run / "eval" / "step-000000000"
         scores = step / "confounder_scores.json"
+        meta = {"label": name, "seed": 0, "steps": args.episode_steps, "episodes": args.episodes}
+        if scores.is_file() and any(jsonfile.read(scores).get(k) != v for k, v in meta.items()):
+            scores.unlink()  # made with other settings: made again
         if not scores.is_file():
             print(f"$ ({name} on the confounder protocols)", flush=True)
             protocols = tuple(ConfounderProtocol.parse(p) for p in PROTOCOLS)
@@ -167,7 +170,6 @@ def reference_jobs(args) -> list[Path]:
                 make(), protocols, args.episodes, 0, steps=args.episode_steps
             )
             step.mkdir(parents=True, exist_ok=True)
-            meta = {"label": name, "seed": 0, "steps": args.episode_steps}
             jsonfile.write(scores, {**meta, "protocols": result})
         if name == "pretrained" and not (step / "scores.json").is_file():
             run_cmd = [BIN / "cftrain", "eval", "--actor", "pretrained", "--episodes"]

@@ -15,6 +15,7 @@ Example:
 from __future__ import annotations
 
 import bisect
+import operator
 from collections.abc import Iterator
 from functools import cached_property
 
@@ -75,8 +76,9 @@ class Dataset:
 
     def _locate(self, index: int, counts: list[int], what: str) -> tuple[int, int]:
         total = sum(counts)
-        if not isinstance(index, int) or isinstance(index, bool):
-            raise TypeError(f"{what} indices are integers, got {type(index).__name__}")
+        if isinstance(index, bool):
+            raise TypeError(f"{what} indices are integers, got bool")
+        index = operator.index(index)  # ints and numpy integers
         if index < 0:
             index += total
         if not 0 <= index < total:

@@ -29,8 +29,9 @@ def lock_path(output: Path) -> Path:
     return output.with_name(output.name + ".lock")
 
 
-def _open_locked(path: Path, output: Path) -> int:
-    """An fd holding the exclusive lock of ``path``, the file now at that path."""
+def _open_locked(path: Path, output: Path, wait: bool = False) -> int:
+    """An fd holding the exclusive lock of ``path``, the file now at that path (``wait``: until
+    the holder lets go, else refused at once)."""
     while True:
         try:
             path.parent.mkdir(parents=True, exist_ok=True)
@@ -38,7 +39,7 @@ def _open_locked(path: Path, output: Path) -> int:
         except OSError as exc:
             raise ConfigError(f"cannot write {path.parent}: {exc.strerror}") from None
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
         except BlockingIOError:
             holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
             os.close(fd)
@@ -55,11 +56,11 @@ def _open_locked(path: Path, output: Path) -> int:
 
 
 @contextlib.contextmanager
-def output_lock(output: Path) -> Iterator[Path]:
+def output_lock(output: Path, wait: bool = False) -> Iterator[Path]:
     """Hold the exclusive lock of ``output`` (a file or a folder) for the block; the lock file
-    is gone after it."""
+    is gone after it. Another holder: refused in one line, or waited for with ``wait``."""
     path = lock_path(output)
-    fd = _open_locked(path, output)
+    fd = _open_locked(path, output, wait)
     try:
         os.ftruncate(fd, 0)
         os.pwrite(fd, str(os.getpid()).encode(), 0)

@@ -59,15 +59,24 @@ def write_manifest(out: Path, shards: list[Path], items: list[range], config: di
     return path
 
 
+def shard_name(name, manifest) -> str:
+    """A shard's file name as a manifest gives it: a plain name beside the manifest, never a path
+    (``../x.mcap`` or ``/etc/x`` would read or write outside its folder)."""
+    if not isinstance(name, str) or not name or Path(name).name != name or name in (".", ".."):
+        raise ConfigError(f"{manifest}: names the shard {name!r}, not a file beside it")
+    return name
+
+
 def shard_files(path: Path) -> list[Path]:
     """The shard files a manifest names, in item order; a missing one is a one-line error."""
     path = Path(path)
     try:
         obj = json.loads(path.read_text())
         entries = sorted(obj["shards"], key=lambda s: s["first_item"])
-        files = [path.parent / s["file"] for s in entries]
+        names = [shard_name(s["file"], path) for s in entries]
     except (OSError, ValueError, KeyError, TypeError):
         raise ConfigError(f"{path}: not a readable cfdata manifest") from None
+    files = [path.parent / n for n in names]
     missing = [f.name for f in files if not f.is_file()]
     if missing:
         raise ConfigError(f"{path} names missing shards: {', '.join(missing)}")

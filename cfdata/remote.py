@@ -21,7 +21,8 @@ from pathlib import Path
 
 from cfdata.atomic import write_text
 from cfdata.errors import ConfigError
-from cfdata.manifest import is_manifest, sha256_file
+from cfdata.lock import output_lock
+from cfdata.manifest import is_manifest, sha256_file, shard_name
 from cfdata.outputs import check_output_folder
 
 #: How a destination names its filesystem.
@@ -96,6 +97,7 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
     source's own content). In ``folder`` a differing file is never overwritten (one line); in
     the cache it is replaced. A copy whose hash is not the manifest's is refused."""
     import pyarrow
+    import pyarrow.fs
 
     if not is_uri(uri):
         raise ConfigError(f"{uri!r} is not a URI ({', '.join(SCHEMES)})")
@@ -103,7 +105,21 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
     cached = folder is None
     folder = _cache(uri) if cached else Path(folder)
     check_output_folder(folder)
-    folder.mkdir(parents=True, exist_ok=True)
+    try:
+        missing = fs.get_file_info(path).type == pyarrow.fs.FileType.NotFound
+    except (OSError, pyarrow.ArrowException) as exc:
+        raise ConfigError(f"cannot fetch {uri}: {_why(exc)}") from None
+    if missing:  # before anything is made here
+        raise ConfigError(f"{uri} is not there")
+    # one fetch into a folder at a time, the others waiting (loader workers share the cache)
+    with output_lock(folder, wait=True):
+        folder.mkdir(parents=True, exist_ok=True)
+        return _fetch_all(fs, uri, path, folder, cached)
+
+
+def _fetch_all(fs, uri: str, path: str, folder: Path, cached: bool) -> Path:
+    import pyarrow
+
     parent, name = path.rsplit("/", 1) if "/" in path else ("", path)
     fetched = _read_fetched(folder)
     base = uri.rsplit("/", 1)[0]  # the folder the manifest and its shards are in
@@ -112,7 +128,9 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
         if is_manifest(Path(name)):
             with fs.open_input_stream(path) as f:
                 manifest = json.loads(f.read())
-            expected.update({s["file"]: s.get("sha256") for s in manifest["shards"]})
+            expected.update(
+                {shard_name(s["file"], uri): s.get("sha256") for s in manifest["shards"]}
+            )
         for n, sha in expected.items():
             src = f"{parent}/{n}" if parent else n
             fetched[n] = _fetch_one(fs, src, folder / n, sha, fetched.get(n), cached, base)
@@ -120,8 +138,7 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
         raise ConfigError(f"cannot fetch {uri}: {_why(exc)}") from None
     except (ValueError, KeyError, TypeError):
         raise ConfigError(f"{uri}: not a readable cfdata manifest") from None
-    finally:
-        write_text(folder / FETCHED, json.dumps(fetched, indent=2, sort_keys=True))
+    write_text(folder / FETCHED, json.dumps(fetched, indent=2, sort_keys=True))
     return folder / name
 
 
@@ -148,12 +165,16 @@ def _fetch_one(fs, src: str, dst: Path, sha: str | None, record, cached: bool, b
             there = join(base, dst.name)
             raise ConfigError(f"{dst} exists and differs from {there}; fetch elsewhere")
     tmp = dst.with_name(dst.name + ".partial")
-    pyarrow.fs.copy_files(src, str(tmp), source_filesystem=fs)
-    digest = sha256_file(tmp)
-    if sha is not None and digest != sha:
-        tmp.unlink()
-        raise ConfigError(f"{join(base, dst.name)} does not match the SHA-256 its manifest gives")
-    os.replace(tmp, dst)
+    try:
+        pyarrow.fs.copy_files(src, str(tmp), source_filesystem=fs)
+        digest = sha256_file(tmp)
+        if sha is not None and digest != sha:
+            raise ConfigError(
+                f"{join(base, dst.name)} does not match the SHA-256 its manifest gives"
+            )
+        os.replace(tmp, dst)
+    finally:
+        tmp.unlink(missing_ok=True)
     return {"source": source, "sha256": digest}
 
 

@@ -181,6 +181,15 @@ def guard(interrupted: str | None = None) -> Iterator[None]:
         raise typer.Exit(code=130) from None
 
 
+def _interval() -> float:
+    """``$CFDATA_PROGRESS_INTERVAL`` seconds (10 when unset or not a positive number)."""
+    try:
+        value = float(os.environ.get("CFDATA_PROGRESS_INTERVAL", "10"))
+    except ValueError:
+        return 10.0
+    return value if value >= 0 and value == value else 10.0
+
+
 class PlainProgress(Progress):
     """Progress for a log, not a terminal (``nohup``, a batch scheduler, a pipe): no bar, but
     one plain line per task on stderr every ``interval`` seconds (``$CFDATA_PROGRESS_INTERVAL``,
@@ -188,8 +197,7 @@ class PlainProgress(Progress):
 
     def __init__(self, *columns: ProgressColumn, interval: float | None = None) -> None:
         super().__init__(*columns, console=console, disable=True)
-        env = os.environ.get("CFDATA_PROGRESS_INTERVAL", "")
-        self.interval = interval if interval is not None else float(env or 10.0)
+        self.interval = interval if interval is not None else _interval()
         self._last = time.monotonic()
 
     def update(self, task_id: Any, **kwargs: Any) -> None:

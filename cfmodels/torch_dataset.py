@@ -19,6 +19,7 @@ Example (``tests/cfmodels/test_torch_dataset.py`` runs it)::
 from __future__ import annotations
 
 import bisect
+import operator
 from pathlib import Path
 
 import numpy as np
@@ -40,6 +41,7 @@ class TripletDataset(Dataset):
         confounders: bool = False,
     ) -> None:
         paths = [paths] if isinstance(paths, str | Path) else list(paths)
+        cache_dir = Path(cache_dir) if cache_dir is not None else None
         self.parts = [cache.load(f, cache_dir, allow_incomplete) for f in expand(paths)]
         self.files = [p.meta["source"] for p in self.parts]
         self.confounders = confounders
@@ -49,6 +51,7 @@ class TripletDataset(Dataset):
         return self._ends[-1] if self._ends else 0
 
     def __getitem__(self, index: int):
+        index = operator.index(index)
         if index < 0:
             index += len(self)
         if not 0 <= index < len(self):

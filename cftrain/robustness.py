@@ -85,6 +85,8 @@ def _scores(table: dict, arm: str, key: str, protocol: str) -> np.ndarray:
     rows = [
         np.atleast_1d(e[key][protocol]) for _, e in sorted(table[arm].items()) if protocol in e[key]
     ]
+    if len({len(r) for r in rows}) > 1:
+        raise ConfigError(f"{arm} on {protocol}: its seeds were evaluated on different episodes")
     return np.stack(rows) if rows else np.zeros((0, 0))
 
 
@@ -120,6 +122,11 @@ def analyse(table: dict, baseline: str = "none", primary: Contrast | None = None
                 if arm not in (baseline, FLOOR) and _has(table, baseline, key, protocol):
                     base = _scores(table, baseline, key, protocol)
                     base = base if key == "confounders" else base.reshape(-1, 1)
+                    if base.shape[1] != scores.shape[1]:
+                        raise ConfigError(
+                            f"{arm} and {baseline} on {protocol} were evaluated on different "
+                            f"episodes ({scores.shape[1]} and {base.shape[1]})"
+                        )
                     d = difference(scores, base)
                     d["episodes"] = cell["episodes"]
                     d["primary"] = primary == Contrast(arm, baseline, protocol)
@@ -128,6 +135,11 @@ def analyse(table: dict, baseline: str = "none", primary: Contrast | None = None
                         family.append(d)
                 row[arm] = cell
             out[key][protocol] = row
+    found = primary is not None and any(
+        c.get("minus_" + baseline, {}).get("primary") for k in ("confounders", "protocols")
+        for r in out[k].values() for c in r.values()
+    )  # fmt: skip
+    out["primary_found"] = found
     for d, p in zip(family, holm([d["p"] for d in family]), strict=True):
         d["p_holm"] = p
         d["star"] = p < 0.05 and d["episodes"] >= MIN_EPISODES_FOR_STARS
@@ -154,7 +166,8 @@ def _cell(c: dict) -> str:
 def _difference_cell(d: dict) -> str:
     text = _cell(d)
     if d.get("primary"):
-        return f"**{text}** (primary, p={d['p']:.3f})"
+        p = "" if d["p"] is None else f", p={d['p']:.3f}"
+        return f"**{text}** (primary{p})"
     if "p_holm" in d:
         text += f" p_holm={d['p_holm']:.2f}"
     return text + (" *" if d.get("star") else "")
@@ -166,10 +179,15 @@ def markdown(result: dict) -> str:
     lines, base = [], result["baseline"]
     primary = result.get("primary")
     if primary:
+        missing = (
+            ""
+            if result.get("primary_found", True)
+            else " It is not in these results yet (its arm, baseline or protocol is missing)."
+        )
         lines += [
             f"Primary contrast (declared before the run): `{primary['arm']}` minus "
-            f"`{primary['baseline']}` on `{primary['protocol']}`. Every other difference is "
-            f"Holm-adjusted over the {result['contrasts']} others.",
+            f"`{primary['baseline']}` on `{primary['protocol']}`.{missing} Every other "
+            f"difference is Holm-adjusted over the {result['contrasts']} others.",
             "",
         ]
     for key, title in (("confounders", "Confounder protocols"), ("protocols", "P0-P11")):

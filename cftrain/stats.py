@@ -5,8 +5,8 @@ crossed: every seed of every arm meets the same E episodes (the same starts, goa
 confounders). The bootstrap respects that: each replicate draws S seeds with replacement and
 **one** set of E episode indices, shared by every seed (and, for a difference, by both arms).
 Drawing episodes independently within each seed would divide the episode variance by S and give
-intervals that are too narrow (on 3 x 20 tables with a shared episode effect, 76% coverage
-instead of 95%; :func:`coverage` measures it).
+intervals that are too narrow (on 3 x 20 tables with a shared episode effect, 0.75 coverage
+instead of 0.95, against 0.92 for this bootstrap: :func:`coverage` measures it).
 
 With few seeds a percentile bootstrap over seeds has few distinct resamples (10 for S = 3) and
 shrinks the seed variance by (S - 1) / S, so :func:`summary` also reports a t-interval over the
@@ -112,8 +112,9 @@ def summary(scores: np.ndarray, seed: int = 0) -> dict:
 
 def _p_value(replicates: np.ndarray) -> float:
     """Two-sided bootstrap p-value of "the difference is 0": twice the smaller tail mass."""
-    below, above = np.mean(replicates <= 0), np.mean(replicates >= 0)
-    return float(min(1.0, 2 * min(below, above)))
+    n = len(replicates)  # (count + 1) / (n + 1): never exactly 0 from n replicates
+    below, above = np.sum(replicates <= 0), np.sum(replicates >= 0)
+    return float(min(1.0, 2 * (min(below, above) + 1) / (n + 1)))
 
 
 def difference(a: np.ndarray, b: np.ndarray, seed: int = 0, resamples: int = RESAMPLES) -> dict:

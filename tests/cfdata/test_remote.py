@@ -135,3 +135,28 @@ def test_caches_follow_xdg_cache_home_and_fetch_from_the_command_line_refuses_a_
         cli.run("cfdata", "fetch", f"{dest}/one.mcap", "--out", tmp_path / "mine")
     )
     assert "differs" in line  # a user's folder: never overwritten
+
+
+def test_a_manifest_naming_a_path_outside_its_folder_is_refused_and_a_refused_fetch_makes_nothing(
+    tmp_path,
+):
+    import json
+
+    from cfdata.manifest import shard_files
+    from cfdata.remote import fetch
+
+    (tmp_path / "bucket").mkdir()
+    (tmp_path / "x.mcap").write_bytes(b"outside")
+    manifest = tmp_path / "bucket/evil.manifest.json"
+    for name in ("../x.mcap", str(tmp_path / "x.mcap")):
+        manifest.write_text(json.dumps({"shards": [{"file": name, "first_item": 0}]}))
+        with pytest.raises(ConfigError, match="not a file beside it"):
+            fetch(f"file://{manifest}", tmp_path / "deep/dst")
+        with pytest.raises(ConfigError, match="not a file beside it"):
+            shard_files(manifest)
+    assert (
+        not (tmp_path / "deep/x.mcap").exists() and (tmp_path / "x.mcap").read_bytes() == b"outside"
+    )
+    with pytest.raises(ConfigError, match="is not there"):
+        fetch(f"file://{tmp_path}/bucket/missing.mcap", tmp_path / "new")
+    assert not (tmp_path / "new").exists()

@@ -55,3 +55,10 @@ def test_open_dataset_is_one_object_with_len_indexing_and_clear_errors(cf_file, 
 def test_dir_lists_the_public_names():
     assert {"open_dataset", "Dataset", "record", "RecordConfig", "Policy"} <= set(dir(cfdata))
     assert {"TripletDataset", "fit", "CausalRepresentation"} <= set(dir(cfmodels))
+
+
+def test_numpy_integers_index_and_a_cache_folder_may_be_a_string(cf_file, tmp_path):
+    ds = cfmodels.TripletDataset(cf_file, cache_dir=str(tmp_path / "cache"))
+    np.testing.assert_array_equal(ds[np.int64(1)][0].numpy(), ds[1][0].numpy())
+    data = cfdata.open_dataset(cf_file)
+    assert data.triplet(np.int64(1)).index == data.triplet(1).index

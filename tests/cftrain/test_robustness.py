@@ -99,3 +99,15 @@ def test_a_primary_contrast_is_read_strictly():
     assert Contrast.from_json({"arm": "a", "baseline": "b", "protocol": "c"}).arm == "a"
     with pytest.raises(ConfigError, match="arm, baseline and protocol"):
         Contrast.from_json({"arm": "a", "baseline": "b"})
+
+
+def test_a_primary_not_in_the_results_is_said_and_mismatched_episodes_are_one_line(tmp_path):
+    runs = [_run(tmp_path, "none", s, np.full(12, 0.5), 0.9) for s in range(2)]
+    runs.append(_run(tmp_path, "online", 0, np.full(12, 0.6), 0.9))
+    result = analyse(collect(runs), primary=Contrast("oracle", "none", "corner"))
+    assert not result["primary_found"] and "not in these results yet" in markdown(result)
+    one = analyse(collect(runs[:1] + runs[2:]), primary=Contrast("online", "none", "P0"))
+    assert one["primary_found"] and "(primary)" in markdown(one)  # one value each: no p
+    runs.append(_run(tmp_path / "more", "online", 1, np.full(20, 0.6), 0.9))
+    with pytest.raises(ConfigError, match="different episodes"):
+        analyse(collect(runs))

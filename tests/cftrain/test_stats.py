@@ -98,3 +98,9 @@ def test_holm_adjusts_step_down_and_keeps_the_order():
     assert holm([0.5]) == [0.5]
     assert holm([0.001, 0.9]) == pytest.approx([0.002, 0.9])
     assert MIN_EPISODES_FOR_STARS == 10
+
+
+def test_a_bootstrap_p_value_is_never_zero():
+    a = np.full((3, 20), 0.6) + np.linspace(0, 0.01, 20)
+    d = difference(a, a - 0.2, resamples=500)
+    assert d["p"] == pytest.approx(2 / 501)
