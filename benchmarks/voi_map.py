@@ -140,6 +140,9 @@ def main() -> None:
     for task in args.tasks:
         names = [p.name for p in SETTINGS[task][0].protocols()]
         cells = [jsonfile.read(out / "cells" / task / f"{n}.json") for n in names]
+        wanted = episode_seeds(args.seed, 0, args.episodes)
+        if any(len(c["seeds"]) != args.episodes for c in cells) or cells[0]["seeds"] != wanted:
+            raise SystemExit(f"{out}: cells of other settings (episodes, seed); use another --out")
         results[task] = analyse(task, cells, args.seed)
     jsonfile.write(out / "voi.json", results)
     (out / "voi.md").write_text(markdown(results))

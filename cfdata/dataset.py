@@ -40,8 +40,12 @@ class Dataset:
         return [[e.episode for e in r.episodes()] for r in self.recordings]
 
     @cached_property
+    def _links(self) -> list[list]:
+        return [r.complete_links() for r in self.recordings]
+
+    @cached_property
     def _triplet_counts(self) -> list[int]:
-        return [sum(1 for _ in r.triplets()) for r in self.recordings]
+        return [len(links) for links in self._links]
 
     @property
     def num_episodes(self) -> int:
@@ -96,7 +100,4 @@ class Dataset:
     def triplet(self, index: int) -> Triplet:
         """Triplet ``index`` of the whole dataset (negative counts from the end)."""
         k, i = self._locate(index, self._triplet_counts, "triplet")
-        for j, t in enumerate(self.recordings[k].triplets()):
-            if j == i:
-                return t
-        raise AssertionError("unreachable: counted triplets")
+        return self.recordings[k].triplet_of(self._links[k][i])

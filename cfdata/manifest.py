@@ -105,6 +105,8 @@ def expand(patterns: list[str | Path]) -> list[Path]:
         else:
             found = sorted(Path(m) for m in glob.glob(str(p)))
             found = [f for m in found for f in (shard_files(m) if is_manifest(m) else [m])]
+        if not found and path.is_dir():
+            raise RecordingNotFoundError(f"{p}: a folder without *.mcap recordings")
         if not found and not glob.has_magic(str(p)):
             raise RecordingNotFoundError(f"{p}: no such recording")
         if not found:

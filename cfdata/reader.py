@@ -211,33 +211,44 @@ class Recording:
     def triplet_links(self) -> list[TripletLink]:
         return list(self._decoded[1])
 
+    def complete_links(self) -> list[TripletLink]:
+        """The links of the triplets whose episodes are both complete (what :meth:`triplets`
+        yields, in order)."""
+        episodes, links = self._decoded
+        return [
+            link
+            for link in links
+            if link.factual_episode in episodes and link.counterfactual_episode in episodes
+        ]
+
     def triplets(self) -> Iterator[Triplet]:
         """Every triplet whose episodes are both complete."""
-        episodes, links = self._decoded
-        for link in links:
-            fact = episodes.get(link.factual_episode)
-            cf = episodes.get(link.counterfactual_episode)
-            if fact is None or cf is None:
-                continue
-            ab = fact.observations[link.ab_start : link.ab_start + link.ab_length]
-            d = cf.observations[link.c_index + 1 : link.c_index + 1 + link.d_length]
-            k = link.intervention_event
-            event = cf.interventions[k] if 0 <= k < len(cf.interventions) else None
-            # C is the intervened start (row c_index), or what a mid-episode intervention produced.
-            c = cf.observations[link.c_index]
-            if event is not None and event.observation is not None:
-                c = np.asarray(event.observation, dtype=np.float32)
-            yield Triplet(
-                index=link.index,
-                seed=link.seed,
-                ab=ab,
-                c=c,
-                d=d,
-                intervention=event,
-                confounders=link.confounders,
-                factual_episode=link.factual_episode,
-                counterfactual_episode=link.counterfactual_episode,
-            )
+        for link in self.complete_links():
+            yield self.triplet_of(link)
+
+    def triplet_of(self, link: TripletLink) -> Triplet:
+        """The triplet a link of :meth:`complete_links` points at."""
+        episodes = self._decoded[0]
+        fact, cf = episodes[link.factual_episode], episodes[link.counterfactual_episode]
+        ab = fact.observations[link.ab_start : link.ab_start + link.ab_length]
+        d = cf.observations[link.c_index + 1 : link.c_index + 1 + link.d_length]
+        k = link.intervention_event
+        event = cf.interventions[k] if 0 <= k < len(cf.interventions) else None
+        # C is the intervened start (row c_index), or what a mid-episode intervention produced.
+        c = cf.observations[link.c_index]
+        if event is not None and event.observation is not None:
+            c = np.asarray(event.observation, dtype=np.float32)
+        return Triplet(
+            index=link.index,
+            seed=link.seed,
+            ab=ab,
+            c=c,
+            d=d,
+            intervention=event,
+            confounders=link.confounders,
+            factual_episode=link.factual_episode,
+            counterfactual_episode=link.counterfactual_episode,
+        )
 
     def summary(self) -> dict:
         """Counts and identity of the recording (what ``cfdata info --json`` prints)."""

@@ -124,7 +124,7 @@ def knob_voi(values: list[float], scores: np.ndarray, grid: Grid, seed: int = 0)
     """One knob: per-cell means, the best value per cell, the single best value, the VoI with
     its interval, monotonicity and the verdict."""
     means = scores.mean(axis=2)
-    best = np.asarray(values)[means.argmax(axis=1)]
+    best = np.asarray(values)[means.argmax(axis=1)]  # ties: the first (a saturated cell)
     cv = cross_validated(scores, seed)
     mono = monotone(best.reshape(grid.shape))
     return {
