@@ -91,6 +91,9 @@ def test_the_replay_buffer_round_trips_as_plain_arrays(tmp_path):
         resume=True,
     )
     with np.load(folder / "checkpoints/step-000000150/replay.npz") as f:
-        # continued from the restored buffer: 50 more steps, the last one stored after the
-        # checkpoint callback (SB3 calls callbacks before it stores a step's transition)
-        assert int(f["pos"]) == first + 49
+        # continued from the restored buffer: step 100's transition (kept beside the checkpoint:
+        # SB3 stores a step's transition after the callbacks) and 49 more; step 150's is again
+        # beside its checkpoint
+        assert int(f["pos"]) == first + 1 + 49
+    with np.load(folder / "checkpoints/step-000000150/resume.npz", allow_pickle=False) as f:
+        assert f["new_obs"].shape == (1, 56) and f["buffer_action"].shape == (1, 9)
