@@ -113,7 +113,6 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
         raise ConfigError(f"{uri} is not there")
     # one fetch into a folder at a time, the others waiting (loader workers share the cache)
     with output_lock(folder, wait=True):
-        folder.mkdir(parents=True, exist_ok=True)
         return _fetch_all(fs, uri, path, folder, cached)
 
 
@@ -131,6 +130,7 @@ def _fetch_all(fs, uri: str, path: str, folder: Path, cached: bool) -> Path:
             expected.update(
                 {shard_name(s["file"], uri): s.get("sha256") for s in manifest["shards"]}
             )
+        folder.mkdir(parents=True, exist_ok=True)  # once the manifest is known to be sound
         for n, sha in expected.items():
             src = f"{parent}/{n}" if parent else n
             fetched[n] = _fetch_one(fs, src, folder / n, sha, fetched.get(n), cached, base)

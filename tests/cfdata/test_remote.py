@@ -154,9 +154,8 @@ def test_a_manifest_naming_a_path_outside_its_folder_is_refused_and_a_refused_fe
             fetch(f"file://{manifest}", tmp_path / "deep/dst")
         with pytest.raises(ConfigError, match="not a file beside it"):
             shard_files(manifest)
-    assert (
-        not (tmp_path / "deep/x.mcap").exists() and (tmp_path / "x.mcap").read_bytes() == b"outside"
-    )
+    assert not list((tmp_path / "deep").rglob("*"))  # no file and no output folder made
+    assert (tmp_path / "x.mcap").read_bytes() == b"outside"
     with pytest.raises(ConfigError, match="is not there"):
         fetch(f"file://{tmp_path}/bucket/missing.mcap", tmp_path / "new")
     assert not (tmp_path / "new").exists()
