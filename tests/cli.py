@@ -43,3 +43,21 @@ def run(tool: str, *args, cwd=None, env=None) -> Completed:
         timeout=600,
     )
     return Completed(proc)
+
+
+def kill_when(cmd: list, ready, timeout: float = 300, poll: float = 0.01) -> None:
+    """Start ``cmd`` and kill it with SIGKILL as soon as ``ready()`` is true (or it ended, or
+    ``timeout`` passed): a crash at that moment."""
+    import os
+    import signal
+    import subprocess
+    import time
+
+    proc = subprocess.Popen(
+        [str(c) for c in cmd], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    )
+    deadline = time.monotonic() + timeout
+    while not ready() and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(poll)
+    os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()

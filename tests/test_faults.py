@@ -16,6 +16,7 @@ from cfdata.lock import output_lock
 from cfdata.reader import open_recording
 from cfdata.recorder import record
 from cfdata.recover import recover
+from tests import cli
 from tests.conftest import TINY
 
 
@@ -60,8 +61,6 @@ def test_a_recover_killed_at_any_moment_leaves_its_input_whole(cf_file, tmp_path
 
 
 def test_recover_refuses_an_output_that_is_not_an_mcap_file(cf_file, tmp_path):
-    from tests import cli
-
     partial = _partial_copy(cf_file, tmp_path / "x.mcap.partial")
     r = cli.run("cfdata", "recover", partial, "--out", tmp_path / "r.txt")
     assert ".mcap" in cli.one_line_error(r)
@@ -235,13 +234,8 @@ def test_a_sac_run_killed_by_sigkill_resumes_bit_for_bit_as_if_never_stopped(
 
     whole, cut = tmp_path / "whole", tmp_path / "cut"
     assert subprocess.run(cmd(whole), capture_output=True).returncode == 0
-    proc = subprocess.Popen(cmd(cut), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     latest = cut / "checkpoints/latest.json"
-    deadline = time.monotonic() + 300
-    while not latest.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.01)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    cli.kill_when(cmd(cut), latest.exists)
     assert latest.exists(), "killed before its first checkpoint"
     resumed_from = json.loads(latest.read_text())["step"]
     assert resumed_from % 30 != 0  # mid-episode (episodes of 30 steps)

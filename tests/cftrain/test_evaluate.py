@@ -175,20 +175,13 @@ def test_an_interrupted_evaluation_keeps_finished_protocols_and_resumes_exactly(
 
 @pytest.mark.slow
 def test_an_evaluation_killed_by_sigkill_loses_only_the_protocol_it_was_in(tmp_path):
-    import os
-    import signal
-    import time
+    from tests import cli
 
     out = tmp_path / "killed"
     cmd = [sys.executable, "-m", "cftrain", "eval", "--actor", "pretrained", "--out", str(out)]
     cmd += ["--protocols", "P0,P1,P2", "--episodes", "1"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     first = out / "scores.json.partial/P0.json"
-    deadline = time.monotonic() + 300
-    while not first.exists() and proc.poll() is None and time.monotonic() < deadline:
-        time.sleep(0.05)
-    os.kill(proc.pid, signal.SIGKILL)
-    proc.wait()
+    cli.kill_when(cmd, first.exists, poll=0.05)
     assert first.exists(), "the first protocol was not kept"
     kept = json.loads(first.read_text())["result"]
     r = subprocess.run([*cmd, "--resume"], capture_output=True)
