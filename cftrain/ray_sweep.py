@@ -14,6 +14,8 @@ from __future__ import annotations
 import os
 from collections.abc import Callable
 
+from ray import tune
+
 from cfdata.errors import CfdataError
 from cfdata.ray_backend import MAX_RETRIES, connect
 from cftrain.sweep_config import SweepConfig, Trial
@@ -31,8 +33,6 @@ def run_on_tune(
     cfg: SweepConfig, todo: list[Trial], address: str, progress: Callable[[int], None] | None
 ) -> None:
     """Run ``todo`` as Tune trials on the cluster at ``address``; one line if any fails."""
-    from ray import tune
-
     from cftrain.sweep import run_trial
 
     connect(address)
@@ -46,11 +46,6 @@ def run_on_tune(
         except CfdataError as exc:  # bad input, the same on every retry: reported, not retried
             tune.report({"cfdata_error": str(exc)})
 
-    class Advance(tune.Callback):
-        def on_trial_complete(self, iteration, trials, trial, **info) -> None:
-            if progress is not None:
-                progress(1)
-
     tuner = tune.Tuner(
         tune.with_resources(trainable, {"cpu": cfg.cpus_per_trial}),
         param_space={"trial": tune.grid_search([t.name for t in todo])},
@@ -58,7 +53,7 @@ def run_on_tune(
             name=_next_run(cfg),
             storage_path=str((cfg.out / ".tune").resolve()),
             failure_config=tune.FailureConfig(max_failures=MAX_RETRIES),
-            callbacks=[Advance()],
+            callbacks=[Advance(progress)],
             verbose=0,
         ),
     )
@@ -71,6 +66,22 @@ def run_on_tune(
     if failed:
         name, why = failed[0]
         raise CfdataError(f"trial {name} failed: {why} ({len(failed)} of {len(todo)} failed)")
+
+
+class Advance(tune.Callback):
+    """Moves the driver's progress bar by one per finished trial. Tune pickles its run config
+    (``tuner.pkl``); the bar, which holds locks, stays out of the pickle (only the driver's
+    callback calls it)."""
+
+    def __init__(self, progress: Callable[[int], None] | None) -> None:
+        self.progress = progress
+
+    def __getstate__(self) -> dict:
+        return {"progress": None}
+
+    def on_trial_complete(self, iteration, trials, trial, **info) -> None:
+        if self.progress is not None:
+            self.progress(1)
 
 
 def _reason(error: BaseException) -> str:

@@ -170,3 +170,25 @@ def test_an_arm_without_rep_mode_gets_the_variants_default_as_on_the_command_lin
     data["arms"] = {"cf": {"variant": "cf-intervene", "cf_model": "m"}}
     (trial,) = parse(data).trials
     assert trial.config.rep_mode == TrainConfig(variant=Variant.CF_INTERVENE).rep_mode
+
+
+def test_the_tune_callback_pickles_without_the_drivers_progress_bar():
+    """Tune pickles its run config; the CLI's bar (with its locks) must stay in the driver."""
+    import threading
+
+    from ray import cloudpickle
+
+    from cftrain.ray_sweep import Advance
+
+    calls = []
+
+    class Bar:
+        lock = threading.RLock()  # as a rich progress bar holds
+
+        def __call__(self, n):
+            calls.append(n)
+
+    callback = Advance(Bar())
+    assert cloudpickle.loads(cloudpickle.dumps(callback)).progress is None
+    callback.on_trial_complete(0, [], None)
+    assert calls == [1]
