@@ -157,8 +157,8 @@ def reference_jobs(args) -> list[Path]:
 
     out = []
     for name, make in (("pretrained", lambda: PretrainedActor("pushing")), ("hold", HoldStill)):
-        run = args.out / "reference" / f"{name}-s0"
-        step = run / "eval" / "step-000000000"
+        folder = args.out / "reference" / f"{name}-s0"
+        step = folder / "eval" / "step-000000000"
         scores = step / "confounder_scores.json"
         meta = {"label": name, "seed": 0, "steps": args.episode_steps, "episodes": args.episodes}
         if scores.is_file() and any(jsonfile.read(scores).get(k) != v for k, v in meta.items()):
@@ -174,7 +174,7 @@ def reference_jobs(args) -> list[Path]:
         if name == "pretrained" and not (step / "scores.json").is_file():
             run_cmd = [BIN / "cftrain", "eval", "--actor", "pretrained", "--episodes"]
             run([*run_cmd, args.p_episodes, "--seed", 0, "--out", step, "--resume"])
-        out.append(run)
+        out.append(folder)
     return out
 
 
