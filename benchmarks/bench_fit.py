@@ -20,8 +20,8 @@ import torch
 sys.path.insert(0, str(Path(__file__).parent))
 from common import best_of  # noqa: E402
 
-from cfdata.config import RecordConfig  # noqa: E402
-from cfdata.recorder import record  # noqa: E402
+from cfdata.recording.config import RecordConfig  # noqa: E402
+from cfdata.recording.recorder import record  # noqa: E402
 from cfmodels import cache, dataset, stepwise  # noqa: E402
 from cfmodels.config import preset  # noqa: E402
 from cfmodels.fitting import build  # noqa: E402

@@ -26,9 +26,9 @@ os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 sys.path.insert(0, str(Path(__file__).parent))
 from common import best_of  # noqa: E402
 
-from cfdata.config import RecordConfig  # noqa: E402
-from cfdata.manifest import manifest_path, open_dataset  # noqa: E402
-from cfdata.recorder import record  # noqa: E402
+from cfdata.format.manifest import manifest_path, open_dataset  # noqa: E402
+from cfdata.recording.config import RecordConfig  # noqa: E402
+from cfdata.recording.recorder import record  # noqa: E402
 
 
 def cluster():
@@ -48,7 +48,7 @@ def counter_rate(n: int) -> float:
     """Item updates per second the driver's progress counter absorbs (two senders)."""
     import ray
 
-    from cfdata.ray_backend import _counter
+    from cfdata.recording.ray_backend import _counter
 
     counter = _counter()
 

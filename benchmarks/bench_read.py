@@ -19,10 +19,10 @@ from mcap.reader import make_reader
 sys.path.insert(0, str(Path(__file__).parent))
 from common import best_of  # noqa: E402
 
-from cfdata import schema  # noqa: E402
-from cfdata.config import Mode, RecordConfig  # noqa: E402
-from cfdata.reader import open_recording  # noqa: E402
-from cfdata.recorder import record  # noqa: E402
+from cfdata.format import schema  # noqa: E402
+from cfdata.format.reader import open_recording  # noqa: E402
+from cfdata.recording.config import Mode, RecordConfig  # noqa: E402
+from cfdata.recording.recorder import record  # noqa: E402
 
 
 def main() -> None:

@@ -23,12 +23,12 @@ import torch
 sys.path.insert(0, str(Path(__file__).parent))
 from common import bare_episode, bare_triplet, best_of, profile, seeded, stepping_floor  # noqa: E402
 
-from cfdata.actors import PretrainedActor  # noqa: E402
-from cfdata.config import Mode, RecordConfig  # noqa: E402
-from cfdata.env import CausalWorldEnv  # noqa: E402
-from cfdata.interventions import Target  # noqa: E402
-from cfdata.reader import open_recording  # noqa: E402
-from cfdata.recorder import record, record_shard  # noqa: E402
+from cfdata.format.interventions import Target  # noqa: E402
+from cfdata.format.reader import open_recording  # noqa: E402
+from cfdata.recording.config import Mode, RecordConfig  # noqa: E402
+from cfdata.recording.recorder import record, record_shard  # noqa: E402
+from cfdata.sim.actors import PretrainedActor  # noqa: E402
+from cfdata.sim.env import CausalWorldEnv  # noqa: E402
 
 
 def main() -> None:

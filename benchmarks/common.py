@@ -7,9 +7,9 @@ from collections.abc import Callable
 
 import numpy as np
 
-from cfdata.actors import Actor
-from cfdata.env import CausalWorldEnv
-from cfdata.interventions import Target
+from cfdata.format.interventions import Target
+from cfdata.sim.actors import Actor
+from cfdata.sim.env import CausalWorldEnv
 
 
 def best_of(fn: Callable[[], object], repeats: int = 3) -> float:
@@ -54,13 +54,13 @@ def stepping_floor(env: CausalWorldEnv, recording) -> None:
 
 #: The parts of a recording that ``profile`` times: name -> (class, method).
 PARTS = {
-    "stepping": ("cfdata.env:CausalWorldEnv", "step"),
-    "latching": ("cfdata.env:CausalWorldEnv", "_latch_all"),
-    "latching_c": ("cfdata.env:CausalWorldEnv", "latch"),
+    "stepping": ("cfdata.sim.env:CausalWorldEnv", "step"),
+    "latching": ("cfdata.sim.env:CausalWorldEnv", "_latch_all"),
+    "latching_c": ("cfdata.sim.env:CausalWorldEnv", "latch"),
     "default_reset": ("causal_world.envs.causalworld:CausalWorld", "reset_default_state"),
-    "actor": ("cfdata.actors:PretrainedActor", "act"),
-    "state_reads": ("cfdata.env:CausalWorldEnv", "state_variables"),
-    "writer": ("cfdata.writer:RecordingWriter", "write_episode"),
+    "actor": ("cfdata.sim.actors:PretrainedActor", "act"),
+    "state_reads": ("cfdata.sim.env:CausalWorldEnv", "state_variables"),
+    "writer": ("cfdata.format.writer:RecordingWriter", "write_episode"),
 }
 
 

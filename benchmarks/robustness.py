@@ -149,8 +149,8 @@ def reference_jobs(args) -> list[Path]:
     """The pretrained actor (the level every arm starts at) and the do-nothing floor (holding
     still) on the same protocols, episodes and horizon; one "seed" each: both are deterministic
     and the episodes are the same for every seed."""
-    from cfdata import jsonfile
-    from cfdata.actors import PretrainedActor
+    from cfdata.base import jsonfile
+    from cfdata.sim.actors import PretrainedActor
     from cftrain.confounder_eval import evaluate_confounders
     from cftrain.knobs import HoldStill
     from cftrain.protocols import ConfounderProtocol

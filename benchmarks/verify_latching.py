@@ -21,10 +21,10 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
-from cfdata.config import Factual, Mode, RecordConfig, parse_confounders
-from cfdata.env import CausalWorldEnv
-from cfdata.interventions import Target
-from cfdata.recorder import record
+from cfdata.format.interventions import Target
+from cfdata.recording.config import Factual, Mode, RecordConfig, parse_confounders
+from cfdata.recording.recorder import record
+from cfdata.sim.env import CausalWorldEnv
 
 MODES = {
     "counterfactual sampled": {"mode": Mode.COUNTERFACTUAL, "factual": Factual.SAMPLED},

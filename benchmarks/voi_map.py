@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata import jsonfile
+from cfdata.base import jsonfile
 from cftrain.confounder_eval import episode_seeds
 from cftrain.voi import Grid, actor_key, knob_voi, score_cell
 

@@ -10,26 +10,26 @@ import importlib
 from typing import TYPE_CHECKING
 
 _EXPORTS = {
-    "LAYOUT": "cfdata.layout",
-    "CfdataError": "cfdata.errors",
-    "RecordingError": "cfdata.errors",
-    "Intervention": "cfdata.interventions",
-    "InterventionEvent": "cfdata.interventions",
-    "Policy": "cfdata.policy",
-    "RecordConfig": "cfdata.config",
-    "WorldSpec": "cfdata.world",
-    "record": "cfdata.recorder",
-    "Scope": "cfdata.interventions",
-    "Space": "cfdata.interventions",
-    "Target": "cfdata.interventions",
-    "Recording": "cfdata.reader",
-    "Dataset": "cfdata.dataset",
-    "open_recording": "cfdata.reader",
-    "open_dataset": "cfdata.manifest",
-    "Episode": "cfdata.records",
-    "Role": "cfdata.records",
-    "Triplet": "cfdata.records",
-    "TripletLink": "cfdata.records",
+    "LAYOUT": "cfdata.format.layout",
+    "CfdataError": "cfdata.base.errors",
+    "RecordingError": "cfdata.base.errors",
+    "Intervention": "cfdata.format.interventions",
+    "InterventionEvent": "cfdata.format.interventions",
+    "Policy": "cfdata.sim.policy",
+    "RecordConfig": "cfdata.recording.config",
+    "WorldSpec": "cfdata.sim.world",
+    "record": "cfdata.recording.recorder",
+    "Scope": "cfdata.format.interventions",
+    "Space": "cfdata.format.interventions",
+    "Target": "cfdata.format.interventions",
+    "Recording": "cfdata.format.reader",
+    "Dataset": "cfdata.format.dataset",
+    "open_recording": "cfdata.format.reader",
+    "open_dataset": "cfdata.format.manifest",
+    "Episode": "cfdata.format.records",
+    "Role": "cfdata.format.records",
+    "Triplet": "cfdata.format.records",
+    "TripletLink": "cfdata.format.records",
 }
 __all__ = [
     "CfdataError",
@@ -55,17 +55,17 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
-    from cfdata.config import RecordConfig
-    from cfdata.dataset import Dataset
-    from cfdata.errors import CfdataError, RecordingError
-    from cfdata.interventions import Intervention, InterventionEvent, Scope, Space, Target
-    from cfdata.layout import LAYOUT
-    from cfdata.manifest import open_dataset
-    from cfdata.policy import Policy
-    from cfdata.reader import Recording, open_recording
-    from cfdata.recorder import record
-    from cfdata.records import Episode, Role, Triplet, TripletLink
-    from cfdata.world import WorldSpec
+    from cfdata.base.errors import CfdataError, RecordingError
+    from cfdata.format.dataset import Dataset
+    from cfdata.format.interventions import Intervention, InterventionEvent, Scope, Space, Target
+    from cfdata.format.layout import LAYOUT
+    from cfdata.format.manifest import open_dataset
+    from cfdata.format.reader import Recording, open_recording
+    from cfdata.format.records import Episode, Role, Triplet, TripletLink
+    from cfdata.recording.config import RecordConfig
+    from cfdata.recording.recorder import record
+    from cfdata.sim.policy import Policy
+    from cfdata.sim.world import WorldSpec
 
 
 def __getattr__(name: str):

@@ -11,8 +11,8 @@ from typing import Annotated
 import typer
 
 from cfdata import shell
-from cfdata.config import RecordConfig
-from cfdata.export_config import ExportConfig
+from cfdata.export.config import ExportConfig
+from cfdata.recording.config import RecordConfig
 from cfdata.viz.config import ViewConfig
 
 app = typer.Typer(no_args_is_help=True, help=__doc__)
@@ -34,14 +34,14 @@ def record(
     as_json: Annotated[bool, typer.Option("--json", help="print the summaries as JSON")] = False,
 ) -> None:
     """Record CausalWorld rollouts and interventions into MCAP."""
-    from cfdata.recorder import record as run
+    from cfdata.recording.recorder import record as run
 
     with shell.guard("finished episodes are kept in the .partial file(s)"):
         config = config.validate()
         with shell.counter(f"recording {config.mode.value}", config.count) as advance:
             paths = run(config, progress=advance, force=force)
     if as_json:
-        from cfdata.summary import summaries
+        from cfdata.format.summary import summaries
 
         typer.echo(json.dumps(summaries(paths), indent=2))
         return
@@ -56,7 +56,7 @@ def fetch(
     out: Annotated[Path, typer.Option(help="local folder")] = Path("recordings"),
 ) -> None:
     """Copy a recording, or a manifest and its shards, from a pyarrow.fs filesystem."""
-    from cfdata.remote import fetch as run
+    from cfdata.format.remote import fetch as run
 
     with shell.guard():
         typer.echo(str(run(uri, out)))
@@ -73,18 +73,18 @@ def info(
     ] = False,
 ) -> None:
     """Counts of episodes, triplets, steps and interventions; task, mode, completeness."""
-    from cfdata.summary import summaries, summary_table
+    from cfdata.format.summary import summaries, summary_table
 
     with shell.guard():
         rows = summaries(files)
         if stats:
-            from cfdata.summary import print_stats
+            from cfdata.format.summary import print_stats
 
             return print_stats(files, as_json)
         if card:
-            from cfdata.card import card as make_card
-            from cfdata.manifest import expand
-            from cfdata.reader import open_recording
+            from cfdata.format.card import card as make_card
+            from cfdata.format.manifest import expand
+            from cfdata.format.reader import open_recording
 
             typer.echo("\n".join(make_card(open_recording(f)) for f in expand(files)))
             return
@@ -102,7 +102,7 @@ def validate(
     as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
 ) -> None:
     """Check integrity and invariants; --resimulate N replays episodes (deviation 0 expected)."""
-    from cfdata.validate import validate_files
+    from cfdata.recording.validate import validate_files
 
     show = None if as_json else (lambda r: typer.echo(r.describe()))
     total = resimulate * len(files) if resimulate > 0 else None
@@ -125,7 +125,7 @@ def recover(
     as_json: Annotated[bool, typer.Option("--json", help="print the summary as JSON")] = False,
 ) -> None:
     """Rewrite a partial recording as a clean indexed file (and re-read it)."""
-    from cfdata.recover import recover as run
+    from cfdata.format.recover import recover as run
 
     with shell.guard():
         rec = run(file, out, force=force)
@@ -141,7 +141,7 @@ def recover(
 @shell.config_command(ExportConfig)
 def export(files: Files, config: ExportConfig) -> None:
     """Write recordings as Parquet tables (steps, triplets, interventions) or a Minari dataset."""
-    from cfdata.export import run_export
+    from cfdata.export.run import run_export
 
     with shell.guard():
         result = run_export(files, config.validate())

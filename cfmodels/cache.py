@@ -25,10 +25,10 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
-from cfdata import schema
-from cfdata.cachedir import cache_root
-from cfdata.errors import RecordingNotFoundError
-from cfdata.outputs import check_folder
+from cfdata.base.cachedir import cache_root
+from cfdata.base.errors import RecordingNotFoundError
+from cfdata.base.outputs import check_folder
+from cfdata.format import schema
 from cfmodels.errors import DatasetError
 
 #: Bumped whenever the columns change; part of every key.
@@ -38,7 +38,7 @@ CONFOUNDER_PREFIX = "confounder."
 
 def default_cache_dir() -> Path:
     """``$CFMODELS_CACHE``, else ``triplets`` in the user's cache folder
-    (:func:`cfdata.cachedir.cache_root`: ``$XDG_CACHE_HOME/causalcf``)."""
+    (:func:`cfdata.base.cachedir.cache_root`: ``$XDG_CACHE_HOME/causalcf``)."""
     env = os.environ.get("CFMODELS_CACHE")
     return Path(env) if env else cache_root() / "triplets"
 
@@ -77,7 +77,7 @@ class TripletArrays:
 
 
 def _decode(path: Path, key: str) -> pa.Table:
-    from cfdata.reader import open_recording
+    from cfdata.format.reader import open_recording
 
     rec = open_recording(path)
     triplets = list(rec.triplets())

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cfdata.layout import LAYOUT
+from cfdata.format.layout import LAYOUT
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError
 from cfmodels.model import CFModel

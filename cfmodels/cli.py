@@ -9,6 +9,7 @@ from typing import Annotated
 
 import typer
 
+import cfmodels.install  # noqa: F401  (its needs in the install hints)
 from cfdata import shell
 from cfmodels.config import PRESETS, FitConfig
 from cfmodels.viz_config import VizConfig
@@ -76,7 +77,7 @@ def evaluate(
     allow_incomplete: Incomplete = False,
 ) -> None:
     """Metrics of a fitted model on other recordings (all their triplets)."""
-    from cfdata import jsonfile
+    from cfdata.base import jsonfile
     from cfmodels.evaluate import evaluate_files
     from cfmodels.report import summary_lines
 
@@ -135,7 +136,7 @@ def viz(
 @app.command()
 def layout(as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False) -> None:
     """The observation layout the CF model's tokenizer reads (variables and index ranges)."""
-    from cfdata.layout import LAYOUT
+    from cfdata.format.layout import LAYOUT
 
     if as_json:
         typer.echo(json.dumps(LAYOUT.to_json()))

@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields, replace
 from enum import StrEnum
 
-from cfdata.errors import ConfigError
-from cfdata.options import DEVICES, option
+from cfdata.base.errors import ConfigError
+from cfdata.base.options import DEVICES, option
 
 #: The presets of ``cfmodels fit --preset`` (:data:`PRESETS`).
 PRESET_NAMES = ("paper", "default")

@@ -7,15 +7,15 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata import manifest
-from cfdata.errors import RecordingNotFoundError
+from cfdata.base.errors import RecordingNotFoundError
+from cfdata.format import manifest
 from cfmodels import cache
 from cfmodels.errors import DatasetError
 
 
 def expand(patterns: list[str | Path]) -> list[Path]:
-    """:func:`cfdata.manifest.expand` (files, folders, manifests, globs, URIs), its refusal as
-    a :class:`DatasetError`."""
+    """:func:`cfdata.format.manifest.expand` (files, folders, manifests, globs, URIs), its
+    refusal as a :class:`DatasetError`."""
     try:
         return manifest.expand(patterns)
     except RecordingNotFoundError as exc:

@@ -1,7 +1,7 @@
-"""Errors of the CF-model commands; like every :class:`~cfdata.errors.CfdataError` the CLI turns
-them into one line and exit code 2."""
+"""Errors of the CF-model commands; like every :class:`~cfdata.base.errors.CfdataError` the CLI
+turns them into one line and exit code 2."""
 
-from cfdata.errors import CfdataError
+from cfdata.base.errors import CfdataError
 
 
 class DatasetError(CfdataError):

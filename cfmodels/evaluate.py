@@ -135,7 +135,7 @@ def evaluate_files(
 ) -> dict:
     """``cfmodels eval``: :func:`evaluate` of the model in ``model_dir`` on every triplet of
     ``files``, with the counts of triplets and files."""
-    from cfdata.errors import ConfigError
+    from cfdata.base.errors import ConfigError
     from cfmodels import checkpoint, dataset
 
     if seed < 0:

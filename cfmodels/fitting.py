@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cfdata import jsonfile
-from cfdata.errors import ConfigError
-from cfdata.lock import output_lock
-from cfdata.outputs import check_output_folder, move_aside
+from cfdata.base import jsonfile
+from cfdata.base.errors import ConfigError
+from cfdata.base.lock import output_lock
+from cfdata.base.outputs import check_output_folder, move_aside
 from cfmodels import checkpoint, dataset
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError, FitError

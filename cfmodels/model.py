@@ -19,7 +19,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from cfdata.layout import LAYOUT, ObservationLayout
+from cfdata.format.layout import LAYOUT, ObservationLayout
 from cfmodels.config import ModelConfig, Stability
 from cfmodels.network import InteractionNetwork
 from cfmodels.normaliser import Normaliser

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.outputs import check_file
+from cfdata.base.outputs import check_file
 from cfmodels import checkpoint, predict
 from cfmodels.errors import CheckpointError
 

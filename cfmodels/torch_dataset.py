@@ -31,7 +31,8 @@ from cfmodels.dataset import expand
 
 
 class TripletDataset(Dataset):
-    """``paths``: files, folders, manifests, globs or URIs (:func:`cfdata.manifest.expand`)."""
+    """``paths``: files, folders, manifests, globs or URIs
+    (:func:`cfdata.format.manifest.expand`)."""
 
     def __init__(
         self,

@@ -14,12 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.errors import ConfigError
-from cfdata.layout import LAYOUT
-from cfdata.outputs import check_file
-from cfdata.reader import open_complete
+from cfdata.base.errors import ConfigError
+from cfdata.base.outputs import check_file
+from cfdata.format.layout import LAYOUT
+from cfdata.format.reader import open_complete
+from cfdata.format.writer import Denormaliser
 from cfdata.viz import blueprint, rrd, scene
-from cfdata.writer import Denormaliser
 from cfmodels import checkpoint, predict
 from cfmodels.errors import DatasetError
 from cfmodels.viz_config import VizConfig

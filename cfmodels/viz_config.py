@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from cfdata.options import option
+from cfdata.base.options import option
 from cfdata.viz.config import ViewConfig
 
 

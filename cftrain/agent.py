@@ -1,4 +1,4 @@
-"""A SAC agent as a :class:`cfdata.policy.Policy`: the one way this toolkit runs a trained
+"""A SAC agent as a :class:`cfdata.sim.policy.Policy`: the one way this toolkit runs a trained
 agent, in causalcf-iter's recordings and in evaluation alike.
 
 The agent reads the observation with the representation appended, exactly as it was trained:
@@ -14,8 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cfdata.policy import Policy, Step
-from cfdata.rollout import window
+from cfdata.sim.policy import Policy, Step
+from cfdata.sim.rollout import window
 
 #: ``encoder(window (T, D)) -> U (R,)``.
 Encoder = Callable[[np.ndarray], np.ndarray]

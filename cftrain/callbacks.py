@@ -9,7 +9,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from cfdata.sb3file import save_replay
+from cfdata.sim.sb3file import save_replay
 from cftrain import replayable
 from cftrain.runfolder import RunFolder
 from cftrain.sb3 import BaseCallback

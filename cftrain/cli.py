@@ -10,6 +10,7 @@ from typing import Annotated
 
 import typer
 
+import cftrain.install  # noqa: F401  (its needs in the install hints)
 from cfdata import shell
 from cftrain.config import METRICS, EvalConfig, TrainConfig
 from cftrain.protocols import ConfounderEvalConfig
@@ -28,7 +29,7 @@ def _root(version: Annotated[bool, shell.version_option("cftrain")] = False) -> 
 @app.command()
 def tasks(as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False) -> None:
     """The supported tasks with the paper's dense reward weights and frame skip."""
-    from cfdata.tasks import SKIP_FRAME, TASKS
+    from cfdata.format.tasks import SKIP_FRAME, TASKS
 
     rows = {
         name: {"dense_reward_weights": list(t.dense_reward_weights), "skip_frame": SKIP_FRAME}

@@ -6,10 +6,10 @@ from dataclasses import asdict, dataclass, fields
 from enum import StrEnum
 from pathlib import Path
 
-from cfdata.errors import ConfigError
-from cfdata.options import DEVICES, option
-from cfdata.ranges import ConfounderRange, parse_ranges, ranges_option
-from cfdata.tasks import TASK_NAMES, task_spec
+from cfdata.base.errors import ConfigError
+from cfdata.base.options import DEVICES, option
+from cfdata.format.tasks import TASK_NAMES, task_spec
+from cfdata.sim.ranges import ConfounderRange, parse_ranges, ranges_option
 
 
 class Variant(StrEnum):

@@ -16,14 +16,14 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.config import EPISODE_STEPS
-from cfdata.env import CausalWorldEnv
-from cfdata.errors import ConfigError
-from cfdata.interventions import Space
-from cfdata.modes import item_seed
-from cfdata.policy import Policy
-from cfdata.ranges import ConfounderRange
-from cfdata.rollout import rollout
+from cfdata.base.errors import ConfigError
+from cfdata.format.interventions import Space
+from cfdata.recording.config import EPISODE_STEPS
+from cfdata.recording.modes import item_seed
+from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.policy import Policy
+from cfdata.sim.ranges import ConfounderRange
+from cfdata.sim.rollout import rollout
 from cftrain.protocols import ConfounderEvalConfig, ConfounderProtocol
 from cftrain.wrappers import LatchedConfounders, NewGoalEveryReset
 
@@ -122,7 +122,7 @@ def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
     no state crosses protocols) on ``cfg.protocols``, kept protocol by protocol
     (:mod:`cftrain.protocol_log`); writes ``confounder_scores.json``. An oracle agent needs
     every ranged confounder of its run."""
-    from cfdata.lock import output_lock
+    from cfdata.base.lock import output_lock
     from cftrain.evaluate import checkpoint_of, label_of, run_agent
     from cftrain.protocol_log import ProtocolLog
 

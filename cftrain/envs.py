@@ -7,9 +7,9 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from cfdata.actors import PretrainedActor
-from cfdata.env import CausalWorldEnv
-from cfdata.interventions import Space
+from cfdata.format.interventions import Space
+from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.env import CausalWorldEnv
 from cftrain import episode_reps
 from cftrain.config import RepMode, TrainConfig
 from cftrain.replayable import Replayable

@@ -24,7 +24,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from cfdata.ranges import ConfounderRange
+from cfdata.sim.ranges import ConfounderRange
 
 #: ``encoder(window (T, D)) -> U (R,)``.
 Encoder = Callable[[np.ndarray], np.ndarray]

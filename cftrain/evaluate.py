@@ -12,13 +12,13 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata import jsonfile
-from cfdata.config import EPISODE_STEPS
-from cfdata.errors import CfdataError, ConfigError
-from cfdata.layout import LAYOUT
-from cfdata.modes import item_seed
-from cfdata.policy import Policy
-from cfdata.world import WorldSpec, benchmark, evaluation_module
+from cfdata.base import jsonfile
+from cfdata.base.errors import CfdataError, ConfigError
+from cfdata.format.layout import LAYOUT
+from cfdata.recording.config import EPISODE_STEPS
+from cfdata.recording.modes import item_seed
+from cfdata.sim.policy import Policy
+from cfdata.sim.world import WorldSpec, benchmark, evaluation_module
 from cftrain.agent import AgentPolicy, Residual
 from cftrain.config import DEFAULT_EPISODES, METRICS, PROTOCOLS, EvalConfig, RepMode, TrainConfig
 
@@ -27,7 +27,7 @@ __all__ = ["DEFAULT_EPISODES", "METRICS", "PROTOCOLS", "EvalConfig", "evaluate",
 
 def pipeline_kwargs(cfg: EvalConfig, protocol: str) -> dict:
     """Arguments of CausalWorld's EvaluationPipeline for one protocol of ``cfg``: the task's
-    world as :class:`cfdata.world.WorldSpec` builds it for training."""
+    world as :class:`cfdata.sim.world.WorldSpec` builds it for training."""
     spec = WorldSpec(cfg.task)
     return {
         "evaluation_protocols": [
@@ -82,7 +82,7 @@ def evaluate_policy(policy: Policy, cfg: EvalConfig) -> dict:
 
 
 def _agent(checkpoint: Path, width: int, trust_pickle: bool = False):
-    from cfdata.sb3file import load_agent
+    from cfdata.sim.sb3file import load_agent
 
     # nothing unpickled unless trust_pickle
     model = load_agent(checkpoint / "sac.zip", trust_pickle=trust_pickle, device="cpu")
@@ -102,7 +102,7 @@ def run_of(checkpoint: Path) -> Path:
 def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: bool = False):
     """The agent of a run checkpoint exactly as it trained, and the CF model active at that
     checkpoint (or None): its representation mode and its residual over the pretrained actor."""
-    from cfdata.actors import PretrainedActor
+    from cfdata.sim.actors import PretrainedActor
     from cftrain.envs import episode_rep
 
     rep = None
@@ -134,7 +134,7 @@ def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: b
 
 def _true_confounders(env, names: list[str]) -> dict[str, tuple[float, ...]]:
     """PRIVILEGED: the evaluation world's own mass and friction, for an oracle agent."""
-    from cfdata.interventions import Target, current_value
+    from cfdata.format.interventions import Target, current_value
 
     state = env.get_current_state_variables()
     return {n: current_value(Target(n), state) for n in names}
@@ -195,12 +195,12 @@ def evaluate(cfg: EvalConfig, progress=None) -> EvalResult:
     """``cftrain eval``: evaluate a run's checkpoint (or the pretrained actor), protocol by
     protocol (kept as each finishes, see :mod:`cftrain.protocol_log`); writes ``scores.json``
     and ``scores.png`` into the output folder. ``progress(1)`` after each episode."""
-    from cfdata.lock import output_lock
+    from cfdata.base.lock import output_lock
     from cftrain.protocol_log import ProtocolLog
 
     cfg = cfg.validate()
     if cfg.actor is not None:
-        from cfdata.actors import PretrainedActor
+        from cfdata.sim.actors import PretrainedActor
 
         label = f"pretrained {cfg.task}"
         out = cfg.out or Path("runs/eval") / f"pretrained-{cfg.task}"

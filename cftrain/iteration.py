@@ -16,7 +16,7 @@ import numpy as np
 
 import cfdata
 import cfmodels
-from cfdata import jsonfile
+from cfdata.base import jsonfile
 from cftrain.agent import AgentPolicy, EpisodeEncoder, Residual
 from cftrain.config import RepMode, TrainConfig
 from cftrain.runfolder import RunFolder
@@ -93,7 +93,7 @@ class Refit:
         """``iter_triplets`` triplets with the agent acting as it trains: with the constant U,
         or (episode mode) with U inferred from a probe of each episode's start."""
         cfg = self.cfg
-        from cfdata.actors import PretrainedActor
+        from cfdata.sim.actors import PretrainedActor
         from cftrain.envs import episode_rep
 
         episodes = None

@@ -19,8 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cfdata.layout import LAYOUT
-from cfdata.policy import Policy
+from cfdata.format.layout import LAYOUT
+from cfdata.sim.policy import Policy
 
 _Q = LAYOUT.slice("robot.joint_positions")
 #: Steps of a pushing episode that the strike knob acts on (contact comes at steps 4-12, and

@@ -12,9 +12,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from cfdata.actors import PretrainedActor
-from cfdata.interventions import Space
-from cfdata.world import WorldSpec, evaluation_module
+from cfdata.format.interventions import Space
+from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.world import WorldSpec, evaluation_module
 from cftrain.agent import EpisodeEncoder
 
 

@@ -25,9 +25,9 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from cfdata import jsonfile
-from cfdata.errors import ConfigError
-from cfdata.outputs import check_folder
+from cfdata.base import jsonfile
+from cfdata.base.errors import ConfigError
+from cfdata.base.outputs import check_folder
 
 
 def _read(path: Path) -> dict:

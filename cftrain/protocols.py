@@ -6,9 +6,9 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from cfdata.errors import ConfigError
-from cfdata.options import option
-from cfdata.ranges import ConfounderRange, parse_ranges
+from cfdata.base.errors import ConfigError
+from cfdata.base.options import option
+from cfdata.sim.ranges import ConfounderRange, parse_ranges
 
 
 @dataclass(frozen=True)

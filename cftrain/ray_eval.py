@@ -8,8 +8,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from cfdata.errors import CfdataError
-from cfdata.ray_backend import MAX_RETRIES, connect
+from cfdata.base.errors import CfdataError
+from cfdata.recording.ray_backend import MAX_RETRIES, connect
 
 
 def run_protocols(

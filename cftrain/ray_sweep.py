@@ -16,8 +16,8 @@ from collections.abc import Callable
 
 from ray import tune
 
-from cfdata.errors import CfdataError
-from cfdata.ray_backend import MAX_RETRIES, connect
+from cfdata.base.errors import CfdataError
+from cfdata.recording.ray_backend import MAX_RETRIES, connect
 from cftrain.sweep_config import SweepConfig, Trial
 
 

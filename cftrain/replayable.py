@@ -29,8 +29,8 @@ import gymnasium as gym
 import numpy as np
 import torch
 
-from cfdata import jsonfile
-from cfdata.errors import ConfigError
+from cfdata.base import jsonfile
+from cfdata.base.errors import ConfigError
 
 STATE_FILE = "resume.json"
 ARRAYS_FILE = "resume.npz"

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.errors import ConfigError
+from cfdata.base.errors import ConfigError
 
 
 def find_scores(path: Path) -> Path:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from cfdata.errors import ConfigError
+from cfdata.base.errors import ConfigError
 from cftrain.config import TrainConfig, Variant
 
 

@@ -15,8 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata import jsonfile
-from cfdata.errors import ConfigError
+from cfdata.base import jsonfile
+from cfdata.base.errors import ConfigError
 from cftrain.stats import MIN_EPISODES_FOR_STARS, difference, holm, summary
 
 _RUN = re.compile(r"^(?P<arm>.+)-s(?P<seed>\d+)$")

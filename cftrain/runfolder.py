@@ -23,8 +23,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from cfdata.errors import ConfigError
-from cfdata.outputs import move_aside
+from cfdata.base.errors import ConfigError
+from cfdata.base.outputs import move_aside
 
 MONITOR = "monitor.csv"
 
@@ -107,7 +107,7 @@ class RunFolder:
 
     def move_aside(self) -> Path:
         """``--force``: the run it replaces moves to ``RUN.replaced-N``
-        (:func:`cfdata.outputs.move_aside`)."""
+        (:func:`cfdata.base.outputs.move_aside`)."""
         return move_aside(self.root)
 
     def truncate_monitor(self, step: int) -> None:

@@ -1,7 +1,7 @@
 """stable-baselines3 for this package, imported after gym is imported quietly: SB3 probes for gym,
 whose import prints a banner."""
 
-from cfdata.world import import_gym_quietly
+from cfdata.sim.world import import_gym_quietly
 
 import_gym_quietly()
 

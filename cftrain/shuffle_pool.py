@@ -16,8 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.errors import ConfigError
-from cfdata.modes import item_seed
+from cfdata.base.errors import ConfigError
+from cfdata.recording.modes import item_seed
 from cftrain.config import TrainConfig
 
 FILE = "shuffle_pool.npy"
@@ -27,10 +27,10 @@ SIZE = 64
 
 def build(cfg: TrainConfig, rep, size: int = SIZE) -> np.ndarray:
     """(size, R) float32: the online U of ``size`` training-distribution episodes."""
-    from cfdata.actors import PretrainedActor
-    from cfdata.env import CausalWorldEnv
-    from cfdata.interventions import Space
-    from cfdata.rollout import window
+    from cfdata.format.interventions import Space
+    from cfdata.sim.actors import PretrainedActor
+    from cfdata.sim.env import CausalWorldEnv
+    from cfdata.sim.rollout import window
     from cftrain.wrappers import LatchedConfounders, NewGoalEveryReset
 
     env = CausalWorldEnv(cfg.task, space=Space.A, seed=cfg.seed, ranges=cfg.confounder_range)
@@ -63,7 +63,7 @@ def load(path: Path, width: int) -> np.ndarray:
 
 def load_or_build(root: Path, cfg: TrainConfig, rep) -> np.ndarray:
     """The pool of the run folder ``root``: read when it is there, else built and saved."""
-    from cfdata.atomic import write_bytes
+    from cfdata.base.atomic import write_bytes
 
     path = Path(root) / FILE
     if path.is_file():

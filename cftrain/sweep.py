@@ -20,9 +20,9 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from cfdata import jsonfile
-from cfdata.errors import CfdataError
-from cfdata.lock import output_lock
+from cfdata.base import jsonfile
+from cfdata.base.errors import CfdataError
+from cfdata.base.lock import output_lock
 from cftrain.runfolder import RunFolder, fixed_fields
 from cftrain.sweep_config import SweepConfig, Trial
 

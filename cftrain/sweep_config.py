@@ -40,7 +40,7 @@ import tomllib
 from dataclasses import dataclass, fields, replace
 from pathlib import Path
 
-from cfdata.errors import ConfigError
+from cfdata.base.errors import ConfigError
 from cftrain.config import EvalConfig, SACConfig, TrainConfig
 from cftrain.protocols import ConfounderEvalConfig, ConfounderProtocol
 from cftrain.robustness import Contrast

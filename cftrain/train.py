@@ -7,10 +7,10 @@ from pathlib import Path
 
 import torch
 
-from cfdata.errors import ConfigError
-from cfdata.lock import output_lock
-from cfdata.outputs import check_output_folder
-from cfdata.sb3file import load_agent, load_replay
+from cfdata.base.errors import ConfigError
+from cfdata.base.lock import output_lock
+from cfdata.base.outputs import check_output_folder
+from cfdata.sim.sb3file import load_agent, load_replay
 from cfmodels.fitting import device_for
 from cftrain import replayable
 from cftrain.callbacks import REPLAY_FILE, Checkpoints, Iteration, Progress, ProgressReport
@@ -89,7 +89,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     if latest is not None:  # everything a resume reads, before anything is written
         state, rep = _resumed(latest, state, rep)
         model = load_agent(latest[1] / "sac.zip", device=device)  # never unpickled
-        # its train_freq is pickled in the zip and not rebuilt (cfdata.sb3file): the run's own
+        # its train_freq is pickled in the zip and not rebuilt (cfdata.sim.sb3file): the run's own
         model.train_freq = cfg.sac.train_freq
         model._convert_train_freq()
         if cfg.save_replay_buffer and (latest[1] / REPLAY_FILE).is_file():

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cfdata.ranges import ConfounderRange
+from cfdata.sim.ranges import ConfounderRange
 from cftrain.protocols import ConfounderProtocol
 
 #: The bar a knob's VoI must clear to count as value.
@@ -143,7 +143,7 @@ def knob_voi(values: list[float], scores: np.ndarray, grid: Grid, seed: int = 0)
 def cell_actors(task: str, knobs: dict[str, list[float]]) -> dict:
     """name -> policy of every knob value of one cell (value 1 is the pretrained actor, run
     once as ``pretrained``), plus the floor ``hold``."""
-    from cfdata.actors import PretrainedActor
+    from cfdata.sim.actors import PretrainedActor
     from cftrain.knobs import HoldStill, KnobActor
 
     base = PretrainedActor(task)

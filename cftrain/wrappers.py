@@ -1,7 +1,7 @@
 """Gymnasium wrappers that give SAC its task variant and its causal representation.
 
 Nothing in CausalWorld is edited: the representation is appended by an observation wrapper,
-the goal curriculum is a reset wrapper over :class:`cfdata.env.CausalWorldEnv`.
+the goal curriculum is a reset wrapper over :class:`cfdata.sim.env.CausalWorldEnv`.
 """
 
 from __future__ import annotations
@@ -9,11 +9,11 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 
-from cfdata.actors import Actor
-from cfdata.errors import ConfigError
-from cfdata.interventions import Space, Target
-from cfdata.layout import LAYOUT
-from cfdata.ranges import ConfounderRange
+from cfdata.base.errors import ConfigError
+from cfdata.format.interventions import Space, Target
+from cfdata.format.layout import LAYOUT
+from cfdata.sim.actors import Actor
+from cfdata.sim.ranges import ConfounderRange
 from cftrain.agent import EpisodeEncoder, Residual
 
 

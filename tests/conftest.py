@@ -9,8 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from cfdata.config import Mode, RecordConfig
-from cfdata.recorder import record
+from cfdata.recording.config import Mode, RecordConfig
+from cfdata.recording.recorder import record
 
 #: Small but real: a few triplets with short horizons on the real CausalWorld.
 TINY = dict(count=3, horizon=8, seed=7)

@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import ast
 import dataclasses
+import os
 import shutil
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import pytest
@@ -32,14 +34,62 @@ def _imports(tree: ast.AST):
             yield from (f"{node.module}.{a.name}" for a in node.names)
 
 
-def test_the_import_contracts_hold():
-    """import-linter's contracts in pyproject.toml: cftrain -> cfmodels -> cfdata, and the
-    reader, schema and codec import no simulator (transitively, lazy imports included)."""
+def _contracts() -> list[str]:
+    config = tomllib.loads((ROOT / "pyproject.toml").read_text())
+    return [c["name"] for c in config["tool"]["importlinter"]["contracts"]]
+
+
+def _lint_imports(root: Path) -> subprocess.CompletedProcess:
     exe = shutil.which("lint-imports", path=str(Path(sys.executable).parent))
     assert exe, "import-linter is a dev dependency: pip install -e '.[dev]'"
-    r = subprocess.run([exe, "--no-cache"], cwd=ROOT, capture_output=True, text=True)
+    env = {**os.environ, "PYTHONPATH": str(root)}
+    return subprocess.run([exe, "--no-cache"], cwd=root, capture_output=True, text=True, env=env)
+
+
+def test_the_import_contracts_hold():
+    """Every import-linter contract of pyproject.toml holds (transitively, lazy imports
+    included): the layers of the three packages and of cfdata, what the base install and
+    cfmodels may import, and which modules alone may import typer, rerun and Ray."""
+    r = _lint_imports(ROOT)
     assert r.returncode == 0, r.stdout + r.stderr
-    assert "2 kept, 0 broken" in r.stdout
+    assert f"{len(_contracts())} kept, 0 broken" in r.stdout
+
+
+#: contract name -> (module file, an import that breaks that contract alone).
+VIOLATIONS = {
+    "cftrain -> cfmodels -> cfdata, never upwards": ("cfdata/base/errors.py", "import cftrain"),
+    "cfdata's layers point down: cli, then recording | export | viz, sim, format, shell, base": (
+        "cfdata/sim/rollout.py",
+        "import cfdata.recording.modes",
+    ),
+    "the base install (the format, Parquet export, shell and base) imports no simulator": (
+        "cfdata/format/card.py",
+        "import pybullet",
+    ),
+    "cfmodels imports no simulator, SB3 or Ray": ("cfmodels/config.py", "import stable_baselines3"),
+    "torch never in cfdata": ("cfdata/recording/modes.py", "import torch"),
+    "typer only in the command-line modules": ("cfdata/sim/env.py", "import typer"),
+    "rerun only in the viz modules": ("cftrain/train.py", "import rerun"),
+    "ray only in the Ray modules": ("cftrain/sweep.py", "import ray"),
+}
+
+
+def test_breaking_any_contract_fails(tmp_path):
+    """Each contract, broken by one added import in a copy of the packages, is reported broken
+    (so a contract that could never fail is caught); a new contract needs its violation here."""
+    assert set(VIOLATIONS) == set(_contracts())
+    for name in (*PACKAGES, "pyproject.toml"):
+        copy = shutil.copytree if (ROOT / name).is_dir() else shutil.copy
+        copy(ROOT / name, tmp_path / name)
+    for path, line in VIOLATIONS.values():
+        with open(tmp_path / path, "a") as f:
+            f.write(f"\n{line}  # noqa\n")
+    r = _lint_imports(tmp_path)
+    assert r.returncode != 0
+    out = " ".join(r.stdout.split())
+    assert f"0 kept, {len(VIOLATIONS)} broken" in out, out
+    for name in VIOLATIONS:
+        assert f"{name} BROKEN" in out, name
 
 
 def test_no_private_module_is_imported_from_another_package():
@@ -88,7 +138,7 @@ def _params(app, command):
 @pytest.mark.parametrize(
     "cli,command,config",
     [
-        ("cfdata.cli", "record", "cfdata.config:RecordConfig"),
+        ("cfdata.cli", "record", "cfdata.recording.config:RecordConfig"),
         ("cftrain.cli", "sac", "cftrain.config:TrainConfig"),
         ("cftrain.cli", "eval", "cftrain.config:EvalConfig"),
         ("cfdata.cli", "view", "cfdata.viz.config:ViewConfig"),
@@ -149,3 +199,13 @@ def test_fit_options_default_to_the_chosen_preset(fit_file, tmp_path):
 
     saved = json.loads((tmp_path / "m/config.json").read_text())
     assert saved["model"]["hidden"] == 32 and saved["epochs"] == 1 and saved["preset"] == "paper"
+
+
+def test_no_public_name_of_cfdata_is_shadowed_by_one_of_its_sub_packages():
+    """``cfdata.record`` is the recording function: a sub-package of that name would replace it
+    as soon as anything imported the sub-package."""
+    import cfdata
+
+    layers = {p.name for p in (ROOT / "cfdata").iterdir() if (p / "__init__.py").is_file()}
+    layers |= {p.stem for p in (ROOT / "cfdata").glob("*.py")}
+    assert not layers & set(cfdata.__all__), layers & set(cfdata.__all__)

@@ -10,12 +10,12 @@ import time
 
 import pytest
 
-from cfdata.config import RecordConfig
-from cfdata.errors import ConfigError
-from cfdata.lock import output_lock
-from cfdata.reader import open_recording
-from cfdata.recorder import record
-from cfdata.recover import recover
+from cfdata.base.errors import ConfigError
+from cfdata.base.lock import output_lock
+from cfdata.format.reader import open_recording
+from cfdata.format.recover import recover
+from cfdata.recording.config import RecordConfig
+from cfdata.recording.recorder import record
 from tests import cli
 from tests.conftest import TINY
 
@@ -84,7 +84,7 @@ def test_a_second_writer_of_the_same_output_is_refused(tmp_path):
         [
             sys.executable,
             "-c",
-            "import sys, time; from pathlib import Path; from cfdata.lock import output_lock\n"
+            "import sys, time; from pathlib import Path; from cfdata.base.lock import output_lock\n"
             f"with output_lock(Path({str(out)!r})):\n    print('held', flush=True); time.sleep(30)",
         ],
         stdout=subprocess.PIPE,
@@ -117,7 +117,7 @@ def test_a_writer_that_locked_a_removed_lock_file_locks_the_path_afresh(tmp_path
     import fcntl
     import os
 
-    from cfdata.lock import _open_locked, lock_path
+    from cfdata.base.lock import _open_locked, lock_path
 
     out = tmp_path / "r.mcap"
     path = lock_path(out)
@@ -204,7 +204,7 @@ def _weights_and_buffer(step_dir):
     import numpy as np
     import torch
 
-    from cfdata.sb3file import load_agent
+    from cfdata.sim.sb3file import load_agent
 
     model = load_agent(step_dir / "sac.zip", device="cpu")
     params = {k: v.clone() for k, v in model.policy.state_dict().items()}

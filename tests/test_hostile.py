@@ -12,8 +12,8 @@ from mcap.reader import make_reader
 from typer.testing import CliRunner
 
 from cfdata.cli import app as cfdata_app
-from cfdata.reader import open_recording
-from cfdata.writer import Denormaliser, RecordingWriter
+from cfdata.format.reader import open_recording
+from cfdata.format.writer import Denormaliser, RecordingWriter
 from cfmodels.cli import app as cfmodels_app
 
 pytestmark = pytest.mark.slow

@@ -37,7 +37,8 @@ def test_the_base_install_reads_validates_and_exports(base_env, cf_file, tmp_pat
     r = run(base_env / "cfdata", "export", cf_file, "--out", tmp_path / "e")
     assert r.returncode == 0 and (tmp_path / "e/steps.parquet").is_file(), r.stderr
     proto = (
-        "from importlib.resources import files; print((files('cfdata') / 'cfdata.proto').is_file())"
+        "from importlib.resources import files; "
+        "print((files('cfdata.format') / 'cfdata.proto').is_file())"
     )
     assert run(base_env / "python", "-c", proto).stdout.strip() == "True"
     path = str(cf_file)

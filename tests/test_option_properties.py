@@ -11,9 +11,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from cfdata.config import RecordConfig
-from cfdata.errors import CfdataError, ConfigError
-from cfdata.ranges import parse_ranges
+from cfdata.base.errors import CfdataError, ConfigError
+from cfdata.recording.config import RecordConfig
+from cfdata.sim.ranges import parse_ranges
 from cfdata.viz.config import parse_indices
 from cfmodels.config import FitConfig
 from cftrain.config import EvalConfig, SACConfig, TrainConfig
@@ -147,8 +147,8 @@ def _string_options():
     import enum
     import typing
 
-    from cfdata.export_config import ExportConfig
-    from cfdata.shell import _options
+    from cfdata.export.config import ExportConfig
+    from cfdata.shell.commands import _options
     from cfdata.viz.config import ViewConfig
     from cfmodels.viz_config import VizConfig
 
@@ -195,7 +195,7 @@ def test_every_enum_like_option_shows_its_choices():
 @settings(max_examples=60, deadline=None)
 @given(text=st.text(max_size=40) | st.sampled_from(["abc", "1,x", "-1", "nan", "a=b:c", ",", ""]))
 def test_any_text_for_a_string_option_is_read_or_refused_in_one_line(command, option, text):
-    from cfdata.shell import _converted
+    from cfdata.shell.commands import _converted
 
     if option.convert is None:
         return  # an Enum without a parser: typer itself refuses anything but its choices

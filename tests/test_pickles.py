@@ -8,7 +8,7 @@ import zipfile
 import pytest
 from typer.testing import CliRunner
 
-from cfdata.sb3file import UnsafeAgentError, load_agent
+from cfdata.sim.sb3file import UnsafeAgentError, load_agent
 from cftrain.cli import app
 from cftrain.config import Variant
 from cftrain.train import train

@@ -7,7 +7,8 @@ write an ``.rrd`` file through the same scene code. rerun-sdk is an optional ext
 
 from __future__ import annotations
 
-from cfdata.errors import MissingDependencyError
+from cfdata.base.errors import MissingDependencyError
+from cfdata.base.install import install_hint
 
 RERUN_VERSION = "0.41"
 
@@ -18,12 +19,11 @@ def require_rerun():
         import rerun
     except ImportError:
         raise MissingDependencyError(
-            f"rerun-sdk {RERUN_VERSION} is not installed; install the viz extra: "
-            "pip install -e '.[viz]'"
+            f"rerun-sdk {RERUN_VERSION} is not installed; install it with " + install_hint("rerun")
         ) from None
     if not rerun.__version__.startswith(RERUN_VERSION + "."):
         raise MissingDependencyError(
             f"rerun-sdk {rerun.__version__} is installed; these views need {RERUN_VERSION}: "
-            "pip install -e '.[viz]'"
+            + install_hint("rerun")
         )
     return rerun

@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-from cfdata.errors import ConfigError
-from cfdata.options import option
+from cfdata.base.errors import ConfigError
+from cfdata.base.options import option
 
 #: The most positions one view shows (a viewer holds every one of them).
 MAX_SELECTED = 100_000

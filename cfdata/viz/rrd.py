@@ -13,10 +13,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.errors import ConfigError
-from cfdata.interventions import InterventionEvent
-from cfdata.outputs import check_file
-from cfdata.records import Triplet
+from cfdata.base.errors import ConfigError
+from cfdata.base.outputs import check_file
+from cfdata.format.interventions import InterventionEvent
+from cfdata.format.records import Triplet
 from cfdata.viz import require_rerun
 
 APP_ID = "causalcf"

@@ -22,8 +22,8 @@ from importlib.resources import files
 
 import numpy as np
 
-from cfdata.layout import JOINT_NAMES, LAYOUT, N_JOINTS
-from cfdata.urdf import FLOOR_HEIGHT
+from cfdata.format.layout import JOINT_NAMES, LAYOUT, N_JOINTS
+from cfdata.format.urdf import FLOOR_HEIGHT
 
 #: Colours (RGBA) of the tracks, the same in the 3D view and the plots.
 TRUTH = (44, 160, 44, 255)

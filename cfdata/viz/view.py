@@ -12,10 +12,10 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.reader import open_complete
+from cfdata.format.reader import open_complete
+from cfdata.format.writer import Denormaliser
 from cfdata.viz import blueprint, rrd, scene
 from cfdata.viz.config import ViewConfig
-from cfdata.writer import Denormaliser
 
 #: A value whose range within a window exceeds this is plotted as moving.
 MOVING_EPS = 1e-6

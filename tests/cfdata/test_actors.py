@@ -5,10 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cfdata.actors import PretrainedActor, RandomActor, SB3Actor, load_actor
-from cfdata.env import CausalWorldEnv
-from cfdata.errors import ConfigError
-from cfdata.world import causal_world
+from cfdata.base.errors import ConfigError
+from cfdata.sim.actors import PretrainedActor, RandomActor, SB3Actor, load_actor
+from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.world import causal_world
 
 
 def _numpy_policy(task_file: str, obs: np.ndarray) -> np.ndarray:

@@ -4,9 +4,9 @@ import json
 
 import numpy as np
 
-from cfdata import codec
-from cfdata.interventions import Intervention, InterventionEvent, Scope, Space, Target
-from cfdata.records import Episode, Role, TripletLink
+from cfdata.format import codec
+from cfdata.format.interventions import Intervention, InterventionEvent, Scope, Space, Target
+from cfdata.format.records import Episode, Role, TripletLink
 
 
 def episode(n: int = 3, index: int = 4) -> Episode:

@@ -9,10 +9,10 @@ import time
 import pytest
 from typer.testing import CliRunner
 
+from cfdata.base.errors import RecordingError
 from cfdata.cli import app
-from cfdata.errors import RecordingError
-from cfdata.reader import open_recording
-from cfdata.validate import validate
+from cfdata.format.reader import open_recording
+from cfdata.recording.validate import validate
 
 
 def _generic_episode_messages(path) -> int:

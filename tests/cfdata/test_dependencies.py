@@ -66,7 +66,7 @@ def test_help_imports_neither_torch_nor_the_simulator(tool):
 
 def test_messages_are_printed_as_written_brackets_included(capsys):
     from cfdata import shell
-    from cfdata.errors import ConfigError
+    from cfdata.base.errors import ConfigError
 
     shell.fail(ConfigError("install [models] or pass --net-arch [256, 256]"))
     assert "install [models] or pass --net-arch [256, 256]" in capsys.readouterr().err

@@ -2,12 +2,12 @@ import numpy as np
 import pytest
 from stable_baselines3.common.env_checker import check_env
 
-from cfdata.actors import PretrainedActor, RandomActor
-from cfdata.env import CausalWorldEnv
-from cfdata.errors import InterventionError
-from cfdata.interventions import Intervention, Scope, Target
-from cfdata.layout import LAYOUT
-from cfdata.rollout import rollout
+from cfdata.base.errors import InterventionError
+from cfdata.format.interventions import Intervention, Scope, Target
+from cfdata.format.layout import LAYOUT
+from cfdata.sim.actors import PretrainedActor, RandomActor
+from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.rollout import rollout
 
 
 @pytest.fixture(scope="module")

@@ -9,9 +9,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from cfdata.cli import app
-from cfdata.layout import LAYOUT
-from cfdata.reader import open_recording
-from cfdata.writer import Denormaliser
+from cfdata.format.layout import LAYOUT
+from cfdata.format.reader import open_recording
+from cfdata.format.writer import Denormaliser
 from tests import cli
 from tests.cli import one_line_error
 
@@ -198,7 +198,7 @@ def test_statistics_of_every_value_in_the_export_and_from_info(cf_file, parquet)
 def test_steps_mean_transitions_everywhere_and_observations_are_named_as_such(cf_file, tmp_path):
     """info, the card, the export's line and Minari count steps (actions); the steps table and
     validate count observations, and say so."""
-    from cfdata.validate import validate
+    from cfdata.recording.validate import validate
 
     s = open_recording(cf_file).summary()
     report = validate(open_recording(cf_file))

@@ -3,11 +3,11 @@
 import pytest
 from typer.testing import CliRunner
 
+from cfdata.base.errors import CorruptRecordingError
 from cfdata.cli import app
-from cfdata.errors import CorruptRecordingError
-from cfdata.integrity import check_file
-from cfdata.reader import open_recording
-from cfdata.validate import validate
+from cfdata.format.integrity import check_file
+from cfdata.format.reader import open_recording
+from cfdata.recording.validate import validate
 
 
 def _flipped(src, dst, position):

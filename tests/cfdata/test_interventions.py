@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from cfdata import interventions as ivs
-from cfdata.errors import InterventionError
-from cfdata.interventions import Intervention, Scope, Space, Target
+from cfdata.base.errors import InterventionError
+from cfdata.format import interventions as ivs
+from cfdata.format.interventions import Intervention, Scope, Space, Target
 
 SPACE_A = {
     "tool_block": {

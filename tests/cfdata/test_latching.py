@@ -5,10 +5,10 @@ same comparison on 200 seeds per mode)."""
 import pytest
 from mcap.reader import make_reader
 
-from cfdata.config import Factual, Mode, RecordConfig, parse_confounders
-from cfdata.env import CausalWorldEnv
-from cfdata.interventions import Target
-from cfdata.recorder import record
+from cfdata.format.interventions import Target
+from cfdata.recording.config import Factual, Mode, RecordConfig, parse_confounders
+from cfdata.recording.recorder import record
+from cfdata.sim.env import CausalWorldEnv
 
 MODES = {
     "counterfactual-sampled": {"mode": Mode.COUNTERFACTUAL, "factual": Factual.SAMPLED},
@@ -42,7 +42,7 @@ def test_unchecked_latching_records_what_set_starting_state_records(mode, tmp_pa
 
 def test_canonical_triplets_latch_without_a_single_feasibility_check(tmp_path, monkeypatch):
     """Mass, friction and goals only: nothing goes through CausalWorld's checked call."""
-    from cfdata.world import causal_world
+    from cfdata.sim.world import causal_world
 
     cls = causal_world().envs.CausalWorld
     calls = []

@@ -1,4 +1,4 @@
-from cfdata.layout import GOAL_BLOCK, LAYOUT, ROBOT, TOOL_BLOCK
+from cfdata.format.layout import GOAL_BLOCK, LAYOUT, ROBOT, TOOL_BLOCK
 
 
 def test_layout_matches_causalworld_structured_observation():

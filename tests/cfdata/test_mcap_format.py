@@ -8,11 +8,11 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
-from cfdata import schema
-from cfdata.errors import CorruptRecordingError, SchemaVersionError
-from cfdata.reader import open_recording
-from cfdata.recover import recover
-from cfdata.writer import Denormaliser, RecordingWriter
+from cfdata.base.errors import CorruptRecordingError, SchemaVersionError
+from cfdata.format import schema
+from cfdata.format.reader import open_recording
+from cfdata.format.recover import recover
+from cfdata.format.writer import Denormaliser, RecordingWriter
 
 
 def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
@@ -123,7 +123,7 @@ def test_truncated_file_keeps_complete_episodes_and_recovers(tmp_path, cf_file):
 
 
 def test_header_bounds_map_observations_back_to_metres(cf_file):
-    from cfdata.layout import LAYOUT
+    from cfdata.format.layout import LAYOUT
 
     rec = open_recording(cf_file)
     ep = rec.episode(0)

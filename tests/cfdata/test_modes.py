@@ -3,12 +3,12 @@
 import numpy as np
 import pytest
 
-from cfdata.actors import RandomActor
-from cfdata.config import Factual, RecordConfig
-from cfdata.env import CausalWorldEnv
-from cfdata.errors import InterventionError
-from cfdata.interventions import Space, Target, bounds, current_value
-from cfdata.modes import ItemGenerator, item_seed
+from cfdata.base.errors import InterventionError
+from cfdata.format.interventions import Space, Target, bounds, current_value
+from cfdata.recording.config import Factual, RecordConfig
+from cfdata.recording.modes import ItemGenerator, item_seed
+from cfdata.sim.actors import RandomActor
+from cfdata.sim.env import CausalWorldEnv
 
 
 @pytest.fixture(scope="module")

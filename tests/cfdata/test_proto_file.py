@@ -4,10 +4,10 @@ embedded in every recording say."""
 import re
 from importlib.resources import files
 
-from cfdata.schema import proto_text
+from cfdata.format.schema import proto_text
 
 
 def test_the_proto_file_matches_the_embedded_descriptors():
-    source = (files("cfdata") / "cfdata.proto").read_text()
+    source = (files("cfdata.format") / "cfdata.proto").read_text()
     code = [re.sub(r"\s*//.*$", "", line).rstrip() for line in source.splitlines()]
     assert "\n".join(line for line in code if line.strip()) == proto_text()

@@ -4,14 +4,14 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from cfdata.base.errors import ConfigError, InterventionError
 from cfdata.cli import app
-from cfdata.config import RecordConfig
-from cfdata.env import CausalWorldEnv
-from cfdata.errors import ConfigError, InterventionError
-from cfdata.interventions import Intervention, Space, Target, current_value
-from cfdata.ranges import ConfounderRange, parse_ranges, ranges_of
-from cfdata.reader import open_recording
-from cfdata.recorder import record
+from cfdata.format.interventions import Intervention, Space, Target, current_value
+from cfdata.format.reader import open_recording
+from cfdata.recording.config import RecordConfig
+from cfdata.recording.recorder import record
+from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.ranges import ConfounderRange, parse_ranges, ranges_of
 from tests.cli import one_line_error
 
 WIDE = parse_ranges(["block_mass=0.015:0.4", "floor_friction=0.3:1.2"])

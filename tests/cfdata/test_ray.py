@@ -7,10 +7,10 @@ import time
 
 import pytest
 
-from cfdata.config import RecordConfig
-from cfdata.errors import ConfigError
-from cfdata.manifest import manifest_path, open_dataset
-from cfdata.recorder import record
+from cfdata.base.errors import ConfigError
+from cfdata.format.manifest import manifest_path, open_dataset
+from cfdata.recording.config import RecordConfig
+from cfdata.recording.recorder import record
 from tests.cfdata.test_record import _messages
 from tests.conftest import TINY
 
@@ -63,7 +63,7 @@ def test_an_unreachable_cluster_is_one_line(tmp_path):
 
 
 def test_a_destination_a_worker_cannot_write_is_one_line_naming_its_node(tmp_path):
-    from cfdata.ray_backend import write_shard
+    from cfdata.recording.ray_backend import write_shard
 
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
@@ -108,7 +108,7 @@ def test_a_cluster_joined_without_its_token_is_one_line(cluster, tmp_path):
 
 
 def test_progress_reaches_the_driver_batched_and_complete():
-    from cfdata.ray_backend import Batched
+    from cfdata.recording.ray_backend import Batched
 
     sent: list[int] = []
     progress = Batched(sent.append, period=3600)

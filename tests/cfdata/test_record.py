@@ -3,15 +3,15 @@
 import numpy as np
 import pytest
 
-from cfdata.actors import load_actor
-from cfdata.config import Factual, Mode, RecordConfig
-from cfdata.env import CausalWorldEnv
-from cfdata.interventions import Target, current_value
-from cfdata.layout import LAYOUT
-from cfdata.modes import ItemGenerator
-from cfdata.reader import open_recording
-from cfdata.recorder import record
-from cfdata.validate import INTERVENED_VARIABLES, validate
+from cfdata.format.interventions import Target, current_value
+from cfdata.format.layout import LAYOUT
+from cfdata.format.reader import open_recording
+from cfdata.recording.config import Factual, Mode, RecordConfig
+from cfdata.recording.modes import ItemGenerator
+from cfdata.recording.recorder import record
+from cfdata.recording.validate import INTERVENED_VARIABLES, validate
+from cfdata.sim.actors import load_actor
+from cfdata.sim.env import CausalWorldEnv
 from tests.conftest import TINY, make
 
 

@@ -2,11 +2,11 @@
 
 import pytest
 
+from cfdata.base.errors import ConfigError
 from cfdata.cli import app
-from cfdata.config import RecordConfig
-from cfdata.errors import ConfigError
-from cfdata.manifest import manifest_path, open_dataset
-from cfdata.recorder import record
+from cfdata.format.manifest import manifest_path, open_dataset
+from cfdata.recording.config import RecordConfig
+from cfdata.recording.recorder import record
 from tests.cfdata.test_record import _messages
 from tests.cli import invoke, one_line_error
 from tests.conftest import TINY
@@ -70,9 +70,9 @@ def _flip_one_byte(path):
 def test_a_same_size_change_at_the_source_is_fetched_anew(tmp_path, monkeypatch):
     import json
 
-    from cfdata.manifest import sha256_file
-    from cfdata.reader import open_recording
-    from cfdata.remote import fetch
+    from cfdata.format.manifest import sha256_file
+    from cfdata.format.reader import open_recording
+    from cfdata.format.remote import fetch
 
     monkeypatch.setenv("CFDATA_CACHE", str(tmp_path / "cache"))
     dest = f"file://{tmp_path}/bucket"
@@ -116,7 +116,7 @@ def test_caches_follow_xdg_cache_home_and_fetch_from_the_command_line_refuses_a_
     env.pop("CFMODELS_CACHE", None)
     env.pop("CFDATA_CACHE", None)
     code = (
-        "from cfmodels.cache import default_cache_dir; from cfdata.remote import _cache; "
+        "from cfmodels.cache import default_cache_dir; from cfdata.format.remote import _cache; "
         "print(default_cache_dir()); print(_cache('file:///x.mcap').parent)"
     )
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
@@ -142,8 +142,8 @@ def test_a_manifest_naming_a_path_outside_its_folder_is_refused_and_a_refused_fe
 ):
     import json
 
-    from cfdata.manifest import shard_files
-    from cfdata.remote import fetch
+    from cfdata.format.manifest import shard_files
+    from cfdata.format.remote import fetch
 
     (tmp_path / "bucket").mkdir()
     (tmp_path / "x.mcap").write_bytes(b"outside")

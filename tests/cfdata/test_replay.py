@@ -2,9 +2,9 @@
 
 from dataclasses import replace
 
-from cfdata.env import CausalWorldEnv
-from cfdata.reader import open_recording
-from cfdata.replay import max_deviation
+from cfdata.format.reader import open_recording
+from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.replay import max_deviation
 
 
 def test_recorded_episodes_replay_exactly_and_a_changed_action_deviates(cf_file, paper_file):

@@ -15,13 +15,13 @@ import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-from cfdata import schema
-from cfdata.config import RecordConfig
-from cfdata.layout import JOINT_NAMES, LAYOUT, TIP_FRAMES
-from cfdata.reader import open_recording
-from cfdata.recorder import record
-from cfdata.urdf import assets_dir, quat_mul, quat_rotate
-from cfdata.writer import Denormaliser
+from cfdata.format import schema
+from cfdata.format.layout import JOINT_NAMES, LAYOUT, TIP_FRAMES
+from cfdata.format.reader import open_recording
+from cfdata.format.urdf import assets_dir, quat_mul, quat_rotate
+from cfdata.format.writer import Denormaliser
+from cfdata.recording.config import RecordConfig
+from cfdata.recording.recorder import record
 from tests.conftest import TINY
 
 

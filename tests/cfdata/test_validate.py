@@ -4,9 +4,9 @@ from dataclasses import replace
 
 import pytest
 
-from cfdata.reader import open_recording
-from cfdata.validate import validate
-from cfdata.writer import Denormaliser, RecordingWriter
+from cfdata.format.reader import open_recording
+from cfdata.format.writer import Denormaliser, RecordingWriter
+from cfdata.recording.validate import validate
 
 
 def _rewrite(src, dst, edit_episode=lambda ep: ep, edit_link=lambda link: link):

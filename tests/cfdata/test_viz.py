@@ -7,15 +7,15 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from cfdata.base.errors import MissingDependencyError
 from cfdata.cli import app
-from cfdata.errors import MissingDependencyError
-from cfdata.layout import LAYOUT
-from cfdata.reader import open_recording
+from cfdata.format.layout import LAYOUT
+from cfdata.format.reader import open_recording
+from cfdata.format.writer import Denormaliser
 from cfdata.viz import require_rerun
 from cfdata.viz.config import parse_indices
 from cfdata.viz.rrd import pick
 from cfdata.viz.scene import URDF_JOINTS, place
-from cfdata.writer import Denormaliser
 from tests import rrd
 from tests.cli import one_line_error
 

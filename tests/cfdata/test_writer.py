@@ -4,10 +4,10 @@ import json
 
 import numpy as np
 
-from cfdata import schema
-from cfdata.layout import LAYOUT
-from cfdata.reader import open_recording
-from cfdata.writer import Denormaliser, RecordingWriter
+from cfdata.format import schema
+from cfdata.format.layout import LAYOUT
+from cfdata.format.reader import open_recording
+from cfdata.format.writer import Denormaliser, RecordingWriter
 from tests.cfdata.test_codec import episode, link
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import pytest
 
-from cfdata.config import Factual
+from cfdata.recording.config import Factual
 from tests.conftest import make
 
 

@@ -3,7 +3,7 @@ import shutil
 import numpy as np
 import pytest
 
-from cfdata.reader import open_recording
+from cfdata.format.reader import open_recording
 from cfmodels import cache
 from cfmodels.errors import DatasetError
 from tests.conftest import make

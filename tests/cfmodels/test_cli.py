@@ -53,7 +53,7 @@ def test_fit_then_eval_and_rep(model_dir, fit_file, tmp_path):
 
     rows = pq.read_table(table)
     np.testing.assert_array_equal(np.stack(rows["u"].to_numpy(zero_copy_only=False)), np.load(out))
-    from cfdata.reader import open_recording
+    from cfdata.format.reader import open_recording
 
     assert rows["triplet"].to_pylist() == [t.index for t in open_recording(fit_file).triplets()]
     assert set(rows["recording"].to_pylist()) == {fit_file.name}

@@ -48,7 +48,7 @@ def test_split_is_disjoint_seeded_and_holds_out_the_heaviest(fit_file):
 def test_paper_windows_never_straddle_the_split(rec_dir):
     """Paper mode repeats one AB window per block of one mass: the split keeps each window's
     copies on one side."""
-    from cfdata.config import Mode
+    from cfdata.recording.config import Mode
     from tests.conftest import make
 
     path = make(rec_dir, "paper-split", mode=Mode.PAPER, count=8, horizon=5, paper_epoch=4)

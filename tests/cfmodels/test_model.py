@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 import torch
 
-from cfdata.layout import LAYOUT
+from cfdata.format.layout import LAYOUT
 from cfmodels import stepwise
 from cfmodels.config import DEFAULT, PAPER
 from cfmodels.model import CFModel

@@ -1,6 +1,6 @@
 import torch
 
-from cfdata.layout import LAYOUT
+from cfdata.format.layout import LAYOUT
 from cfmodels.tokenizer import Tokenizer, token_index
 
 

@@ -7,7 +7,7 @@ from torch.utils.data import DataLoader
 
 import cfdata
 import cfmodels
-from cfdata.errors import ItemNotFoundError
+from cfdata.base.errors import ItemNotFoundError
 
 
 def test_the_module_docstring_example_runs(cf_file, tmp_path):

@@ -7,10 +7,10 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
-from cfdata.layout import LAYOUT
-from cfdata.reader import open_recording
+from cfdata.format.layout import LAYOUT
+from cfdata.format.reader import open_recording
+from cfdata.format.writer import Denormaliser
 from cfdata.viz.scene import place, series_groups, series_path
-from cfdata.writer import Denormaliser
 from cfmodels import checkpoint, predict
 from cfmodels.cli import app
 from tests import rrd

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from cfdata.actors import PretrainedActor, RandomActor
-from cfdata.ranges import parse_ranges
+from cfdata.sim.actors import PretrainedActor, RandomActor
+from cfdata.sim.ranges import parse_ranges
 from cftrain.confounder_eval import ConfounderProtocol, evaluate_confounders
 
 WIDE = parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")

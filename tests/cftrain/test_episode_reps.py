@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from cfdata.actors import PretrainedActor
-from cfdata.env import CausalWorldEnv
-from cfdata.interventions import Intervention, Scope, Space, Target, current_value
-from cfdata.layout import LAYOUT
-from cfdata.ranges import parse_ranges
+from cfdata.format.interventions import Intervention, Scope, Space, Target, current_value
+from cfdata.format.layout import LAYOUT
+from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.ranges import parse_ranges
 from cfmodels.rep import CausalRepresentation
 from cftrain.episode_reps import OnlineRep, OracleRep, ShuffledRep
 from cftrain.wrappers import AppendRepresentation, LatchedConfounders, NewGoalEveryReset

@@ -7,10 +7,10 @@ import pytest
 from stable_baselines3 import SAC
 
 import cfdata
-from cfdata.actors import PretrainedActor
-from cfdata.env import CausalWorldEnv
-from cfdata.rollout import window
-from cfdata.validate import validate
+from cfdata.recording.validate import validate
+from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.rollout import window
 from cfmodels.rep import CausalRepresentation
 from cftrain.agent import AgentPolicy, EpisodeEncoder
 from cftrain.config import RepMode, Variant

@@ -5,10 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from cfdata.actors import PretrainedActor
-from cfdata.errors import ConfigError
-from cfdata.layout import LAYOUT
-from cfdata.ranges import parse_ranges
+from cfdata.base.errors import ConfigError
+from cfdata.format.layout import LAYOUT
+from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.ranges import parse_ranges
 from cftrain.config import EvalConfig, RepMode, TrainConfig, Variant
 from cftrain.envs import make_env
 from cftrain.evaluate import evaluate

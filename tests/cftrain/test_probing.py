@@ -2,10 +2,10 @@
 
 import numpy as np
 
-from cfdata.actors import PretrainedActor
-from cfdata.interventions import Space
-from cfdata.rollout import window
-from cfdata.world import WorldSpec, benchmark
+from cfdata.format.interventions import Space
+from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.rollout import window
+from cfdata.sim.world import WorldSpec, benchmark
 from cftrain.probing import EpisodeProbe, keeping_protocol
 
 GOAL = {"goal_block": {"cylindrical_position": np.array([0.08, 1.0, 0.0325])}}

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from cfdata.errors import ConfigError
+from cfdata.base.errors import ConfigError
 from cftrain.report import aggregate, load_scores, markdown, write_report
 
 

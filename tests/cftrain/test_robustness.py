@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cfdata.errors import ConfigError
+from cfdata.base.errors import ConfigError
 from cftrain.protocols import ConfounderEvalConfig, ConfounderProtocol
 from cftrain.robustness import Contrast, analyse, collect, markdown, write_report
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from cfdata.errors import ConfigError
-from cfdata.ranges import parse_ranges
+from cfdata.base.errors import ConfigError
+from cfdata.sim.ranges import parse_ranges
 from cfmodels.rep import CausalRepresentation
 from cftrain import shuffle_pool
 from cftrain.config import TrainConfig

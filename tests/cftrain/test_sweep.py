@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-from cfdata.errors import CfdataError, ConfigError
+from cfdata.base.errors import CfdataError, ConfigError
 from cftrain.config import TrainConfig, Variant
 from cftrain.runfolder import RunFolder
 from cftrain.sweep import is_finished, sweep

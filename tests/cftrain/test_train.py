@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from stable_baselines3 import SAC
 
-from cfdata.errors import ConfigError
+from cfdata.base.errors import ConfigError
 from cftrain.config import RepMode, SACConfig, TrainConfig, Variant
 from cftrain.curve import read_monitor
 from cftrain.runfolder import RunFolder

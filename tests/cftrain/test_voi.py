@@ -55,7 +55,7 @@ class _Fixed:
 
 
 def test_knobs_adjust_the_actor_and_value_1_is_the_actor_itself():
-    from cfdata.layout import LAYOUT
+    from cfdata.format.layout import LAYOUT
 
     obs = np.zeros(LAYOUT.dim, np.float32)
     obs[LAYOUT.slice("robot.joint_positions")] = 0.1

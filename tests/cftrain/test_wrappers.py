@@ -1,10 +1,10 @@
 import numpy as np
 import pytest
 
-from cfdata.actors import PretrainedActor
-from cfdata.env import CausalWorldEnv
-from cfdata.errors import ConfigError
-from cfdata.layout import LAYOUT
+from cfdata.base.errors import ConfigError
+from cfdata.format.layout import LAYOUT
+from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.env import CausalWorldEnv
 from cftrain.wrappers import EpisodeRepresentation, NewGoalEveryReset, RepresentationObservation
 
 GOAL = LAYOUT.slice("goal_block.cartesian_position")

@@ -1,0 +1,293 @@
+"""``cfdata export``: recordings as Parquet tables that any Arrow reader opens (pyarrow, DuckDB,
+polars, pandas, Spark).
+
+``OUT/`` holds:
+
+- ``steps.parquet``: one row per observation of every episode (an episode of N actions has N + 1
+  rows). ``observation`` is the recorded vector (D,) as the agent saw it (CausalWorld's
+  normalisation to [-1, 1]); ``obs.<variable>`` are the same values in physical units, one
+  column per variable of the layout (:data:`cfdata.format.layout.LAYOUT`). ``action``,
+  ``reward`` and ``fractional_success`` belong to the action taken at that row and are null on
+  an episode's last row. ``terminated`` is always false (CausalWorld episodes end on time only);
+  ``truncated`` is true on the row of an episode's last action; ``is_last`` marks its last row.
+  ``privileged.<confounder>`` are the episode's latched confounders: for evaluation only, a model
+  or agent must not read them.
+- ``triplets.parquet``: one row per (AB, C, D) triplet: where AB, C and D lie in ``steps``, the
+  do-intervention (target and value) and the privileged confounders.
+- ``interventions.parquet``: every intervention event of every episode, accepted or refused.
+- ``dataset.json``: the spaces, the layout with units, the normalisation, the actions and every
+  recording's metadata; ``README.md``: the dataset card of every recording
+  (:mod:`cfdata.format.card`).
+
+Rows are keyed by ``(recording, episode, step)``; ``recording`` is the file name.
+
+Example:
+    export([Path("recordings/cf.mcap")], Path("export/cf"))
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from collections.abc import Iterable
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from cfdata.base import jsonfile
+from cfdata.base.errors import ConfigError
+from cfdata.base.lock import output_lock
+from cfdata.base.outputs import check_replaceable, mark_written
+from cfdata.format.card import card
+from cfdata.format.layout import ACTION_HIGH, ACTION_LOW, ACTIONS, LAYOUT, WORLD_FRAME
+from cfdata.format.reader import Recording, open_recording
+from cfdata.format.records import Episode
+from cfdata.format.stats import dataset_stats
+from cfdata.format.writer import Denormaliser
+
+EXPORT_VERSION = 1
+PRIVILEGED = "privileged."
+NORMALISATION = (
+    "observation = 2 * (raw - low) / (high - low) - 1 for the values marked normalised, with "
+    "low and high from observation_low / observation_high; raw = (observation + 1) / 2 * "
+    "(high - low) + low"
+)
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """``observations``: rows of the steps table, one per observation; ``steps``: transitions
+    (actions), as ``cfdata info`` counts them (observations = steps + episodes)."""
+
+    out: Path
+    recordings: int
+    episodes: int
+    observations: int
+    triplets: int
+    missing: list[str]
+
+    @property
+    def steps(self) -> int:
+        return self.observations - self.episodes
+
+
+def _fixed(values: np.ndarray, dtype: pa.DataType | None = None) -> pa.FixedSizeListArray:
+    """(N, W) -> a fixed-size list column of width W (float32 unless ``dtype``)."""
+    flat = pa.array(np.ascontiguousarray(values).ravel(), type=dtype or pa.float32())
+    return pa.FixedSizeListArray.from_arrays(flat, values.shape[1])
+
+
+def _per_action(values: np.ndarray, lengths: np.ndarray, dtype) -> pa.Array:
+    """Per-action values (sum N, ...) as a per-observation column (sum N + 1 rows), null on
+    every episode's last row."""
+    rows = int(lengths.sum() + len(lengths))
+    last = np.zeros(rows, bool)
+    last[np.cumsum(lengths + 1) - 1] = True
+    out = np.zeros((rows, *values.shape[1:]), values.dtype)
+    out[~last] = values
+    if values.ndim == 1:
+        return pa.array(out, type=dtype, mask=last)
+    flat = pa.array(out.ravel(), type=dtype)
+    return pa.FixedSizeListArray.from_arrays(flat, values.shape[1], mask=pa.array(last))
+
+
+def step_table(name: str, episodes: list[Episode], denorm: Denormaliser, confounders: list[str]):
+    """The ``steps`` rows of one recording's episodes."""
+    lengths = np.array([len(e) for e in episodes], np.int64)
+    rows = lengths + 1
+    per_row = lambda f: np.repeat(np.array([f(e) for e in episodes]), rows)  # noqa: E731
+    obs = np.concatenate([e.observations for e in episodes]).astype(np.float32)
+    actions = np.concatenate([e.actions for e in episodes]).astype(np.float32)
+    reward = np.concatenate([e.rewards for e in episodes]).astype(np.float32)
+    success = np.concatenate([e.fractional_success for e in episodes]).astype(np.float32)
+    step = np.concatenate([np.arange(n) for n in rows])
+    ends = np.cumsum(rows)
+    is_last = np.zeros(len(obs), bool)
+    is_last[ends - 1] = True
+    truncated = np.zeros(len(obs), bool)
+    truncated[(ends - 2)[lengths > 0]] = True
+    columns = {
+        "recording": pa.array([name] * len(obs)).dictionary_encode(),
+        "episode": pa.array(per_row(lambda e: e.episode), pa.int32()),
+        "step": pa.array(step, pa.int32()),
+        "role": pa.array(per_row(lambda e: e.role.value)).dictionary_encode(),
+        "seed": pa.array(per_row(lambda e: e.seed), pa.int64()),
+        "triplet": pa.array(per_row(lambda e: e.triplet), pa.int32()),
+        "time": pa.array(np.concatenate([e.times for e in episodes]), pa.float64()),
+        "observation": _fixed(obs),
+        "action": _per_action(actions, lengths, pa.float32()),
+        "reward": _per_action(reward, lengths, pa.float32()),
+        "fractional_success": _per_action(success, lengths, pa.float32()),
+        "terminated": pa.array(np.zeros(len(obs), bool)),
+        "truncated": pa.array(truncated),
+        "is_last": pa.array(is_last),
+    }
+    raw = denorm(obs)
+    for variable in LAYOUT.variables:
+        values = raw[:, LAYOUT.slice(variable)]
+        col = pa.array(values[:, 0]) if values.shape[1] == 1 else _fixed(values, pa.float64())
+        columns[f"obs.{variable}"] = col
+    for c in confounders:
+        value = per_row(lambda e, c=c: e.confounders.get(c, (np.nan,))[0])
+        columns[PRIVILEGED + c] = pa.array(value, pa.float64(), mask=np.isnan(value))
+    return pa.table(columns)
+
+
+def triplet_table(name: str, rec: Recording, episodes: dict[int, Episode], confounders: list[str]):
+    """The ``triplets`` rows of one recording."""
+    rows: dict[str, list] = {k: [] for k in (
+        "recording", "triplet", "seed", "factual_episode", "ab_start", "ab_length",
+        "counterfactual_episode", "c_step", "d_length", "intervention_target",
+        "intervention_value",
+    )}  # fmt: skip
+    for c in confounders:
+        rows[PRIVILEGED + c] = []
+    for link in rec.triplet_links():
+        if link.factual_episode not in episodes or link.counterfactual_episode not in episodes:
+            continue  # torn off by a crash
+        cf = episodes[link.counterfactual_episode]
+        event = cf.interventions[link.intervention_event] if link.intervention_event >= 0 else None
+        values = {
+            "recording": name, "triplet": link.index, "seed": link.seed,
+            "factual_episode": link.factual_episode, "ab_start": link.ab_start,
+            "ab_length": link.ab_length, "counterfactual_episode": link.counterfactual_episode,
+            "c_step": link.c_index, "d_length": link.d_length,
+            "intervention_target": link.intervention_target,
+            "intervention_value": list(event.value_after) if event else None,
+        }  # fmt: skip
+        for k, v in values.items():
+            rows[k].append(v)
+        for c in confounders:
+            rows[PRIVILEGED + c].append(link.confounders.get(c, (None,))[0])
+    types = {"seed": pa.int64(), "intervention_value": pa.list_(pa.float64())}
+    return pa.table({k: pa.array(v, type=types.get(k)) for k, v in rows.items()})
+
+
+def intervention_table(name: str, episodes: Iterable[Episode]) -> pa.Table:
+    """The ``interventions`` rows: one per event of every episode."""
+    rows: dict[str, list] = {k: [] for k in (
+        "recording", "episode", "event", "episode_step", "target", "scope", "space",
+        "value", "value_before", "value_after", "accepted",
+    )}  # fmt: skip
+    for ep in episodes:
+        for k, ev in enumerate(ep.interventions):
+            iv = ev.intervention
+            values = {
+                "recording": name, "episode": ep.episode, "event": k,
+                "episode_step": ev.episode_step, "target": iv.target.value,
+                "scope": iv.scope.value, "space": iv.space.value, "value": list(iv.value),
+                "value_before": list(ev.value_before), "value_after": list(ev.value_after),
+                "accepted": ev.accepted,
+            }  # fmt: skip
+            for key, v in values.items():
+                rows[key].append(v)
+    lists = pa.list_(pa.float64())
+    types = {"value": lists, "value_before": lists, "value_after": lists}
+    return pa.table({k: pa.array(v, type=types.get(k)) for k, v in rows.items()})
+
+
+def spaces(action_dim: int) -> dict:
+    """The observation and action spaces of the exported data (gymnasium Box bounds)."""
+    return {
+        "observation": {"type": "Box", "shape": [LAYOUT.dim], "dtype": "float32",
+                        "low": None, "high": None, "note": "unbounded, as the env adapter's"},
+        "action": {"type": "Box", "shape": [action_dim], "dtype": "float32",
+                   "low": ACTION_LOW, "high": ACTION_HIGH, "meaning": ACTIONS},
+    }  # fmt: skip
+
+
+def describe(recordings: list[Recording]) -> dict:
+    """``dataset.json``: what a reader of the tables needs to know."""
+    first = recordings[0]
+    return {
+        "export_version": EXPORT_VERSION,
+        "spaces": spaces(int(first.header["action_dim"])),
+        "layout": {
+            "variables": [
+                {
+                    "name": v,
+                    "slice": [LAYOUT.slice(v).start, LAYOUT.slice(v).stop],
+                    "unit": LAYOUT.units()[v],
+                }
+                for v in LAYOUT.variables
+            ],
+            "dim": LAYOUT.dim,
+            "world_frame": WORLD_FRAME,
+        },  # fmt: skip
+        "normalisation": NORMALISATION,
+        "privileged": "columns named privileged.* hold the true confounders: for evaluation "
+        "only, never an input of a model or an agent",
+        "recordings": {r.path.name: dict(r.header) | {"complete": r.complete} for r in recordings},
+    }
+
+
+def open_all(files: list[Path], allow_incomplete: bool) -> tuple[list[Recording], list[str]]:
+    """The recordings of ``files`` and the names of those whose writer did not finish (refused
+    unless ``allow_incomplete``)."""
+    from cfdata.format.manifest import expand
+
+    recordings = [open_recording(f) for f in expand(files)]
+    missing = [r.path.name for r in recordings if not r.complete]
+    if missing and not allow_incomplete:
+        raise ConfigError(
+            f"{missing[0]} is incomplete (its writer did not finish): recover it with "
+            "`cfdata recover`, or pass --allow-incomplete to export its complete episodes"
+        )
+    return recordings, missing
+
+
+def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: bool = False):
+    """Write ``OUT/`` (see the module docstring) from ``files``; returns an :class:`ExportResult`.
+    Written under ``OUT.partial`` and renamed when complete; an existing ``OUT`` is kept unless
+    ``force``."""
+    out = Path(out)
+    names = [Path(f).name for f in files]
+    if len(set(names)) != len(names):
+        raise ConfigError("two recordings share a file name; export them separately")
+    check_replaceable(out, force)
+    recordings, missing = open_all(files, allow_incomplete)
+    confounders = sorted({c for r in recordings for ep in r.episodes() for c in ep.confounders})
+    with output_lock(out):
+        partial = out.with_name(out.name + ".partial")
+        shutil.rmtree(partial, ignore_errors=True)
+        partial.mkdir(parents=True)
+        tables: dict[str, list[pa.Table]] = {"steps": [], "triplets": [], "interventions": []}
+        for rec in recordings:
+            name, episodes = rec.path.name, list(rec.episodes())
+            if not episodes:
+                continue
+            tables["steps"].append(
+                step_table(name, episodes, Denormaliser.from_header(rec.header), confounders)
+            )
+            by_id = {e.episode: e for e in episodes}
+            tables["triplets"].append(triplet_table(name, rec, by_id, confounders))
+            tables["interventions"].append(intervention_table(name, episodes))
+        description = describe(recordings)
+        meta = {b"cfdata.export": jsonfile.dumps(description).encode()}
+        counts = {}
+        for kind, parts in tables.items():
+            table = _concat(parts) if parts else pa.table({})
+            counts[kind] = table.num_rows
+            pq.write_table(table.replace_schema_metadata(meta), partial / f"{kind}.parquet")
+        jsonfile.write(partial / "dataset.json", description)
+        jsonfile.write(partial / "stats.json", dataset_stats(recordings))
+        (partial / "README.md").write_text("\n".join(card(r) for r in recordings))
+        mark_written(partial, "cfdata export")
+        old = out.with_name(out.name + ".replaced")
+        if out.exists():  # --force: the old export goes only once the new one is complete
+            shutil.rmtree(old, ignore_errors=True)
+            os.replace(out, old)
+        os.replace(partial, out)
+        shutil.rmtree(old, ignore_errors=True)
+    episodes = int(sum(t.column("is_last").to_numpy().sum() for t in tables["steps"]))
+    return ExportResult(
+        out, len(recordings), episodes, counts["steps"], counts["triplets"], missing
+    )
+
+
+def _concat(parts: list[pa.Table]) -> pa.Table:
+    """Tables of several recordings as one (dictionary columns unified)."""
+    return pa.concat_tables(parts, promote_options="permissive").unify_dictionaries()

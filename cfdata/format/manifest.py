@@ -1,0 +1,127 @@
+"""The manifest of a sharded recording: which shard files make it and which items each holds,
+so that a sharded dataset is read as one (``cfdata info``, ``cfmodels fit``,
+:func:`open_dataset`).
+
+``NAME.manifest.json`` beside the shards (``NAME-01of04.mcap`` ...), written once every shard is
+complete, whatever the backend (local processes or Ray). Shard paths are relative to it.
+
+Example:
+    ds = open_dataset("recordings/push.manifest.json")  # every shard, in item order
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from cfdata.base import jsonfile
+from cfdata.base.errors import ConfigError
+
+MANIFEST_VERSION = 1
+SUFFIX = ".manifest.json"
+
+
+def manifest_path(out: Path) -> Path:
+    """The manifest of the recording ``out`` (``x.mcap`` -> ``x.manifest.json``)."""
+    out = Path(out)
+    return out.with_name(out.name.removesuffix(".mcap") + SUFFIX)
+
+
+def is_manifest(path: Path) -> bool:
+    return Path(path).name.endswith(SUFFIX)
+
+
+def sha256_file(path: Path) -> str:
+    """Hex SHA-256 of a file's content (read in 1 MiB blocks)."""
+    import hashlib
+
+    digest = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            digest.update(block)
+    return digest.hexdigest()
+
+
+def write_manifest(out: Path, shards: list[Path], items: list[range], config: dict) -> Path:
+    path = manifest_path(out)
+    jsonfile.write(path, {
+        "manifest_version": MANIFEST_VERSION,
+        "count": sum(len(r) for r in items),
+        "shards": [
+            {
+                "file": Path(s).name, "first_item": r.start, "item_count": len(r),
+                "sha256": sha256_file(Path(s)),
+            }
+            for s, r in zip(shards, items, strict=True)
+        ],
+        "config": config,
+    })  # fmt: skip
+    return path
+
+
+def shard_name(name, manifest) -> str:
+    """A shard's file name as a manifest gives it: a plain name beside the manifest, never a path
+    (``../x.mcap`` or ``/etc/x`` would read or write outside its folder)."""
+    if not isinstance(name, str) or not name or Path(name).name != name or name in (".", ".."):
+        raise ConfigError(f"{manifest}: names the shard {name!r}, not a file beside it")
+    return name
+
+
+def shard_files(path: Path) -> list[Path]:
+    """The shard files a manifest names, in item order; a missing one is a one-line error."""
+    path = Path(path)
+    try:
+        obj = json.loads(path.read_text())
+        entries = sorted(obj["shards"], key=lambda s: s["first_item"])
+        names = [shard_name(s["file"], path) for s in entries]
+    except (OSError, ValueError, KeyError, TypeError):
+        raise ConfigError(f"{path}: not a readable cfdata manifest") from None
+    files = [path.parent / n for n in names]
+    missing = [f.name for f in files if not f.is_file()]
+    if missing:
+        raise ConfigError(f"{path} names missing shards: {', '.join(missing)}")
+    return files
+
+
+def expand(patterns: list[str | Path]) -> list[Path]:
+    """The recording files that ``patterns`` name, in order and without repeats: files, folders
+    (their ``*.mcap``), manifests (their shards, in item order), globs (expanded here when the
+    shell did not) and URIs (fetched into the local cache, :mod:`cfdata.format.remote`). The one
+    reading of file arguments for every command and :func:`open_dataset`."""
+    import glob
+
+    from cfdata.base.errors import RecordingNotFoundError
+    from cfdata.format.remote import fetch, is_uri
+
+    out: list[Path] = []
+    for p in patterns:
+        path = fetch(p) if is_uri(p) else Path(p)
+        if path.is_dir():
+            found = sorted(path.glob("*.mcap"))
+        elif is_manifest(path) and path.exists():
+            found = shard_files(path)
+        elif path.exists():
+            found = [path]
+        else:
+            found = sorted(Path(m) for m in glob.glob(str(p)))
+            found = [f for m in found for f in (shard_files(m) if is_manifest(m) else [m])]
+        if not found and path.is_dir():
+            raise RecordingNotFoundError(f"{p}: a folder without *.mcap recordings")
+        if not found and not glob.has_magic(str(p)):
+            raise RecordingNotFoundError(f"{p}: no such recording")
+        if not found:
+            raise RecordingNotFoundError(f"no recordings match {str(p)!r}")
+        out.extend(found)
+    if not out:
+        raise RecordingNotFoundError("no recordings given")
+    return list(dict.fromkeys(out))
+
+
+def open_dataset(path: Path | str | list):
+    """One :class:`cfdata.format.dataset.Dataset` over what ``path`` names (a file, glob, folder,
+    manifest or URI, or a list of them; see :func:`expand`)."""
+    from cfdata.format.dataset import Dataset
+    from cfdata.format.reader import open_recording
+
+    paths = path if isinstance(path, list | tuple) else [path]
+    return Dataset([open_recording(f) for f in expand(paths)])

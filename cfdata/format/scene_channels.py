@@ -1,0 +1,152 @@
+"""The scene channels of a recording: what a generic viewer (Foxglove, Rerun's MCAP importer)
+needs to show the robot, the block and the goal from the file alone, in physical units.
+
+- ``/robot_description`` (``std_msgs/msg/String``, CDR; once): the scene URDF
+  (:func:`cfdata.format.urdf.scene_urdf`): the TriFinger with its joint and link names, a ``world``
+  root, and the block and goal as box links of their recorded sizes. Its meshes are
+  ``package://robot_properties_fingers/...``: a viewer finds them with the causal-world assets
+  on ``ROS_PACKAGE_PATH``.
+- ``/tf`` (``foxglove.FrameTransforms``): per episode, the fixed joints once at its first step;
+  per step, ``world`` -> ``tool_block`` and ``goal_block`` and every actuated joint, parent link
+  to child link.
+- ``/joint_states`` (``foxglove.JointStates``): the 9 joint positions and velocities, by URDF
+  joint name.
+- ``/scene`` (``foxglove.SceneUpdate``): the block and the goal as cubes, per step.
+
+One message object of each kind is filled in place per step (much cheaper than building nested
+messages anew).
+"""
+
+from __future__ import annotations
+
+import struct
+from collections.abc import Callable
+
+import numpy as np
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+from foxglove_schemas_protobuf.JointState_pb2 import JointState
+from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+from cfdata.format import schema
+from cfdata.format.layout import JOINT_NAMES, LAYOUT
+from cfdata.format.urdf import BLOCK_LINK, GOAL_LINK, Kinematics, scene_urdf
+
+_NS = 1_000_000_000
+#: ROS 2's ``std_msgs/msg/String``: the schema Rerun's importer and ROS tools read a
+#: ``robot_description`` from.
+STRING_SCHEMA = ("std_msgs/msg/String", "ros2msg", b"string data")
+COLORS = {BLOCK_LINK: (0.85, 0.15, 0.15, 1.0), GOAL_LINK: (0.2, 0.8, 0.2, 0.4)}
+_POS = {
+    BLOCK_LINK: LAYOUT.slice("tool_block.cartesian_position"),
+    GOAL_LINK: LAYOUT.slice("goal_block.cartesian_position"),
+}
+_ROT = {
+    BLOCK_LINK: LAYOUT.slice("tool_block.orientation"),
+    GOAL_LINK: LAYOUT.slice("goal_block.orientation"),
+}
+_SIZE = {BLOCK_LINK: LAYOUT.slice("tool_block.size"), GOAL_LINK: LAYOUT.slice("goal_block.size")}
+
+
+def cdr_string(text: str) -> bytes:
+    """A ``std_msgs/msg/String`` in little-endian CDR: header, length (with the NUL), bytes."""
+    data = text.encode() + b"\0"
+    return b"\x00\x01\x00\x00" + struct.pack("<I", len(data)) + data
+
+
+def _stamp(msg, t: int) -> None:
+    msg.seconds, msg.nanos = divmod(t, _NS)
+
+
+class SceneChannels:
+    """Writes the scene channels through ``add(topic, t_ns, payload_or_message, seq)``.
+
+    ``urdf``: the robot URDF (the recording header's ``robot_urdf``); without it only the block
+    and goal are written.
+    """
+
+    def __init__(self, add: Callable, add_raw: Callable, urdf: str | None) -> None:
+        self._add, self._add_raw = add, add_raw
+        self.urdf = urdf
+        self.kinematics = Kinematics(urdf) if urdf else None
+        self._described = False
+
+    def episode(self, raw: np.ndarray, t_ns: np.ndarray) -> None:
+        """The scene of one episode: observations ``raw`` (N+1, D) in physical units, log times
+        ``t_ns`` (N+1,)."""
+        if not self._described and self.urdf:
+            sizes = raw[0, _SIZE[BLOCK_LINK]], raw[0, _SIZE[GOAL_LINK]]
+            described = scene_urdf(self.urdf, *sizes)
+            self._add_raw(schema.TOPIC_ROBOT_DESCRIPTION, int(t_ns[0]), cdr_string(described))
+            self._described = True
+        times = t_ns.tolist()
+        if self.kinematics is not None:
+            self._fixed(times[0])
+        self._moving(raw, times)
+        self._joints(raw, times)
+        self._cubes(raw, times)
+
+    def _fixed(self, t: int) -> None:
+        tf = FrameTransforms()
+        for j in self.kinematics.fixed:
+            f = tf.transforms.add(parent_frame_id=j.parent, child_frame_id=j.child)
+            _stamp(f.timestamp, t)
+            f.translation.x, f.translation.y, f.translation.z = j.xyz.tolist()
+            f.rotation.x, f.rotation.y, f.rotation.z, f.rotation.w = j.quat.tolist()
+        self._add(schema.TOPIC_TF, t, tf)
+
+    def _moving(self, raw: np.ndarray, times: list[int]) -> None:
+        links = (BLOCK_LINK, GOAL_LINK)
+        translations = [raw[:, _POS[k]].tolist() for k in links]
+        rotations = [raw[:, _ROT[k]].tolist() for k in links]
+        frames = [
+            FrameTransform(parent_frame_id=schema.WORLD_FRAME, child_frame_id=k) for k in links
+        ]
+        if self.kinematics is not None:
+            joints = self.kinematics.actuated
+            q = raw[:, LAYOUT.slice("robot.joint_positions")]
+            turns = self.kinematics.actuated_rotations(q)  # (N+1, 9, 4)
+            for k, j in enumerate(joints):
+                translations.append(np.broadcast_to(j.xyz, (len(raw), 3)).tolist())
+                rotations.append(turns[:, k].tolist())
+                frames.append(FrameTransform(parent_frame_id=j.parent, child_frame_id=j.child))
+        tf = FrameTransforms(transforms=frames)
+        frames = list(tf.transforms)
+        for i, t in enumerate(times):
+            sec, nanos = divmod(t, _NS)
+            for k, f in enumerate(frames):
+                f.timestamp.seconds, f.timestamp.nanos = sec, nanos
+                v, r = f.translation, f.rotation
+                v.x, v.y, v.z = translations[k][i]
+                r.x, r.y, r.z, r.w = rotations[k][i]
+            self._add(schema.TOPIC_TF, t, tf, i)
+
+    def _joints(self, raw: np.ndarray, times: list[int]) -> None:
+        q = raw[:, LAYOUT.slice("robot.joint_positions")].tolist()
+        dq = raw[:, LAYOUT.slice("robot.joint_velocities")].tolist()
+        js = JointStates(joints=[JointState(name=name) for name in JOINT_NAMES])
+        joints = list(js.joints)
+        for i, t in enumerate(times):
+            _stamp(js.timestamp, t)
+            for j, joint in enumerate(joints):
+                joint.position, joint.velocity = q[i][j], dq[i][j]
+            self._add(schema.TOPIC_JOINTS, t, js, i)
+
+    def _cubes(self, raw: np.ndarray, times: list[int]) -> None:
+        update = SceneUpdate()
+        cubes = []
+        for name in (BLOCK_LINK, GOAL_LINK):
+            entity = update.entities.add(id=name, frame_id=schema.WORLD_FRAME)
+            cube = entity.cubes.add()
+            cube.color.r, cube.color.g, cube.color.b, cube.color.a = COLORS[name]
+            cubes.append((entity, cube, raw[:, _POS[name]].tolist(), raw[:, _ROT[name]].tolist(),
+                          raw[:, _SIZE[name]].tolist()))  # fmt: skip
+        for i, t in enumerate(times):
+            for entity, cube, pos, rot, size in cubes:
+                _stamp(entity.timestamp, t)
+                p, o, s = cube.pose.position, cube.pose.orientation, cube.size
+                p.x, p.y, p.z = pos[i]
+                o.x, o.y, o.z, o.w = rot[i]
+                s.x, s.y, s.z = size[i]
+            self._add(schema.TOPIC_SCENE, t, update, i)

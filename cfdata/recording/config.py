@@ -1,0 +1,189 @@
+"""Typed configuration of ``cfdata record``: each field's default and help live here only."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from enum import StrEnum
+from pathlib import Path
+
+from cfdata.base.errors import ConfigError
+from cfdata.base.options import option
+from cfdata.format.targets import Space, Target, parse_targets
+from cfdata.format.tasks import TASK_NAMES, task_spec
+from cfdata.sim.ranges import ConfounderRange, ranges_option
+
+
+class Mode(StrEnum):
+    """``counterfactual``: CoPhy triplets done right. ``paper``: the reference code's data
+    generation. ``plain``: ordinary full episodes."""
+
+    COUNTERFACTUAL = "counterfactual"
+    PAPER = "paper"
+    PLAIN = "plain"
+
+
+class Factual(StrEnum):
+    """Start of the factual episode A: ``sampled`` goal (block at the task default),
+    ``sampled-all`` (goal and block pose), or ``canonical`` (the task's default start and goal for
+    every triplet, so the confounders are the only source of variation in AB)."""
+
+    SAMPLED = "sampled"
+    SAMPLED_ALL = "sampled-all"
+    CANONICAL = "canonical"
+
+
+DEFAULT_CONFOUNDERS = (Target.BLOCK_MASS, Target.FLOOR_FRICTION)
+#: One 10 s episode at skip_frame 3.
+EPISODE_STEPS = 834
+
+
+def parse_confounders(text: str) -> tuple[Target, ...] | None:
+    """``default`` (None: the mode's), ``none`` or comma-separated targets."""
+    if text == "default":
+        return None
+    return () if text == "none" else tuple(parse_targets(text))
+
+
+#: ``--intervene none``: no do-intervention (plain mode only; a triplet needs one).
+NO_INTERVENTION = "none"
+
+
+def parse_intervention(text: str) -> Target | str | None:
+    """``default`` (None: the mode's), ``none`` (:data:`NO_INTERVENTION`) or one target."""
+    if text == "default":
+        return None
+    if text == NO_INTERVENTION:
+        return NO_INTERVENTION
+    targets = parse_targets(text)
+    if len(targets) != 1:
+        raise ConfigError(f"--intervene takes one target, got {text!r}")
+    return targets[0]
+
+
+@dataclass(frozen=True)
+class RecordConfig:
+    """Everything that determines a recording. The same config records the same data."""
+
+    task: str = option("pushing", "the task", choices=TASK_NAMES)
+    mode: Mode = option(Mode.COUNTERFACTUAL, "counterfactual, paper or plain")
+    count: int = option(10, "triplets, or episodes in plain mode")
+    horizon: int = option(30, "T: observations in AB (A first); D holds the T-1 that follow C")
+    actor: str = option("pretrained", "pretrained, random or an SB3 .zip")
+    trust_pickle: bool = option(
+        False,
+        "with --actor FILE.zip: let stable-baselines3 unpickle the entries that cannot be "
+        "rebuilt safely; this RUNS CODE FROM THE FILE",
+    )
+    confounders: tuple[Target, ...] | None = option(
+        None,
+        "comma-separated targets latched per triplet (counterfactual) or per episode (plain); "
+        "'default': block_mass,floor_friction in counterfactual mode, none otherwise",
+        parse=parse_confounders,
+        text="default",
+    )
+    intervene: Target | None = option(
+        None,
+        "the do-intervention turning A into C (goal_pose, block_pose, ...); in plain mode one "
+        "at every reset. 'default': goal_pose, none in plain mode",
+        parse=parse_intervention,
+        text="default",
+        choices=("default", "none", *(t.value for t in Target)),
+    )
+    space: Space = option(Space.A, "space the confounders are drawn from: A, B or AB")
+    confounder_range: tuple[ConfounderRange, ...] = ranges_option(
+        "an explicit range for one confounder, e.g. block_mass=0.015:0.4 (repeat the option, "
+        "or separate ranges by commas); values outside spaces A and B only through a range"
+    )
+    intervene_space: Space = option(
+        Space.A, "space of do-interventions and sampled factual starts (the task's space)"
+    )
+    factual: Factual = option(Factual.SAMPLED, "start of A: sampled, sampled-all or canonical")
+    seed: int = option(0, "run seed (0 or more); item i is seeded from (seed, i) alone")
+    workers: int = option(1, "processes, one shard file each")
+    out: Path = option(Path("recordings/counterfactual.mcap"), "output .mcap")
+    episode_steps: int = option(EPISODE_STEPS, "plain mode: steps per episode")
+    paper_epoch: int = option(40, "paper mode: triplets sharing one block mass (an 'epoch')")
+    max_attempts: int = option(20, "draws of an intervention before giving up on refusals")
+    ray: str | None = option(
+        None,
+        "run the shards (--workers) as Ray tasks: 'local', 'auto' (the running cluster) or "
+        "HOST:PORT",
+    )
+    start_time: float | None = option(
+        None,
+        "Unix time (s) the log times start from (default: now); a recording is deterministic "
+        "apart from it",
+    )
+    upload: str | None = option(
+        None,
+        "also copy each finished shard (by the worker that wrote it) and the manifest to this "
+        "folder on a pyarrow.fs filesystem: s3://, gs://, abfs://, hdfs:// or file://",
+    )
+
+    def __post_init__(self) -> None:
+        if self.confounders is None:
+            default = DEFAULT_CONFOUNDERS if self.mode is Mode.COUNTERFACTUAL else ()
+            object.__setattr__(self, "confounders", default)
+        if self.intervene == NO_INTERVENTION:
+            if self.mode is not Mode.PLAIN:
+                raise ConfigError(
+                    f"--intervene none: a {self.mode.value} triplet needs a do-intervention "
+                    "(goal_pose by default); no intervention is for plain mode"
+                )
+            object.__setattr__(self, "intervene", None)
+        if self.intervene is None and self.mode is not Mode.PLAIN:
+            object.__setattr__(self, "intervene", Target.GOAL_POSE)
+
+    def validate(self) -> RecordConfig:
+        task_spec(self.task)
+        for name in ("count", "workers", "episode_steps", "paper_epoch", "max_attempts"):
+            if getattr(self, name) < 1:
+                raise ConfigError(f"--{name.replace('_', '-')} must be at least 1")
+        if self.horizon < 2:
+            raise ConfigError(f"--horizon must be at least 2, got {self.horizon}")
+        if self.horizon > EPISODE_STEPS // 2:
+            raise ConfigError(
+                f"--horizon must be at most {EPISODE_STEPS // 2}: A and C both fit in an episode"
+            )
+        if self.workers > self.count:
+            raise ConfigError(
+                f"--workers {self.workers} is more than --count {self.count}: a shard would "
+                "be empty"
+            )
+        if self.seed < 0:
+            raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
+        if self.upload is not None:
+            from cfdata.format.remote import SCHEMES, is_uri
+
+            if not is_uri(self.upload):
+                raise ConfigError(
+                    f"--upload takes a URI ({', '.join(SCHEMES)}), got {self.upload!r}"
+                )
+        if self.start_time is not None and not 0 <= self.start_time < 4e9:
+            raise ConfigError(f"--start-time must be a Unix time in seconds, got {self.start_time}")
+        if self.mode is Mode.COUNTERFACTUAL and self.intervene in self.confounders:
+            raise ConfigError(
+                f"{self.intervene} cannot be both a confounder and the do-intervention"
+            )
+        if Space.RANGE in (self.space, self.intervene_space):
+            raise ConfigError("give explicit ranges with --confounder-range, not --space range")
+        unlatched = [str(r) for r in self.confounder_range if r.target not in self.confounders]
+        if unlatched and self.mode is not Mode.PAPER:
+            raise ConfigError(
+                f"a range for a confounder that is not latched: {', '.join(unlatched)}"
+            )
+        if self.mode is Mode.PAPER and any(
+            r.target is not Target.BLOCK_MASS for r in self.confounder_range
+        ):
+            raise ConfigError("paper mode latches block_mass only; a range can name only it")
+        if self.out.suffix != ".mcap":
+            raise ConfigError(f"--out must end in .mcap, got {self.out}")
+        return self
+
+    def to_json(self) -> dict:
+        d = asdict(self)
+        d["out"] = str(self.out)
+        d["confounders"] = [t.value for t in self.confounders]
+        d["intervene"] = self.intervene.value if self.intervene else None
+        d["confounder_range"] = [str(r) for r in self.confounder_range]
+        return {k: (v.value if isinstance(v, StrEnum) else v) for k, v in d.items()}

@@ -1,0 +1,247 @@
+"""``cfdata record``: generate items in a process pool, one MCAP shard per worker.
+
+Item ``i`` always gets the same seed, whichever worker records it, so the recorded triplets do
+not depend on ``--workers``; only their split into shard files does.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata as md
+import json
+import multiprocessing as mp
+import os
+import queue as queue_module
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import replace
+from pathlib import Path
+
+from cfdata.base.errors import CfdataError, ConfigError
+from cfdata.base.lock import output_lock
+from cfdata.format import schema
+from cfdata.format.card import descriptive_header
+from cfdata.format.codec import to_json
+from cfdata.format.interventions import Space
+from cfdata.format.layout import LAYOUT
+from cfdata.format.manifest import manifest_path, write_manifest
+from cfdata.format.urdf import trifinger_urdf
+from cfdata.format.writer import Denormaliser, RecordingWriter, partial_path
+from cfdata.recording.config import RecordConfig
+from cfdata.recording.modes import ItemGenerator
+from cfdata.sim.actors import Actor, load_actor
+from cfdata.sim.env import CausalWorldEnv
+
+_VERSIONED = ("causalcf", "causal-world", "pybullet", "numpy", "torch", "mcap", "protobuf")
+
+
+def shard_paths(cfg: RecordConfig) -> list[Path]:
+    if cfg.workers == 1:
+        return [cfg.out]
+    stem = cfg.out.with_suffix("")
+    return [Path(f"{stem}-{k + 1:02d}of{cfg.workers:02d}.mcap") for k in range(cfg.workers)]
+
+
+def shard_items(count: int, workers: int, shard: int) -> range:
+    return range(shard * count // workers, (shard + 1) * count // workers)
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for name in _VERSIONED:
+        try:
+            out[name] = md.version(name)
+        except md.PackageNotFoundError:
+            out[name] = "unknown"
+    return out
+
+
+def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> dict[str, str]:
+    """The file-level metadata record: everything needed to interpret (and redo) the file."""
+    low, high, normalised = env.observation_bounds()
+    items = shard_items(cfg.count, cfg.workers, shard)
+    return {
+        "schema_version": str(schema.SCHEMA_VERSION),
+        "task": cfg.task,
+        "mode": cfg.mode.value,
+        "config": json.dumps(cfg.to_json(), sort_keys=True),
+        "shard": str(shard),
+        "shards": str(cfg.workers),
+        "first_item": str(items.start),
+        "item_count": str(len(items)),
+        "versions": json.dumps(_versions(), sort_keys=True),
+        "observation_layout": json.dumps(LAYOUT.to_json()),
+        "observation_names": json.dumps(LAYOUT.names()),
+        "observation_low": to_json(low),
+        "observation_high": to_json(high),
+        "observation_normalised": to_json(normalised),
+        "action_dim": str(env.action_space.shape[0]),
+        "dt": repr(env.dt),
+        "spaces": to_json({s.value: env.space_dict(s) for s in (Space.A, Space.B)}),
+        "confounder_ranges": json.dumps([str(r) for r in cfg.confounder_range]),
+        "start_time_ns": str(int(round((cfg.start_time or 0.0) * 1e6)) * 1000),
+        "robot_urdf": trifinger_urdf(),
+        **descriptive_header(cfg.task),
+    }
+
+
+def record_shard(
+    cfg: RecordConfig,
+    shard: int,
+    progress: Callable[[int], None],
+    actor: Actor | None = None,
+) -> Path:
+    """Record shard ``shard`` of ``cfg`` into its file; ``progress(1)`` after every item.
+
+    ``actor`` replaces the one ``cfg.actor`` names (an agent being trained, in-process)."""
+    from threadpoolctl import threadpool_limits
+
+    with threadpool_limits(1, user_api="blas"):  # one core per worker: no BLAS threads
+        return _record_shard(cfg, shard, progress, actor)
+
+
+def _record_shard(
+    cfg: RecordConfig, shard: int, progress: Callable[[int], None], actor: Actor | None
+) -> Path:
+    env = CausalWorldEnv(
+        cfg.task, space=cfg.intervene_space, seed=cfg.seed, ranges=cfg.confounder_range
+    )
+    actor = actor or load_actor(cfg.actor, cfg.task, cfg.seed, cfg.trust_pickle)
+    torch = sys.modules.get("torch")  # loaded by an SB3 actor; the pretrained one is numpy
+    if torch is not None:
+        torch.set_num_threads(1)
+    gen = ItemGenerator(cfg, env, actor)
+    path = shard_paths(cfg)[shard]
+    low, high, normalised = env.observation_bounds()
+    with RecordingWriter(path, header(cfg, env, shard), Denormaliser(low, high, normalised)) as w:
+        for i in shard_items(cfg.count, cfg.workers, shard):
+            item = gen.item(i)
+            for k, ep in enumerate(item.episodes):
+                w.write_episode(ep, item.links if k == len(item.episodes) - 1 else [])
+            progress(1)
+    env.close()
+    if cfg.upload is not None:  # from the worker that wrote it, once it is complete
+        from cfdata.format.remote import upload
+
+        upload(path, cfg.upload)
+    return path
+
+
+def _worker(cfg: RecordConfig, shard: int, queue) -> None:
+    try:
+        record_shard(cfg, shard, lambda n: queue.put(("progress", n)))
+        queue.put(("done", shard))
+    except CfdataError as exc:
+        queue.put(("error", str(exc)))
+    except BaseException as exc:  # report instead of hanging the parent
+        queue.put(("error", f"worker {shard} failed: {type(exc).__name__}: {exc}"))
+
+
+def check_outputs(cfg: RecordConfig, force: bool) -> None:
+    """Refuse to overwrite recordings unless ``force``; check the folder is writable."""
+    outputs = shard_paths(cfg) + ([manifest_path(cfg.out)] if cfg.workers > 1 else [])
+    for p in outputs:
+        for path in (p, partial_path(p)):
+            if path.is_dir():  # os.replace would fail on it at the very end
+                raise ConfigError(f"{path} is a folder, not a file: choose another --out")
+        if p.exists() and not force:
+            raise ConfigError(f"{p} already exists (use --force to overwrite)")
+        partial = partial_path(p)
+        if p.suffix == ".mcap" and partial.exists() and not force:
+            raise ConfigError(
+                f"{partial} holds an unrecovered recording: run `cfdata recover {partial}` "
+                "first, or pass --force to discard it"
+            )
+    parent = cfg.out.parent
+    try:
+        parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ConfigError(f"cannot create {parent}: {exc.strerror}") from None
+    if not os.access(parent, os.W_OK):
+        raise ConfigError(f"cannot write to {parent}")
+    if cfg.upload is not None:
+        from cfdata.format.remote import check_destination
+
+        check_destination(cfg.upload, [p.name for p in outputs], force)
+
+
+def record(
+    cfg: RecordConfig,
+    *,
+    actor: Actor | None = None,
+    progress: Callable[[int], None] | None = None,
+    force: bool = False,
+) -> list[Path]:
+    """Record ``cfg`` and return the shard paths (one file when ``cfg.workers == 1``).
+
+    ``actor``: a policy of the caller's (an agent being trained) instead of the one
+    ``cfg.actor`` names; it acts in this process, so it needs ``cfg.workers == 1``.
+    ``progress(n)`` after every ``n`` finished items.
+    """
+    cfg.validate()
+    if cfg.start_time is None:  # every shard's log times start from the same moment
+        cfg = replace(cfg, start_time=round(time.time(), 6))
+    progress = progress or (lambda n: None)
+    if actor is not None and (cfg.workers != 1 or cfg.ray is not None):
+        raise ConfigError("recording with a given actor runs in this process: use one worker")
+    with output_lock(cfg.out):
+        check_outputs(cfg, force)
+        return _record(cfg, actor, progress)
+
+
+def _record(cfg: RecordConfig, actor: Actor | None, progress: Callable[[int], None]) -> list[Path]:
+    if cfg.ray is not None:
+        from cfdata.recording.ray_backend import record_on_ray
+
+        paths = record_on_ray(cfg, progress)
+    elif cfg.workers == 1:
+        return [record_shard(cfg, 0, progress, actor)]
+    else:
+        paths = _record_local(cfg, progress)
+    if cfg.workers > 1:
+        items = [shard_items(cfg.count, cfg.workers, k) for k in range(cfg.workers)]
+        manifest = write_manifest(cfg.out, paths, items, cfg.to_json())
+        if cfg.upload is not None:
+            from cfdata.format.remote import upload
+
+            upload(manifest, cfg.upload)
+    return paths
+
+
+def _record_local(cfg: RecordConfig, progress: Callable[[int], None]) -> list[Path]:
+    """Every shard in a process of its own."""
+    ctx = mp.get_context("spawn")
+    queue = ctx.Queue()
+    procs = [
+        ctx.Process(target=_worker, args=(cfg, k, queue), daemon=True) for k in range(cfg.workers)
+    ]
+    for p in procs:
+        p.start()
+    done, error = 0, None
+    try:
+        while done < cfg.workers and error is None:
+            try:
+                kind, value = queue.get(timeout=1.0)
+            except queue_module.Empty:
+                dead = [p for p in procs if p.exitcode not in (None, 0)]
+                if dead:  # killed without reporting (out of memory, a signal)
+                    error = f"a recording worker died with exit code {dead[0].exitcode}"
+                continue
+            if kind == "progress":
+                progress(value)
+            elif kind == "done":
+                done += 1
+            else:
+                error = value
+    finally:
+        if error is not None:
+            for p in procs:
+                p.terminate()
+        for p in procs:
+            p.join()
+    if error is not None:
+        raise CfdataError(error)
+    return shard_paths(cfg)
+
+
+__all__ = ["record", "record_shard", "shard_paths"]

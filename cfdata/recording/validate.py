@@ -1,0 +1,203 @@
+"""``cfdata validate``: integrity and invariants of a recording, optionally re-simulated."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+from mcap.reader import make_reader
+
+from cfdata.base.errors import InterventionError
+from cfdata.format import schema
+from cfdata.format.integrity import check_file
+from cfdata.format.interventions import Target, current_value
+from cfdata.format.layout import LAYOUT
+from cfdata.format.reader import Recording, open_recording
+from cfdata.recording.config import Mode
+
+#: Pushing couples block and goal size and re-centres both at z = h/2.
+_SIZE_VARIABLES = (
+    "goal_block.size",
+    "goal_block.cartesian_position",
+    "tool_block.size",
+    "tool_block.cartesian_position",
+)
+#: Observation variables a do-intervention on each target may change in C.
+INTERVENED_VARIABLES = {
+    Target.GOAL_POSE: ("goal_block.cartesian_position", "goal_block.orientation"),
+    Target.BLOCK_POSE: ("tool_block.cartesian_position", "tool_block.orientation"),
+    Target.GOAL_SIZE: _SIZE_VARIABLES,
+    Target.BLOCK_SIZE: _SIZE_VARIABLES,
+}
+
+
+@dataclass
+class Report:
+    path: str
+    problems: list[str] = field(default_factory=list)
+    checked: dict[str, int] = field(default_factory=dict)
+    resimulated: int = 0
+    max_deviation: float | None = None
+
+    @property
+    def ok(self) -> bool:
+        return not self.problems
+
+    def to_json(self) -> dict:
+        return {**asdict(self), "ok": self.ok}
+
+    def describe(self) -> str:
+        """``PATH: ok (counts...)`` and one ``  - problem`` line per problem."""
+        counts = ", ".join(f"{v} {k}" for k, v in self.checked.items())
+        line = f"{self.path}: {'ok' if self.ok else 'FAILED'} ({counts}"
+        if self.resimulated:
+            line += f"; {self.resimulated} re-simulated, max deviation {self.max_deviation:.3g}"
+        return "\n".join([line + ")", *(f"  - {p}" for p in self.problems)])
+
+
+def _free_dims(target: Target) -> np.ndarray:
+    mask = np.zeros(LAYOUT.dim, bool)
+    for var in INTERVENED_VARIABLES.get(target, ()):
+        mask[LAYOUT.slice(var)] = True
+    return mask
+
+
+def _check_episodes(rec: Recording, report: Report) -> None:
+    n = 0
+    for ep in rec.episodes():
+        n += 1
+        if ep.observations.shape != (len(ep) + 1, LAYOUT.dim):
+            report.problems.append(f"episode {ep.episode}: observations {ep.observations.shape}")
+        if not np.all(np.isfinite(ep.observations)):
+            report.problems.append(f"episode {ep.episode}: non-finite observations")
+        if len(ep.times) > 1 and not np.all(np.diff(ep.times) > 0):
+            report.problems.append(f"episode {ep.episode}: times not increasing")
+    report.checked["episodes"] = n
+
+
+def _check_triplets(rec: Recording, report: Report) -> None:
+    n = 0
+    for t in rec.triplets():
+        n += 1
+        fact, cf = rec.episode(t.factual_episode), rec.episode(t.counterfactual_episode)
+        report.problems.extend(
+            f"triplet {t.index}: {p}" for p in _confounder_problems(fact, cf, t.confounders)
+        )
+        if t.intervention is None:
+            report.problems.append(f"triplet {t.index}: no accepted do-intervention recorded")
+            continue
+        if len(t.d) != len(t.ab) - 1:
+            report.problems.append(f"triplet {t.index}: |D| = {len(t.d)} but |AB| = {len(t.ab)}")
+        if rec.mode == Mode.COUNTERFACTUAL.value:
+            free = _free_dims(t.intervention.intervention.target)
+            diff = np.abs(t.ab[0] - t.c)[~free].max()
+            if diff > 0:
+                report.problems.append(
+                    f"triplet {t.index}: A and C differ by {diff:.3g} outside the intervened dims"
+                )
+    report.checked["triplets"] = n
+
+
+def _simulated(name: str, state: dict) -> tuple[float, ...] | None:
+    try:
+        return current_value(Target(name), state)
+    except (KeyError, ValueError, TypeError, InterventionError):
+        return None
+
+
+def _confounder_problems(fact, cf, labels: dict[str, tuple[float, ...]]) -> list[str]:
+    """The simulator's own state at the start of A and of C (mass, friction, ...) must equal
+    each other and the triplet's confounder labels."""
+    out = []
+    for name, label in labels.items():
+        a, c = _simulated(name, fact.initial_state), _simulated(name, cf.initial_state)
+        if a is None or c is None:
+            out.append(f"{name} is missing from the simulator state recorded at the start")
+        elif not np.allclose(a, c, rtol=0, atol=1e-9):
+            out.append(f"{name} differs between the starts of A ({a}) and C ({c})")
+        elif not np.allclose(a, label, rtol=0, atol=1e-6):
+            out.append(f"{name} is {a} in the simulator but labelled {label}")
+    return out
+
+
+def _check_steps(rec: Recording, report: Report) -> None:
+    """The per-step messages agree with the episode blocks (finished files only)."""
+    if not rec.indexed:
+        return
+    step_cls = schema.StepMsg
+    n, bad = 0, set()
+    with open(rec.path, "rb") as f:
+        for _, _channel, message in make_reader(f).iter_messages(topics=[schema.TOPIC_STEP]):
+            msg = step_cls.FromString(message.data)
+            ep = rec.episode(msg.episode)
+            if not np.array_equal(
+                np.asarray(msg.observation, np.float32), ep.observations[msg.index]
+            ):
+                bad.add(msg.episode)
+            n += 1
+    expected = sum(len(ep) + 1 for ep in rec.episodes())
+    if n != expected:
+        report.problems.append(f"{n} step messages for {expected} recorded observations")
+    for e in sorted(bad):
+        report.problems.append(f"episode {e}: step messages differ from its block")
+    report.checked["observations"] = n  # one step message per observation: steps + episodes
+
+
+def validate(rec: Recording, resimulate: int = 0, progress=None) -> Report:
+    """Check ``rec``; with ``resimulate > 0`` replay that many episodes and measure deviations
+    (``progress(1)`` after each)."""
+    report = Report(str(rec.path))
+    if not rec.complete:
+        report.problems.append("recording is incomplete (writer did not finish)")
+    damaged = check_file(rec.path) if rec.indexed else []
+    report.problems.extend(f"checksum: {p}" for p in damaged)
+    _check_episodes(rec, report)
+    _check_triplets(rec, report)
+    if not damaged:  # the per-step messages are read only from intact chunks
+        try:
+            _check_steps(rec, report)
+        except Exception as exc:  # a chunk that parses but does not decode
+            report.problems.append(f"step messages unreadable ({type(exc).__name__})")
+    if resimulate > 0:
+        from cfdata.sim.env import CausalWorldEnv
+        from cfdata.sim.ranges import ranges_of
+        from cfdata.sim.replay import max_deviation
+
+        episodes = list(rec.episodes())[:resimulate]
+        space = rec.header_json("config").get("intervene_space", "A")
+        env = CausalWorldEnv(rec.task, space=space, seed=0, ranges=ranges_of(rec.header))
+        devs = []
+        for ep in episodes:
+            devs.append(max_deviation(env, ep))
+            if progress:
+                progress(1)
+        env.close()
+        report.resimulated = len(devs)
+        report.max_deviation = max(devs) if devs else 0.0
+        if report.max_deviation != 0.0:
+            report.problems.append(f"re-simulation deviates by up to {report.max_deviation:.3g}")
+    return report
+
+
+def validate_files(
+    files: list[Path],
+    resimulate: int = 0,
+    on_report: Callable[[Report], None] | None = None,
+    progress: Callable[[int], None] | None = None,
+) -> list[Report]:
+    """:func:`validate` every file in turn; ``on_report`` sees each report as it is made,
+    ``progress(1)`` follows every re-simulated episode."""
+    if resimulate < 0:
+        from cfdata.base.errors import ConfigError
+
+        raise ConfigError(f"--resimulate must be 0 or more, got {resimulate}")
+    from cfdata.format.manifest import expand
+
+    reports = []
+    for f in expand(files):
+        reports.append(validate(open_recording(f), resimulate, progress))
+        if on_report:
+            on_report(reports[-1])
+    return reports

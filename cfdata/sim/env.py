@@ -1,0 +1,328 @@
+"""A gymnasium environment over CausalWorld pushing and picking.
+
+It adds what the raw simulator lacks: the 5-tuple step API with the time limit reported as
+truncation, float32 observations, fast resets, typed interventions with validation, a seeded
+generator of the project's own, and exact factual/counterfactual branching from one start state.
+"""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from cfdata.base.errors import InterventionError
+from cfdata.format import interventions as ivs
+from cfdata.format.interventions import Intervention, InterventionEvent, Scope, Space
+from cfdata.format.layout import LAYOUT
+from cfdata.format.tasks import task_spec
+from cfdata.sim.ranges import ConfounderRange, range_space
+from cfdata.sim.world import FAST_RESET_PERIOD, WorldSpec
+
+__all__ = ["FAST_RESET_PERIOD", "CausalWorldEnv"]
+
+#: Targets latched without CausalWorld's feasibility check: changes of dynamics (no pose moves)
+#: and of the goal, a visual object with no collision (:meth:`CausalWorldEnv._latch_all`).
+UNCHECKED = frozenset(
+    {
+        ivs.Target.BLOCK_MASS,
+        ivs.Target.FLOOR_FRICTION,
+        ivs.Target.STAGE_FRICTION,
+        ivs.Target.GOAL_POSE,
+    }
+)
+#: Scalar targets whose applied value is read back from the simulator and must equal the request.
+_READ_BACK = (ivs.Target.BLOCK_MASS, ivs.Target.FLOOR_FRICTION, ivs.Target.STAGE_FRICTION)
+
+
+class CausalWorldEnv(gym.Env):
+    """CausalWorld ``task`` with structured observations and joint-position actions.
+
+    Args:
+        task: ``"pushing"`` or ``"picking"``.
+        space: intervention space used for validation and sampling (A, B or AB).
+        seed: seed of the environment's own generator (``self.rng``).
+        fast_reset: skip URDF reloading on reset (bit-identical trajectories).
+        ranges: explicit confounder ranges (``Space.RANGE``), beyond spaces A and B.
+
+    Observations are float32 of shape ``(LAYOUT.dim,)``; actions are float32 in [-1, 1]^9.
+    ``reset(options={"interventions": [...]})`` starts from the task's default state with those
+    start-scope interventions latched; a plain ``reset()`` restarts the latched start.
+    """
+
+    metadata = {"render_modes": []}
+    #: Latch :data:`UNCHECKED` targets without CausalWorld's feasibility check (False: every
+    #: latch through CausalWorld's ``set_starting_state``, the reference path).
+    unchecked = True
+
+    def __init__(
+        self,
+        task: str = "pushing",
+        space: Space | str = Space.A,
+        seed: int | None = None,
+        fast_reset: bool = True,
+        ranges: tuple[ConfounderRange, ...] = (),
+    ) -> None:
+        self.spec_ = task_spec(task)
+        self.ranges = {r.target: r for r in ranges}
+        self.task_name = task
+        self.space = Space(space)
+        self._cw = WorldSpec(task).build(self.space, 0 if seed is None else int(seed), fast_reset)
+        self._task = self._cw.get_task()
+        if self._cw.observation_space.shape != (LAYOUT.dim,):
+            raise RuntimeError(f"unexpected observation shape {self._cw.observation_space.shape}")
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (LAYOUT.dim,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, self._cw.action_space.shape, np.float32)
+        self.max_episode_steps = self._cw._max_episode_length + 1
+        self.dt = float(self._cw.dt)
+        self.rng = np.random.default_rng(seed)
+        self.events: list[InterventionEvent] = []
+        self.step_index = 0
+
+    # -- gymnasium API ---------------------------------------------------------------------
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict]:
+        super().reset(seed=seed)
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        self.events = []
+        self.step_index = 0
+        options = options or {}
+        obs = None
+        if "interventions" in options:
+            self._cw.reset_default_state()
+            if options["interventions"]:
+                obs = self._latch_all(list(options["interventions"]))  # resets to the new start
+        if obs is None:
+            obs = self._cw.reset()
+        return obs.astype(np.float32), {}
+
+    def restart(self) -> np.ndarray:
+        """Back to the latched start of this episode, keeping its recorded events (after a
+        probe of the episode: the world is exactly as at its start)."""
+        self.step_index = 0
+        return self._cw.reset().astype(np.float32)
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
+        obs, reward, done, info = self._cw.step(np.asarray(action, dtype=np.float64))
+        self.step_index += 1
+        truncated = self.step_index >= self.max_episode_steps
+        terminated = bool(done) and not truncated
+        out = {"fractional_success": float(info["fractional_success"]), "success": info["success"]}
+        return obs.astype(np.float32), float(reward), terminated, truncated, out
+
+    def close(self) -> None:
+        self._cw.close()
+
+    # -- interventions ---------------------------------------------------------------------
+    def space_dict(self, space: Space | None = None) -> dict:
+        sp = Space(space or self.space)
+        if sp is Space.RANGE:
+            return range_space(self._cw.get_intervention_space_a_b(), self.ranges.values())
+        return {
+            Space.A: self._cw.get_intervention_space_a,
+            Space.B: self._cw.get_intervention_space_b,
+            Space.AB: self._cw.get_intervention_space_a_b,
+        }[sp]()
+
+    def state_variables(self) -> dict:
+        return self._cw.get_current_state_variables()
+
+    def sample(self, target: ivs.Target, space: Space | None = None, **kw: Any) -> Intervention:
+        """Sample an intervention on ``target`` from ``space`` with ``self.rng``; a target with
+        an explicit range is always drawn from it."""
+        sp = Space.RANGE if target in self.ranges else Space(space or self.space)
+        return ivs.sample(target, self.space_dict(sp), self.rng, sp=sp, **kw)
+
+    def latch(self, iv: Intervention) -> np.ndarray:
+        """Latch a start-scope intervention into the episode start (this resets the episode)."""
+        return self._latch_all([iv])
+
+    def _latch_all(self, items: list[Intervention]) -> np.ndarray:
+        """Latch ``items`` into the episode start, in as few CausalWorld calls as give the same
+        world. Events are kept in the order of ``items``; a refused call raises for its whole
+        group.
+
+        Block mass, the frictions and the goal pose (:data:`UNCHECKED`) are latched together
+        without CausalWorld's feasibility check (:meth:`_latch_unchecked`); that check (a pybullet
+        ``saveState``, one step and a restore: about 7.5 ms a call) cannot refuse them: a
+        dynamics change leaves every pose as it was, and the goal is a visual object with no
+        collision. Anything that moves or resizes the block goes through CausalWorld's own
+        ``set_starting_state``, check included, grouped by
+        :func:`cfdata.format.interventions.latch_groups`.
+        """
+        for iv in items:
+            if iv.scope is not Scope.START:
+                raise InterventionError(f"latch() takes start-scope interventions, got {iv.scope}")
+            ivs.check_in_space(iv, self.space_dict(iv.space))
+        events: dict[int, InterventionEvent] = {}
+        obs = None
+        fast = [i for i, iv in enumerate(items) if iv.target in UNCHECKED and self.unchecked]
+        checked = [i for i in range(len(items)) if i not in fast]
+        if fast:
+            variables = self.state_variables()
+            before = {i: ivs.current_value(items[i].target, variables) for i in fast}
+            obs = self._latch_unchecked([items[i] for i in fast])
+            self._read_back(items, {i: (before[i], True) for i in fast}, events)
+            self._refuse_unapplied(items, fast, events)
+        for group in ivs.latch_groups([items[i] for i in checked]):
+            group = [checked[g] for g in group]
+            variables = self.state_variables()
+            before = [ivs.current_value(items[i].target, variables) for i in group]
+            ok = True
+            for d in ivs.merged_calls([items[i] for i in group]):
+                success, obs = self._cw.set_starting_state(d, check_bounds=False)
+                ok = ok and success is not False
+                if not ok:
+                    break
+            self._read_back(items, {i: (b, ok) for i, b in zip(group, before, strict=True)}, events)
+            self._refuse_unapplied(items, group, events)
+        self.events.extend(events[i] for i in range(len(items)))
+        self.step_index = 0
+        return np.asarray(obs, dtype=np.float32)
+
+    def _refuse_unapplied(
+        self, items: list[Intervention], group: list[int], events: dict[int, InterventionEvent]
+    ) -> None:
+        """Raise for ``group`` when any of its events was refused or not applied (the events so
+        far are kept): never record a value the simulator does not hold."""
+        if all(events[i].accepted for i in group):
+            return
+        self.events.extend(events[i] for i in sorted(events))
+        refused = ", ".join(f"{items[i].target}={list(items[i].value)}" for i in group)
+        raise InterventionError(f"CausalWorld refused {refused} (infeasible or not applied)")
+
+    def _read_back(
+        self,
+        items: list[Intervention],
+        done: dict[int, tuple],
+        events: dict[int, InterventionEvent],
+    ) -> None:
+        """Events of the latched ``items[i]`` for ``i`` in ``done`` (-> (value before, call
+        succeeded)): the value after as the simulator holds it (pybullet's own for the read-back
+        targets, which must equal the request)."""
+        variables = self.state_variables()
+        for i, (before, ok) in done.items():
+            iv = items[i]
+            after = ivs.current_value(iv.target, variables)
+            if iv.target in _READ_BACK:
+                after = self.physical_value(iv.target)  # what pybullet holds
+            read_back = iv.target not in _READ_BACK or np.allclose(
+                after, iv.value, rtol=0, atol=1e-9
+            )
+            events[i] = InterventionEvent(iv, before, after, ok and read_back, 0, None)
+
+    def _latch_unchecked(self, items: list[Intervention]) -> np.ndarray:
+        """CausalWorld's ``set_starting_state`` for interventions of :data:`UNCHECKED`, without
+        its feasibility check: the latched start is restored, each intervention applied through
+        the stage (as CausalWorld applies it), the new start saved, and the episode reset.
+        CausalWorld's own bookkeeping (its tracker, the stored start) is kept as its call
+        keeps it."""
+        task = self._task
+        task._robot.clear()
+        if task.restore_state(task._current_starting_state):
+            self._cw._reset_observations_space()
+        task._task_solved = False
+        for d in sorted(
+            (d for iv in items for d in ivs.to_causal_world(iv)),
+            key=lambda d: not any(k.endswith("friction") for k in d),  # as latch_groups orders
+        ):
+            d = dict(task._handle_contradictory_interventions(copy.deepcopy(d)))
+            robot, stage, generator = task.divide_intervention_dict(d)
+            if robot or generator:
+                raise RuntimeError(f"not a stage intervention: {d}")
+            self._cw._tracker.do_intervention(task, d)
+            task._stage.apply_interventions(stage)
+            task._adjust_variable_spaces_after_intervention(d)
+        task._current_starting_state = task.save_state()
+        task._set_task_state()
+        return self._cw.reset()
+
+    def intervene(self, iv: Intervention) -> np.ndarray:
+        """Apply a step-scope intervention to the current world; returns the new observation."""
+        if iv.scope is not Scope.STEP:
+            raise InterventionError(f"intervene() takes step-scope interventions, got {iv.scope}")
+        ivs.check_in_space(iv, self.space_dict(iv.space))
+        before = ivs.current_value(iv.target, self.state_variables())
+        ok, obs = True, None
+        for d in ivs.to_causal_world(iv):
+            success, obs = self._cw.do_intervention(d, check_bounds=False)
+            ok = ok and success is not False
+            if not ok:
+                break
+        events: dict[int, InterventionEvent] = {}
+        self._read_back([iv], {0: (before, ok)}, events)
+        seen = None if obs is None else tuple(np.asarray(obs, np.float32).tolist())
+        event = dataclasses.replace(events[0], episode_step=self.step_index, observation=seen)
+        self.events.append(event)
+        if not event.accepted:
+            raise InterventionError(
+                f"CausalWorld refused {iv.target}={list(iv.value)} (infeasible)"
+            )
+        return np.asarray(obs, dtype=np.float32)
+
+    def physical_value(self, target: ivs.Target) -> tuple[float, ...]:
+        """What pybullet itself holds for a read-back target (block mass, floor or stage
+        friction), in every physics client CausalWorld keeps, not CausalWorld's stored copy
+        (its state variables report the block mass it stored). Clients that disagree raise."""
+        import pybullet
+        from causal_world.configs.world_constants import WorldConstants
+
+        if target not in _READ_BACK:
+            raise ValueError(f"{target} is not read back from pybullet")
+        if target is ivs.Target.BLOCK_MASS:
+            block = self._cw._stage.get_rigid_objects()["tool_block"]
+            pairs = zip(block._block_ids, block._pybullet_client_ids, strict=True)
+            values = {pybullet.getDynamicsInfo(b, -1, physicsClientId=c)[0] for b, c in pairs}
+        else:
+            floor = target is ivs.Target.FLOOR_FRICTION
+            body = WorldConstants.FLOOR_ID if floor else WorldConstants.STAGE_ID
+            clients = self._cw._stage._rigid_objects_client_instances
+            values = {pybullet.getDynamicsInfo(body, -1, physicsClientId=c)[1] for c in clients}
+        if len(values) != 1:
+            raise InterventionError(f"pybullet's clients hold different {target}: {values}")
+        return (float(values.pop()),)
+
+    def applied_value(self, target: ivs.Target) -> tuple[float, ...]:
+        """The present value of ``target``: from pybullet for the read-back targets (and
+        refused where CausalWorld's stored copy differs from it), else from CausalWorld."""
+        stored = ivs.current_value(target, self.state_variables())
+        if target not in _READ_BACK:
+            return stored
+        held = self.physical_value(target)
+        if not np.allclose(held, stored, rtol=0, atol=1e-9):
+            raise InterventionError(
+                f"CausalWorld stores {target}={list(stored)} but pybullet holds {list(held)}"
+            )
+        return held
+
+    # -- exact branching -------------------------------------------------------------------
+    def snapshot_start(self) -> dict:
+        """A copy of the latched episode start (state and all latched interventions)."""
+        return copy.deepcopy(self._task._current_starting_state)
+
+    def restore_start(self, snapshot: dict) -> None:
+        """Make ``snapshot`` the latched start again; the next ``reset()`` starts from it."""
+        self._task._current_starting_state = copy.deepcopy(snapshot)
+
+    # -- metadata ----------------------------------------------------------------------------
+    def world_params(self) -> dict:
+        return self._cw.get_world_params()
+
+    def task_params(self) -> dict:
+        return self._task.get_task_params()
+
+    def observation_bounds(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Raw (low, high) bounds of every observation value and a mask of normalised values."""
+        robot = self._cw._robot._robot_observations
+        stage = self._cw._stage._stage_observations
+        low = np.concatenate([robot._low, stage._low]).astype(np.float64)
+        high = np.concatenate([robot._high, stage._high]).astype(np.float64)
+        raw = np.concatenate(
+            [robot._observation_is_not_normalized, stage._observation_is_not_normalized]
+        ).astype(bool)
+        return low, high, ~raw
