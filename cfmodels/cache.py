@@ -107,7 +107,7 @@ def _decode(path: Path, key: str) -> pa.Table:
         columns[CONFOUNDER_PREFIX + name] = _fixed(
             [np.asarray(x.confounders[name]) for x in triplets], np.float64
         )
-    config = rec.header_json("config")
+    config = rec.header.config
     meta = {
         "recording_key": key,
         "rows": str(len(triplets)),
@@ -115,7 +115,7 @@ def _decode(path: Path, key: str) -> pa.Table:
         "task": rec.task,
         "mode": rec.mode,
         "factual": str(config.get("factual", "")),
-        "layout": rec.header["observation_layout"],
+        "layout": json.dumps(rec.header.observation_layout),
         "horizon": str(t),
         "source": str(path),
     }

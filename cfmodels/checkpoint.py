@@ -126,7 +126,7 @@ def load_array(path: Path, ndim: int = 1) -> np.ndarray:
 
 
 def check_layout(loaded: LoadedModel, data_layout: str) -> None:
-    """Refuse recordings whose observation layout differs from the model's."""
+    """Refuse recordings whose observation layout (JSON) differs from the model's."""
     if json.loads(data_layout) != json.loads(loaded.layout):
         raise CheckpointError("the recordings have another observation layout than the model")
 

@@ -9,6 +9,7 @@ error; the intervention that made C is a text event at the triplet's first step.
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,9 +17,9 @@ import numpy as np
 
 from cfdata.base.errors import ConfigError
 from cfdata.base.outputs import check_file
+from cfdata.format.denormalise import Denormaliser
 from cfdata.format.layout import LAYOUT
 from cfdata.format.reader import open_complete
-from cfdata.format.writer import Denormaliser
 from cfdata.viz import blueprint, rrd, scene
 from cfmodels import checkpoint, predict
 from cfmodels.errors import DatasetError
@@ -60,7 +61,7 @@ def predictions(
     """The model's rollouts for the chosen triplets of ``path`` (and the opened recording)."""
     loaded = checkpoint.load_model(model_dir)
     recording = open_complete(path, allow_incomplete)
-    checkpoint.check_layout(loaded, recording.header["observation_layout"])
+    checkpoint.check_layout(loaded, json.dumps(recording.header.observation_layout))
     triplets = list(recording.triplets())
     if not triplets:
         raise DatasetError(

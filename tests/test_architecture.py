@@ -209,3 +209,16 @@ def test_no_public_name_of_cfdata_is_shadowed_by_one_of_its_sub_packages():
     layers = {p.name for p in (ROOT / "cfdata").iterdir() if (p / "__init__.py").is_file()}
     layers |= {p.stem for p in (ROOT / "cfdata").glob("*.py")}
     assert not layers & set(cfdata.__all__), layers & set(cfdata.__all__)
+
+
+def test_no_test_module_imports_another():
+    """Shared test helpers live in conftest.py or a helper module (tests/helpers.py, cli.py,
+    rrd.py), never in a test module another one imports."""
+    bad = []
+    for path in sorted((ROOT / "tests").rglob("*.py")):
+        for imported in _imports(ast.parse(path.read_text())):
+            if imported.startswith("tests.") and any(
+                part.startswith("test_") for part in imported.split(".")
+            ):
+                bad.append(f"{path.relative_to(ROOT)} imports {imported}")
+    assert not bad, bad

@@ -147,7 +147,7 @@ def test_two_fits_into_one_folder_are_refused(fit_file, tmp_path):
 def test_sac_force_moves_the_old_run_aside(tmp_path):
     from cftrain.config import Variant
     from cftrain.train import train
-    from tests.cftrain.test_train import tiny
+    from tests.helpers import tiny
 
     run = tmp_path / "run"
     train(tiny(Variant.INTERVENE, steps=100, checkpoint_every=50), run)

@@ -12,9 +12,11 @@ from mcap.reader import make_reader
 from typer.testing import CliRunner
 
 from cfdata.cli import app as cfdata_app
+from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import open_recording
-from cfdata.format.writer import Denormaliser, RecordingWriter
+from cfdata.format.writer import RecordingWriter
 from cfmodels.cli import app as cfmodels_app
+from tests.helpers import RawHeader
 
 pytestmark = pytest.mark.slow
 
@@ -59,12 +61,12 @@ def _header_variants(src: Path, tmp: Path) -> dict[str, Path]:
     }
     out = {}
     for name, change in changes.items():
-        header = dict(rec.header)
+        header = rec.header.to_metadata()
         change(header)
         path = tmp / f"{name.replace(' ', '-')}.mcap"
         try:
             denorm = Denormaliser.from_header(rec.header)
-            with RecordingWriter(path, header, denorm) as w:
+            with RecordingWriter(path, RawHeader(header), denorm) as w:
                 for ep in rec.episodes():
                     w.write_episode(ep)
         except Exception:  # noqa: BLE001 - a header the writer itself cannot take

@@ -12,7 +12,7 @@ from cfdata.sim.sb3file import UnsafeAgentError, load_agent
 from cftrain.cli import app
 from cftrain.config import Variant
 from cftrain.train import train
-from tests.cftrain.test_train import tiny
+from tests.helpers import tiny
 
 
 class _Payload:

@@ -27,7 +27,7 @@ from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_replaceable, mark_written
 from cfdata.export.parquet import NORMALISATION, PRIVILEGED, open_all
-from cfdata.format.layout import ACTION_HIGH, ACTION_LOW, ACTIONS, LAYOUT
+from cfdata.format.layout import ACTION_HIGH, ACTION_LOW, ACTIONS, LAYOUT, N_JOINTS
 from cfdata.format.records import Episode, Role
 
 ROLES = {Role.FACTUAL: 0, Role.COUNTERFACTUAL: 1, Role.PLAIN: 2}
@@ -133,7 +133,7 @@ def export_minari(
     if not episodes:
         raise ConfigError("no complete episode to export")
     confounders = sorted({c for ep in episodes for c in ep.confounders})
-    observation_space, action_space = spaces(int(recordings[0].header["action_dim"]))
+    observation_space, action_space = spaces(recordings[0].header.action_dim or N_JOINTS)
     with output_lock(target):
         partial = out.with_name(out.name + ".partial")
         shutil.rmtree(partial, ignore_errors=True)

@@ -42,11 +42,18 @@ from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_replaceable, mark_written
 from cfdata.format.card import card
-from cfdata.format.layout import ACTION_HIGH, ACTION_LOW, ACTIONS, LAYOUT, WORLD_FRAME
+from cfdata.format.denormalise import Denormaliser
+from cfdata.format.layout import (
+    ACTION_HIGH,
+    ACTION_LOW,
+    ACTIONS,
+    LAYOUT,
+    N_JOINTS,
+    WORLD_FRAME,
+)
 from cfdata.format.reader import Recording, open_recording
 from cfdata.format.records import Episode
 from cfdata.format.stats import dataset_stats
-from cfdata.format.writer import Denormaliser
 
 EXPORT_VERSION = 1
 PRIVILEGED = "privileged."
@@ -204,7 +211,7 @@ def describe(recordings: list[Recording]) -> dict:
     first = recordings[0]
     return {
         "export_version": EXPORT_VERSION,
-        "spaces": spaces(int(first.header["action_dim"])),
+        "spaces": spaces(first.header.action_dim or N_JOINTS),
         "layout": {
             "variables": [
                 {
@@ -220,7 +227,9 @@ def describe(recordings: list[Recording]) -> dict:
         "normalisation": NORMALISATION,
         "privileged": "columns named privileged.* hold the true confounders: for evaluation "
         "only, never an input of a model or an agent",
-        "recordings": {r.path.name: dict(r.header) | {"complete": r.complete} for r in recordings},
+        "recordings": {
+            r.path.name: r.header.to_metadata() | {"complete": r.complete} for r in recordings
+        },
     }
 
 

@@ -8,7 +8,9 @@ get them from this toolkit's constants, which is what those recordings used.
 from __future__ import annotations
 
 import json
+from typing import Any
 
+from cfdata.format.header import RecordingHeader
 from cfdata.format.layout import ACTIONS, LAYOUT, WORLD_FRAME
 from cfdata.format.reader import Recording
 
@@ -31,29 +33,20 @@ CITATION = """\
 }"""
 
 
-def descriptive_header(task: str) -> dict[str, str]:
-    """The header keys a card reads (written into every new recording)."""
+def descriptive_header(task: str) -> dict[str, Any]:
+    """The header fields a card reads (written into every new recording), by field name."""
     from cfdata.format.tasks import SKIP_FRAME, task_spec
 
     return {
-        "observation_units": json.dumps(LAYOUT.units()),
+        "observation_units": LAYOUT.units(),
         "world_frame": WORLD_FRAME,
         "actions": ACTIONS,
-        "reward": json.dumps(
-            {
-                "dense_reward_weights": list(task_spec(task).dense_reward_weights),
-                "skip_frame": SKIP_FRAME,
-            }
-        ),  # fmt: skip
+        "reward": {
+            "dense_reward_weights": list(task_spec(task).dense_reward_weights),
+            "skip_frame": SKIP_FRAME,
+        },
         "licence": LICENCE,
     }
-
-
-def _json(header: dict, key: str, default):
-    try:
-        return json.loads(header[key])
-    except (KeyError, ValueError):
-        return default
 
 
 def card(rec: Recording) -> str:
@@ -61,33 +54,32 @@ def card(rec: Recording) -> str:
     h = rec.header
     s = rec.summary()
     fallback = descriptive_header(rec.task)
-    units = _json(h, "observation_units", json.loads(fallback["observation_units"]))
-    reward = _json(h, "reward", json.loads(fallback["reward"]))
-    config = _json(h, "config", {})
-    normalised = _json(h, "observation_normalised", [])
+    units = h.observation_units or fallback["observation_units"]
+    reward = h.reward or fallback["reward"]
+    config, normalised = h.config, h.observation_normalised
     lines = [
         f"# {rec.path.name}: CausalWorld {rec.task}, {rec.mode} recording",
         "",
         f"{s['episodes']} episodes, {s['triplets']} (AB, C, D) triplets, {s['steps']} steps; "
         + ("complete." if rec.complete else "**incomplete** (its writer did not finish)."),
-        f"Schema version {h.get('schema_version')}; shard {int(h.get('shard', 0)) + 1} of "
-        f"{h.get('shards', 1)} (items {_items(h)}).",
+        f"Schema version {h.schema_version}; shard {(h.shard or 0) + 1} of "
+        f"{h.shards or 1} (items {_items(h)}).",
         "",
         "## How it was made",
         "",
         f"- actor: {config.get('actor', '?')}; seed {config.get('seed', '?')} (item i is seeded "
         "from (seed, i) alone); horizon T = " + str(config.get("horizon", "?")),
         f"- confounders: {', '.join(config.get('confounders', [])) or 'none'}; ranges: "
-        + (", ".join(_json(h, "confounder_ranges", [])) or "CausalWorld's space "
+        + (", ".join(h.confounder_ranges or ()) or "CausalWorld's space "
            + str(config.get("space", "A"))),
         f"- do-intervention: {config.get('intervene', 'none')}",
         f"- interventions recorded: {json.dumps(s['interventions'])}",
-        f"- versions: {h.get('versions', '?')}",
+        f"- versions: {json.dumps(h.versions, sort_keys=True) if h.versions else '?'}",
         "",
         "## Observations",
         "",
         f"{LAYOUT.dim} float32 values per step, in this order. World frame: "
-        f"{h.get('world_frame', WORLD_FRAME)}. Quaternions are x, y, z, w (pybullet's order).",
+        f"{h.world_frame or WORLD_FRAME}. Quaternions are x, y, z, w (pybullet's order).",
         "",
         "| variable | values | unit | normalised |",
         "|---|---|---|---|",
@@ -103,10 +95,10 @@ def card(rec: Recording) -> str:
         "",
         "## Actions and reward",
         "",
-        f"- actions: {h.get('actions', ACTIONS)} ({h.get('action_dim', 9)} values)",
+        f"- actions: {h.actions or ACTIONS} ({h.action_dim or 9} values)",
         f"- reward: CausalWorld's dense reward of the task with weights "
         f"{reward.get('dense_reward_weights')}; skip_frame {reward.get('skip_frame')}, "
-        f"dt {h.get('dt', '?')} s per step",
+        f"dt {h.dt!r} s per step",
         "- `fractional_success` per step: the task's own measure of progress, in [0, 1]",
         "",
         "## What is privileged",
@@ -117,7 +109,7 @@ def card(rec: Recording) -> str:
         "",
         "## Licence and citation",
         "",
-        f"Licence: {h.get('licence', LICENCE)}.",
+        f"Licence: {h.licence or LICENCE}.",
         "",
         "```bibtex",
         CITATION,
@@ -127,7 +119,7 @@ def card(rec: Recording) -> str:
     return "\n".join(lines)
 
 
-def _items(header) -> str:
+def _items(header: RecordingHeader) -> str:
     """``first-last`` of a shard's items, e.g. ``0-19`` for 20 items from 0."""
-    first, count = int(header.get("first_item", 0)), int(header.get("item_count", 0))
+    first, count = header.first_item or 0, header.item_count or 0
     return f"{first}-{first + count - 1}" if count else "none"

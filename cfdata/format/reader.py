@@ -8,7 +8,6 @@ it is incomplete.
 
 from __future__ import annotations
 
-import json
 import struct
 from collections import Counter
 from collections.abc import Iterator
@@ -29,6 +28,7 @@ from cfdata.base.errors import (
     SchemaVersionError,
 )
 from cfdata.format import codec, schema
+from cfdata.format.header import RecordingHeader
 from cfdata.format.integrity import attachment_ok
 from cfdata.format.records import Episode, Triplet, TripletLink
 
@@ -86,43 +86,6 @@ def _scan(path: Path) -> _Scan:
 
 
 #: Header fields every reader call may use; the JSON ones must parse.
-_HEADER_TEXT = ("task", "mode")
-_HEADER_JSON = (
-    "config",
-    "observation_layout",
-    "observation_low",
-    "observation_high",
-    "observation_normalised",
-    "spaces",
-)
-
-
-def _check_header(path: Path, header: dict[str, str]) -> None:
-    """A one-line CorruptRecordingError for a missing or malformed header field."""
-    for key in _HEADER_TEXT:
-        if not header.get(key):
-            raise CorruptRecordingError(f"{path}: header has no {key!r}")
-    for key in _HEADER_JSON:
-        try:
-            json.loads(header[key])
-        except KeyError:
-            raise CorruptRecordingError(f"{path}: header has no {key!r}") from None
-        except ValueError:
-            raise CorruptRecordingError(f"{path}: header field {key!r} is not JSON") from None
-    try:
-        float(header["dt"])
-    except (KeyError, ValueError):
-        raise CorruptRecordingError(f"{path}: header has no valid 'dt'") from None
-    try:
-        dim = int(json.loads(header["observation_layout"])["dim"])
-    except (KeyError, TypeError, ValueError):
-        raise CorruptRecordingError(f"{path}: header's observation layout has no 'dim'") from None
-    for key in ("observation_low", "observation_high", "observation_normalised"):
-        value = json.loads(header[key])
-        if not isinstance(value, list) or len(value) != dim:
-            raise CorruptRecordingError(f"{path}: header field {key!r} is not {dim} values")
-
-
 class Recording:
     """One cfdata MCAP file.
 
@@ -142,9 +105,9 @@ class Recording:
         scan = _scan(self.path)
         if schema.RECORDING_METADATA not in scan.metadata:
             raise CorruptRecordingError(f"{self.path}: not a cfdata recording (no header)")
-        self.header = scan.metadata[schema.RECORDING_METADATA]
+        metadata = scan.metadata[schema.RECORDING_METADATA]
         try:
-            version = int(self.header["schema_version"])
+            version = int(metadata["schema_version"])
         except (KeyError, ValueError):
             raise CorruptRecordingError(f"{self.path}: header has no schema version") from None
         if version != schema.SCHEMA_VERSION:
@@ -152,7 +115,8 @@ class Recording:
                 f"{self.path}: schema version {version} is not supported "
                 f"(this cfdata reads version {schema.SCHEMA_VERSION}; re-record it)"
             )
-        _check_header(self.path, self.header)
+        #: the typed ``cfdata.recording`` metadata (:class:`RecordingHeader`)
+        self.header = RecordingHeader.from_metadata(metadata, self.path)
         self._summary = scan.metadata.get(schema.SUMMARY_METADATA)
         self._blocks = scan.blocks
         self.torn = scan.torn
@@ -170,14 +134,11 @@ class Recording:
 
     @property
     def task(self) -> str:
-        return self.header["task"]
+        return self.header.task
 
     @property
     def mode(self) -> str:
-        return self.header["mode"]
-
-    def header_json(self, key: str):
-        return json.loads(self.header[key])
+        return self.header.mode
 
     @cached_property
     def _decoded(self) -> tuple[dict[int, Episode], list[TripletLink]]:
@@ -258,7 +219,7 @@ class Recording:
         )
         return {
             "path": str(self.path),
-            "schema_version": int(self.header["schema_version"]),
+            "schema_version": self.header.schema_version,
             "task": self.task,
             "mode": self.mode,
             "episodes": len(episodes),

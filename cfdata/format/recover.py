@@ -3,14 +3,16 @@
 from __future__ import annotations
 
 import os
+from dataclasses import replace
 from pathlib import Path
 
 from cfdata.base.errors import ConfigError, CorruptRecordingError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_file
 from cfdata.format import schema
+from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import Recording, open_recording
-from cfdata.format.writer import Denormaliser, RecordingWriter
+from cfdata.format.writer import RecordingWriter
 
 #: The name a recovery writes under before it renames the finished file.
 RECOVERING_SUFFIX = ".recovering"
@@ -55,7 +57,7 @@ def _rewrite(src: Recording, dst: Path) -> Recording:
     try:
         # finished and indexed, still under its temporary name
         with RecordingWriter(
-            dst, {**h, "recovered_from": src.path.name}, denorm, partial=temp
+            dst, replace(h, recovered_from=src.path.name), denorm, partial=temp
         ) as w:
             for ep in episodes:
                 w.write_episode(ep, links.get(ep.episode, []))

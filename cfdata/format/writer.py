@@ -8,7 +8,6 @@ progress, for this package's reader and for any generic MCAP reader alike.
 
 from __future__ import annotations
 
-import json
 import os
 from pathlib import Path
 from types import TracebackType
@@ -22,6 +21,8 @@ from mcap_protobuf.schema import build_file_descriptor_set
 
 from cfdata.base.errors import ConfigError
 from cfdata.format import codec, schema
+from cfdata.format.denormalise import Denormaliser
+from cfdata.format.header import RecordingHeader
 from cfdata.format.records import Episode, TripletLink
 from cfdata.format.scene_channels import STRING_SCHEMA, SceneChannels
 
@@ -31,29 +32,6 @@ _CHUNK_SIZE = 1 << 20
 
 def partial_path(path: Path) -> Path:
     return path.with_name(path.name + schema.PARTIAL_SUFFIX)
-
-
-class Denormaliser:
-    """Maps normalised observations (N, D) back to physical units with the env's bounds."""
-
-    def __init__(self, low: np.ndarray, high: np.ndarray, normalised: np.ndarray) -> None:
-        self.low, self.high, self.normalised = low, high, normalised.astype(bool)
-
-    @classmethod
-    def from_header(cls, header: dict[str, str]) -> Denormaliser:
-        """The denormaliser a recording's ``cfdata.recording`` metadata describes."""
-        return cls(
-            *(
-                np.asarray(json.loads(header[f"observation_{k}"]))
-                for k in ("low", "high", "normalised")
-            )
-        )
-
-    def __call__(self, obs: np.ndarray) -> np.ndarray:
-        raw = obs.astype(np.float64)
-        n = self.normalised
-        raw[:, n] = (raw[:, n] + 1.0) / 2.0 * (self.high[n] - self.low[n]) + self.low[n]
-        return raw
 
 
 class RecordingWriter:
@@ -67,7 +45,7 @@ class RecordingWriter:
     def __init__(
         self,
         path: str | Path,
-        header: dict[str, str],
+        header: RecordingHeader,
         denormaliser: Denormaliser,
         partial: Path | None = None,
     ) -> None:
@@ -98,10 +76,10 @@ class RecordingWriter:
         self._channels[schema.TOPIC_ROBOT_DESCRIPTION] = self._w.register_channel(
             topic=schema.TOPIC_ROBOT_DESCRIPTION, message_encoding="cdr", schema_id=sid
         )
-        self._w.add_metadata(schema.RECORDING_METADATA, header)
-        self._scene = SceneChannels(self._add, self._add_raw, header.get("robot_urdf"))
+        self._w.add_metadata(schema.RECORDING_METADATA, header.to_metadata())
+        self._scene = SceneChannels(self._add, self._add_raw, header.robot_urdf)
         #: log times start at the recorded start time (the header's ``start_time_ns``)
-        self._clock_ns = int(header.get("start_time_ns", 0))
+        self._clock_ns = header.start_time_ns or 0
         self.counts = {"episodes": 0, "triplets": 0, "steps": 0, "interventions": 0}
         self._closed = False
 

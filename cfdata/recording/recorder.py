@@ -19,14 +19,15 @@ from pathlib import Path
 
 from cfdata.base.errors import CfdataError, ConfigError
 from cfdata.base.lock import output_lock
-from cfdata.format import schema
 from cfdata.format.card import descriptive_header
 from cfdata.format.codec import to_json
+from cfdata.format.denormalise import Denormaliser
+from cfdata.format.header import RecordingHeader
 from cfdata.format.interventions import Space
 from cfdata.format.layout import LAYOUT
 from cfdata.format.manifest import manifest_path, write_manifest
 from cfdata.format.urdf import trifinger_urdf
-from cfdata.format.writer import Denormaliser, RecordingWriter, partial_path
+from cfdata.format.writer import RecordingWriter, partial_path
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.modes import ItemGenerator
 from cfdata.sim.actors import Actor, load_actor
@@ -56,33 +57,33 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> dict[str, str]:
+def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> RecordingHeader:
     """The file-level metadata record: everything needed to interpret (and redo) the file."""
     low, high, normalised = env.observation_bounds()
     items = shard_items(cfg.count, cfg.workers, shard)
-    return {
-        "schema_version": str(schema.SCHEMA_VERSION),
-        "task": cfg.task,
-        "mode": cfg.mode.value,
-        "config": json.dumps(cfg.to_json(), sort_keys=True),
-        "shard": str(shard),
-        "shards": str(cfg.workers),
-        "first_item": str(items.start),
-        "item_count": str(len(items)),
-        "versions": json.dumps(_versions(), sort_keys=True),
-        "observation_layout": json.dumps(LAYOUT.to_json()),
-        "observation_names": json.dumps(LAYOUT.names()),
-        "observation_low": to_json(low),
-        "observation_high": to_json(high),
-        "observation_normalised": to_json(normalised),
-        "action_dim": str(env.action_space.shape[0]),
-        "dt": repr(env.dt),
-        "spaces": to_json({s.value: env.space_dict(s) for s in (Space.A, Space.B)}),
-        "confounder_ranges": json.dumps([str(r) for r in cfg.confounder_range]),
-        "start_time_ns": str(int(round((cfg.start_time or 0.0) * 1e6)) * 1000),
-        "robot_urdf": trifinger_urdf(),
+    spaces = {s.value: env.space_dict(s) for s in (Space.A, Space.B)}
+    return RecordingHeader(
+        task=cfg.task,
+        mode=cfg.mode.value,
+        config=cfg.to_json(),
+        shard=shard,
+        shards=cfg.workers,
+        first_item=items.start,
+        item_count=len(items),
+        versions=_versions(),
+        observation_layout=LAYOUT.to_json(),
+        observation_names=tuple(LAYOUT.names()),
+        observation_low=tuple(low.tolist()),
+        observation_high=tuple(high.tolist()),
+        observation_normalised=tuple(normalised.tolist()),
+        action_dim=int(env.action_space.shape[0]),
+        dt=float(env.dt),
+        spaces=json.loads(to_json(spaces)),  # numpy values as plain JSON values
+        confounder_ranges=tuple(str(r) for r in cfg.confounder_range),
+        start_time_ns=int(round((cfg.start_time or 0.0) * 1e6)) * 1000,
+        robot_urdf=trifinger_urdf(),
         **descriptive_header(cfg.task),
-    }
+    )
 
 
 def record_shard(

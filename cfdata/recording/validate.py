@@ -166,7 +166,7 @@ def validate(rec: Recording, resimulate: int = 0, progress=None) -> Report:
         from cfdata.sim.replay import max_deviation
 
         episodes = list(rec.episodes())[:resimulate]
-        space = rec.header_json("config").get("intervene_space", "A")
+        space = rec.header.config.get("intervene_space", "A")
         env = CausalWorldEnv(rec.task, space=space, seed=0, ranges=ranges_of(rec.header))
         devs = []
         for ep in episodes:

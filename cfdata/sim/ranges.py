@@ -16,9 +16,13 @@ from __future__ import annotations
 import copy
 from collections.abc import Iterable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from cfdata.base.errors import ConfigError
 from cfdata.format.targets import Target
+
+if TYPE_CHECKING:
+    from cfdata.format.header import RecordingHeader
 
 #: What the simulator accepts: a positive mass (0 makes a PyBullet body static), a friction
 #: coefficient of 0 or more; the upper limits keep the physics in a regime the robot can move.
@@ -109,8 +113,7 @@ def range_space(base: dict, ranges: Iterable[ConfounderRange]) -> dict:
     return out
 
 
-def ranges_of(header: dict[str, str]) -> tuple[ConfounderRange, ...]:
+def ranges_of(header: RecordingHeader) -> tuple[ConfounderRange, ...]:
     """The confounder ranges a recording's header names (none for older files)."""
-    import json
 
-    return parse_ranges(json.loads(header.get("confounder_ranges", "[]")))
+    return parse_ranges(list(header.confounder_ranges or ()))

@@ -12,8 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import open_complete
-from cfdata.format.writer import Denormaliser
 from cfdata.viz import blueprint, rrd, scene
 from cfdata.viz.config import ViewConfig
 

@@ -5,39 +5,7 @@ import json
 import numpy as np
 
 from cfdata.format import codec
-from cfdata.format.interventions import Intervention, InterventionEvent, Scope, Space, Target
-from cfdata.format.records import Episode, Role, TripletLink
-
-
-def episode(n: int = 3, index: int = 4) -> Episode:
-    rng = np.random.default_rng(index)
-    iv = Intervention(Target.GOAL_POSE, (0.05, 1.0, 0.0325, 0.5), space=Space.A)
-    step = Intervention(Target.BLOCK_MASS, (0.2,), scope=Scope.STEP, step=2, space=Space.B)
-    return Episode(
-        episode=index,
-        role=Role.COUNTERFACTUAL,
-        seed=2**62 + 5,
-        task="pushing",
-        actor="random",
-        observations=rng.normal(size=(n + 1, 56)).astype(np.float32),
-        actions=rng.uniform(-1, 1, (n, 9)).astype(np.float32),
-        rewards=rng.normal(size=n),
-        fractional_success=rng.uniform(size=n),
-        times=np.arange(n + 1) * 0.012,
-        triplet=2,
-        confounders={"block_mass": (0.03,), "floor_friction": (0.5,)},
-        world_params={"skip_frame": 3},
-        task_params={"dense_reward_weights": [750.0, 250.0, 0.0]},
-        initial_state={"tool_block": {"mass": 0.03}},
-        interventions=(
-            InterventionEvent(iv, (0.0, 0.0, 0.0325, 0.0), iv.value, True, 0, None),
-            InterventionEvent(step, (0.03,), (0.03,), False, 2, (0.5,) * 56),
-        ),
-    )
-
-
-def link() -> TripletLink:
-    return TripletLink(2, 9, 3, 0, 4, 4, 0, 3, "goal_pose", {"block_mass": (0.03,)}, 1)
+from tests.helpers import episode, link
 
 
 def test_an_episode_block_round_trips():

@@ -9,9 +9,9 @@ import pyarrow.parquet as pq
 import pytest
 
 from cfdata.cli import app
+from cfdata.format.denormalise import Denormaliser
 from cfdata.format.layout import LAYOUT
 from cfdata.format.reader import open_recording
-from cfdata.format.writer import Denormaliser
 from tests import cli
 from tests.cli import one_line_error
 
@@ -150,10 +150,10 @@ def test_the_card_states_the_files_metadata(cf_file, parquet):
     assert f"CausalWorld {rec.task}, {rec.mode} recording" in text
     assert f"{s['episodes']} episodes, {s['triplets']} (AB, C, D) triplets" in text
     assert f"shard 1 of 1 (items 0-{s['triplets'] - 1})." in text
-    units = json.loads(rec.header["observation_units"])
+    units = rec.header.observation_units
     for variable in LAYOUT.variables:
         assert f"| `{variable}` |" in text and units[variable] in text
-    assert rec.header["licence"] in text and "@inproceedings{ahmed2021causalworld" in text
+    assert rec.header.licence in text and "@inproceedings{ahmed2021causalworld" in text
     assert "for evaluation only" in text
     assert (parquet / "README.md").read_text().startswith(f"# {cf_file.name}")
 

@@ -1,7 +1,5 @@
 """The files are plain MCAP: a generic reader decodes them with the embedded schemas."""
 
-import json
-
 import numpy as np
 import pytest
 from mcap.reader import make_reader
@@ -10,9 +8,11 @@ from mcap_ros2.decoder import DecoderFactory as Ros2DecoderFactory
 
 from cfdata.base.errors import CorruptRecordingError, SchemaVersionError
 from cfdata.format import schema
+from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import open_recording
 from cfdata.format.recover import recover
-from cfdata.format.writer import Denormaliser, RecordingWriter
+from cfdata.format.writer import RecordingWriter
+from tests.helpers import RawHeader
 
 
 def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
@@ -69,21 +69,20 @@ def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
 def test_file_metadata_names_the_layout_and_versions(cf_file):
     rec = open_recording(cf_file)
     h = rec.header
-    assert h["schema_version"] == str(schema.SCHEMA_VERSION)
-    names = json.loads(h["observation_names"])
+    assert h.schema_version == schema.SCHEMA_VERSION
+    names = h.observation_names
     assert len(names) == 56 and names[0] == "robot.time_left_for_task"
-    assert {"causal-world", "pybullet", "mcap"} <= set(json.loads(h["versions"]))
-    spaces = json.loads(h["spaces"])
-    assert spaces["B"]["tool_block"]["mass"] == [0.045, 0.1]
+    assert {"causal-world", "pybullet", "mcap"} <= set(h.versions)
+    assert h.spaces["B"]["tool_block"]["mass"] == [0.045, 0.1]
 
 
 def _write(path, header):
     d = Denormaliser(np.zeros(56), np.ones(56), np.ones(56, bool))
-    RecordingWriter(path, header, d).close()
+    RecordingWriter(path, RawHeader(header), d).close()
 
 
 def test_unknown_schema_version_is_refused(tmp_path, cf_file):
-    header = {**open_recording(cf_file).header, "schema_version": "99"}
+    header = {**open_recording(cf_file).header.to_metadata(), "schema_version": "99"}
     _write(tmp_path / "v99.mcap", header)
     with pytest.raises(SchemaVersionError, match="schema version 99 is not supported"):
         open_recording(tmp_path / "v99.mcap")

@@ -63,7 +63,7 @@ def test_a_recording_over_ranges_names_them_and_its_labels_are_the_simulators(tm
     cfg = RecordConfig(count=3, horizon=4, seed=2, confounder_range=WIDE, out=tmp_path / "w.mcap")
     rec = open_recording(record(cfg)[0])
     assert ranges_of(rec.header) == WIDE
-    assert rec.header_json("config")["confounder_range"] == [str(r) for r in WIDE]
+    assert rec.header.config["confounder_range"] == [str(r) for r in WIDE]
     for t in rec.triplets():
         ep = rec.episode(t.factual_episode)
         for r in WIDE:

@@ -11,8 +11,8 @@ from cfdata.base.errors import ConfigError
 from cfdata.format.manifest import manifest_path, open_dataset
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
-from tests.cfdata.test_record import _messages
 from tests.conftest import TINY
+from tests.helpers import messages
 
 pytestmark = pytest.mark.slow
 RUN = {**TINY, "count": 4, "workers": 2, "start_time": 1.8e9}
@@ -25,7 +25,7 @@ def test_a_ray_recording_equals_the_local_one_message_for_message(cluster, tmp_p
     remote = record(RecordConfig(out=tmp_path / "ray.mcap", ray=c.address, upload=bucket, **RUN))
     assert [p.name for p in remote] == ["ray-01of02.mcap", "ray-02of02.mcap"]
     for a, b in zip(local, remote, strict=True):
-        assert _messages(a) == _messages(b)  # every message and episode block
+        assert messages(a) == messages(b)  # every message and episode block
         assert (tmp_path / "bucket" / b.name).read_bytes() == b.read_bytes()
     assert (tmp_path / "bucket/ray.manifest.json").is_file()
     shards = open_dataset(manifest_path(tmp_path / "ray.mcap")).recordings

@@ -13,6 +13,7 @@ from cfdata.recording.validate import INTERVENED_VARIABLES, validate
 from cfdata.sim.actors import load_actor
 from cfdata.sim.env import CausalWorldEnv
 from tests.conftest import TINY, make
+from tests.helpers import messages
 
 
 def test_written_equals_read(cf_file):
@@ -69,21 +70,11 @@ def test_confounders_differ_between_triplets_and_stay_fixed_within(cf_file):
             assert latched == t.confounders
 
 
-def _messages(path):
-    from mcap.reader import make_reader
-
-    with open(path, "rb") as f:
-        reader = make_reader(f)
-        msgs = [(c.topic, m.log_time, m.data) for _, c, m in reader.iter_messages()]
-        blocks = [a.data for a in reader.iter_attachments()]
-    return msgs, blocks
-
-
 def test_same_seed_same_messages_other_seed_other_data(tmp_path):
     a = make(tmp_path, "a", count=2, start_time=1.8e9)
     b = make(tmp_path, "b", count=2, start_time=1.8e9)
     c = make(tmp_path, "c", count=2, seed=8)
-    (ma, ba), (mb, bb) = _messages(a), _messages(b)
+    (ma, ba), (mb, bb) = messages(a), messages(b)
     assert len(ma) > 100 and ma == mb and ba == bb  # every message byte-identical
     ta, tc = next(open_recording(a).triplets()), next(open_recording(c).triplets())
     assert not np.array_equal(ta.ab, tc.ab)

@@ -7,9 +7,9 @@ from cfdata.cli import app
 from cfdata.format.manifest import manifest_path, open_dataset
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
-from tests.cfdata.test_record import _messages
 from tests.cli import invoke, one_line_error
 from tests.conftest import TINY
+from tests.helpers import messages
 
 RUN = {**TINY, "count": 4, "workers": 2, "start_time": 1.8e9}
 
@@ -21,7 +21,7 @@ def test_uploaded_shards_and_manifest_read_back_as_the_local_dataset(tmp_path):
     assert remote == ["push-01of02.mcap", "push-02of02.mcap", "push.manifest.json"]
     fetched = open_dataset(f"{dest}/push.manifest.json")  # through the cache
     for a, b in zip(local, [r.path for r in fetched.recordings], strict=True):
-        assert _messages(a) == _messages(b)
+        assert messages(a) == messages(b)
     r = invoke(app, "fetch", f"{dest}/push.manifest.json", "--out", tmp_path / "copy")
     assert r.exit_code == 0, r.output
     got = open_dataset(tmp_path / "copy/push.manifest.json")

@@ -16,10 +16,10 @@ from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
 from cfdata.format import schema
+from cfdata.format.denormalise import Denormaliser
 from cfdata.format.layout import JOINT_NAMES, LAYOUT, TIP_FRAMES
 from cfdata.format.reader import open_recording
 from cfdata.format.urdf import assets_dir, quat_mul, quat_rotate
-from cfdata.format.writer import Denormaliser
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
 from tests.conftest import TINY
@@ -87,7 +87,7 @@ def test_log_times_start_at_the_recorded_start_time(tmp_path):
         header = open_recording(path).header
         with open(path, "rb") as f:
             first = min(m.log_time for _, _, m in make_reader(f).iter_messages())
-        assert first == int(header["start_time_ns"])
+        assert first == header.start_time_ns
         assert abs(first / 1e9 - start) < 60
 
 
@@ -128,7 +128,7 @@ def test_rerun_importer_shows_the_robot_block_and_goal_from_the_file(cf_file, tm
     store = recording(out)
     names = {c.name.split(":")[0] for c in store.schema()}
     rec = open_recording(cf_file)
-    urdf = rec.header["robot_urdf"]
+    urdf = rec.header.robot_urdf
     links = {ln.get("name") for ln in ET.fromstring(urdf).iter("link")}
     visuals = {n.split("/")[3] for n in names if "/visual_geometries/" in n}
     assert {"tool_block", "goal_block", "finger_upper_link_0", "finger_lower_link_240"} <= visuals

@@ -4,9 +4,11 @@ from dataclasses import replace
 
 import pytest
 
+from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import open_recording
-from cfdata.format.writer import Denormaliser, RecordingWriter
+from cfdata.format.writer import RecordingWriter
 from cfdata.recording.validate import validate
+from tests.helpers import RawHeader
 
 
 def _rewrite(src, dst, edit_episode=lambda ep: ep, edit_link=lambda link: link):
@@ -52,7 +54,7 @@ def test_a_header_without_a_field_is_one_line(cf_file, tmp_path, field):
     from tests.cli import one_line_error
 
     rec = open_recording(cf_file)
-    header = {k: v for k, v in rec.header.items() if k != field}
+    header = RawHeader({k: v for k, v in rec.header.to_metadata().items() if k != field})
     out = tmp_path / "bad.mcap"
     with RecordingWriter(out, header, Denormaliser.from_header(rec.header)) as w:
         for ep in rec.episodes():

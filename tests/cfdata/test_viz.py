@@ -9,9 +9,9 @@ from typer.testing import CliRunner
 
 from cfdata.base.errors import MissingDependencyError
 from cfdata.cli import app
+from cfdata.format.denormalise import Denormaliser
 from cfdata.format.layout import LAYOUT
 from cfdata.format.reader import open_recording
-from cfdata.format.writer import Denormaliser
 from cfdata.viz import require_rerun
 from cfdata.viz.config import parse_indices
 from cfdata.viz.rrd import pick

@@ -1,30 +1,28 @@
 """The writer on its own: partial name until finished, every episode flushed, reader agrees."""
 
-import json
-
 import numpy as np
 
-from cfdata.format import schema
+from cfdata.format.denormalise import Denormaliser
+from cfdata.format.header import RecordingHeader
 from cfdata.format.layout import LAYOUT
 from cfdata.format.reader import open_recording
-from cfdata.format.writer import Denormaliser, RecordingWriter
-from tests.cfdata.test_codec import episode, link
+from cfdata.format.writer import RecordingWriter
+from tests.helpers import episode, link
 
 
-def header() -> dict[str, str]:
+def header() -> RecordingHeader:
     d = LAYOUT.dim
-    return {
-        "schema_version": str(schema.SCHEMA_VERSION),
-        "task": "pushing",
-        "mode": "counterfactual",
-        "config": "{}",
-        "dt": "0.012",
-        "spaces": "{}",
-        "observation_layout": json.dumps(LAYOUT.to_json()),
-        "observation_low": json.dumps([-1.0] * d),
-        "observation_high": json.dumps([1.0] * d),
-        "observation_normalised": json.dumps([True] * d),
-    }
+    return RecordingHeader(
+        task="pushing",
+        mode="counterfactual",
+        config={},
+        dt=0.012,
+        spaces={},
+        observation_layout=LAYOUT.to_json(),
+        observation_low=(-1.0,) * d,
+        observation_high=(1.0,) * d,
+        observation_normalised=(True,) * d,
+    )
 
 
 def denormaliser() -> Denormaliser:

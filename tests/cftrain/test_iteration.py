@@ -15,7 +15,7 @@ from cfmodels.rep import CausalRepresentation
 from cftrain.agent import AgentPolicy, EpisodeEncoder
 from cftrain.config import RepMode, Variant
 from cftrain.train import train
-from tests.cftrain.test_train import tiny
+from tests.helpers import tiny
 
 pytestmark = pytest.mark.slow
 

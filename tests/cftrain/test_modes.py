@@ -14,7 +14,7 @@ from cftrain.envs import make_env
 from cftrain.evaluate import evaluate
 from cftrain.train import new_sac, train
 from cftrain.wrappers import ResidualAction
-from tests.cftrain.test_train import tiny
+from tests.helpers import tiny
 
 WIDE = parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")
 

@@ -6,17 +6,13 @@ import pytest
 from stable_baselines3 import SAC
 
 from cfdata.base.errors import ConfigError
-from cftrain.config import RepMode, SACConfig, TrainConfig, Variant
+from cftrain.config import RepMode, Variant
 from cftrain.curve import read_monitor
 from cftrain.runfolder import RunFolder
 from cftrain.train import train
+from tests.helpers import tiny, tiny_sac
 
-TINY_SAC = replace(SACConfig(), learning_starts=50, batch_size=16, buffer_size=2000)
-
-
-def tiny(variant, cf_model=None, **kw) -> TrainConfig:
-    base = dict(steps=150, checkpoint_every=50, sac=TINY_SAC)
-    return TrainConfig(variant=variant, cf_model=cf_model, **{**base, **kw})
+TINY_SAC = tiny_sac()
 
 
 @pytest.mark.parametrize("variant", [Variant.NO_INTERVENE, Variant.INTERVENE])
