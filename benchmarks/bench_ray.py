@@ -48,9 +48,9 @@ def counter_rate(n: int) -> float:
     """Item updates per second the driver's progress counter absorbs (two senders)."""
     import ray
 
-    from cfdata.recording.ray_backend import _counter
+    from cfdata.recording.ray_backend import progress_counter
 
-    counter = _counter()
+    counter = progress_counter()
 
     @ray.remote(num_cpus=1)
     def send(k: int) -> None:

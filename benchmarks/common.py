@@ -8,8 +8,8 @@ from collections.abc import Callable
 import numpy as np
 
 from cfdata.format.interventions import Target
-from cfdata.sim.actors import Actor
 from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.policy import Policy
 
 
 def best_of(fn: Callable[[], object], repeats: int = 3) -> float:
@@ -22,13 +22,13 @@ def best_of(fn: Callable[[], object], repeats: int = 3) -> float:
     return min(times)
 
 
-def bare_episode(env: CausalWorldEnv, actor: Actor, steps: int, interventions=()) -> None:
+def bare_episode(env: CausalWorldEnv, actor: Policy, steps: int, interventions=()) -> None:
     obs, _ = env.reset(options={"interventions": list(interventions)})
     for _ in range(steps):
         obs, *_ = env.step(actor.act(obs))
 
 
-def bare_triplet(env: CausalWorldEnv, actor: Actor, horizon: int) -> None:
+def bare_triplet(env: CausalWorldEnv, actor: Policy, horizon: int) -> None:
     """The same simulator work as one default counterfactual triplet, with nothing kept."""
     conf = [env.sample(Target.BLOCK_MASS), env.sample(Target.FLOOR_FRICTION)]
     bare_episode(env, actor, horizon - 1, [*conf, env.sample(Target.GOAL_POSE)])

@@ -25,6 +25,7 @@ from pathlib import Path
 import numpy as np
 import pyarrow as pa
 
+from cfdata.base.atomic import replacing
 from cfdata.base.cachedir import cache_root
 from cfdata.base.errors import RecordingNotFoundError
 from cfdata.base.outputs import check_folder
@@ -153,10 +154,12 @@ def _fixed(rows: list[np.ndarray], dtype) -> pa.FixedSizeListArray:
 
 def _write(table: pa.Table, out: Path) -> None:
     out.parent.mkdir(parents=True, exist_ok=True)
-    tmp = out.with_name(f"{out.name}.{os.getpid()}.tmp")
-    with pa.OSFile(str(tmp), "wb") as sink, pa.ipc.new_file(sink, table.schema) as w:
+    with (
+        replacing(out, f".{os.getpid()}.tmp") as tmp,  # concurrent writers of one cache
+        pa.OSFile(str(tmp), "wb") as sink,
+        pa.ipc.new_file(sink, table.schema) as w,
+    ):
         w.write_table(table, max_chunksize=max(len(table), 1))
-    os.replace(tmp, out)
 
 
 def _column(table: pa.Table, name: str, shape: tuple[int, ...]) -> np.ndarray:

@@ -9,13 +9,13 @@ temporary name and renamed, so a killed fit never leaves a half-written one.
 from __future__ import annotations
 
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from cfdata.base.atomic import replacing
 from cfdata.format.layout import LAYOUT
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError
@@ -29,9 +29,9 @@ STATE_FILE = "checkpoint.pt"
 
 
 def save_atomic(obj: dict, path: Path) -> None:
-    tmp = path.with_name(f"{path.name}.tmp")
-    torch.save(obj, tmp)
-    os.replace(tmp, path)
+    """``torch.save`` whole or not at all."""
+    with replacing(path) as tmp:
+        torch.save(obj, tmp)
 
 
 def model_record(model: CFModel, cfg: FitConfig, task: str, horizon: int) -> dict:

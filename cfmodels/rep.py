@@ -7,12 +7,12 @@ or for many, and ``constant``: the paper's single vector appended to every obser
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
+from cfdata.base.atomic import PARTIAL_SUFFIX, replacing
 from cfdata.base.outputs import check_file
 from cfmodels import checkpoint, predict
 from cfmodels.errors import CheckpointError
@@ -22,8 +22,9 @@ class CausalRepresentation:
     """A fitted CF model's encoder: AB window(s) -> U, flattened to (K*H,) per window.
 
     Example:
-        rep = CausalRepresentation.load("runs/cf/default")
-        u = rep.infer(ab)  # ab (T, 56) -> (K*H,): (64,) for pushing (K = 1) at the default H = 64
+        >>> rep = CausalRepresentation.load(model_dir)
+        >>> rep.infer(np.zeros((rep.horizon, 56), np.float32)).shape  # (K*H,): K = 1, H = 64
+        (64,)
     """
 
     def __init__(self, loaded: checkpoint.LoadedModel, constant: np.ndarray | None) -> None:
@@ -92,8 +93,14 @@ def export_representations(
     if on_start is not None:
         on_start(len(data.ab))
     u = representation.infer(data.ab, progress)
-    tmp = out.with_name(out.name + ".partial")
-    if out.suffix == ".parquet":
+    with replacing(out, PARTIAL_SUFFIX) as tmp:
+        _write_u(u, data, out.suffix, tmp)
+    return u
+
+
+def _write_u(u: np.ndarray, data, suffix: str, tmp: Path) -> None:
+    """U (N, d) as Parquet (recording, triplet, u) or as a .npy array."""
+    if suffix == ".parquet":
         import pyarrow as pa
         import pyarrow.parquet as pq
 
@@ -108,5 +115,3 @@ def export_representations(
     else:
         with open(tmp, "wb") as f:
             np.save(f, u)
-    os.replace(tmp, out)
-    return u

@@ -115,11 +115,11 @@ def viz(cfg: VizConfig) -> VizResult:
     if cfg.model is None:
         raise ConfigError("--model is required: a folder made by `cfmodels fit`")
     model_dir, path, out, png, force = cfg.model, cfg.file, cfg.output, cfg.figure, cfg.force
-    wanted, limit, seed = cfg.triplets, cfg.limit, cfg.seed
     check_file(out, force, ".rrd")  # both outputs before any work
     if png is not None:
         check_file(png, force, ".png")
-    p, recording = predictions(model_dir, path, wanted, limit, seed, cfg.allow_incomplete)
+    p, recording = predictions(model_dir, path, cfg.triplets, cfg.limit, cfg.seed,
+                               cfg.allow_incomplete)  # fmt: skip
     denorm = Denormaliser.from_header(recording.header)
     dt = rrd.step_period(recording)
     starts, gaps = scene.place([p.truth.shape[1]] * len(p.indices))
@@ -131,7 +131,6 @@ def viz(cfg: VizConfig) -> VizResult:
             ("factual", scene.FACTUAL, p.factual),
         )
     ]
-    truth, prediction, _ = tracks
     plots = [v.replace(".", "/") for v, _ in scene.series_groups(p.dims)] + list(ERROR_PLOTS)
     window = p.truth.shape[1] + 1
     rid = rrd.recording_id("viz", str(model_dir), str(path), p.indices)
@@ -140,34 +139,37 @@ def viz(cfg: VizConfig) -> VizResult:
         return blueprint.blueprint(rrb, [("/world", "counterfactual")], plots, window)
 
     with rrd.rrd_stream(out, rid, layout, force) as (rr, rec):
-        scene.log_robot(rr, rec, "/world", truth, dt)
-        for track in tracks:
-            base = f"/world/{track.name}"
-            scene.log_bodies(rr, rec, base, track, dt, solid=track.name != "factual")
-            scene.log_trails(rr, rec, base, track, dt)
-        for track in (truth, prediction):
-            scene.log_series(rr, rec, track, p.dims, dt)
-        steps = truth.steps.reshape(len(starts), -1)[:, 1:].ravel()
-        z, metres = (f"/plots/{g}" for g in ERROR_PLOTS)
-        scene.log_scalar(
-            rr, rec, z, steps, p.error_z.ravel(), dt, f"MSE of the predicted dims ({p.units})"
-        )
-        dist = np.linalg.norm(
-            (prediction.raw - truth.raw)[:, _BLOCK_POS].reshape(len(starts), -1, 3)[:, 1:], axis=-1
-        )
-        scene.log_scalar(rr, rec, metres, steps, dist.ravel(), dt, "block position error (m)")
-        scene.clear_plots(rr, rec, gaps, dt)
-        scene.log_events(rr, rec, "/events", starts, p.labels, dt)
-        key = [(t.name, t.color) for t in tracks] + [("errors", scene.ERROR)]
-        scene.log_key(rr, rec, key)
+        _log(rr, rec, p, tracks, starts, gaps, dt)
     if png is not None:
         from cfmodels.plot import plot_trajectories
 
-        plot_trajectories(
-            truth.raw.reshape(len(starts), -1, LAYOUT.dim),
-            prediction.raw.reshape(len(starts), -1, LAYOUT.dim),
-            tracks[2].raw.reshape(len(starts), -1, LAYOUT.dim),
-            p.indices,
-            png,
-        )
+        n = len(starts)
+        truth, prediction, factual = (t.raw.reshape(n, -1, LAYOUT.dim) for t in tracks)
+        plot_trajectories(truth, prediction, factual, p.indices, png)
     return VizResult(Path(out), png, len(p.indices), float(p.error_z.mean()), p.units)
+
+
+def _log(rr, rec, p, tracks: list, starts, gaps, dt: float) -> None:
+    """The scene, trails, series, errors, events and key of the truth, prediction and factual
+    tracks (each window placed at ``starts`` on the timeline, ``gaps`` between them)."""
+    truth, prediction, _ = tracks
+    scene.log_robot(rr, rec, "/world", truth, dt)
+    for track in tracks:
+        base = f"/world/{track.name}"
+        scene.log_bodies(rr, rec, base, track, dt, solid=track.name != "factual")
+        scene.log_trails(rr, rec, base, track, dt)
+    for track in (truth, prediction):
+        scene.log_series(rr, rec, track, p.dims, dt)
+    steps = truth.steps.reshape(len(starts), -1)[:, 1:].ravel()
+    z, metres = (f"/plots/{g}" for g in ERROR_PLOTS)
+    scene.log_scalar(
+        rr, rec, z, steps, p.error_z.ravel(), dt, f"MSE of the predicted dims ({p.units})"
+    )
+    dist = np.linalg.norm(
+        (prediction.raw - truth.raw)[:, _BLOCK_POS].reshape(len(starts), -1, 3)[:, 1:], axis=-1
+    )
+    scene.log_scalar(rr, rec, metres, steps, dist.ravel(), dt, "block position error (m)")
+    scene.clear_plots(rr, rec, gaps, dt)
+    scene.log_events(rr, rec, "/events", starts, p.labels, dt)
+    key = [(t.name, t.color) for t in tracks] + [("errors", scene.ERROR)]
+    scene.log_key(rr, rec, key)

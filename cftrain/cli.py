@@ -74,7 +74,7 @@ def evaluate(
     run: Annotated[Path | None, typer.Argument(help="a `cftrain sac` run folder")] = None,
 ) -> None:
     """Evaluate a run's checkpoint (or the pretrained actor) on the protocols P0-P11."""
-    from cftrain.evaluate import evaluate as run_eval
+    from cftrain.eval_output import run_eval
 
     hint = "finished protocols are kept; continue with --resume"
     with (

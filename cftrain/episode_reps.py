@@ -13,7 +13,6 @@ objects run in training (:class:`cftrain.wrappers.AppendRepresentation`) and in 
   schedule: the control for the wider input.
 - :class:`OracleRep`: the true confounder values of the episode, normalised to [-1, 1] over
   their ranges (PRIVILEGED: the upper bound, what knowing them is worth).
-- :class:`ConstantRep`: the paper's one vector.
 
 Shapes: observations (D,) float32; every vector appended (width,) float32.
 """
@@ -21,6 +20,7 @@ Shapes: observations (D,) float32; every vector appended (width,) float32.
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Protocol
 
 import numpy as np
 
@@ -30,20 +30,19 @@ from cfdata.sim.ranges import ConfounderRange
 Encoder = Callable[[np.ndarray], np.ndarray]
 
 
-class ConstantRep:
-    """The paper's representation: one vector (R,) on every observation."""
+class EpisodeRep(Protocol):
+    """What every representation mode is: ``reset``/``step`` give the vector (width,) appended
+    to an episode's first and later observations; ``set_encoder`` takes a refitted CF model's
+    encoder (those that encode nothing ignore it)."""
 
-    privileged = False
+    width: int
+    privileged: bool
 
-    def __init__(self, u: np.ndarray) -> None:
-        self.u = np.asarray(u, np.float32)
-        self.width = len(self.u)
+    def reset(self, obs: np.ndarray, info: dict) -> np.ndarray: ...
 
-    def reset(self, obs: np.ndarray, info: dict) -> np.ndarray:
-        return self.u
+    def step(self, obs: np.ndarray, info: dict) -> np.ndarray: ...
 
-    def step(self, obs: np.ndarray, info: dict) -> np.ndarray:
-        return self.u
+    def set_encoder(self, encoder: Encoder) -> None: ...
 
 
 class OnlineRep:
@@ -59,6 +58,11 @@ class OnlineRep:
         self.width = dim + 1
         self.window: list[np.ndarray] = []
         self.current: np.ndarray = np.zeros(self.width, np.float32)
+
+    def set_encoder(self, encoder: Encoder) -> None:
+        """A refitted CF model's encoder from the next episode's window on (a U already shown
+        stays for its episode)."""
+        self.encoder = encoder
 
     def reset(self, obs: np.ndarray, info: dict) -> np.ndarray:
         self.window = []
@@ -94,6 +98,9 @@ class ShuffledRep:
         self.drawn: np.ndarray = np.zeros(self.width, np.float32)
         self.shown: np.ndarray = np.zeros(self.width, np.float32)
 
+    def set_encoder(self, encoder: Encoder) -> None:
+        """Nothing: the pool is fixed when the run starts."""
+
     def reset(self, obs: np.ndarray, info: dict) -> np.ndarray:
         self.seen = 0
         self.drawn = np.append(self.pool[self.rng.integers(len(self.pool))], np.float32(1.0))
@@ -122,6 +129,9 @@ class OracleRep:
         self.width = len(ranges)
         self.current = np.zeros(self.width, np.float32)
         self.clipped = 0
+
+    def set_encoder(self, encoder: Encoder) -> None:
+        """Nothing: the oracle encodes no observation."""
 
     def reset(self, obs: np.ndarray, info: dict) -> np.ndarray:
         values = info["confounders"]

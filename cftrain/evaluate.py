@@ -7,7 +7,7 @@ was active in the evaluated checkpoint (``rep.npy`` beside ``sac.zip``), or, for
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -185,64 +185,88 @@ def label_of(cfg: TrainConfig) -> str:
 
 
 @dataclass(frozen=True)
+class Subject:
+    """What an evaluation evaluates: the pretrained actor of a task (``run_config`` None), or a
+    run's checkpoint, and where its scores go."""
+
+    label: str
+    task: str
+    out: Path
+    step: str | None = None
+    run_config: TrainConfig | None = None
+    checkpoint: Path | None = None
+
+    def protocol(self, cfg: EvalConfig, name: str, progress=None) -> dict:
+        """The scores of protocol ``name`` (a fresh agent for each protocol)."""
+        if self.run_config is None:
+            from cfdata.sim.actors import PretrainedActor
+
+            return evaluate_protocol(PretrainedActor(cfg.task), cfg, name, progress=progress)
+        return run_protocol(self.run_config, self.checkpoint, cfg, name, progress)
+
+    def identity(self, cfg: EvalConfig) -> dict:
+        """What makes two evaluations the same (kept in their scores, checked on --resume)."""
+        return {
+            "label": self.label, "task": cfg.task, "run": str(cfg.run) if cfg.run else None,
+            "step": self.step, "seed": cfg.seed, "episodes": cfg.episodes,
+        }  # fmt: skip
+
+
+def subject_of(cfg: EvalConfig) -> tuple[EvalConfig, Subject]:
+    """The subject ``cfg`` names, and ``cfg`` with the task of the run it evaluates."""
+    if cfg.actor is not None:
+        out = cfg.out or Path("runs/eval") / f"pretrained-{cfg.task}"
+        return cfg, Subject(f"pretrained {cfg.task}", cfg.task, out)
+    config, path = checkpoint_of(cfg)
+    cfg = replace(cfg, task=config.task)
+    out = cfg.out or cfg.run / "eval" / path.name
+    return cfg, Subject(label_of(config), cfg.task, out, path.name, config, path)
+
+
+@dataclass(frozen=True)
 class EvalResult:
     label: str
+    #: protocol -> {metric: {"mean", "std"}, "episodes": n}, in the order of the protocols
     scores: dict
     out: Path
+    #: what ``scores.json`` holds beside the protocols (label, task, seed, run, ...)
+    content: dict = field(default_factory=dict)
 
 
-def evaluate(cfg: EvalConfig, progress=None) -> EvalResult:
-    """``cftrain eval``: evaluate a run's checkpoint (or the pretrained actor), protocol by
-    protocol (kept as each finishes, see :mod:`cftrain.protocol_log`); writes ``scores.json``
-    and ``scores.png`` into the output folder. ``progress(1)`` after each episode."""
-    from cfdata.base.lock import output_lock
-    from cftrain.protocol_log import ProtocolLog
+def evaluate(cfg: EvalConfig, progress=None, log=None) -> EvalResult:
+    """Compute the scores of every protocol of ``cfg`` and return them; writes nothing.
 
-    cfg = cfg.validate()
-    if cfg.actor is not None:
-        from cfdata.sim.actors import PretrainedActor
+    ``log`` (a :class:`cftrain.protocol_log.ProtocolLog`) holds protocols finished before, which
+    are not run again, and keeps each protocol as it finishes. ``progress(1)`` after each
+    episode. :func:`cftrain.eval_output.run_eval` writes ``scores.json`` and ``scores.png``."""
+    cfg, subject = subject_of(cfg.validate())
+    done = dict(log.done) if log is not None else {}
+    todo = [name for name in cfg.protocols if name not in done]
+    if progress and len(todo) < len(cfg.protocols):  # those kept from before
+        progress((len(cfg.protocols) - len(todo)) * cfg.episodes)
 
-        label = f"pretrained {cfg.task}"
-        out = cfg.out or Path("runs/eval") / f"pretrained-{cfg.task}"
-        step = None
+    def keep(name: str, scores: dict) -> None:
+        done[name] = scores
+        if log is not None:
+            log.save(name, scores)
 
-        def one(name: str, progress=None) -> dict:
-            return evaluate_protocol(PretrainedActor(cfg.task), cfg, name, progress=progress)
+    def one(name: str, progress=None) -> dict:  # a plain function: Ray runs it as a task
+        return subject.protocol(cfg, name, progress)
+
+    if cfg.ray is not None:
+        from cftrain.ray_eval import run_protocols
+
+        each = (lambda n: progress(n * cfg.episodes)) if progress else None
+        run_protocols(one, todo, cfg.ray, keep, each)
     else:
-        config, path = checkpoint_of(cfg)
-        cfg = replace(cfg, task=config.task)
-        label, out, step = label_of(config), cfg.out or cfg.run / "eval" / path.name, path.name
-
-        def one(name: str, progress=None) -> dict:
-            return run_protocol(config, path, cfg, name, progress)
-
-    identity = {
-        "label": label, "task": cfg.task, "run": str(cfg.run) if cfg.run else None, "step": step,
-        "seed": cfg.seed, "episodes": cfg.episodes,
-    }  # fmt: skip
-    with output_lock(out):
-        log = ProtocolLog.open(out / "scores.json", identity, cfg.resume, cfg.force)
-        if log.complete is None:
-            todo = [name for name in cfg.protocols if name not in log.done]
-            if progress and len(todo) < len(cfg.protocols):  # those kept from before
-                progress((len(cfg.protocols) - len(todo)) * cfg.episodes)
-            if cfg.ray is not None:
-                from cftrain.ray_eval import run_protocols
-
-                each = (lambda n: progress(n * cfg.episodes)) if progress else None
-                run_protocols(one, todo, cfg.ray, log.save, each)
-            else:
-                for name in todo:
-                    log.save(name, one(name, progress))
-            content = {"label": label, "task": cfg.task, "seed": cfg.seed, "run": identity["run"]}
-            deviations = [s["probe_start_deviation"] for s in log.done.values()
-                          if "probe_start_deviation" in s]  # fmt: skip
-            if deviations:
-                content["probe_start_deviation"] = max(deviations)
-            log.complete = log.finish(content, list(cfg.protocols))
-        scores = {p: log.complete["protocols"][p] for p in cfg.protocols}
-        plot_scores(scores, label, out)
-    return EvalResult(label, scores, out)
+        for name in todo:
+            keep(name, one(name, progress))
+    identity = subject.identity(cfg)
+    content = {k: identity[k] for k in ("label", "task", "seed", "run")}
+    deviations = [s["probe_start_deviation"] for s in done.values() if "probe_start_deviation" in s]
+    if deviations:
+        content["probe_start_deviation"] = max(deviations)
+    return EvalResult(subject.label, {p: done[p] for p in cfg.protocols}, subject.out, content)
 
 
 def checkpoint_of(cfg) -> tuple[TrainConfig, Path]:
@@ -265,22 +289,3 @@ def checkpoint_of(cfg) -> tuple[TrainConfig, Path]:
     if not (path / "sac.zip").is_file():
         raise ConfigError(f"{cfg.run}: no checkpoint at step {step}")
     return config, path
-
-
-def plot_scores(scores: dict, label: str, out: Path) -> None:
-    """``scores.png``: full-integrated fractional success per protocol."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    names = list(scores)
-    means = [scores[p]["full_integrated"]["mean"] for p in names]
-    fig, ax = plt.subplots(figsize=(max(4, 0.6 * len(names) + 1), 3.2))
-    ax.bar(names, means)
-    ax.set_ylim(0, 1)
-    ax.set_ylabel("full-integrated fractional success")
-    ax.set_title(label)
-    fig.tight_layout()
-    fig.savefig(out / "scores.png", dpi=100)
-    plt.close(fig)

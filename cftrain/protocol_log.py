@@ -12,11 +12,12 @@ own, so a resumed evaluation gives the same numbers as an uninterrupted one.
   refused) or ``force`` (start over).
 
 Example:
-    log = ProtocolLog.open(out / "scores.json", identity, resume=False, force=False)
-    for name in protocols:
-        if name not in log.done:
-            log.save(name, run_protocol(name))
-    log.finish(meta)
+    >>> log = ProtocolLog.open(tmp / "scores.json", {"seed": 0}, resume=False, force=False)
+    >>> for name in ("P0", "P1"):
+    ...     if name not in log.done:
+    ...         log.save(name, {"full_integrated": {"mean": 0.5}})
+    >>> sorted(log.finish({"label": "pretrained"}, ["P0", "P1"])["protocols"])
+    ['P0', 'P1']
 """
 
 from __future__ import annotations
@@ -26,6 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from cfdata.base import jsonfile
+from cfdata.base.atomic import partial_path
 from cfdata.base.errors import ConfigError
 from cfdata.base.outputs import check_folder
 
@@ -53,7 +55,7 @@ class ProtocolLog:
 
     @property
     def partial(self) -> Path:
-        return self.final.with_name(self.final.name + ".partial")
+        return partial_path(self.final)
 
     @classmethod
     def open(cls, final: Path, identity: dict, resume: bool, force: bool) -> ProtocolLog:

@@ -111,30 +111,7 @@ def analyse(table: dict, baseline: str = "none", primary: Contrast | None = None
             {p for arm in table.values() for e in arm.values() for p in e[key]}, key=_natural
         )
         for protocol in names:
-            row = {}
-            for arm in table:
-                if not _has(table, arm, key, protocol):
-                    continue
-                scores = _scores(table, arm, key, protocol)
-                scores = scores if key == "confounders" else scores.reshape(-1, 1)
-                cell = summary(scores)
-                cell["episodes"] = _episodes(table, arm, key, protocol)
-                if arm not in (baseline, FLOOR) and _has(table, baseline, key, protocol):
-                    base = _scores(table, baseline, key, protocol)
-                    base = base if key == "confounders" else base.reshape(-1, 1)
-                    if base.shape[1] != scores.shape[1]:
-                        raise ConfigError(
-                            f"{arm} and {baseline} on {protocol} were evaluated on different "
-                            f"episodes ({scores.shape[1]} and {base.shape[1]})"
-                        )
-                    d = difference(scores, base)
-                    d["episodes"] = cell["episodes"]
-                    d["primary"] = primary == Contrast(arm, baseline, protocol)
-                    cell["minus_" + baseline] = d
-                    if not d["primary"] and d["p"] is not None:
-                        family.append(d)
-                row[arm] = cell
-            out[key][protocol] = row
+            out[key][protocol] = _row(table, key, protocol, baseline, primary, family)
     found = primary is not None and any(
         c.get("minus_" + baseline, {}).get("primary") for k in ("confounders", "protocols")
         for r in out[k].values() for c in r.values()
@@ -145,6 +122,37 @@ def analyse(table: dict, baseline: str = "none", primary: Contrast | None = None
         d["star"] = p < 0.05 and d["episodes"] >= MIN_EPISODES_FOR_STARS
     out["contrasts"] = len(family)
     return out
+
+
+def _row(
+    table: dict, key: str, protocol: str, baseline: str, primary: Contrast | None, family: list
+) -> dict:
+    """Every arm's cell of one protocol, with its difference to ``baseline`` (added to
+    ``family``, the differences Holm adjusts, unless it is the primary one)."""
+    row = {}
+    for arm in table:
+        if not _has(table, arm, key, protocol):
+            continue
+        scores = _scores(table, arm, key, protocol)
+        scores = scores if key == "confounders" else scores.reshape(-1, 1)
+        cell = summary(scores)
+        cell["episodes"] = _episodes(table, arm, key, protocol)
+        if arm not in (baseline, FLOOR) and _has(table, baseline, key, protocol):
+            base = _scores(table, baseline, key, protocol)
+            base = base if key == "confounders" else base.reshape(-1, 1)
+            if base.shape[1] != scores.shape[1]:
+                raise ConfigError(
+                    f"{arm} and {baseline} on {protocol} were evaluated on different "
+                    f"episodes ({scores.shape[1]} and {base.shape[1]})"
+                )
+            d = difference(scores, base)
+            d["episodes"] = cell["episodes"]
+            d["primary"] = primary == Contrast(arm, baseline, protocol)
+            cell["minus_" + baseline] = d
+            if not d["primary"] and d["p"] is not None:
+                family.append(d)
+        row[arm] = cell
+    return row
 
 
 def _episodes(table: dict, arm: str, key: str, protocol: str) -> int:

@@ -19,10 +19,10 @@ from __future__ import annotations
 
 import csv
 import json
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from cfdata.base import atomic
 from cfdata.base.errors import ConfigError
 from cfdata.base.outputs import move_aside
 
@@ -74,9 +74,8 @@ class RunFolder:
         return step, self.checkpoints / name
 
     def mark_latest(self, step: int) -> None:
-        tmp = self.checkpoints / "latest.json.tmp"
-        tmp.write_text(json.dumps({"step": step, "dir": self.checkpoint(step).name}))
-        os.replace(tmp, self.checkpoints / "latest.json")
+        latest = {"step": step, "dir": self.checkpoint(step).name}
+        atomic.write_text(self.checkpoints / "latest.json", json.dumps(latest))
 
     def check(self, config: dict, resume: bool, force: bool) -> None:
         """Refuse to mix runs, writing nothing: a folder holding another run needs --force,

@@ -55,7 +55,7 @@ def is_finished(cfg: SweepConfig, trial: Trial) -> bool:
 def run_trial(cfg: SweepConfig, trial: Trial) -> dict:
     """Train (or resume) one trial, then evaluate its last checkpoint; returns its summary."""
     from cftrain.confounder_eval import evaluate_run
-    from cftrain.evaluate import evaluate
+    from cftrain.eval_output import run_eval
     from cftrain.train import train
 
     folder = cfg.folder(trial)
@@ -63,7 +63,7 @@ def run_trial(cfg: SweepConfig, trial: Trial) -> dict:
     result = train(trial.config, folder, resume=resume)
     summary: dict = {"trial": trial.name, "steps": result.steps}
     if cfg.eval is not None:
-        scores = evaluate(replace(cfg.eval, run=folder, resume=True)).scores
+        scores = run_eval(replace(cfg.eval, run=folder, resume=True)).scores
         summary["eval"] = {p: s["full_integrated"]["mean"] for p, s in scores.items()}
     if cfg.eval_confounders is not None:
         path = evaluate_run(replace(cfg.eval_confounders, run=folder, resume=True))

@@ -88,12 +88,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     model = None
     if latest is not None:  # everything a resume reads, before anything is written
         state, rep = _resumed(latest, state, rep)
-        model = load_agent(latest[1] / "sac.zip", device=device)  # never unpickled
-        # its train_freq is pickled in the zip and not rebuilt (cfdata.sim.sb3file): the run's own
-        model.train_freq = cfg.sac.train_freq
-        model._convert_train_freq()
-        if cfg.save_replay_buffer and (latest[1] / REPLAY_FILE).is_file():
-            load_replay(model, latest[1] / REPLAY_FILE)
+        model = _resumed_agent(cfg, latest[1], device)
     run.prepare(cfg.to_json(), resume, force)
     if latest is not None:
         run.truncate_monitor(latest[0])
@@ -109,17 +104,42 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
         model = new_sac(cfg, env, device)
     else:
         set_env(model, env)
-    # SB3's own TensorBoard output (a resume appends to SAC_1); without it, a logger with no
-    # outputs (SB3's default one would make an empty SB3-<time> temp folder)
-    model.tensorboard_log = str(run.tensorboard) if cfg.tensorboard else None
-    if cfg.tensorboard:
-        logger = configure_logger(model.verbose, model.tensorboard_log, "SAC", latest is None)
-    else:
-        logger = Logger(folder=None, output_formats=[])
-    model.set_logger(logger)
+    _set_logger(model, cfg, run, fresh=latest is None)
     if latest is not None:  # the episode in progress and everything random, as they were
         replayable.restore(model, latest[1], cfg.steps)
     checkpoints = Checkpoints(run, cfg.checkpoint_every, state, cfg.save_replay_buffer)
+    _learn(model, cfg, _callbacks(cfg, run, state, wrapper, checkpoints, progress), latest is None)
+    if run.latest() is None or run.latest()[0] != model.num_timesteps:
+        checkpoints.save()
+    env.close()
+    plot_curve(run.monitor, run.root / "curve.png", title=f"{cfg.task} {cfg.variant.value}")
+    return TrainResult(run, model.num_timesteps, state.iteration)
+
+
+def _resumed_agent(cfg: TrainConfig, checkpoint: Path, device) -> SAC:
+    """The agent of a checkpoint (never unpickled), with its replay buffer when saved."""
+    model = load_agent(checkpoint / "sac.zip", device=device)
+    # its train_freq is pickled in the zip and not rebuilt (cfdata.sim.sb3file): the run's own
+    model.train_freq = cfg.sac.train_freq
+    model._convert_train_freq()
+    if cfg.save_replay_buffer and (checkpoint / REPLAY_FILE).is_file():
+        load_replay(model, checkpoint / REPLAY_FILE)
+    return model
+
+
+def _set_logger(model: SAC, cfg: TrainConfig, run: RunFolder, fresh: bool) -> None:
+    """SB3's own TensorBoard output (a resume appends to SAC_1); without it, a logger with no
+    outputs (SB3's default one would make an empty SB3-<time> temp folder)."""
+    model.tensorboard_log = str(run.tensorboard) if cfg.tensorboard else None
+    if cfg.tensorboard:
+        logger = configure_logger(model.verbose, model.tensorboard_log, "SAC", fresh)
+    else:
+        logger = Logger(folder=None, output_formats=[])
+    model.set_logger(logger)
+
+
+def _callbacks(cfg, run, state, wrapper, checkpoints, progress) -> list:
+    """The iteration refits (causalcf-iter), the checkpoints, then the progress report."""
     callbacks = []
     if cfg.variant is Variant.CAUSALCF_ITER:
         refit = Refit(cfg, run, state, wrapper)
@@ -127,19 +147,19 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     callbacks.append(checkpoints)
     if progress is not None:
         callbacks.append(ProgressReport(progress))
+    return callbacks
+
+
+def _learn(model: SAC, cfg: TrainConfig, callbacks: list, fresh: bool) -> None:
+    """SB3's ``learn`` for the steps the run still has to do."""
     remaining = cfg.steps - model.num_timesteps
     if remaining > 0:
         model.learn(
             remaining,
             callback=CallbackList(callbacks),
-            reset_num_timesteps=latest is None,
+            reset_num_timesteps=fresh,
             tb_log_name="SAC",
         )
-    if run.latest() is None or run.latest()[0] != model.num_timesteps:
-        checkpoints.save()
-    env.close()
-    plot_curve(run.monitor, run.root / "curve.png", title=f"{cfg.task} {cfg.variant.value}")
-    return TrainResult(run, model.num_timesteps, state.iteration)
 
 
 def set_env(model: SAC, env) -> None:

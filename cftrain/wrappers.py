@@ -12,7 +12,7 @@ import numpy as np
 from cfdata.base.errors import ConfigError
 from cfdata.format.interventions import Space, Target
 from cfdata.format.layout import LAYOUT
-from cfdata.sim.actors import Actor
+from cfdata.sim.policy import Policy
 from cfdata.sim.ranges import ConfounderRange
 from cftrain.agent import EpisodeEncoder, Residual
 
@@ -71,7 +71,7 @@ class ResidualAction(gym.Wrapper):
     within a CPU budget (the agent's mean action starts at zero, :func:`cftrain.train.new_sac`).
     """
 
-    def __init__(self, env: gym.Env, base: Actor, alpha: float) -> None:
+    def __init__(self, env: gym.Env, base: Policy, alpha: float) -> None:
         super().__init__(env)
         self.residual = Residual(base, float(alpha))
         self._obs: np.ndarray | None = None
@@ -112,9 +112,7 @@ class AppendRepresentation(gym.Wrapper):
 
     def update(self, representation) -> None:
         """A refitted CF model: its encoder from now on (an online U already shown stays)."""
-        online = getattr(self.rep, "online", self.rep)
-        if hasattr(online, "encoder"):
-            online.encoder = representation.infer
+        self.rep.set_encoder(representation.infer)
 
 
 class RepresentationObservation(gym.ObservationWrapper):
@@ -158,7 +156,7 @@ class EpisodeRepresentation(RepresentationObservation):
     Wrap ``Monitor`` outside this wrapper so that the probing steps are not counted.
     """
 
-    def __init__(self, env, encoder, horizon: int, probe: Actor, initial: np.ndarray) -> None:
+    def __init__(self, env, encoder, horizon: int, probe: Policy, initial: np.ndarray) -> None:
         super().__init__(env, initial)
         self.episodes = EpisodeEncoder(encoder, horizon, probe)
         self.probe_steps = 0

@@ -222,3 +222,35 @@ def test_no_test_module_imports_another():
             ):
                 bad.append(f"{path.relative_to(ROOT)} imports {imported}")
     assert not bad, bad
+
+
+#: Functions that are data templates (a card's Markdown, a Rerun blueprint's layout): long
+#: because what they lay out is long, not because they do many things.
+DATA_TEMPLATES = {"cfdata/format/card.py:card", "cfdata/viz/blueprint.py:blueprint"}
+
+
+def test_no_function_is_over_50_lines_outside_data_templates():
+    long = []
+    for folder in (*PACKAGES, "benchmarks", "scripts"):
+        for path in sorted((ROOT / folder).rglob("*.py")):
+            for node in ast.walk(ast.parse(path.read_text())):
+                if isinstance(node, ast.FunctionDef | ast.AsyncFunctionDef):
+                    lines = node.end_lineno - node.lineno + 1
+                    name = f"{path.relative_to(ROOT)}:{node.name}"
+                    if lines > 50 and name not in DATA_TEMPLATES:
+                        long.append(f"{name} has {lines} lines")
+    assert not long, long
+
+
+def test_every_example_in_a_docstring_is_a_doctest():
+    """An ``Example:`` block shows ``>>>`` lines, so that ``--doctest-modules`` runs it (the
+    names it uses come from the root conftest.py: ``tmp``, ``cf_file``, ``model_dir``)."""
+    plain = []
+    for name, path in _modules():
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef):
+                doc = ast.get_docstring(node) or ""
+                if "Example:" in doc and ">>>" not in doc.split("Example:", 1)[1]:
+                    plain.append(f"{name}.{getattr(node, 'name', '')}")
+    assert not plain, plain

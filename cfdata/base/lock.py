@@ -9,8 +9,11 @@ one leaves an unlocked file, which the next writer takes). A writer that locked 
 removed meanwhile sees that its inode is no longer the path's, and locks the path afresh.
 
 Example:
-    with output_lock(Path("recordings/x.mcap")):
-        ...  # the only writer of recordings/x.mcap*
+    >>> out = tmp / "x.mcap"
+    >>> with output_lock(out):
+    ...     _ = out.write_bytes(b"data")  # the only writer of x.mcap* meanwhile
+    >>> sorted(p.name for p in tmp.iterdir())  # its holder removed the lock file
+    ['x.mcap']
 """
 
 from __future__ import annotations

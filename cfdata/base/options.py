@@ -4,9 +4,12 @@ A command-line tool reads them (:func:`cfdata.shell.config_command`), so the hel
 defaults of a command cannot drift from its config dataclass.
 
 Example:
-    @dataclass(frozen=True)
-    class RecordConfig:
-        count: int = option(10, "triplets, or episodes in plain mode")
+    >>> from dataclasses import dataclass, fields
+    >>> @dataclass(frozen=True)
+    ... class RecordConfig:
+    ...     count: int = option(10, "triplets, or episodes in plain mode")
+    >>> RecordConfig().count, fields(RecordConfig)[0].metadata["help"]
+    (10, 'triplets, or episodes in plain mode')
 """
 
 from __future__ import annotations

@@ -2,8 +2,13 @@
 thrown away at its end because its output cannot be written.
 
 Example:
-    check_file(Path("viz.rrd"), force=False, suffix=".rrd")  # ConfigError with one line if not
-    check_folder(Path("runs/eval/step-000050000"))
+    >>> check_file(tmp / "viz.rrd", force=False, suffix=".rrd")  # a new file: fine
+    >>> check_folder(tmp / "runs/eval/step-000050000")  # a folder that can be made: fine
+    >>> try:
+    ...     check_file(tmp / "viz.png", suffix=".rrd")
+    ... except ConfigError as exc:
+    ...     print(type(exc).__name__)
+    ConfigError
 """
 
 from __future__ import annotations

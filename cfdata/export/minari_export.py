@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cfdata.base.atomic import partial_path
 from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_replaceable, mark_written
@@ -135,7 +136,7 @@ def export_minari(
     confounders = sorted({c for ep in episodes for c in ep.confounders})
     observation_space, action_space = spaces(recordings[0].header.action_dim or N_JOINTS)
     with output_lock(target):
-        partial = out.with_name(out.name + ".partial")
+        partial = partial_path(out)
         shutil.rmtree(partial, ignore_errors=True)
         with _datasets_path(partial), warnings.catch_warnings():
             # no evaluation env of its own: the recording's is the one to evaluate in

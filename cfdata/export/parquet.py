@@ -22,7 +22,9 @@ polars, pandas, Spark).
 Rows are keyed by ``(recording, episode, step)``; ``recording`` is the file name.
 
 Example:
-    export([Path("recordings/cf.mcap")], Path("export/cf"))
+    >>> r = export([cf_file], tmp / "export")
+    >>> r.triplets, sorted(p.name for p in (tmp / "export").glob("*.parquet"))
+    (3, ['interventions.parquet', 'steps.parquet', 'triplets.parquet'])
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from cfdata.base import jsonfile
+from cfdata.base.atomic import partial_path
 from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_replaceable, mark_written
@@ -260,7 +263,7 @@ def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: 
     recordings, missing = open_all(files, allow_incomplete)
     confounders = sorted({c for r in recordings for ep in r.episodes() for c in ep.confounders})
     with output_lock(out):
-        partial = out.with_name(out.name + ".partial")
+        partial = partial_path(out)
         shutil.rmtree(partial, ignore_errors=True)
         partial.mkdir(parents=True)
         tables: dict[str, list[pa.Table]] = {"steps": [], "triplets": [], "interventions": []}

@@ -6,7 +6,9 @@ so that a sharded dataset is read as one (``cfdata info``, ``cfmodels fit``,
 complete, whatever the backend (local processes or Ray). Shard paths are relative to it.
 
 Example:
-    ds = open_dataset("recordings/push.manifest.json")  # every shard, in item order
+    >>> ds = open_dataset(cf_file)  # a manifest gives every shard, in item order
+    >>> len(ds), ds.triplet(0).ab.shape
+    (3, (8, 56))
 """
 
 from __future__ import annotations

@@ -90,9 +90,10 @@ class Recording:
     """One cfdata MCAP file.
 
     Example:
-        rec = open_recording("recordings/demo.mcap")
-        for t in rec.triplets():
-            t.ab, t.c, t.d  # (T, 56), (56,), (T-1, 56)
+        >>> rec = open_recording(cf_file)
+        >>> t = next(rec.triplets())
+        >>> t.ab.shape, t.c.shape, t.d.shape  # (T, D), (D,), (T - 1, D)
+        ((8, 56), (56,), (7, 56))
     """
 
     def __init__(self, path: str | Path) -> None:

@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import os
 from dataclasses import replace
 from pathlib import Path
 
+from cfdata.base.atomic import partial_path, replacing
 from cfdata.base.errors import ConfigError, CorruptRecordingError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_file
@@ -44,7 +44,7 @@ def recover(path: str | Path, out: str | Path | None = None, force: bool = False
 def _rewrite(src: Recording, dst: Path) -> Recording:
     # one name per output, written under its lock: a killed recovery's leftover is replaced by
     # the next recovery of the same output, never left beside it
-    temp = dst.with_name(f"{dst.name}{RECOVERING_SUFFIX}")
+    temp = partial_path(dst, RECOVERING_SUFFIX)
     if temp.resolve() == src.path.resolve():  # pragma: no cover - a name no writer uses
         raise ConfigError(f"{temp} is the input file")
     temp.unlink(missing_ok=True)  # a killed recovery's leftover (ours: the lock is held)
@@ -54,7 +54,7 @@ def _rewrite(src: Recording, dst: Path) -> Recording:
     links = {}
     for link in src.triplet_links():
         links.setdefault(max(link.factual_episode, link.counterfactual_episode), []).append(link)
-    try:
+    with replacing(dst, RECOVERING_SUFFIX) as temp:
         # finished and indexed, still under its temporary name
         with RecordingWriter(
             dst, replace(h, recovered_from=src.path.name), denorm, partial=temp
@@ -65,7 +65,4 @@ def _rewrite(src: Recording, dst: Path) -> Recording:
         again = open_recording(temp)
         if len(list(again.episodes())) != len(episodes):
             raise CorruptRecordingError(f"{dst}: recovered file did not re-read correctly")
-        os.replace(temp, dst)
-    finally:
-        temp.unlink(missing_ok=True)
     return open_recording(dst)

@@ -9,7 +9,11 @@ the final name; the manifest follows from the driver. ``cfdata fetch URI`` (and
 folder, where every reader opens them. Credentials are pyarrow's (environment, config files).
 
 Example:
-    ds = open_dataset("s3://bucket/push.manifest.json")  # fetched to the local cache
+    >>> bucket = f"file://{tmp}/bucket"  # s3://bucket/... takes the same path
+    >>> uri = upload(cf_file, bucket)  # what `cfdata record --upload` does with each shard
+    >>> local = fetch(uri, tmp / "fetched")  # what open_dataset(uri) does first
+    >>> local.name, local.read_bytes() == cf_file.read_bytes()
+    ('cf.mcap', True)
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ import json
 import os
 from pathlib import Path
 
-from cfdata.base.atomic import write_text
+from cfdata.base.atomic import PARTIAL_SUFFIX, replacing, write_text
 from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_output_folder
@@ -73,7 +77,7 @@ def upload(local: Path, uri: str) -> str:
     import pyarrow.fs
 
     fs, root = _fs(uri)
-    final, partial = f"{root}/{local.name}", f"{root}/{local.name}.partial"
+    final, partial = f"{root}/{local.name}", f"{root}/{local.name}{PARTIAL_SUFFIX}"
     try:
         fs.create_dir(root, recursive=True)
         pyarrow.fs.copy_files(str(local), partial, destination_filesystem=fs)
@@ -164,17 +168,13 @@ def _fetch_one(fs, src: str, dst: Path, sha: str | None, record, cached: bool, b
         if not cached:
             there = join(base, dst.name)
             raise ConfigError(f"{dst} exists and differs from {there}; fetch elsewhere")
-    tmp = dst.with_name(dst.name + ".partial")
-    try:
+    with replacing(dst, PARTIAL_SUFFIX) as tmp:
         pyarrow.fs.copy_files(src, str(tmp), source_filesystem=fs)
         digest = sha256_file(tmp)
         if sha is not None and digest != sha:
             raise ConfigError(
                 f"{join(base, dst.name)} does not match the SHA-256 its manifest gives"
             )
-        os.replace(tmp, dst)
-    finally:
-        tmp.unlink(missing_ok=True)
     return {"source": source, "sha256": digest}
 
 

@@ -27,6 +27,8 @@ from __future__ import annotations
 
 from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
 
+from cfdata.base import atomic
+
 #: 2: messages renamed InterventionEvent and TripletLink; a triplet names its do-intervention
 #: (``intervention_event``) instead of leaving the reader to guess it.
 SCHEMA_VERSION = 2
@@ -46,7 +48,7 @@ TOPIC_ROBOT_DESCRIPTION = "/robot_description"
 EPISODE_ATTACHMENT_PREFIX = "episode-"
 EPISODE_BLOCK_MEDIA_TYPE = "application/x-protobuf; proto=cfdata.EpisodeBlock"
 
-PARTIAL_SUFFIX = ".partial"
+PARTIAL_SUFFIX = atomic.PARTIAL_SUFFIX  # a recording still being written
 WORLD_FRAME = "world"
 
 _F = descriptor_pb2.FieldDescriptorProto

@@ -19,6 +19,7 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
 
+from cfdata.base.atomic import partial_path
 from cfdata.base.errors import ConfigError
 from cfdata.format import codec, schema
 from cfdata.format.denormalise import Denormaliser
@@ -30,16 +31,19 @@ _NS = 1_000_000_000
 _CHUNK_SIZE = 1 << 20
 
 
-def partial_path(path: Path) -> Path:
-    return path.with_name(path.name + schema.PARTIAL_SUFFIX)
-
-
 class RecordingWriter:
     """Writes episodes and triplets of one recording.
 
     Example:
-        with RecordingWriter(path, header, denormaliser) as w:
-            w.write_episode(episode, links=[...])
+        >>> from cfdata.format.denormalise import Denormaliser
+        >>> from cfdata.format.reader import open_recording
+        >>> src = open_recording(cf_file)
+        >>> with RecordingWriter(tmp / "copy.mcap", src.header,
+        ...                      Denormaliser.from_header(src.header)) as w:
+        ...     for ep in src.episodes():
+        ...         w.write_episode(ep)
+        >>> w.counts["episodes"], open_recording(tmp / "copy.mcap").complete
+        (6, True)
     """
 
     def __init__(

@@ -117,7 +117,9 @@ def _shard_task():
     return shard
 
 
-def _counter():
+def progress_counter():
+    """A Ray actor the shards report their items to (``add.remote(n)``, ``value.remote()``),
+    from which the driver's progress bar moves."""
     import ray
 
     @ray.remote(num_cpus=0)
@@ -144,7 +146,7 @@ def record_on_ray(cfg: RecordConfig, progress: Callable[[int], None]) -> list[Pa
     from cfdata.recording.recorder import shard_paths
 
     connect(cfg.ray)
-    counter = _counter()
+    counter = progress_counter()
     task = _shard_task()
     pending = [task.remote(cfg, k, counter) for k in range(cfg.workers)]
     shown = 0

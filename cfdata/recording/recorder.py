@@ -30,8 +30,9 @@ from cfdata.format.urdf import trifinger_urdf
 from cfdata.format.writer import RecordingWriter, partial_path
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.modes import ItemGenerator
-from cfdata.sim.actors import Actor, load_actor
+from cfdata.sim.actors import load_actor
 from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.policy import Policy
 
 _VERSIONED = ("causalcf", "causal-world", "pybullet", "numpy", "torch", "mcap", "protobuf")
 
@@ -90,7 +91,7 @@ def record_shard(
     cfg: RecordConfig,
     shard: int,
     progress: Callable[[int], None],
-    actor: Actor | None = None,
+    actor: Policy | None = None,
 ) -> Path:
     """Record shard ``shard`` of ``cfg`` into its file; ``progress(1)`` after every item.
 
@@ -102,7 +103,7 @@ def record_shard(
 
 
 def _record_shard(
-    cfg: RecordConfig, shard: int, progress: Callable[[int], None], actor: Actor | None
+    cfg: RecordConfig, shard: int, progress: Callable[[int], None], actor: Policy | None
 ) -> Path:
     env = CausalWorldEnv(
         cfg.task, space=cfg.intervene_space, seed=cfg.seed, ranges=cfg.confounder_range
@@ -169,7 +170,7 @@ def check_outputs(cfg: RecordConfig, force: bool) -> None:
 def record(
     cfg: RecordConfig,
     *,
-    actor: Actor | None = None,
+    actor: Policy | None = None,
     progress: Callable[[int], None] | None = None,
     force: bool = False,
 ) -> list[Path]:
@@ -190,7 +191,7 @@ def record(
         return _record(cfg, actor, progress)
 
 
-def _record(cfg: RecordConfig, actor: Actor | None, progress: Callable[[int], None]) -> list[Path]:
+def _record(cfg: RecordConfig, actor: Policy | None, progress: Callable[[int], None]) -> list[Path]:
     if cfg.ray is not None:
         from cfdata.recording.ray_backend import record_on_ray
 

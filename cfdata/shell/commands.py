@@ -160,47 +160,69 @@ def config_command(
     """
 
     def wrap(fn: Callable) -> Callable:
-        sig = inspect.signature(fn)
-        hints = typing.get_type_hints(fn, include_extras=True)
-        own = [
-            p.replace(annotation=hints.get(p.name, p.annotation))
-            for p in sig.parameters.values()
-            if p.name != "config"
-        ]
-        opts = [
-            _option_with_default(o, cls) if o.path == (preset_option,) else o
-            for o in _options(cls, presets)
-        ]
-        clash = {o.name for o in opts} & {p.name for p in own}
-        names = [o.name for o in opts]
-        if clash or len(set(names)) != len(names):
-            raise TypeError(f"{fn.__name__}: option names collide ({clash or names})")
+        own, opts = _parameters(fn, cls, presets, preset_option)
 
         def command(**kwargs: Any) -> Any:
             given = {o.path: kwargs.pop(o.name) for o in opts}
-            base = cls()
-            if presets:
-                name = given.pop((preset_option,))
-                base = presets.get(name)
-                if base is None:
-                    raise fail(CfdataError(f"unknown preset {name!r}; known: {', '.join(presets)}"))
-                given = {k: v for k, v in given.items() if v is not None}
-            with guard():
-                values = {o.path: _converted(o, given[o.path]) for o in opts if o.path in given}
-                config = _build(base, values)
+            config = _config(cls, opts, given, presets, preset_option)
             return fn(config=config, **kwargs)
 
-        positional = [p for p in own if p.default is inspect.Parameter.empty]
-        rest = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in own if p not in positional]
-        command.__signature__ = sig.replace(
-            parameters=[*positional, *(o.param for o in opts), *rest], return_annotation=None
-        )
-        command.__annotations__ = {
-            p.name: p.annotation for p in command.__signature__.parameters.values()
-        }
-        command.__name__, command.__doc__ = fn.__name__, fn.__doc__
-        command.__module__, command.__qualname__ = fn.__module__, fn.__qualname__
-        command.__cf_needs__ = getattr(fn, "__cf_needs__", ())
-        return command
+        return _as_command(command, fn, own, opts)
 
     return wrap
+
+
+def _parameters(
+    fn: Callable, cls: type, presets: dict | None, preset_option: str
+) -> tuple[list[inspect.Parameter], list[_Opt]]:
+    """The command's own parameters (all but ``config``) and the options of ``cls``."""
+    hints = typing.get_type_hints(fn, include_extras=True)
+    own = [
+        p.replace(annotation=hints.get(p.name, p.annotation))
+        for p in inspect.signature(fn).parameters.values()
+        if p.name != "config"
+    ]
+    opts = [
+        _option_with_default(o, cls) if o.path == (preset_option,) else o
+        for o in _options(cls, presets)
+    ]
+    clash = {o.name for o in opts} & {p.name for p in own}
+    names = [o.name for o in opts]
+    if clash or len(set(names)) != len(names):
+        raise TypeError(f"{fn.__name__}: option names collide ({clash or names})")
+    return own, opts
+
+
+def _config(
+    cls: type, opts: list[_Opt], given: dict, presets: dict | None, preset_option: str
+) -> Any:
+    """The config the given option values make (over the chosen preset, if any)."""
+    base = cls()
+    if presets:
+        name = given.pop((preset_option,))
+        base = presets.get(name)
+        if base is None:
+            raise fail(CfdataError(f"unknown preset {name!r}; known: {', '.join(presets)}"))
+        given = {k: v for k, v in given.items() if v is not None}
+    with guard():
+        values = {o.path: _converted(o, given[o.path]) for o in opts if o.path in given}
+        return _build(base, values)
+
+
+def _as_command(
+    command: Callable, fn: Callable, own: list[inspect.Parameter], opts: list[_Opt]
+) -> Callable:
+    """``command`` with the signature typer reads: ``fn``'s positional arguments, one keyword
+    per option, then ``fn``'s other keywords; ``fn``'s name, doc and needs."""
+    positional = [p for p in own if p.default is inspect.Parameter.empty]
+    rest = [p.replace(kind=inspect.Parameter.KEYWORD_ONLY) for p in own if p not in positional]
+    command.__signature__ = inspect.signature(fn).replace(
+        parameters=[*positional, *(o.param for o in opts), *rest], return_annotation=None
+    )
+    command.__annotations__ = {
+        p.name: p.annotation for p in command.__signature__.parameters.values()
+    }
+    command.__name__, command.__doc__ = fn.__name__, fn.__doc__
+    command.__module__, command.__qualname__ = fn.__module__, fn.__qualname__
+    command.__cf_needs__ = getattr(fn, "__cf_needs__", ())
+    return command

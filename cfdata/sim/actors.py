@@ -18,9 +18,6 @@ from cfdata.format.tasks import task_spec
 from cfdata.sim.policy import Policy
 from cfdata.sim.world import causal_world
 
-#: What drives a rollout: any :class:`cfdata.sim.policy.Policy`.
-Actor = Policy
-
 
 class PretrainedActor:
     """A CausalWorld baseline PPO actor, run in numpy (float64, a few microseconds a step)."""
@@ -86,7 +83,7 @@ class SB3Actor:
         return np.asarray(action, dtype=np.float32)
 
 
-def load_actor(spec: str, task: str, seed: int, trust_pickle: bool = False) -> Actor:
+def load_actor(spec: str, task: str, seed: int, trust_pickle: bool = False) -> Policy:
     """``"pretrained"``, ``"random"`` or the path of a stable-baselines3 ``.zip``."""
     if spec == "pretrained":
         return PretrainedActor(task)

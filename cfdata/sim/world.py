@@ -5,9 +5,13 @@ twin and the evaluation pipeline alike.
 0.22+ removed; aliasing it to ``gym.Env`` before the import is the only change needed.
 
 Example:
-    spec = WorldSpec("pushing")
-    world = spec.build(space=Space.AB, seed=0)          # a causal_world.envs.CausalWorld
-    EvaluationPipeline(task_params=spec.task_params(), world_params=spec.world_params(), ...)
+    >>> spec = WorldSpec("pushing")
+    >>> world = spec.build(space=Space.AB, seed=0)
+    >>> type(world).__name__, spec.task_params()["task_generator_id"]
+    ('CausalWorld', 'pushing')
+    >>> world.close()
+
+    The evaluation pipeline takes the same ``spec.task_params()`` and ``spec.world_params()``.
 """
 
 from __future__ import annotations

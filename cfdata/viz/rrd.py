@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cfdata.base.atomic import partial_path
 from cfdata.base.errors import ConfigError
 from cfdata.base.outputs import check_file
 from cfdata.format.interventions import InterventionEvent
@@ -20,7 +21,6 @@ from cfdata.format.records import Triplet
 from cfdata.viz import require_rerun
 
 APP_ID = "causalcf"
-PARTIAL_SUFFIX = ".partial"
 
 
 @contextlib.contextmanager
@@ -33,7 +33,7 @@ def rrd_stream(out: Path, recording_id: str, blueprint_fn, force: bool = False) 
 
     out = Path(out)
     check_file(out, force, ".rrd")
-    partial = out.with_name(out.name + PARTIAL_SUFFIX)
+    partial = partial_path(out)
     rec = rr.RecordingStream(APP_ID, recording_id=recording_id)
     rec.save(partial, default_blueprint=blueprint_fn(rrb))
     try:

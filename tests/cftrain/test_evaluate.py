@@ -129,7 +129,7 @@ class _Stop(KeyboardInterrupt):
 def _interrupted_after_first(cfg):
     """Progress moves per episode: with one episode per protocol, its second call comes in the
     second protocol, after the first was kept."""
-    from cftrain.evaluate import evaluate
+    from cftrain.eval_output import run_eval as evaluate
 
     calls = []
 
@@ -146,10 +146,15 @@ def _interrupted_after_first(cfg):
 @pytest.mark.slow
 def test_an_interrupted_evaluation_keeps_finished_protocols_and_resumes_exactly(tmp_path):
     from cftrain.config import EvalConfig
-    from cftrain.evaluate import evaluate
+    from cftrain.eval_output import run_eval as evaluate
 
     cfg = EvalConfig(actor="pretrained", protocols=("P0", "P5"), episodes=1, seed=4)
     whole = evaluate(EvalConfig(**{**cfg.__dict__, "out": tmp_path / "whole"})).scores
+    from cftrain.evaluate import evaluate as compute
+
+    first = EvalConfig(**{**cfg.__dict__, "out": tmp_path / "pure", "protocols": ("P0",)})
+    assert compute(first).scores == {"P0": whole["P0"]}  # computing alone writes nothing
+    assert not (tmp_path / "pure").exists()
 
     out = tmp_path / "cut"
     cut = EvalConfig(**{**cfg.__dict__, "out": out})

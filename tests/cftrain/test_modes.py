@@ -11,7 +11,7 @@ from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.ranges import parse_ranges
 from cftrain.config import EvalConfig, RepMode, TrainConfig, Variant
 from cftrain.envs import make_env
-from cftrain.evaluate import evaluate
+from cftrain.eval_output import run_eval as evaluate
 from cftrain.train import new_sac, train
 from cftrain.wrappers import ResidualAction
 from tests.helpers import tiny
