@@ -123,25 +123,30 @@ def _snapshot(path: Path):
     return path.read_bytes() if path.is_file() else sorted(p.name for p in path.iterdir())
 
 
-def test_no_command_fails_badly_on_any_hostile_input(corpus, cf_model, tmp_path):
+#: the commands of :func:`_commands`, by their first words (each a test of its own, so that the
+#: suite's workers share them)
+COMMANDS = [" ".join(args[:2]) for _, args in _commands(Path("p"), Path("o"), Path("m"))]
+
+
+@pytest.mark.parametrize("command", range(len(COMMANDS)), ids=COMMANDS)
+def test_no_command_fails_badly_on_any_hostile_input(corpus, cf_model, tmp_path, command):
     runner, tried = CliRunner(), 0
     for n, (name, path) in enumerate(corpus.items()):
         before = _snapshot(path)
-        for app, args in _commands(path, tmp_path / f"out-{n}", cf_model):
-            r = runner.invoke(app, args)
-            where = f"{name}: {' '.join(args[:1])} exited {r.exit_code}\n{r.output[-800:]}"
-            assert r.exception is None or isinstance(r.exception, SystemExit), where
-            assert "Traceback" not in r.output, where
-            assert r.exit_code in (0, 1, 2), where
-            if r.exit_code == 2:
-                lines = [ln for ln in r.output.splitlines() if ln.strip()]
-                assert len(lines) == 1 and lines[0].startswith("error:"), where
-            if name.startswith("flip") and args[0] == "validate":
-                assert r.exit_code != 0, f"{name}: validate did not see the flipped bit"
-            tried += 1
+        app, args = _commands(path, tmp_path / f"out-{n}", cf_model)[command]
+        r = runner.invoke(app, args)
+        where = f"{name}: {' '.join(args[:1])} exited {r.exit_code}\n{r.output[-800:]}"
+        assert r.exception is None or isinstance(r.exception, SystemExit), where
+        assert "Traceback" not in r.output, where
+        assert r.exit_code in (0, 1, 2), where
+        if r.exit_code == 2:
+            lines = [ln for ln in r.output.splitlines() if ln.strip()]
+            assert len(lines) == 1 and lines[0].startswith("error:"), where
+        if name.startswith("flip") and args[0] == "validate":
+            assert r.exit_code != 0, f"{name}: validate did not see the flipped bit"
+        tried += 1
         assert _snapshot(path) == before, f"{name}: an input was changed"
-    print(f"{len(corpus)} hostile inputs, {tried} invocations")
-    assert tried >= 400
+    assert tried == len(corpus) >= 30
 
 
 def _output_cases(cf: Path, model: Path) -> list[tuple[str, list]]:
@@ -264,8 +269,13 @@ def _damaged(cf_model: Path, run: Path, fit_file: Path):
     return cases
 
 
+#: the cases of :func:`_damaged` by name (each a test of its own)
+DAMAGED = [name for name, _, _ in _damaged(Path("m"), Path("run"), Path("fit"))]
+
+
+@pytest.mark.parametrize("case", DAMAGED)
 def test_files_that_are_not_what_they_claim_are_refused_in_one_line_changing_nothing(
-    cf_model, small_run, fit_file, tmp_path
+    cf_model, small_run, fit_file, tmp_path, case
 ):
     """Class 14 and 16: model folders, representations, replay buffers, run indexes and report
     inputs that are not what they claim; a refused command leaves every file as it was."""
@@ -273,19 +283,21 @@ def test_files_that_are_not_what_they_claim_are_refused_in_one_line_changing_not
 
     from tests import cli
 
-    for k, (name, damage, command) in enumerate(_damaged(cf_model, small_run, fit_file)):
-        d = tmp_path / f"case-{k}"
-        shutil.copytree(cf_model, d / "m")
-        shutil.copytree(small_run, d / "run")
-        damage(d)
-        before = {p: p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
-        r = cli.run(command[0], *[str(c).format(d=d) for c in command[1:]])
-        where = f"{name}: {r.output[-600:]}"
-        assert r.exit_code == 2, where
-        line = cli.one_line_error(r)
-        assert "weights_only=False" not in line and "allow_pickle=True" not in line, where
-        after = {p: p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
-        assert after == before, f"{name}: a refused command changed files"
+    damage, command = next(
+        (d, c) for n, d, c in _damaged(cf_model, small_run, fit_file) if n == case
+    )
+    d = tmp_path / "case"
+    shutil.copytree(cf_model, d / "m")
+    shutil.copytree(small_run, d / "run")
+    damage(d)
+    before = {p: p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+    r = cli.run(command[0], *[str(c).format(d=d) for c in command[1:]])
+    where = f"{case}: {r.output[-600:]}"
+    assert r.exit_code == 2, where
+    line = cli.one_line_error(r)
+    assert "weights_only=False" not in line and "allow_pickle=True" not in line, where
+    after = {p: p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
+    assert after == before, f"{case}: a refused command changed files"
 
 
 def test_a_cache_entry_that_is_a_folder_is_rebuilt(cf_model, fit_file, tmp_path):

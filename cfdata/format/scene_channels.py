@@ -98,28 +98,33 @@ class SceneChannels:
 
     def _moving(self, raw: np.ndarray, times: list[int]) -> None:
         links = (BLOCK_LINK, GOAL_LINK)
-        translations = [raw[:, _POS[k]].tolist() for k in links]
-        rotations = [raw[:, _ROT[k]].tolist() for k in links]
         frames = [
             FrameTransform(parent_frame_id=schema.WORLD_FRAME, child_frame_id=k) for k in links
         ]
+        moving = [(raw[:, _POS[k]].tolist(), raw[:, _ROT[k]].tolist()) for k in links]
+        turning: list = []
         if self.kinematics is not None:
-            joints = self.kinematics.actuated
             q = raw[:, LAYOUT.slice("robot.joint_positions")]
             turns = self.kinematics.actuated_rotations(q)  # (N+1, 9, 4)
-            for k, j in enumerate(joints):
-                translations.append(np.broadcast_to(j.xyz, (len(raw), 3)).tolist())
-                rotations.append(turns[:, k].tolist())
-                frames.append(FrameTransform(parent_frame_id=j.parent, child_frame_id=j.child))
+            for k, j in enumerate(self.kinematics.actuated):
+                frame = FrameTransform(parent_frame_id=j.parent, child_frame_id=j.child)
+                frame.translation.x, frame.translation.y, frame.translation.z = j.xyz.tolist()
+                frames.append(frame)  # a joint's translation is fixed: set once
+                turning.append(turns[:, k].tolist())
         tf = FrameTransforms(transforms=frames)
-        frames = list(tf.transforms)
+        # the sub-messages of the one message, filled in place at every step
+        stamps = [f.timestamp for f in tf.transforms]
+        poses = [(f.translation, f.rotation) for f in tf.transforms[: len(links)]]
+        joints = [f.rotation for f in tf.transforms[len(links) :]]
         for i, t in enumerate(times):
             sec, nanos = divmod(t, _NS)
-            for k, f in enumerate(frames):
-                f.timestamp.seconds, f.timestamp.nanos = sec, nanos
-                v, r = f.translation, f.rotation
-                v.x, v.y, v.z = translations[k][i]
-                r.x, r.y, r.z, r.w = rotations[k][i]
+            for stamp in stamps:
+                stamp.seconds, stamp.nanos = sec, nanos
+            for (v, r), (xyz, quat) in zip(poses, moving, strict=True):
+                v.x, v.y, v.z = xyz[i]
+                r.x, r.y, r.z, r.w = quat[i]
+            for r, quat in zip(joints, turning, strict=True):
+                r.x, r.y, r.z, r.w = quat[i]
             self._add(schema.TOPIC_TF, t, tf, i)
 
     def _joints(self, raw: np.ndarray, times: list[int]) -> None:
