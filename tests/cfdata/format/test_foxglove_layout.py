@@ -8,7 +8,7 @@ from pathlib import Path
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
-LAYOUT = Path(__file__).resolve().parents[2] / "docs/foxglove/cfdata-layout.json"
+LAYOUT = Path(__file__).resolve().parents[3] / "docs/foxglove/cfdata-layout.json"
 
 
 def _panels(node):
