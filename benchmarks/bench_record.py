@@ -21,7 +21,15 @@ from pathlib import Path
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import bare_episode, bare_triplet, best_of, profile, seeded, stepping_floor  # noqa: E402
+from common import (  # noqa: E402
+    bare_episode,
+    bare_triplet,
+    best_of,
+    interleaved_best_of,
+    profile,
+    seeded,
+    stepping_floor,
+)
 
 from cfdata.format.interventions import Target  # noqa: E402
 from cfdata.format.reader import open_recording  # noqa: E402
@@ -57,13 +65,13 @@ def main() -> None:
 def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict) -> None:
     goal = dict(confounders=(), intervene=Target.GOAL_POSE)
     plain = RecordConfig(mode=Mode.PLAIN, count=episodes, out=tmp / "plain.mcap", **goal)
-    bare = best_of(
+    bare, rec = interleaved_best_of(
         lambda: [
             bare_episode(seeded(env), actor, 834, [env.sample(Target.GOAL_POSE)])
             for _ in range(episodes)
-        ]
+        ],
+        lambda: record_shard(plain, 0, lambda n: None),
     )
-    rec = best_of(lambda: record_shard(plain, 0, lambda n: None))
     steps = episodes * 834
     out["bare_steps_per_s"] = steps / bare
     out["record_steps_per_s"] = steps / rec
@@ -72,12 +80,15 @@ def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict) -> None:
 
 def triplet_costs(env, actor, triplets: int, tmp: Path, out: dict) -> None:
     cf = RecordConfig(count=triplets, out=tmp / "cf.mcap")
-    bare = best_of(lambda: [bare_triplet(seeded(env), actor, 30) for _ in range(triplets)])
-    rec = best_of(lambda: record_shard(cf, 0, lambda n: None))
+    record_shard(cf, 0, lambda n: None)  # the recording the floor steps through
+    bare, rec, floor = interleaved_best_of(
+        lambda: [bare_triplet(seeded(env), actor, 30) for _ in range(triplets)],
+        lambda: record_shard(cf, 0, lambda n: None),
+        lambda: stepping_floor(env, open_recording(cf.out)),
+    )
     out["bare_ms_per_triplet"] = 1000 * bare / triplets
     out["record_ms_per_triplet"] = 1000 * rec / triplets
     out["triplet_ratio"] = rec / bare
-    floor = best_of(lambda: stepping_floor(env, open_recording(cf.out)))
     out["floor_ms_per_triplet"] = 1000 * floor / triplets
     out["triplet_floor_ratio"] = rec / floor
     CausalWorldEnv.unchecked = False  # every latch through CausalWorld's checked call

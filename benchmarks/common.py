@@ -22,6 +22,18 @@ def best_of(fn: Callable[[], object], repeats: int = 3) -> float:
     return min(times)
 
 
+def interleaved_best_of(*fns: Callable[[], object], repeats: int = 5) -> list[float]:
+    """The fastest wall time of each of ``fns`` over ``repeats`` rounds, each round running
+    every one of them in turn (so that a slow spell of the shared machine hits every side)."""
+    times: list[list[float]] = [[] for _ in fns]
+    for _ in range(repeats):
+        for fn, spent in zip(fns, times, strict=True):
+            t = time.perf_counter()
+            fn()
+            spent.append(time.perf_counter() - t)
+    return [min(spent) for spent in times]
+
+
 def bare_episode(env: CausalWorldEnv, actor: Policy, steps: int, interventions=()) -> None:
     obs, _ = env.reset(options={"interventions": list(interventions)})
     for _ in range(steps):

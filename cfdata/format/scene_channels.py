@@ -11,7 +11,8 @@ needs to show the robot, the block and the goal from the file alone, in physical
   to child link.
 - ``/joint_states`` (``foxglove.JointStates``): the 9 joint positions and velocities, by URDF
   joint name.
-- ``/scene`` (``foxglove.SceneUpdate``): the block and the goal as cubes, per step.
+- ``/scene`` (``foxglove.SceneUpdate``): the block and the goal as cubes in their ``/tf``
+  frames, once per episode and again when a size changes (``/tf`` moves them).
 
 One message object of each kind is filled in place per step (much cheaper than building nested
 messages anew).
@@ -139,19 +140,22 @@ class SceneChannels:
             self._add(schema.TOPIC_JOINTS, t, js, i)
 
     def _cubes(self, raw: np.ndarray, times: list[int]) -> None:
+        """The block and the goal as cubes in their own ``/tf`` frames (so a viewer moves them
+        with ``/tf``): one update at the episode's first step, and one at every step where a
+        size changes (a size intervention)."""
         update = SceneUpdate()
         cubes = []
         for name in (BLOCK_LINK, GOAL_LINK):
-            entity = update.entities.add(id=name, frame_id=schema.WORLD_FRAME)
+            entity = update.entities.add(id=name, frame_id=name)
             cube = entity.cubes.add()
+            cube.pose.orientation.w = 1.0  # at the frame's origin, along its axes
             cube.color.r, cube.color.g, cube.color.b, cube.color.a = COLORS[name]
-            cubes.append((entity, cube, raw[:, _POS[name]].tolist(), raw[:, _ROT[name]].tolist(),
-                          raw[:, _SIZE[name]].tolist()))  # fmt: skip
-        for i, t in enumerate(times):
-            for entity, cube, pos, rot, size in cubes:
+            cubes.append((entity, cube, raw[:, _SIZE[name]]))
+        sizes = np.concatenate([c[2] for c in cubes], axis=1)  # (N+1, 6)
+        changed = np.flatnonzero(np.any(sizes[1:] != sizes[:-1], axis=1)) + 1
+        for i in [0, *changed.tolist()]:
+            t = times[i]
+            for entity, cube, size in cubes:
                 _stamp(entity.timestamp, t)
-                p, o, s = cube.pose.position, cube.pose.orientation, cube.size
-                p.x, p.y, p.z = pos[i]
-                o.x, o.y, o.z, o.w = rot[i]
-                s.x, s.y, s.z = size[i]
+                cube.size.x, cube.size.y, cube.size.z = size[i].tolist()
             self._add(schema.TOPIC_SCENE, t, update, i)

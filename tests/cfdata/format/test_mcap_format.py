@@ -63,7 +63,12 @@ def test_generic_reader_decodes_every_topic_without_cfdata(cf_file):
         description.data.rstrip().endswith("</robot>")
         and 'link name="tool_block"' in description.data
     )
-    assert len(topics[schema.TOPIC_SCENE]) == len(steps)
+    scenes = topics[schema.TOPIC_SCENE]  # once per episode: the cubes ride on their /tf frames
+    assert len(scenes) == len(list(rec.episodes()))
+    assert {(e.id, e.frame_id) for e in scenes[0].entities} == {
+        ("tool_block", "tool_block"),
+        ("goal_block", "goal_block"),
+    }
 
 
 def test_file_metadata_names_the_layout_and_versions(cf_file):

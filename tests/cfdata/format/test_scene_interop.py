@@ -155,3 +155,21 @@ def test_rerun_importer_shows_the_robot_block_and_goal_from_the_file(cf_file, tm
         while link in parents:
             link = parents[link]
         assert link == schema.WORLD_FRAME
+
+
+def test_the_cubes_are_written_at_the_first_step_and_when_a_size_changes():
+    from cfdata.format.scene_channels import SceneChannels
+
+    raw = np.zeros((8, LAYOUT.dim))
+    raw[:, LAYOUT.slice("tool_block.size")] = 0.065
+    raw[5:, LAYOUT.slice("tool_block.size")] = 0.08  # a size intervention at step 5
+    sent = []  # as the writer does: each message serialised when it is added
+
+    def add(topic, t, msg, seq=0):
+        sent.append((topic, t, type(msg).FromString(msg.SerializeToString())))
+
+    scene = SceneChannels(add, None, None)
+    scene.episode(raw, np.arange(8) * 10)
+    cubes = [(t, msg) for topic, t, msg in sent if topic == schema.TOPIC_SCENE]
+    assert [t for t, _ in cubes] == [0, 50]
+    assert [m.entities[0].cubes[0].size.x for _, m in cubes] == [0.065, 0.08]
