@@ -23,7 +23,7 @@ def run_eval(cfg: EvalConfig, progress=None) -> EvalResult:
             subject.out / "scores.json", subject.identity(resolved), cfg.resume, cfg.force
         )
         if log.complete is None:
-            result = evaluate(cfg, progress, log)
+            result = evaluate(resolved, progress, log, subject)
             log.complete = log.finish(result.content, list(resolved.protocols))
         scores = {p: log.complete["protocols"][p] for p in resolved.protocols}
         plot_scores(scores, subject.label, subject.out)

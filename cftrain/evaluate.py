@@ -229,17 +229,25 @@ class EvalResult:
     #: protocol -> {metric: {"mean", "std"}, "episodes": n}, in the order of the protocols
     scores: dict
     out: Path
-    #: what ``scores.json`` holds beside the protocols (label, task, seed, run, ...)
+    #: what ``scores.json`` holds beside the protocols (label, task, seed, run, ...); from
+    #: :func:`cftrain.eval_output.run_eval`, the whole of ``scores.json``
     content: dict = field(default_factory=dict)
 
 
-def evaluate(cfg: EvalConfig, progress=None, log=None) -> EvalResult:
-    """Compute the scores of every protocol of ``cfg`` and return them; writes nothing.
+def evaluate(
+    cfg: EvalConfig, progress=None, log=None, subject: Subject | None = None
+) -> EvalResult:
+    """Compute the scores of every protocol of ``cfg`` and return them; writes nothing but the
+    ``log`` it is given.
 
     ``log`` (a :class:`cftrain.protocol_log.ProtocolLog`) holds protocols finished before, which
-    are not run again, and keeps each protocol as it finishes. ``progress(1)`` after each
-    episode. :func:`cftrain.eval_output.run_eval` writes ``scores.json`` and ``scores.png``."""
-    cfg, subject = subject_of(cfg.validate())
+    are not run again, and keeps each protocol as it finishes. ``subject``: what
+    :func:`subject_of` gave for ``cfg`` (resolved once by the caller, so that a checkpoint
+    written meanwhile changes nothing). ``progress(1)`` after each episode.
+    :func:`cftrain.eval_output.run_eval` writes ``scores.json`` and ``scores.png``."""
+    cfg = cfg.validate()
+    if subject is None:
+        cfg, subject = subject_of(cfg)
     done = dict(log.done) if log is not None else {}
     todo = [name for name in cfg.protocols if name not in done]
     if progress and len(todo) < len(cfg.protocols):  # those kept from before

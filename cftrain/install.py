@@ -6,6 +6,6 @@ from __future__ import annotations
 import cfmodels.install  # noqa: F401  (registers torch and matplotlib)
 from cfdata.base.install import register
 
-PACKAGES = {"stable_baselines3": "stable-baselines3", "tensorboard": "tensorboard"}
-EXTRAS = {"stable_baselines3": "train", "tensorboard": "tensorboard"}
+PACKAGES = {"stable_baselines3": "stable-baselines3"}
+EXTRAS = {"stable_baselines3": "train"}
 register(PACKAGES, EXTRAS)

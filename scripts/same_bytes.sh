@@ -6,13 +6,14 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REF=${1:-HEAD}
-PY=${PY:-.venv/bin/python}
+PY=$(realpath "${PY:-.venv/bin/python}")
 WORK=$(mktemp -d)
 trap 'git worktree remove --force "$WORK/ref" >/dev/null 2>&1 || true; rm -rf "$WORK"' EXIT
 git worktree add --detach "$WORK/ref" "$REF" >/dev/null 2>&1
 
 make_all() {  # CODE OUT: every recording made with the code in CODE, into OUT
-  local out=$WORK/out tool=(env PYTHONPATH="$1" "$PY" -m cfdata)
+  # -P: the current folder is not put before PYTHONPATH, so CODE's cfdata is the one run
+  local out=$WORK/out tool=(env PYTHONPATH="$1" "$PY" -P -m cfdata)
   local t=(--horizon 20 --start-time 1700000000 --force)
   rm -rf "$out" && mkdir -p "$out"
   "${tool[@]}" record --factual sampled --count 6 --seed 3 --out "$out/cf-sampled.mcap" "${t[@]}"

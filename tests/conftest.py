@@ -9,16 +9,8 @@ from pathlib import Path
 
 import pytest
 
-from cfdata.recording.config import Mode, RecordConfig
-from cfdata.recording.recorder import record
-
-#: Small but real: a few triplets with short horizons on the real CausalWorld.
-TINY = dict(count=3, horizon=8, seed=7)
-
-
-def make(tmp: Path, name: str, **kw) -> Path:
-    cfg = RecordConfig(out=tmp / f"{name}.mcap", **{**TINY, **kw})
-    return record(cfg)[0]
+from cfdata.recording.config import Mode
+from tests.helpers import fit_model, make
 
 
 @pytest.fixture(scope="session")
@@ -52,15 +44,6 @@ def fit_file(rec_dir) -> Path:
 @pytest.fixture(scope="session")
 def picking_file(rec_dir) -> Path:
     return make(rec_dir, "picking", count=4, horizon=6, task="picking")
-
-
-def fit_model(files: list[Path], out: Path) -> Path:
-    """A CF model folder fitted for one epoch (the default preset, tiny batches)."""
-    from cfmodels.config import preset
-    from cfmodels.fitting import fit
-
-    cfg = preset("default", epochs=1, batch_size=4, val_fraction=0.25, holdout="none")
-    return fit(files, cfg, out).out
 
 
 @pytest.fixture(scope="session")

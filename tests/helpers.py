@@ -11,6 +11,8 @@ import numpy as np
 
 from cfdata.format.interventions import Intervention, InterventionEvent, Scope, Space, Target
 from cfdata.format.records import Episode, Role, TripletLink
+from cfdata.recording.config import RecordConfig
+from cfdata.recording.recorder import record
 
 
 def episode(n: int = 3, index: int = 4) -> Episode:
@@ -84,3 +86,21 @@ def tiny(variant, cf_model=None, **kw):
 
     base = dict(steps=150, checkpoint_every=50, sac=tiny_sac())
     return TrainConfig(variant=variant, cf_model=cf_model, **{**base, **kw})
+
+
+#: Small but real: a few triplets with short horizons on the real CausalWorld.
+TINY = dict(count=3, horizon=8, seed=7)
+
+
+def make(tmp: Path, name: str, **kw) -> Path:
+    cfg = RecordConfig(out=tmp / f"{name}.mcap", **{**TINY, **kw})
+    return record(cfg)[0]
+
+
+def fit_model(files: list[Path], out: Path) -> Path:
+    """A CF model folder fitted for one epoch (the default preset, tiny batches)."""
+    from cfmodels.config import preset
+    from cfmodels.fitting import fit
+
+    cfg = preset("default", epochs=1, batch_size=4, val_fraction=0.25, holdout="none")
+    return fit(files, cfg, out).out

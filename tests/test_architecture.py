@@ -212,13 +212,13 @@ def test_no_public_name_of_cfdata_is_shadowed_by_one_of_its_sub_packages():
 
 
 def test_no_test_module_imports_another():
-    """Shared test helpers live in conftest.py or a helper module (tests/helpers.py, cli.py,
-    rrd.py), never in a test module another one imports."""
+    """Shared test helpers live in a helper module (tests/helpers.py, cli.py, rrd.py), never in
+    a test module or a conftest.py another module imports (pytest loads those itself)."""
     bad = []
     for path in sorted((ROOT / "tests").rglob("*.py")):
         for imported in _imports(ast.parse(path.read_text())):
             if imported.startswith("tests.") and any(
-                part.startswith("test_") for part in imported.split(".")
+                part.startswith("test_") or part == "conftest" for part in imported.split(".")
             ):
                 bad.append(f"{path.relative_to(ROOT)} imports {imported}")
     assert not bad, bad

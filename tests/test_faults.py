@@ -17,7 +17,7 @@ from cfdata.format.recover import recover
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
 from tests import cli
-from tests.conftest import TINY
+from tests.helpers import TINY
 
 
 def _partial_copy(src, dst):

@@ -1,5 +1,6 @@
 """Files written whole or not at all: the content goes to a temporary name beside the target,
-then replaces it in one rename (a reader never sees half a file; a crash leaves the old one).
+then replaces it in one rename (a reader never sees half a file; a process that dies midway
+leaves the old one; nothing is fsynced, so a power cut may not).
 
 Example:
     >>> import tempfile

@@ -32,12 +32,13 @@ PACKAGES = {
     "causal_world": "--no-deps causal-world==1.2",
     "rerun": "rerun-sdk==0.41.0",
     "threadpoolctl": "threadpoolctl",
+    "torch": "torch==2.13.0",  # what an SB3 actor (cfdata.sim.sb3file) runs on
 }
 #: import name -> the extra of pyproject.toml that installs it (the base install has the rest).
 EXTRAS = {
     "gymnasium": "sim", "pybullet": "sim", "gym": "sim", "causal_world": "sim",
-    "threadpoolctl": "sim", "stable_baselines3": "train", "rerun": "viz", "minari": "minari",
-    "ray": "ray",
+    "threadpoolctl": "sim", "stable_baselines3": "train", "torch": "train", "rerun": "viz",
+    "minari": "minari", "ray": "ray",
 }  # fmt: skip
 #: What reading a recording needs.
 READ = ("numpy", "mcap", "mcap_protobuf", "foxglove_schemas_protobuf", "google.protobuf")

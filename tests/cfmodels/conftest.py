@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from cfdata.recording.config import Factual
-from tests.conftest import make
+from tests.helpers import make
 
 
 @pytest.fixture(scope="session")

@@ -6,7 +6,7 @@ import pytest
 from cfdata.format.reader import open_recording
 from cfmodels import cache
 from cfmodels.errors import DatasetError
-from tests.conftest import make
+from tests.helpers import make
 
 
 def test_arrays_equal_the_readers_triplets(fit_file, tmp_path):

@@ -49,7 +49,7 @@ def test_paper_windows_never_straddle_the_split(rec_dir):
     """Paper mode repeats one AB window per block of one mass: the split keeps each window's
     copies on one side."""
     from cfdata.recording.config import Mode
-    from tests.conftest import make
+    from tests.helpers import make
 
     path = make(rec_dir, "paper-split", mode=Mode.PAPER, count=8, horizon=5, paper_epoch=4)
     data = dataset.load([path])

@@ -8,8 +8,7 @@ from cfdata.format.manifest import manifest_path, open_dataset
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
 from tests.cli import invoke, one_line_error
-from tests.conftest import TINY
-from tests.helpers import messages
+from tests.helpers import TINY, messages
 
 RUN = {**TINY, "count": 4, "workers": 2, "start_time": 1.8e9}
 

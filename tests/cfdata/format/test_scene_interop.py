@@ -22,7 +22,7 @@ from cfdata.format.reader import open_recording
 from cfdata.format.urdf import assets_dir, quat_mul, quat_rotate
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
-from tests.conftest import TINY
+from tests.helpers import TINY
 
 
 def _decoded(path):

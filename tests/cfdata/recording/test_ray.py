@@ -11,8 +11,7 @@ from cfdata.base.errors import ConfigError
 from cfdata.format.manifest import manifest_path, open_dataset
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
-from tests.conftest import TINY
-from tests.helpers import messages
+from tests.helpers import TINY, messages
 
 pytestmark = pytest.mark.slow
 RUN = {**TINY, "count": 4, "workers": 2, "start_time": 1.8e9}

@@ -12,8 +12,7 @@ from cfdata.recording.recorder import record
 from cfdata.recording.validate import INTERVENED_VARIABLES, validate
 from cfdata.sim.actors import load_actor
 from cfdata.sim.env import CausalWorldEnv
-from tests.conftest import TINY, make
-from tests.helpers import messages
+from tests.helpers import TINY, make, messages
 
 
 def test_written_equals_read(cf_file):
