@@ -6,7 +6,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REF=${1:-HEAD}
-PY=$(realpath "${PY:-.venv/bin/python}")
+PY=${PY:-.venv/bin/python}
+[[ $PY = /* ]] || PY=$PWD/$PY  # absolute, the venv's own (not resolved to the base python)
 WORK=$(mktemp -d)
 trap 'git worktree remove --force "$WORK/ref" >/dev/null 2>&1 || true; rm -rf "$WORK"' EXIT
 git worktree add --detach "$WORK/ref" "$REF" >/dev/null 2>&1
