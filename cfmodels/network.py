@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 
@@ -33,6 +34,11 @@ class InteractionNetwork(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         k = x.shape[-2]
+        if k == 1:  # one object: its one pair is (x, x), and [x, x] W^T = x (W_j + W_i)^T
+            first, d = self.edge[0], x.shape[-1]
+            h = F.linear(x, first.weight[:, :d] + first.weight[:, d:], first.bias)
+            messages = self.edge[1:](h)  # the mean over one sender is that sender
+            return self.node(torch.cat([x, messages], dim=-1))
         senders = x.unsqueeze(-3).expand(*x.shape[:-2], k, k, x.shape[-1])  # [..., i, j] = x_j
         receivers = x.unsqueeze(-2).expand_as(senders)  # [..., i, j] = x_i
         messages = self.edge(torch.cat([senders, receivers], dim=-1)).mean(dim=-2)

@@ -31,6 +31,9 @@ class Objective(torch.nn.Module):
     - ``b``: the same rollout run from A with the same U, against B (``reconstruct_b``).
     - ``nce``: InfoNCE between a projection of U(AB) and of U(CD), CD = C followed by D: the two
       windows of a triplet share its confounders (``contrastive``).
+
+    The two encodings and the two rollouts each run as one batch of 2B rows (every op is
+    row-wise, so the terms are those of separate passes, up to float rounding).
     """
 
     def __init__(self, model: CFModel, cfg: LossConfig) -> None:
@@ -46,16 +49,23 @@ class Objective(torch.nn.Module):
     def forward(
         self, model: CFModel, ab: torch.Tensor, c: torch.Tensor, d: torch.Tensor
     ) -> tuple[torch.Tensor, dict[str, float]]:
-        steps = ab.shape[1] - 1
-        u = model.encode(ab)
-        terms = {"d": masked_mse(model.rollout_z(c, u, steps), model.normalise(d), self.mask)}
+        steps, n = ab.shape[1] - 1, len(ab)
+        contrastive = self.cfg.contrastive > 0 and n > 1
+        if contrastive:  # U(AB) and U(CD) in one pass over a batch of 2B windows
+            u, u_cd = model.encode(torch.cat([ab, torch.cat([c[:, None], d], dim=1)])).split(n)
+        else:
+            u = model.encode(ab)
+        if self.cfg.reconstruct_b > 0:  # the rollouts from C and from A in one of 2B rows
+            both = model.rollout_z(torch.cat([c, ab[:, 0]]), torch.cat([u, u]), steps)
+            pred_d, pred_b = both.split(n)
+        else:
+            pred_d = model.rollout_z(c, u, steps)
+        terms = {"d": masked_mse(pred_d, model.normalise(d), self.mask)}
         total = terms["d"]
         if self.cfg.reconstruct_b > 0:
-            b = model.rollout_z(ab[:, 0], u, steps)
-            terms["b"] = masked_mse(b, model.normalise(ab[:, 1:]), self.mask)
+            terms["b"] = masked_mse(pred_b, model.normalise(ab[:, 1:]), self.mask)
             total = total + self.cfg.reconstruct_b * terms["b"]
-        if self.cfg.contrastive > 0 and len(ab) > 1:
-            u_cd = model.encode(torch.cat([c[:, None], d], dim=1))
+        if contrastive:
             terms["nce"] = info_nce(
                 self.head(u.flatten(1)), self.head(u_cd.flatten(1)), self.cfg.temperature
             )
