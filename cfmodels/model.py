@@ -21,7 +21,7 @@ from torch import nn
 
 from cfdata.format.layout import LAYOUT, ObservationLayout
 from cfmodels.config import ModelConfig, Stability
-from cfmodels.network import InteractionNetwork
+from cfmodels.network import Fixed, InteractionNetwork
 from cfmodels.normaliser import Normaliser
 from cfmodels.tokenizer import Tokenizer
 
@@ -75,19 +75,27 @@ class CFModel(nn.Module):
         """Raw start (B, D), U (B, K, H) -> the next ``steps`` states in model units (B, S, D)."""
         x = self.normalise(start)
         h = x.new_zeros(x.shape[0] * self.objects, self.cfg.hidden)
+        # U's share of the dynamics' first layers is the same at every step: computed once
+        fixed = self.dynamics.fixed(u) if self.objects == 1 and self.stability is None else None
         out = []
         for _ in range(steps):
-            x, h = self.step(x, u, h)
+            x, h = self.step(x, u, h, fixed)
             out.append(x)
         return torch.stack(out, dim=1)
 
     def step(
-        self, x: torch.Tensor, u: torch.Tensor, h: torch.Tensor
+        self, x: torch.Tensor, u: torch.Tensor, h: torch.Tensor, fixed: Fixed | None = None
     ) -> tuple[torch.Tensor, torch.Tensor]:
-        """One rollout step in model units: x (B, D), U (B, K, H), h (B*K, H)."""
-        inp = torch.cat([self.tok(x), u], dim=-1)  # (B, K, Dt + H)
-        h = self.cell(self.dynamics(inp).flatten(0, 1), h)
-        delta = self.delta(h).view(*inp.shape[:2], -1)  # (B, K, Dt)
+        """One rollout step in model units: x (B, D), U (B, K, H), h (B*K, H); ``fixed``: U's
+        share of the dynamics (:meth:`InteractionNetwork.fixed`), or None to compute it here."""
+        tokens = self.tok(x)  # (B, K, Dt)
+        if fixed is not None:
+            dynamics = self.dynamics(tokens, fixed)
+        else:
+            inp = torch.cat([tokens, u], dim=-1)  # (B, K, Dt + H)
+            dynamics = self.dynamics(inp)
+        h = self.cell(dynamics.flatten(0, 1), h)
+        delta = self.delta(h).view(*tokens.shape[:2], -1)  # (B, K, Dt)
         if self.stability is not None:
             delta = delta * (1 - torch.sigmoid(self.stability(inp) / GATE_TEMPERATURE))
         return x + self.tok.merge(delta) * self.predict, h

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import torch
 import torch.nn.functional as F
 from torch import nn
@@ -29,11 +31,28 @@ class InteractionNetwork(nn.Module):
 
     def __init__(self, d_in: int, hidden: int) -> None:
         super().__init__()
+        self.d_in = d_in
         self.edge = mlp([2 * d_in, hidden, hidden, hidden])
         self.node = mlp([d_in + hidden, hidden, hidden])
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
+    def fixed(self, c: torch.Tensor) -> Fixed:
+        """For one object whose last input features ``c`` (..., 1, C) stay the same over many
+        calls (U over a rollout): their share of the first edge and node layers, computed once.
+        The calls then pass the other features only: ``forward(x, fixed)``, x (..., 1, d_in - C).
+        """
+        first, node, d = self.edge[0], self.node[0], self.d_in
+        n = d - c.shape[-1]
+        w = first.weight[:, :d] + first.weight[:, d:]  # the pair (x, x) as one matmul
+        edge_c = F.linear(c, w[:, n:], first.bias)
+        node_c = F.linear(c, node.weight[:, n:d], node.bias)
+        return Fixed(w[:, :n], edge_c, node.weight[:, :n], node.weight[:, d:], node_c)
+
+    def forward(self, x: torch.Tensor, fixed: Fixed | None = None) -> torch.Tensor:
         k = x.shape[-2]
+        if fixed is not None:  # one object; x without its fixed features (see :meth:`fixed`)
+            messages = self.edge[1:](F.linear(x, fixed.edge_x) + fixed.edge_c)
+            z = F.linear(x, fixed.node_x) + F.linear(messages, fixed.node_m) + fixed.node_c
+            return self.node[1:](z)
         if k == 1:  # one object: its one pair is (x, x), and [x, x] W^T = x (W_j + W_i)^T
             first, d = self.edge[0], x.shape[-1]
             h = F.linear(x, first.weight[:, :d] + first.weight[:, d:], first.bias)
@@ -43,3 +62,16 @@ class InteractionNetwork(nn.Module):
         receivers = x.unsqueeze(-2).expand_as(senders)  # [..., i, j] = x_i
         messages = self.edge(torch.cat([senders, receivers], dim=-1)).mean(dim=-2)
         return self.node(torch.cat([x, messages], dim=-1))
+
+
+class Fixed(NamedTuple):
+    """What :meth:`InteractionNetwork.fixed` computes once: the first edge layer's weights of
+    the varying features (H, n) and the fixed features' share with its bias (..., 1, H); the
+    first node layer's weights of the varying features (H, n) and of the messages (H, H), and
+    the fixed features' share with its bias (..., 1, H)."""
+
+    edge_x: torch.Tensor
+    edge_c: torch.Tensor
+    node_x: torch.Tensor
+    node_m: torch.Tensor
+    node_c: torch.Tensor
