@@ -60,3 +60,17 @@ def test_stepwise_loop_gives_the_vectorised_result(cfg, windows):
         for i in range(N):
             assert torch.allclose(stepwise.encode(model, ab[i]), u[i : i + 1], atol=1e-5)
             assert torch.allclose(stepwise.forward(model, ab[i], c[i]), batched[i], atol=1e-5)
+
+
+def test_a_one_object_network_gives_what_its_pairwise_form_gives():
+    """K = 1: the pair (x, x) as one matmul of the summed weights, and U's share of the first
+    layers computed once (``fixed``), are the same function as the pairwise form."""
+    from cfmodels.network import InteractionNetwork
+
+    torch.manual_seed(0)
+    net = InteractionNetwork(20, 16)
+    x, u = torch.randn(6, 1, 12), torch.randn(6, 1, 8)
+    inp = torch.cat([x, u], dim=-1)
+    pairwise = net.node(torch.cat([inp, net.edge(torch.cat([inp, inp], dim=-1))], dim=-1))
+    assert torch.allclose(net(inp), pairwise, atol=1e-6)
+    assert torch.allclose(net(x, net.fixed(u)), pairwise, atol=1e-6)
