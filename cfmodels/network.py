@@ -42,10 +42,15 @@ class InteractionNetwork(nn.Module):
         """
         first, node, d = self.edge[0], self.node[0], self.d_in
         n = d - c.shape[-1]
-        w = first.weight[:, :d] + first.weight[:, d:]  # the pair (x, x) as one matmul
+        w = self._pair_weight()
         edge_c = F.linear(c, w[:, n:], first.bias)
         node_c = F.linear(c, node.weight[:, n:d], node.bias)
         return Fixed(w[:, :n], edge_c, node.weight[:, :n], node.weight[:, d:], node_c)
+
+    def _pair_weight(self) -> torch.Tensor:
+        """The first edge layer's weights for a pair (x, x): [x, x] W^T = x (W_j + W_i)^T."""
+        w = self.edge[0].weight
+        return w[:, : self.d_in] + w[:, self.d_in :]
 
     def forward(self, x: torch.Tensor, fixed: Fixed | None = None) -> torch.Tensor:
         k = x.shape[-2]
@@ -53,9 +58,8 @@ class InteractionNetwork(nn.Module):
             messages = self.edge[1:](F.linear(x, fixed.edge_x) + fixed.edge_c)
             z = F.linear(x, fixed.node_x) + F.linear(messages, fixed.node_m) + fixed.node_c
             return self.node[1:](z)
-        if k == 1:  # one object: its one pair is (x, x), and [x, x] W^T = x (W_j + W_i)^T
-            first, d = self.edge[0], x.shape[-1]
-            h = F.linear(x, first.weight[:, :d] + first.weight[:, d:], first.bias)
+        if k == 1:  # one object: its one pair is (x, x)
+            h = F.linear(x, self._pair_weight(), self.edge[0].bias)
             messages = self.edge[1:](h)  # the mean over one sender is that sender
             return self.node(torch.cat([x, messages], dim=-1))
         senders = x.unsqueeze(-3).expand(*x.shape[:-2], k, k, x.shape[-1])  # [..., i, j] = x_j

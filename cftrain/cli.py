@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 
-import cftrain.install  # noqa: F401  (its needs in the install hints)
+import cfmodels.install  # noqa: F401  (its needs in the install hints; SB3 is in the base table)
 from cfdata import shell
 from cftrain.config import METRICS, EvalConfig, TrainConfig
 from cftrain.protocols import ConfounderEvalConfig

@@ -190,7 +190,6 @@ class Subject:
     run's checkpoint, and where its scores go."""
 
     label: str
-    task: str
     out: Path
     step: str | None = None
     run_config: TrainConfig | None = None
@@ -216,11 +215,11 @@ def subject_of(cfg: EvalConfig) -> tuple[EvalConfig, Subject]:
     """The subject ``cfg`` names, and ``cfg`` with the task of the run it evaluates."""
     if cfg.actor is not None:
         out = cfg.out or Path("runs/eval") / f"pretrained-{cfg.task}"
-        return cfg, Subject(f"pretrained {cfg.task}", cfg.task, out)
+        return cfg, Subject(f"pretrained {cfg.task}", out)
     config, path = checkpoint_of(cfg)
     cfg = replace(cfg, task=config.task)
     out = cfg.out or cfg.run / "eval" / path.name
-    return cfg, Subject(label_of(config), cfg.task, out, path.name, config, path)
+    return cfg, Subject(label_of(config), out, path.name, config, path)
 
 
 @dataclass(frozen=True)

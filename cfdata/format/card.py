@@ -11,7 +11,7 @@ import json
 from typing import Any
 
 from cfdata.format.header import RecordingHeader
-from cfdata.format.layout import ACTIONS, LAYOUT, WORLD_FRAME
+from cfdata.format.layout import ACTIONS, LAYOUT, N_JOINTS, WORLD_FRAME
 from cfdata.format.reader import Recording
 
 LICENCE = "MIT (the toolkit's licence; CausalWorld, the simulator, is MIT-licensed too)"
@@ -95,7 +95,7 @@ def card(rec: Recording) -> str:
         "",
         "## Actions and reward",
         "",
-        f"- actions: {h.actions or ACTIONS} ({h.action_dim or 9} values)",
+        f"- actions: {h.actions or ACTIONS} ({h.action_dim or N_JOINTS} values)",
         f"- reward: CausalWorld's dense reward of the task with weights "
         f"{reward.get('dense_reward_weights')}; skip_frame {reward.get('skip_frame')}, "
         f"dt {h.dt!r} s per step",

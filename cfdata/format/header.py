@@ -154,8 +154,11 @@ class RecordingHeader:
                     raise CorruptRecordingError(
                         f"{source}: header field {name!r} cannot be read"
                     ) from None
-        required = [f.name for f in dataclasses.fields(cls) if f.default is dataclasses.MISSING]
-        required = [n for n in required if n != "extra"]
+        required = [
+            f.name
+            for f in dataclasses.fields(cls)
+            if f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING
+        ]
         for name in required:
             if name not in values or values[name] in ("", None):
                 raise CorruptRecordingError(f"{source}: header has no {name!r}")

@@ -85,7 +85,6 @@ def _scan(path: Path) -> _Scan:
     return out
 
 
-#: Header fields every reader call may use; the JSON ones must parse.
 class Recording:
     """One cfdata MCAP file.
 
