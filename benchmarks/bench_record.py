@@ -1,7 +1,8 @@
 """Recording benchmarks (run by hand: python benchmarks/bench_record.py [--quick]).
 
 1. Recording overhead: `record` of plain episodes against bare stepping of the same
-   environment with the same actor and the same reset interventions. Target <= 1.05.
+   environment with the same actor and the same reset interventions, each side building its
+   environment. Target <= 1.05.
 2. Counterfactual triplets: ms per default triplet recorded against a bare loop doing the same
    simulator work (target: within 5%), and against the stepping floor: the same environment
    stepped with the recorded actions, nothing else (target: within 1.3x), with where the time
@@ -63,19 +64,27 @@ def main() -> None:
 
 
 def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict) -> None:
+    """Both sides build their environment and step the same episodes (``record`` makes its
+    own; so does a user's loop); ``own_env=False`` times the bare loop on a ready one, as
+    before (the environment's construction, 50-90 ms, then counts against the recorder)."""
     goal = dict(confounders=(), intervene=Target.GOAL_POSE)
     plain = RecordConfig(mode=Mode.PLAIN, count=episodes, out=tmp / "plain.mcap", **goal)
-    bare, rec = interleaved_best_of(
-        lambda: [
-            bare_episode(seeded(env), actor, 834, [env.sample(Target.GOAL_POSE)])
-            for _ in range(episodes)
-        ],
-        lambda: record_shard(plain, 0, lambda n: None),
+
+    def bare(own_env: bool) -> None:
+        world = CausalWorldEnv(seed=0) if own_env else seeded(env)
+        for _ in range(episodes):
+            bare_episode(world, actor, 834, [world.sample(Target.GOAL_POSE)])
+        if own_env:
+            world.close()
+
+    own, ready, rec = interleaved_best_of(
+        lambda: bare(True), lambda: bare(False), lambda: record_shard(plain, 0, lambda n: None)
     )
     steps = episodes * 834
-    out["bare_steps_per_s"] = steps / bare
+    out["bare_steps_per_s"] = steps / own
     out["record_steps_per_s"] = steps / rec
-    out["record_overhead_ratio"] = rec / bare
+    out["record_overhead_ratio"] = rec / own
+    out["record_overhead_ratio_ready_env"] = rec / ready
 
 
 def triplet_costs(env, actor, triplets: int, tmp: Path, out: dict) -> None:

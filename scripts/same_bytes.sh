@@ -2,7 +2,7 @@
 # Recordings of every mode (counterfactual with sampled, sampled-all and canonical starts;
 # paper; plain; two picking shards and their manifest), a Parquet export and a recovery, made by
 # the commit REF and by the working tree, then compared byte for byte: a refactoring changes
-# no recorded byte. Usage: scripts/same_bytes.sh [REF] (default HEAD). About 20 s.
+# no recorded byte (or, for an MCAP file, no decoded message: reported as such). Usage: scripts/same_bytes.sh [REF] (default HEAD). About 20 s.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 REF=${1:-HEAD}
@@ -34,6 +34,13 @@ make_all "$WORK/ref" "$WORK/before" >/dev/null 2>&1
 make_all "$PWD" "$WORK/after" >/dev/null 2>&1
 differ=0
 for f in $(cd "$WORK/before" && find . -type f | sort); do
-  if cmp -s "$WORK/before/$f" "$WORK/after/$f"; then echo "same    $f"; else echo "DIFFERS $f"; differ=1; fi
+  if cmp -s "$WORK/before/$f" "$WORK/after/$f"; then
+    echo "same    $f"
+  elif [[ $f = *.mcap ]] && "$PY" scripts/same_messages.py "$WORK/before/$f" "$WORK/after/$f"; then
+    echo "same messages, other bytes $f"  # every message decodes the same (scripts/same_messages.py)
+  else
+    echo "DIFFERS $f"
+    differ=1
+  fi
 done
 exit $differ

@@ -14,8 +14,8 @@ needs to show the robot, the block and the goal from the file alone, in physical
 - ``/scene`` (``foxglove.SceneUpdate``): the block and the goal as cubes in their ``/tf``
   frames, once per episode and again when a size changes (``/tf`` moves them).
 
-One message object of each kind is filled in place per step (much cheaper than building nested
-messages anew).
+The per-step messages of an episode are serialised at once (:class:`cfdata.format.stencil.Stencil`:
+the library's own bytes for a template, the numbers written by numpy), not built one by one.
 """
 
 from __future__ import annotations
@@ -24,7 +24,6 @@ import struct
 from collections.abc import Callable
 
 import numpy as np
-from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.JointState_pb2 import JointState
 from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
@@ -32,6 +31,7 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 
 from cfdata.format import schema
 from cfdata.format.layout import JOINT_NAMES, LAYOUT
+from cfdata.format.stencil import Stencil
 from cfdata.format.urdf import BLOCK_LINK, GOAL_LINK, Kinematics, scene_urdf
 
 _NS = 1_000_000_000
@@ -60,6 +60,39 @@ def _stamp(msg, t: int) -> None:
     msg.seconds, msg.nanos = divmod(t, _NS)
 
 
+def _stamps(times: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """Log times (N,) in ns -> their timestamps' seconds and nanos (N,) each."""
+    return np.divmod(np.asarray(times, dtype=np.int64), _NS)
+
+
+def _fill_transforms(tf: FrameTransforms, row: list) -> None:
+    """One step's numbers into /tf: the stamp (seconds, nanos) of every frame, the block's and
+    the goal's translation and rotation (7 each), each actuated joint's rotation (4 each)."""
+    for f in tf.transforms:
+        f.timestamp.seconds, f.timestamp.nanos = row[0], row[1]
+    k = 2
+    for f in tf.transforms[:2]:
+        f.translation.x, f.translation.y, f.translation.z = row[k : k + 3]
+        f.rotation.x, f.rotation.y, f.rotation.z, f.rotation.w = row[k + 3 : k + 7]
+        k += 7
+    for f in tf.transforms[2:]:
+        f.rotation.x, f.rotation.y, f.rotation.z, f.rotation.w = row[k : k + 4]
+        k += 4
+
+
+def _joint_states() -> JointStates:
+    return JointStates(joints=[JointState(name=name) for name in JOINT_NAMES])
+
+
+def _fill_joints(js: JointStates, row: list) -> None:
+    """One step's numbers into /joint_states: the stamp, then the positions, then the
+    velocities of the joints in ``JOINT_NAMES`` order."""
+    js.timestamp.seconds, js.timestamp.nanos = row[0], row[1]
+    n = len(js.joints)
+    for j, joint in enumerate(js.joints):
+        joint.position, joint.velocity = row[2 + j], row[2 + n + j]
+
+
 class SceneChannels:
     """Writes the scene channels through ``add(topic, t_ns, payload_or_message, seq)``.
 
@@ -72,6 +105,10 @@ class SceneChannels:
         self.urdf = urdf
         self.kinematics = Kinematics(urdf) if urdf else None
         self._described = False
+        #: the per-step messages, serialised a whole episode at a time (:mod:`.stencil`)
+        self._tf: Stencil | None = None
+        kinds = ["varint"] * 2 + ["double"] * 2 * len(JOINT_NAMES)
+        self._js = Stencil(_joint_states, _fill_joints, kinds)
 
     def episode(self, raw: np.ndarray, t_ns: np.ndarray) -> None:
         """The scene of one episode: observations ``raw`` (N+1, D) in physical units, log times
@@ -98,46 +135,36 @@ class SceneChannels:
         self._add(schema.TOPIC_TF, t, tf)
 
     def _moving(self, raw: np.ndarray, times: list[int]) -> None:
-        links = (BLOCK_LINK, GOAL_LINK)
-        frames = [
-            FrameTransform(parent_frame_id=schema.WORLD_FRAME, child_frame_id=k) for k in links
-        ]
-        moving = [(raw[:, _POS[k]].tolist(), raw[:, _ROT[k]].tolist()) for k in links]
-        turning: list = []
+        columns = [*_stamps(times), *raw[:, _POS[BLOCK_LINK]].T, *raw[:, _ROT[BLOCK_LINK]].T]
+        columns += [*raw[:, _POS[GOAL_LINK]].T, *raw[:, _ROT[GOAL_LINK]].T]
         if self.kinematics is not None:
             q = raw[:, LAYOUT.slice("robot.joint_positions")]
             turns = self.kinematics.actuated_rotations(q)  # (N+1, 9, 4)
-            for k, j in enumerate(self.kinematics.actuated):
-                frame = FrameTransform(parent_frame_id=j.parent, child_frame_id=j.child)
-                frame.translation.x, frame.translation.y, frame.translation.z = j.xyz.tolist()
-                frames.append(frame)  # a joint's translation is fixed: set once
-                turning.append(turns[:, k].tolist())
-        tf = FrameTransforms(transforms=frames)
-        # the sub-messages of the one message, filled in place at every step
-        stamps = [f.timestamp for f in tf.transforms]
-        poses = [(f.translation, f.rotation) for f in tf.transforms[: len(links)]]
-        joints = [f.rotation for f in tf.transforms[len(links) :]]
-        for i, t in enumerate(times):
-            sec, nanos = divmod(t, _NS)
-            for stamp in stamps:
-                stamp.seconds, stamp.nanos = sec, nanos
-            for (v, r), (xyz, quat) in zip(poses, moving, strict=True):
-                v.x, v.y, v.z = xyz[i]
-                r.x, r.y, r.z, r.w = quat[i]
-            for r, quat in zip(joints, turning, strict=True):
-                r.x, r.y, r.z, r.w = quat[i]
-            self._add(schema.TOPIC_TF, t, tf, i)
+            columns += list(turns.reshape(len(raw), -1).T)
+        if self._tf is None:
+            self._tf = Stencil(
+                self._transforms, _fill_transforms, ["varint"] * 2 + ["double"] * (len(columns) - 2)
+            )
+        for i, (t, data) in enumerate(zip(times, self._tf.encode(columns), strict=True)):
+            self._add_raw(schema.TOPIC_TF, t, data, i)
+
+    def _transforms(self) -> FrameTransforms:
+        """A step's /tf message before its numbers: the block's and the goal's frames, then one
+        per actuated joint (its translation is fixed: set here)."""
+        tf = FrameTransforms()
+        for k in (BLOCK_LINK, GOAL_LINK):
+            tf.transforms.add(parent_frame_id=schema.WORLD_FRAME, child_frame_id=k)
+        for j in self.kinematics.actuated if self.kinematics is not None else ():
+            frame = tf.transforms.add(parent_frame_id=j.parent, child_frame_id=j.child)
+            frame.translation.x, frame.translation.y, frame.translation.z = j.xyz.tolist()
+        return tf
 
     def _joints(self, raw: np.ndarray, times: list[int]) -> None:
-        q = raw[:, LAYOUT.slice("robot.joint_positions")].tolist()
-        dq = raw[:, LAYOUT.slice("robot.joint_velocities")].tolist()
-        js = JointStates(joints=[JointState(name=name) for name in JOINT_NAMES])
-        joints = list(js.joints)
-        for i, t in enumerate(times):
-            _stamp(js.timestamp, t)
-            for j, joint in enumerate(joints):
-                joint.position, joint.velocity = q[i][j], dq[i][j]
-            self._add(schema.TOPIC_JOINTS, t, js, i)
+        q = raw[:, LAYOUT.slice("robot.joint_positions")]
+        dq = raw[:, LAYOUT.slice("robot.joint_velocities")]
+        columns = [*_stamps(times), *q.T, *dq.T]
+        for i, (t, data) in enumerate(zip(times, self._js.encode(columns), strict=True)):
+            self._add_raw(schema.TOPIC_JOINTS, t, data, i)
 
     def _cubes(self, raw: np.ndarray, times: list[int]) -> None:
         """The block and the goal as cubes in their own ``/tf`` frames (so a viewer moves them

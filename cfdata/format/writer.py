@@ -9,6 +9,7 @@ progress, for this package's reader and for any generic MCAP reader alike.
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from pathlib import Path
 from types import TracebackType
 
@@ -16,6 +17,7 @@ import numpy as np
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from google.protobuf.message import Message
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
 
@@ -26,9 +28,22 @@ from cfdata.format.denormalise import Denormaliser
 from cfdata.format.header import RecordingHeader
 from cfdata.format.records import Episode, TripletLink
 from cfdata.format.scene_channels import STRING_SCHEMA, SceneChannels
+from cfdata.format.stencil import Stencil
 
 _NS = 1_000_000_000
 _CHUNK_SIZE = 1 << 20
+
+
+def _step_filler(dim: int) -> Callable[[Message, list], None]:
+    """fill(msg, row) of a step after the first: episode, index, time, reward, fractional
+    success, then the ``dim`` values of the observation and those of the action."""
+
+    def fill(msg, row: list) -> None:
+        msg.episode, msg.index, msg.time, msg.reward, msg.fractional_success = row[:5]
+        msg.observation[:] = row[5 : 5 + dim]
+        msg.action[:] = row[5 + dim :]
+
+    return fill
 
 
 class RecordingWriter:
@@ -86,6 +101,8 @@ class RecordingWriter:
         self._clock_ns = header.start_time_ns or 0
         self.counts = {"episodes": 0, "triplets": 0, "steps": 0, "interventions": 0}
         self._closed = False
+        #: the steps after an episode's first, by (observation, action) width (see .stencil)
+        self._steps: dict[tuple[int, int], Stencil] = {}
 
     def _register(self, topic: str, cls: type) -> None:
         fds = build_file_descriptor_set(cls)
@@ -143,16 +160,21 @@ class RecordingWriter:
         self.counts["interventions"] += len(ep.interventions)
 
     def _write_steps(self, ep: Episode, t_ns: np.ndarray) -> None:
-        obs, actions = ep.observations.tolist(), ep.actions.tolist()
-        rewards = [0.0, *ep.rewards.tolist()]
-        fs = [0.0, *ep.fractional_success.tolist()]
-        times = ep.times.tolist()
-        msg = schema.StepMsg(episode=ep.episode)
-        for i, t in enumerate(t_ns.tolist()):
-            msg.index, msg.time, msg.reward, msg.fractional_success = i, times[i], rewards[i], fs[i]
-            msg.observation[:] = obs[i]
-            msg.action[:] = actions[i - 1] if i else ()
-            self._add(schema.TOPIC_STEP, t, msg, seq=i)
+        times = t_ns.tolist()
+        first = schema.StepMsg(episode=ep.episode, index=0, time=float(ep.times[0]))
+        first.observation[:] = ep.observations[0].tolist()  # no action, no reward yet
+        self._add(schema.TOPIC_STEP, times[0], first)
+        if not len(ep):
+            return
+        n = len(ep)
+        columns = [np.full(n, ep.episode), np.arange(1, n + 1), ep.times[1:], ep.rewards]
+        columns += [ep.fractional_success, *ep.observations[1:].T, *ep.actions.T]
+        dims = ep.observations.shape[1], ep.actions.shape[1]
+        if dims not in self._steps:
+            kinds = ["varint", "varint", "double", "double", "double"] + ["float"] * sum(dims)
+            self._steps[dims] = Stencil(schema.StepMsg, _step_filler(dims[0]), kinds)
+        for i, data in enumerate(self._steps[dims].encode(columns), start=1):
+            self._add_raw(schema.TOPIC_STEP, times[i], data, i)
 
     def close(self, complete: bool = True, rename: bool = True) -> Path:
         """Finish the file. ``complete=False`` leaves the indexed file under its partial name;

@@ -1,0 +1,112 @@
+"""The stencil serialiser against the protobuf library, on the writer's own messages."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
+
+from cfdata.format import scene_channels, schema
+from cfdata.format.stencil import Stencil, varint_bytes, varint_length
+from cfdata.format.urdf import Kinematics, trifinger_urdf
+from cfdata.format.writer import _step_filler
+
+
+def _library(make, fill, columns: list[np.ndarray]) -> list[bytes]:
+    """The same messages, each filled and serialised by the library."""
+    out = []
+    for row in zip(*(c.tolist() for c in columns), strict=True):
+        msg = make()
+        fill(msg, row)
+        out.append(msg.SerializeToString())
+    return out
+
+
+def _check(make, fill, kinds, columns: list[np.ndarray]) -> int:
+    """Every message decodes as the library's; returns how many were byte-identical too."""
+    ours, theirs = Stencil(make, fill, kinds).encode(columns), _library(make, fill, columns)
+    assert len(ours) == len(theirs) == len(columns[0])
+    same = 0
+    for a, b, *row in zip(ours, theirs, *columns, strict=True):
+        assert type(make()).FromString(a) == type(make()).FromString(b)
+        if all(v != 0 for v in row):  # nothing proto3 leaves out: the library's very bytes
+            assert a == b
+            same += 1
+    return same
+
+
+def _random_columns(rng, kinds, n: int, zeros: bool = True) -> list[np.ndarray]:
+    cols = []
+    for kind in kinds:
+        if kind == "varint":  # across the 1-, 2- and 5-byte lengths, and 0
+            lengths = [1, 127, 128, 16383, 16384, 999_999_999, 2**31 - 1] + [0] * zeros
+            cols.append(rng.choice(lengths, n))
+        else:
+            col = rng.normal(size=n) * 10.0 ** rng.integers(-3, 4, n)
+            if zeros:
+                col[rng.random(n) < 0.1] = 0.0
+                col[rng.random(n) < 0.05] = -0.0
+            cols.append(col.astype(np.float32) if kind == "float" else col)
+    return cols
+
+
+def test_steps_decode_as_the_library_writes_them():
+    rng = np.random.default_rng(0)
+    kinds = ["varint", "varint", "double", "double", "double"] + ["float"] * (56 + 9)
+    _check(schema.StepMsg, _step_filler(56), kinds, _random_columns(rng, kinds, 300))
+    assert (
+        _check(schema.StepMsg, _step_filler(56), kinds, _random_columns(rng, kinds, 50, False))
+        == 50
+    )
+
+
+def test_tf_and_joint_states_decode_as_the_library_writes_them():
+    rng = np.random.default_rng(1)
+    channels = scene_channels.SceneChannels(None, None, trifinger_urdf())
+    assert isinstance(channels.kinematics, Kinematics)
+    tf_kinds = ["varint"] * 2 + ["double"] * (14 + 4 * len(channels.kinematics.actuated))
+    columns = _random_columns(rng, tf_kinds, 200)
+    columns[0] = rng.integers(0, 2**34, 200)  # seconds of today's clock and of 0
+    columns[0][:5] = 0
+    _check(channels._transforms, scene_channels._fill_transforms, tf_kinds, columns)
+    js_kinds = ["varint"] * 2 + ["double"] * 18
+    _check(scene_channels._joint_states, scene_channels._fill_joints, js_kinds, columns[:20])
+
+
+def test_rows_keep_their_order_across_varint_lengths():
+    stencil = Stencil(schema.StepMsg, lambda m, r: setattr(m, "index", r[0]), ["varint"])
+    index = np.array([5, 300, 0, 70_000, 1, 128])
+    decoded = [schema.StepMsg.FromString(b).index for b in stencil.encode([index])]
+    assert decoded == index.tolist()
+
+
+def test_varint_lengths_and_bytes_match_the_library():
+    values = np.array([0, 1, 127, 128, 2**14 - 1, 2**14, 2**28, 2**35 - 1, 2**35, 2**62])
+    lengths = varint_length(values)
+    for v, n in zip(values.tolist(), lengths.tolist(), strict=True):
+        assert n == len(_varint(v)), v
+        assert bytes(varint_bytes(np.array([v]), n)[0]) == _varint(v)
+
+
+def _varint(v: int) -> bytes:
+    """The library's varint of ``v``: a uint64 field's bytes after its tag."""
+    from google.protobuf.wrappers_pb2 import UInt64Value
+
+    return UInt64Value(value=v).SerializeToString()[1:] if v else b"\0"
+
+
+def test_what_a_stencil_cannot_write_is_refused():
+    with pytest.raises(ValueError, match="values >= 0"):
+        Stencil(schema.StepMsg, lambda m, r: setattr(m, "index", r[0]), ["varint"]).encode(
+            [np.array([-1])]
+        )
+    with pytest.raises(ValueError, match="unknown kinds"):
+        Stencil(Vector3, lambda m, r: None, ["int"])
+    with pytest.raises(ValueError, match="3 numbers"):
+        Stencil(Vector3, lambda m, r: None, ["double"] * 3).encode([np.zeros(2)])
+
+    def ignores(msg, row):  # a number that changes nothing in the message
+        msg.x = row[0]
+
+    with pytest.raises(ValueError, match="number 1 is not one double"):
+        Stencil(Vector3, ignores, ["double"] * 2).encode([np.zeros(1), np.zeros(1)])
