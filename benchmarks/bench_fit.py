@@ -2,7 +2,8 @@
 
 Training triplets per second of the vectorised model (batches, all time steps of the encoder at
 once) against a batch-1, one-time-step-at-a-time loop of the same modules (the reference's
-way), both on recorded default triplets (T = 30), one CPU thread. Target: at least 20x. Also the
+way), both on recorded default triplets (T = 30), one CPU thread, timed in interleaved rounds
+(the best of each; the batch-1 loop over 32 triplets a round). Target: at least 20x. Also the
 cost of loading the triplets: decoding the MCAP file against the memory-mapped cache.
 """
 
@@ -18,18 +19,26 @@ from pathlib import Path
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
-from common import best_of  # noqa: E402
+from common import best_of, interleaved_best_rate  # noqa: E402
 
 from cfdata.recording.config import RecordConfig  # noqa: E402
 from cfdata.recording.recorder import record  # noqa: E402
-from cfmodels import cache, dataset, stepwise  # noqa: E402
+from cfmodels import cache, dataset, fitting, stepwise  # noqa: E402
 from cfmodels.config import preset  # noqa: E402
 from cfmodels.fitting import build  # noqa: E402
 
 
+def _adam(params: list, lr: float) -> torch.optim.Adam:
+    """The fit's own optimiser; plain Adam for a commit from before ``fitting.adam`` (a
+    comparison against older code runs this file with that code on PYTHONPATH)."""
+    if hasattr(fitting, "adam"):
+        return fitting.adam(params, lr)
+    return torch.optim.Adam(params, lr=lr)
+
+
 def vectorised(cfg, data, batch: int) -> float:
     model, objective = build(cfg, data)
-    opt = torch.optim.Adam([*model.parameters(), *objective.parameters()], lr=cfg.lr)
+    opt = _adam([*model.parameters(), *objective.parameters()], cfg.lr)
     ab, c, d = (torch.as_tensor(a.copy()) for a in (data.ab, data.c, data.d))
     t = time.perf_counter()
     for idx in torch.arange(len(ab)).split(batch):
@@ -56,6 +65,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--batch", type=int, default=64)
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (best of each)")
     args = ap.parse_args()
     torch.set_num_threads(1)
     tmp = Path(tempfile.mkdtemp(prefix="cfmodels-bench-"))
@@ -66,10 +76,13 @@ def main() -> None:
     first_load = time.perf_counter() - t
     cached_load = best_of(lambda: dataset.load(path, tmp / "cache"))
     data = dataset.load(path, tmp / "cache")
-    paper = preset("paper")
-    slow = per_step(paper, data, 16 if args.quick else 64)
-    fast = max(vectorised(paper, data, args.batch) for _ in range(2))
-    fast_default = max(vectorised(preset("default"), data, args.batch) for _ in range(2))
+    paper, default, count = preset("paper"), preset("default"), 16 if args.quick else 32
+    slow, fast, fast_default = interleaved_best_rate(
+        lambda: per_step(paper, data, count),
+        lambda: vectorised(paper, data, args.batch),
+        lambda: vectorised(default, data, args.batch),
+        rounds=args.rounds,
+    )
     print(
         json.dumps(
             {
@@ -82,6 +95,7 @@ def main() -> None:
                 f"vectorised_paper_batch{args.batch}_triplets_per_s": round(fast, 1),
                 f"vectorised_default_batch{args.batch}_triplets_per_s": round(fast_default, 1),
                 "speedup_paper": round(fast / slow, 1),
+                "speedup_default": round(fast_default / slow, 1),
                 "target_speedup": 20,
                 "cache_entry_bytes": sum(p.stat().st_size for p in (tmp / "cache").glob("*")),
                 "cache_version": cache.CACHE_VERSION,

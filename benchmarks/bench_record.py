@@ -71,11 +71,13 @@ def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict) -> None:
     plain = RecordConfig(mode=Mode.PLAIN, count=episodes, out=tmp / "plain.mcap", **goal)
 
     def bare(own_env: bool) -> None:
-        world = CausalWorldEnv(seed=0) if own_env else seeded(env)
-        for _ in range(episodes):
-            bare_episode(world, actor, 834, [world.sample(Target.GOAL_POSE)])
-        if own_env:
-            world.close()
+        world = CausalWorldEnv(seed=0) if own_env else env
+        try:
+            for _ in range(episodes):
+                bare_episode(seeded(world), actor, 834, [world.sample(Target.GOAL_POSE)])
+        finally:
+            if own_env:
+                world.close()
 
     own, ready, rec = interleaved_best_of(
         lambda: bare(True), lambda: bare(False), lambda: record_shard(plain, 0, lambda n: None)

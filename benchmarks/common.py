@@ -34,6 +34,15 @@ def interleaved_best_of(*fns: Callable[[], object], repeats: int = 5) -> list[fl
     return [min(spent) for spent in times]
 
 
+def interleaved_best_rate(*fns: Callable[[], float], rounds: int) -> list[float]:
+    """The highest rate each of ``fns`` returns over ``rounds`` rounds, each round calling every
+    one in turn (for functions that time their own hot loop, leaving out their set-up)."""
+    best = [0.0] * len(fns)
+    for _ in range(rounds):
+        best = [max(b, fn()) for b, fn in zip(best, fns, strict=True)]
+    return best
+
+
 def bare_episode(env: CausalWorldEnv, actor: Policy, steps: int, interventions=()) -> None:
     obs, _ = env.reset(options={"interventions": list(interventions)})
     for _ in range(steps):

@@ -70,6 +70,12 @@ def build(cfg: FitConfig, train: dataset.TripletSet) -> tuple[CFModel, Objective
     return model, Objective(model, cfg.loss)
 
 
+def adam(params: list[torch.nn.Parameter], lr: float) -> torch.optim.Adam:
+    """The fit's optimiser: Adam with its update as a few ops over all parameters at once
+    (``foreach``; PyTorch's default on the CPU loops over the parameters one by one)."""
+    return torch.optim.Adam(params, lr=lr, foreach=True)
+
+
 def batches_per_epoch(n: int, batch_size: int) -> int:
     return -(-n // batch_size)
 
@@ -85,7 +91,7 @@ class Trainer:
         self.model.to(self.device)
         self.objective.to(self.device)
         params = [*self.model.parameters(), *self.objective.parameters()]
-        self.opt = torch.optim.Adam(params, lr=cfg.lr)
+        self.opt = adam(params, cfg.lr)
         self.train = self._tensors(train)
         self.val = self._tensors(val)
         self.epoch = 0

@@ -10,6 +10,8 @@ Shapes (B batch, T window length, K objects, Dt token width, D flat width, H hid
 - ``rollout``: from a start (B, D) and U, T-1 autoregressive steps: [x_t, U] -> interaction
   network -> GRU cell -> linear -> delta (B, K, Dt) -> x_{t+1} = x_t + gate * delta on the
   predicted dims. ``gate`` is the reference's unsupervised stability head, or 1 without one.
+  Without one, for one object (pushing, picking), the steps run as one autograd function
+  (:mod:`cfmodels.fused_rollout`); :meth:`CFModel.step` is the same step, op by op.
 - Inputs and outputs are raw observations; the model z-scores them with the training statistics
   it stores (identity for the paper preset).
 """
@@ -20,6 +22,7 @@ import torch
 from torch import nn
 
 from cfdata.format.layout import LAYOUT, ObservationLayout
+from cfmodels import fused_rollout
 from cfmodels.config import ModelConfig, Stability
 from cfmodels.network import Fixed, InteractionNetwork
 from cfmodels.normaliser import Normaliser
@@ -75,6 +78,8 @@ class CFModel(nn.Module):
         """Raw start (B, D), U (B, K, H) -> the next ``steps`` states in model units (B, S, D)."""
         x = self.normalise(start)
         h = x.new_zeros(x.shape[0] * self.objects, self.cfg.hidden)
+        if self.tok.identity and self.stability is None:  # the same steps, fused (one object)
+            return fused_rollout.rollout(x, h, self._fused_weights(u), steps)
         # U's share of the dynamics' first layers is the same at every step: computed once
         fixed = self.dynamics.fixed(u) if self.objects == 1 and self.stability is None else None
         out = []
@@ -82,6 +87,21 @@ class CFModel(nn.Module):
             x, h = self.step(x, u, h, fixed)
             out.append(x)
         return torch.stack(out, dim=1)
+
+    def _fused_weights(self, u: torch.Tensor) -> fused_rollout.Weights:
+        """The rollout's weights as :func:`cfmodels.fused_rollout.rollout` takes them, for U
+        (B, 1, H): U's share of the dynamics' first layers folded into their bias, and the
+        delta layer's rows of dims that are not predicted set to 0."""
+        f = self.dynamics.fixed(u)
+        _, e1, e2 = (m for m in self.dynamics.edge if isinstance(m, nn.Linear))
+        _, n1 = (m for m in self.dynamics.node if isinstance(m, nn.Linear))
+        cell, p = self.cell, self.predict
+        return fused_rollout.Weights(
+            torch.cat([f.edge_x, f.node_x]), torch.cat([f.edge_c, f.node_c], dim=-1)[:, 0],
+            e1.weight, e1.bias, e2.weight, e2.bias, f.node_m, n1.weight, n1.bias,
+            cell.weight_ih, cell.bias_ih, cell.weight_hh, cell.bias_hh,
+            self.delta.weight * p[:, None], self.delta.bias * p,
+        )  # fmt: skip
 
     def step(
         self, x: torch.Tensor, u: torch.Tensor, h: torch.Tensor, fixed: Fixed | None = None

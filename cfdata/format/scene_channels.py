@@ -21,7 +21,7 @@ the library's own bytes for a template, the numbers written by numpy), not built
 from __future__ import annotations
 
 import struct
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
@@ -65,36 +65,50 @@ def _stamps(times: list[int]) -> tuple[np.ndarray, np.ndarray]:
     return np.divmod(np.asarray(times, dtype=np.int64), _NS)
 
 
-def _fill_transforms(tf: FrameTransforms, row: list) -> None:
+def _transforms_setter(tf: FrameTransforms) -> Callable[[Sequence], None]:
     """One step's numbers into /tf: the stamp (seconds, nanos) of every frame, the block's and
     the goal's translation and rotation (7 each), each actuated joint's rotation (4 each)."""
-    for f in tf.transforms:
-        f.timestamp.seconds, f.timestamp.nanos = row[0], row[1]
-    k = 2
-    for f in tf.transforms[:2]:
-        f.translation.x, f.translation.y, f.translation.z = row[k : k + 3]
-        f.rotation.x, f.rotation.y, f.rotation.z, f.rotation.w = row[k + 3 : k + 7]
-        k += 7
-    for f in tf.transforms[2:]:
-        f.rotation.x, f.rotation.y, f.rotation.z, f.rotation.w = row[k : k + 4]
-        k += 4
+    stamps = [f.timestamp for f in tf.transforms]
+    poses = [(f.translation, f.rotation) for f in tf.transforms[:2]]
+    joints = [f.rotation for f in tf.transforms[2:]]
+
+    def set_row(row: Sequence) -> None:
+        sec, nanos = row[0], row[1]
+        for stamp in stamps:
+            stamp.seconds, stamp.nanos = sec, nanos
+        k = 2
+        for v, r in poses:
+            v.x, v.y, v.z = row[k : k + 3]
+            r.x, r.y, r.z, r.w = row[k + 3 : k + 7]
+            k += 7
+        for r in joints:
+            r.x, r.y, r.z, r.w = row[k : k + 4]
+            k += 4
+
+    return set_row
 
 
 def _joint_states() -> JointStates:
     return JointStates(joints=[JointState(name=name) for name in JOINT_NAMES])
 
 
-def _fill_joints(js: JointStates, row: list) -> None:
+def _joints_setter(js: JointStates) -> Callable[[Sequence], None]:
     """One step's numbers into /joint_states: the stamp, then the positions, then the
     velocities of the joints in ``JOINT_NAMES`` order."""
-    js.timestamp.seconds, js.timestamp.nanos = row[0], row[1]
-    n = len(js.joints)
-    for j, joint in enumerate(js.joints):
-        joint.position, joint.velocity = row[2 + j], row[2 + n + j]
+    joints, stamp = list(js.joints), js.timestamp
+    n = len(joints)
+
+    def set_row(row: Sequence) -> None:
+        stamp.seconds, stamp.nanos = row[0], row[1]
+        for j, joint in enumerate(joints):
+            joint.position, joint.velocity = row[2 + j], row[2 + n + j]
+
+    return set_row
 
 
 class SceneChannels:
-    """Writes the scene channels through ``add(topic, t_ns, payload_or_message, seq)``.
+    """Writes the scene channels through ``add(topic, t_ns, message, seq)`` (a message the
+    writer serialises) and ``add_raw(topic, t_ns, data, seq)`` (bytes already serialised).
 
     ``urdf``: the robot URDF (the recording header's ``robot_urdf``); without it only the block
     and goal are written.
@@ -108,7 +122,7 @@ class SceneChannels:
         #: the per-step messages, serialised a whole episode at a time (:mod:`.stencil`)
         self._tf: Stencil | None = None
         kinds = ["varint"] * 2 + ["double"] * 2 * len(JOINT_NAMES)
-        self._js = Stencil(_joint_states, _fill_joints, kinds)
+        self._js = Stencil(_joint_states, _joints_setter, kinds)
 
     def episode(self, raw: np.ndarray, t_ns: np.ndarray) -> None:
         """The scene of one episode: observations ``raw`` (N+1, D) in physical units, log times
@@ -143,7 +157,9 @@ class SceneChannels:
             columns += list(turns.reshape(len(raw), -1).T)
         if self._tf is None:
             self._tf = Stencil(
-                self._transforms, _fill_transforms, ["varint"] * 2 + ["double"] * (len(columns) - 2)
+                self._transforms,
+                _transforms_setter,
+                ["varint"] * 2 + ["double"] * (len(columns) - 2),
             )
         for i, (t, data) in enumerate(zip(times, self._tf.encode(columns), strict=True)):
             self._add_raw(schema.TOPIC_TF, t, data, i)

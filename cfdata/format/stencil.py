@@ -1,17 +1,19 @@
 """Many messages of one protobuf type that differ only in their numbers, serialised at once.
 
 The protobuf library serialises a template message, filled by the same function that fills a
-message one at a time, with every number set to a sentinel; which bytes each number controls is
-found by serialising it again with that number alone changed. A run of N messages is then the
-template repeated, each number's bytes written by numpy for all N rows at once, where the library
-would fill and serialise N messages one by one (the writer's per-step cost).
+message one at a time (and every message of a short run), with every number set to a sentinel;
+which bytes each number controls is found by serialising it again with that number alone
+changed. A run of N messages is then the template repeated, each number's bytes written by numpy
+for all N rows at once, where the library would fill and serialise N messages one by one (the
+writer's per-step cost).
 
 What the library writes is kept: field order, tags, lengths, strings. The one difference is that
 a number equal to its default (0) is written where proto3 would leave it out; a reader decodes
 the same message (tested against the library, and byte-identical to it when no number is 0).
 
 A varint keeps its length only among values of the same encoded length, so rows are grouped by
-the encoded lengths of their varints, one template per group (cached).
+the encoded lengths of their varints, one template per group (cached). A run of fewer than
+``MIN_ROWS`` messages is serialised by the library one by one, with the same setter.
 """
 
 from __future__ import annotations
@@ -29,7 +31,13 @@ _DTYPES = {"double": "<f8", "float": "<f4"}
 #: 2**7, 2**14, ..., 2**56: where a varint grows by a byte (int64 values reach 9 bytes)
 _VARINT_STEPS = np.int64(1) << (7 * np.arange(1, 9, dtype=np.int64))
 
-Fill = Callable[[Message, Sequence[float | int]], None]
+#: Runs shorter than this are serialised by the library one message at a time: a stencil's
+#: fixed cost per run (about 0.3 ms) is more than it saves on them (a 30-step triplet episode).
+MIN_ROWS = 128
+
+#: ``setter(msg)`` -> ``set_row(row)``: writes one row's numbers into ``msg`` (references to
+#: its sub-messages taken once, as a loop over one reused message would).
+Setter = Callable[[Message], Callable[[Sequence[float | int]], None]]
 
 
 def varint_length(values: np.ndarray) -> np.ndarray:
@@ -51,16 +59,41 @@ def varint_bytes(values: np.ndarray, length: int) -> np.ndarray:
 
 def _sentinel(kind: str, length: int, which: int) -> float | int:
     """A value whose every encoded byte differs between ``which`` 0 and 1 (and none is 0)."""
-    if kind == "varint":  # lower 7-bit groups 0x11 / 0x22, top group 1 / 2 (fits an int32)
+    if kind == "varint":  # lower 7-bit groups 0x11 / 0x22, top group 1 / 2 (5 bytes fit int32)
         low = 0x11 * (which + 1)
         return sum(low << (7 * k) for k in range(length - 1)) + ((which + 1) << (7 * (length - 1)))
     return float(np.frombuffer(bytes([0x11 * (which + 1)]) * WIDTHS[kind], _DTYPES[kind])[0])
 
 
+def _encode(kind: str, width: int, values: np.ndarray) -> np.ndarray:  # the template's check
+    """(N,) numbers -> (N, width) uint8, as protobuf writes a number of ``kind``."""
+    if kind == "varint":
+        return varint_bytes(values, width)
+    return np.ascontiguousarray(values, dtype=_DTYPES[kind]).view(np.uint8).reshape(-1, width)
+
+
+def _gather(
+    starts: list[np.ndarray], widths: list[int], kinds: Sequence[str]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Where each byte of the numbers' encodings goes: laid side by side as :meth:`_Template.
+    encode` lays them (the doubles, then the floats, then each varint, each kind in order),
+    byte ``src[j]`` goes to byte ``dst[j]`` of the message, for every place of every number."""
+    order = [i for kind in WIDTHS for i, k in enumerate(kinds) if k == kind]
+    ends = np.cumsum([widths[i] for i in order]).tolist()
+    offset = {i: end - widths[i] for i, end in zip(order, ends, strict=True)}
+    dst = [(s[:, None] + np.arange(w)).ravel() for s, w in zip(starts, widths, strict=True)]
+    src = [
+        np.tile(np.arange(offset[i], offset[i] + widths[i]), len(s)) for i, s in enumerate(starts)
+    ]
+    return np.concatenate(dst), np.concatenate(src)
+
+
 class _Template:
     """One group's template: its bytes and where each number's bytes lie in them."""
 
-    def __init__(self, serialise: Callable[[list], bytes], kinds: Sequence[str], lengths: dict):
+    def __init__(
+        self, serialise: Callable[[list], bytes], kinds: Sequence[str], lengths: dict[int, int]
+    ) -> None:
         self.widths = [WIDTHS[k] or lengths[i] for i, k in enumerate(kinds)]
         values = [_sentinel(k, w, 0) for k, w in zip(kinds, self.widths, strict=True)]
         base = np.frombuffer(serialise(values), np.uint8)
@@ -76,34 +109,42 @@ class _Template:
             runs = changed.reshape(-1, width) if changed.size % width == 0 else None
             if runs is None or not runs.size or np.any(runs[:, -1] - runs[:, 0] != width - 1):
                 raise ValueError(f"number {i} is not one {kind} of {width} bytes per place")
+            # each place must hold the number's plain encoding (not zigzag, not a value that
+            # set_row transformed): what encode writes there
+            plain = _encode(kind, width, np.array([values[i]]))[0]
+            if any(not np.array_equal(base[p : p + width], plain) for p in runs[:, 0].tolist()):
+                raise ValueError(f"number {i} is not written as a plain {kind}")
             self.starts.append(runs[:, 0])
+        self.dst, self.src = _gather(self.starts, self.widths, kinds)
+        self.varint_widths = [w for k, w in zip(kinds, self.widths, strict=True) if k == "varint"]
 
-    def encode(self, kinds: Sequence[str], columns: Sequence[np.ndarray]) -> np.ndarray:
-        """(N,) per number -> (N, size) uint8, the N messages' bytes."""
-        out = np.tile(self.base, (len(columns[0]), 1))
-        for kind, width, starts, col in zip(kinds, self.widths, self.starts, columns, strict=True):
-            if kind == "varint":
-                data = varint_bytes(col, width)
-            else:
-                data = np.ascontiguousarray(col, dtype=_DTYPES[kind]).view(np.uint8)
-                data = data.reshape(-1, width)
-            for s in starts.tolist():
-                out[:, s : s + width] = data
+    def encode(self, blocks: dict[str, np.ndarray]) -> np.ndarray:
+        """The numbers by kind (:func:`_blocks`) -> (N, size) uint8, the N messages' bytes."""
+        parts = [np.ascontiguousarray(blocks[k], dtype=_DTYPES[k]).view(np.uint8) for k in _DTYPES]
+        parts += [
+            varint_bytes(v, w) for v, w in zip(blocks["varint"].T, self.varint_widths, strict=True)
+        ]
+        encoded = np.concatenate(parts, axis=1)
+        out = np.tile(self.base, (len(encoded), 1))
+        out[:, self.dst] = encoded[:, self.src]
         return out
 
 
 class Stencil:
-    """Serialises runs of messages made by ``make()`` and filled by ``fill(msg, row)``, where
+    """Serialises runs of messages made by ``make()`` and filled by ``setter(msg)(row)``, where
     ``row`` holds one value per entry of ``kinds`` (``"double"``, ``"float"``, ``"varint"``).
 
-    ``fill`` must set every number from ``row`` and nothing else that varies; a value may be
-    used in several places (one timestamp for every transform of a message).
+    ``set_row`` must set every number from ``row`` and nothing else that varies; a value may be
+    used in several places (one timestamp for every transform of a message). Runs of fewer than
+    ``min_rows`` messages go through the library one by one.
 
     Example:
         >>> from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
-        >>> def fill(msg, row):
-        ...     msg.x, msg.y, msg.z = row
-        >>> stencil = Stencil(Vector3, fill, ["double"] * 3)
+        >>> def setter(msg):
+        ...     def set_row(row):
+        ...         msg.x, msg.y, msg.z = row
+        ...     return set_row
+        >>> stencil = Stencil(Vector3, setter, ["double"] * 3, min_rows=0)
         >>> x, y, z = np.array([1.0, 0.0]), np.array([2.0, 5.0]), np.array([3.0, 6.0])
         >>> rows = stencil.encode([x, y, z])
         >>> [Vector3.FromString(b).x for b in rows]
@@ -112,17 +153,32 @@ class Stencil:
         True
     """
 
-    def __init__(self, make: Callable[[], Message], fill: Fill, kinds: Sequence[str]) -> None:
+    def __init__(
+        self,
+        make: Callable[[], Message],
+        setter: Setter,
+        kinds: Sequence[str],
+        min_rows: int = MIN_ROWS,
+    ) -> None:
         unknown = set(kinds) - set(WIDTHS)
         if unknown:
             raise ValueError(f"unknown kinds {sorted(unknown)}: use {sorted(WIDTHS)}")
-        self._make, self._fill, self.kinds = make, fill, tuple(kinds)
+        self._make, self._setter, self.kinds = make, setter, tuple(kinds)
+        self.min_rows = min_rows
         self._varints = [i for i, k in enumerate(self.kinds) if k == "varint"]
         self._templates: dict[tuple[int, ...], _Template] = {}
 
+    def _one_by_one(self, columns: Sequence[np.ndarray]) -> list[bytes]:
+        msg, out = self._make(), []
+        set_row = self._setter(msg)
+        for row in zip(*(np.asarray(c).tolist() for c in columns), strict=True):
+            set_row(row)  # every number is set: one message serves every row
+            out.append(msg.SerializeToString())
+        return out
+
     def _serialise(self, row: list) -> bytes:
         msg = self._make()
-        self._fill(msg, row)
+        self._setter(msg)(row)
         return msg.SerializeToString()
 
     def _template(self, key: tuple[int, ...]) -> _Template:
@@ -136,14 +192,26 @@ class Stencil:
         if len(columns) != len(self.kinds):
             raise ValueError(f"{len(columns)} columns for {len(self.kinds)} numbers")
         n = len(columns[0])
+        if any(len(c) != n for c in columns):
+            raise ValueError(f"columns of {sorted({len(c) for c in columns})} rows: one length")
+        if n < self.min_rows:  # the library, message by message: cheaper than a template's set-up
+            return self._one_by_one(columns)
+        blocks = {
+            kind: np.stack([columns[i] for i, k in enumerate(self.kinds) if k == kind], axis=1)
+            if kind in self.kinds
+            else np.zeros((n, 0))
+            for kind in WIDTHS
+        }
         lengths = np.stack([varint_length(columns[i]) for i in self._varints] or [np.zeros(n, int)])
-        keys, group = np.unique(lengths.T, axis=0, return_inverse=True)
+        code = (lengths * (10 ** np.arange(len(lengths)))[:, None]).sum(axis=0)  # one int a row
+        codes, group = np.unique(code, return_inverse=True)
         out: list[bytes] = [b""] * n
-        for g, key in enumerate(keys):
-            rows = np.flatnonzero(group.reshape(-1) == g)
-            template = self._template(tuple(key.tolist()) if self._varints else ())
-            blob = template.encode(self.kinds, [np.asarray(c)[rows] for c in columns]).tobytes()
-            size = template.size
-            for j, r in enumerate(rows.tolist()):
+        for g, c in enumerate(codes.tolist()):
+            key = tuple(c // 10**i % 10 for i in range(len(self._varints)))
+            template = self._template(key)
+            rows = np.flatnonzero(group == g) if len(codes) > 1 else None
+            part = blocks if rows is None else {k: b[rows] for k, b in blocks.items()}
+            blob, size = template.encode(part).tobytes(), template.size
+            for j, r in enumerate(range(n) if rows is None else rows.tolist()):
                 out[r] = blob[j * size : (j + 1) * size]
         return out

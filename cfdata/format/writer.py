@@ -9,7 +9,7 @@ progress, for this package's reader and for any generic MCAP reader alike.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from types import TracebackType
 
@@ -34,16 +34,19 @@ _NS = 1_000_000_000
 _CHUNK_SIZE = 1 << 20
 
 
-def _step_filler(dim: int) -> Callable[[Message, list], None]:
-    """fill(msg, row) of a step after the first: episode, index, time, reward, fractional
+def _step_setter(dim: int) -> Callable[[Message], Callable[[Sequence], None]]:
+    """setter(msg)(row) of a step after the first: episode, index, time, reward, fractional
     success, then the ``dim`` values of the observation and those of the action."""
 
-    def fill(msg, row: list) -> None:
-        msg.episode, msg.index, msg.time, msg.reward, msg.fractional_success = row[:5]
-        msg.observation[:] = row[5 : 5 + dim]
-        msg.action[:] = row[5 + dim :]
+    def setter(msg: Message) -> Callable[[Sequence], None]:
+        def set_row(row: Sequence) -> None:
+            msg.episode, msg.index, msg.time, msg.reward, msg.fractional_success = row[:5]
+            msg.observation[:] = row[5 : 5 + dim]
+            msg.action[:] = row[5 + dim :]
 
-    return fill
+        return set_row
+
+    return setter
 
 
 class RecordingWriter:
@@ -172,7 +175,7 @@ class RecordingWriter:
         dims = ep.observations.shape[1], ep.actions.shape[1]
         if dims not in self._steps:
             kinds = ["varint", "varint", "double", "double", "double"] + ["float"] * sum(dims)
-            self._steps[dims] = Stencil(schema.StepMsg, _step_filler(dims[0]), kinds)
+            self._steps[dims] = Stencil(schema.StepMsg, _step_setter(dims[0]), kinds)
         for i, data in enumerate(self._steps[dims].encode(columns), start=1):
             self._add_raw(schema.TOPIC_STEP, times[i], data, i)
 

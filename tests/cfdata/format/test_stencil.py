@@ -9,22 +9,31 @@ from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 from cfdata.format import scene_channels, schema
 from cfdata.format.stencil import Stencil, varint_bytes, varint_length
 from cfdata.format.urdf import Kinematics, trifinger_urdf
-from cfdata.format.writer import _step_filler
+from cfdata.format.writer import _step_setter
 
 
-def _library(make, fill, columns: list[np.ndarray]) -> list[bytes]:
-    """The same messages, each filled and serialised by the library."""
+def _library(make, setter, columns: list[np.ndarray]) -> list[bytes]:
+    """The same messages, each made, filled and serialised by the library on its own."""
     out = []
     for row in zip(*(c.tolist() for c in columns), strict=True):
         msg = make()
-        fill(msg, row)
+        setter(msg)(row)
         out.append(msg.SerializeToString())
     return out
 
 
+def _setter(fill):
+    """A setter from fill(msg, row)."""
+    return lambda msg: lambda row: fill(msg, row)
+
+
 def _check(make, fill, kinds, columns: list[np.ndarray]) -> int:
     """Every message decodes as the library's; returns how many were byte-identical too."""
-    ours, theirs = Stencil(make, fill, kinds).encode(columns), _library(make, fill, columns)
+    ours, theirs = (
+        Stencil(make, fill, kinds, min_rows=0).encode(columns),
+        _library(make, fill, columns),
+    )
+    assert Stencil(make, fill, kinds, min_rows=len(columns[0]) + 1).encode(columns) == theirs
     assert len(ours) == len(theirs) == len(columns[0])
     same = 0
     for a, b, *row in zip(ours, theirs, *columns, strict=True):
@@ -53,9 +62,9 @@ def _random_columns(rng, kinds, n: int, zeros: bool = True) -> list[np.ndarray]:
 def test_steps_decode_as_the_library_writes_them():
     rng = np.random.default_rng(0)
     kinds = ["varint", "varint", "double", "double", "double"] + ["float"] * (56 + 9)
-    _check(schema.StepMsg, _step_filler(56), kinds, _random_columns(rng, kinds, 300))
+    _check(schema.StepMsg, _step_setter(56), kinds, _random_columns(rng, kinds, 300))
     assert (
-        _check(schema.StepMsg, _step_filler(56), kinds, _random_columns(rng, kinds, 50, False))
+        _check(schema.StepMsg, _step_setter(56), kinds, _random_columns(rng, kinds, 50, False))
         == 50
     )
 
@@ -68,13 +77,26 @@ def test_tf_and_joint_states_decode_as_the_library_writes_them():
     columns = _random_columns(rng, tf_kinds, 200)
     columns[0] = rng.integers(0, 2**34, 200)  # seconds of today's clock and of 0
     columns[0][:5] = 0
-    _check(channels._transforms, scene_channels._fill_transforms, tf_kinds, columns)
+    _check(channels._transforms, scene_channels._transforms_setter, tf_kinds, columns)
     js_kinds = ["varint"] * 2 + ["double"] * 18
-    _check(scene_channels._joint_states, scene_channels._fill_joints, js_kinds, columns[:20])
+    _check(scene_channels._joint_states, scene_channels._joints_setter, js_kinds, columns[:20])
+
+
+def test_nan_and_float64_values_are_the_librarys_bytes():
+    """A NaN keeps its bits; float64 values of a float field round as the library rounds them."""
+    kinds = ["double", "float"]
+
+    def fill(msg, row):
+        msg.time, msg.observation[:] = row[0], [row[1]]
+
+    columns = [np.array([np.nan, 1.5, -np.inf]), np.array([0.1, 1 / 3, np.nan])]  # float64
+    assert _check(schema.StepMsg, _setter(fill), kinds, columns) == 3
 
 
 def test_rows_keep_their_order_across_varint_lengths():
-    stencil = Stencil(schema.StepMsg, lambda m, r: setattr(m, "index", r[0]), ["varint"])
+    stencil = Stencil(
+        schema.StepMsg, _setter(lambda m, r: setattr(m, "index", r[0])), ["varint"], min_rows=0
+    )
     index = np.array([5, 300, 0, 70_000, 1, 128])
     decoded = [schema.StepMsg.FromString(b).index for b in stencil.encode([index])]
     assert decoded == index.tolist()
@@ -97,16 +119,30 @@ def _varint(v: int) -> bytes:
 
 def test_what_a_stencil_cannot_write_is_refused():
     with pytest.raises(ValueError, match="values >= 0"):
-        Stencil(schema.StepMsg, lambda m, r: setattr(m, "index", r[0]), ["varint"]).encode(
-            [np.array([-1])]
-        )
+        Stencil(
+            schema.StepMsg, _setter(lambda m, r: setattr(m, "index", r[0])), ["varint"], min_rows=0
+        ).encode([np.array([-1])])
     with pytest.raises(ValueError, match="unknown kinds"):
-        Stencil(Vector3, lambda m, r: None, ["int"])
+        Stencil(Vector3, _setter(lambda m, r: None), ["int"])
     with pytest.raises(ValueError, match="3 numbers"):
-        Stencil(Vector3, lambda m, r: None, ["double"] * 3).encode([np.zeros(2)])
+        Stencil(Vector3, _setter(lambda m, r: None), ["double"] * 3).encode([np.zeros(2)])
 
     def ignores(msg, row):  # a number that changes nothing in the message
         msg.x = row[0]
 
     with pytest.raises(ValueError, match="number 1 is not one double"):
-        Stencil(Vector3, ignores, ["double"] * 2).encode([np.zeros(1), np.zeros(1)])
+        Stencil(Vector3, _setter(ignores), ["double"] * 2, min_rows=0).encode(
+            [np.zeros(1), np.zeros(1)]
+        )
+
+    def scales(msg, row):  # fill writes another value than the number it is given
+        msg.x = 2 * row[0]
+
+    with pytest.raises(ValueError, match="not written as a plain double"):
+        Stencil(Vector3, _setter(scales), ["double"], min_rows=0).encode([np.zeros(1)])
+
+    def two(msg, row):
+        msg.x, msg.y = row
+
+    with pytest.raises(ValueError, match="one length"):
+        Stencil(Vector3, _setter(two), ["double"] * 2).encode([np.zeros(3), np.zeros(2)])

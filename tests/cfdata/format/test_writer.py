@@ -56,3 +56,36 @@ def test_the_denormaliser_maps_normalised_values_onto_the_bounds():
     denorm = Denormaliser(low, high, np.array([True, False]))
     out = denorm(np.array([[-1.0, 0.5], [1.0, 0.5]], np.float32))
     np.testing.assert_allclose(out, [[0.0, 0.5], [4.0, 0.5]])
+
+
+def test_every_step_message_holds_its_steps_values(tmp_path):
+    """/cfdata/step as a generic reader decodes it, for episode 0, an episode without steps, a
+    short one (the library message by message) and a long one (a stencil): index, time,
+    observation, the action that led there, reward, success."""
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    from cfdata.format import schema
+
+    eps = [episode(n=0, index=0), episode(n=4, index=1), episode(n=200, index=2)]
+    eps[1].rewards[1] = eps[2].rewards[7] = 0.0  # a number proto3 leaves out
+    path = tmp_path / "w.mcap"
+    with RecordingWriter(path, header(), denormaliser()) as w:
+        for ep in eps:
+            w.write_episode(ep)
+    with open(path, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        steps = [m for *_, m in reader.iter_decoded_messages(topics=[schema.TOPIC_STEP])]
+    assert [(s.episode, s.index) for s in steps] == [
+        (e.episode, i) for e in eps for i in range(len(e) + 1)
+    ]
+    for s in steps:
+        ep = eps[s.episode]
+        assert s.time == ep.times[s.index]
+        assert np.array_equal(np.float32(s.observation), ep.observations[s.index])
+        if s.index == 0:
+            assert (len(s.action), s.reward, s.fractional_success) == (0, 0.0, 0.0)
+        else:
+            assert np.array_equal(np.float32(s.action), ep.actions[s.index - 1])
+            assert s.reward == ep.rewards[s.index - 1]
+            assert s.fractional_success == ep.fractional_success[s.index - 1]
