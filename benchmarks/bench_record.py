@@ -44,6 +44,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
     ap.add_argument("--only", choices=["plain", "triplets", "parallel"], help="one part")
+    ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (fastest of each)")
     args = ap.parse_args()
     episodes, triplets, parallel = (2, 20, 40) if args.quick else (6, 100, 400)
     torch.set_num_threads(1)
@@ -55,15 +56,15 @@ def main() -> None:
     out: dict[str, float] = {}
 
     if args.only in (None, "plain"):
-        plain_overhead(env, actor, episodes, tmp, out)
+        plain_overhead(env, actor, episodes, tmp, out, args.rounds)
     if args.only in (None, "triplets"):
-        triplet_costs(env, actor, triplets, tmp, out)
+        triplet_costs(env, actor, triplets, tmp, out, args.rounds)
     if args.only in (None, "parallel"):
         parallel_speedup(parallel, tmp, out)
     print(json.dumps({k: round(v, 3) for k, v in out.items()}, indent=2))
 
 
-def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict) -> None:
+def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict, rounds: int) -> None:
     """Both sides build their environment and step the same episodes (``record`` makes its
     own; so does a user's loop); ``own_env=False`` times the bare loop on a ready one, as
     before (the environment's construction, 50-90 ms, then counts against the recorder)."""
@@ -80,7 +81,10 @@ def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict) -> None:
                 world.close()
 
     own, ready, rec = interleaved_best_of(
-        lambda: bare(True), lambda: bare(False), lambda: record_shard(plain, 0, lambda n: None)
+        lambda: bare(True),
+        lambda: bare(False),
+        lambda: record_shard(plain, 0, lambda n: None),
+        repeats=rounds,
     )
     steps = episodes * 834
     out["bare_steps_per_s"] = steps / own
@@ -89,13 +93,14 @@ def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict) -> None:
     out["record_overhead_ratio_ready_env"] = rec / ready
 
 
-def triplet_costs(env, actor, triplets: int, tmp: Path, out: dict) -> None:
+def triplet_costs(env, actor, triplets: int, tmp: Path, out: dict, rounds: int) -> None:
     cf = RecordConfig(count=triplets, out=tmp / "cf.mcap")
     record_shard(cf, 0, lambda n: None)  # the recording the floor steps through
     bare, rec, floor = interleaved_best_of(
         lambda: [bare_triplet(seeded(env), actor, 30) for _ in range(triplets)],
         lambda: record_shard(cf, 0, lambda n: None),
         lambda: stepping_floor(env, open_recording(cf.out)),
+        repeats=rounds,
     )
     out["bare_ms_per_triplet"] = 1000 * bare / triplets
     out["record_ms_per_triplet"] = 1000 * rec / triplets

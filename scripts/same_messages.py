@@ -51,7 +51,7 @@ def main(a: str, b: str) -> int:
     left, right = list(records(a)), list(records(b))
     for i, (x, y) in enumerate(zip(left, right, strict=False)):
         if x != y:
-            print(f"record {i} differs: {x[:3]}")
+            print(f"record {i} differs: {str(x[:3])[:200]}")
             return 1
     if len(left) != len(right):
         print(f"{len(left)} records against {len(right)}")
