@@ -24,7 +24,7 @@ import numpy as np
 from google.protobuf.message import Message
 
 #: The kinds of number a stencil writes: fixed-width little-endian floats, and varints
-#: (non-negative integers: uint32, uint64, and int32 / int64 of values >= 0).
+#: (integers 0 <= v < 2**63 of uint32, uint64, int32 and int64 fields).
 WIDTHS = {"double": 8, "float": 4, "varint": 0}
 _DTYPES = {"double": "<f8", "float": "<f4"}
 
@@ -194,6 +194,10 @@ class Stencil:
         n = len(columns[0])
         if any(len(c) != n for c in columns):
             raise ValueError(f"columns of {sorted({len(c) for c in columns})} rows: one length")
+        for i in self._varints:  # refused alike on both paths
+            if not np.issubdtype(np.asarray(columns[i]).dtype, np.integer):
+                raise ValueError(f"number {i} is a varint: give integers")
+            varint_length(columns[i])  # values >= 0 only
         if n < self.min_rows:  # the library, message by message: cheaper than a template's set-up
             return self._one_by_one(columns)
         blocks = {
@@ -203,13 +207,12 @@ class Stencil:
             for kind in WIDTHS
         }
         lengths = np.stack([varint_length(columns[i]) for i in self._varints] or [np.zeros(n, int)])
-        code = (lengths * (10 ** np.arange(len(lengths)))[:, None]).sum(axis=0)  # one int a row
-        codes, group = np.unique(code, return_inverse=True)
+        keys, group = np.unique(lengths.T, axis=0, return_inverse=True)
+        group = group.reshape(-1)
         out: list[bytes] = [b""] * n
-        for g, c in enumerate(codes.tolist()):
-            key = tuple(c // 10**i % 10 for i in range(len(self._varints)))
-            template = self._template(key)
-            rows = np.flatnonzero(group == g) if len(codes) > 1 else None
+        for g, key in enumerate(keys.tolist()):
+            template = self._template(tuple(key) if self._varints else ())
+            rows = np.flatnonzero(group == g) if len(keys) > 1 else None
             part = blocks if rows is None else {k: b[rows] for k, b in blocks.items()}
             blob, size = template.encode(part).tobytes(), template.size
             for j, r in enumerate(range(n) if rows is None else rows.tolist()):

@@ -27,13 +27,13 @@ def _setter(fill):
     return lambda msg: lambda row: fill(msg, row)
 
 
-def _check(make, fill, kinds, columns: list[np.ndarray]) -> int:
+def _check(make, setter, kinds, columns: list[np.ndarray]) -> int:
     """Every message decodes as the library's; returns how many were byte-identical too."""
     ours, theirs = (
-        Stencil(make, fill, kinds, min_rows=0).encode(columns),
-        _library(make, fill, columns),
+        Stencil(make, setter, kinds, min_rows=0).encode(columns),
+        _library(make, setter, columns),
     )
-    assert Stencil(make, fill, kinds, min_rows=len(columns[0]) + 1).encode(columns) == theirs
+    assert Stencil(make, setter, kinds, min_rows=len(columns[0]) + 1).encode(columns) == theirs
     assert len(ours) == len(theirs) == len(columns[0])
     same = 0
     for a, b, *row in zip(ours, theirs, *columns, strict=True):
@@ -118,6 +118,8 @@ def _varint(v: int) -> bytes:
 
 
 def test_what_a_stencil_cannot_write_is_refused():
+    with pytest.raises(ValueError, match="give integers"):  # on the short-run path too
+        Stencil(schema.StepMsg, _setter(lambda m, r: None), ["varint"]).encode([np.zeros(2)])
     with pytest.raises(ValueError, match="values >= 0"):
         Stencil(
             schema.StepMsg, _setter(lambda m, r: setattr(m, "index", r[0])), ["varint"], min_rows=0
@@ -135,7 +137,7 @@ def test_what_a_stencil_cannot_write_is_refused():
             [np.zeros(1), np.zeros(1)]
         )
 
-    def scales(msg, row):  # fill writes another value than the number it is given
+    def scales(msg, row):  # the setter writes another value than the number it is given
         msg.x = 2 * row[0]
 
     with pytest.raises(ValueError, match="not written as a plain double"):
