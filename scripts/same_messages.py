@@ -1,9 +1,9 @@
 """Whether two MCAP files hold the same messages, decoded (python scripts/same_messages.py A B).
 
-Every message (topic, times, sequence, and the protobuf message its bytes decode to; other
-encodings compared as bytes), every attachment and every metadata record, in file order.
-Exits 0 when the same, 1 (and says where first) when not. For a change to how bytes are
-written that must not change what any reader decodes.
+Every message (topic, times, sequence, and the protobuf message its bytes decode to, through
+mcap-protobuf's decoder; other encodings compared as bytes), every attachment and every metadata
+record, in file order. Exits 0 when the same, 1 (and says where first) when not. For a change
+to how bytes are written that must not change what any reader decodes.
 """
 
 from __future__ import annotations
@@ -11,36 +11,33 @@ from __future__ import annotations
 import sys
 from collections.abc import Iterator
 
-from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+from google.protobuf.message import Message
+from mcap.decoder import DecoderFactory
 from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory as ProtobufDecoderFactory
 
-_CLASSES: dict[tuple[str, bytes], type] = {}  # one class per schema: equal across the files
 
+class _AsBytes(DecoderFactory):
+    """Any encoding protobuf's factory does not take (the CDR /robot_description): its bytes."""
 
-def _decoder(schema):
-    if schema is None or schema.encoding != "protobuf":
+    def decoder_for(self, message_encoding, schema):
         return lambda data: data
-    key = (schema.name, schema.data)
-    if key in _CLASSES:
-        return _CLASSES[key].FromString
-    files = descriptor_pb2.FileDescriptorSet.FromString(schema.data)
-    pool = descriptor_pool.DescriptorPool()
-    for f in files.file:
-        pool.Add(f)
-    cls = message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
-    _CLASSES[key] = cls
-    return cls.FromString
+
+
+def _canonical(decoded) -> object:
+    """A decoded protobuf message as the library serialises it deterministically (equal for
+    equal messages, whichever file's classes decoded them); other payloads as they are."""
+    return (
+        decoded.SerializeToString(deterministic=True) if isinstance(decoded, Message) else decoded
+    )
 
 
 def records(path: str) -> Iterator[tuple]:
     with open(path, "rb") as f:
-        reader = make_reader(f)
-        decoders: dict[int, object] = {}
-        for schema, channel, msg in reader.iter_messages(log_time_order=False):
-            if channel.id not in decoders:
-                decoders[channel.id] = _decoder(schema)
-            decoded = decoders[channel.id](msg.data)
-            yield ("message", channel.topic, msg.log_time, msg.publish_time, msg.sequence, decoded)
+        reader = make_reader(f, decoder_factories=[ProtobufDecoderFactory(), _AsBytes()])
+        for _, channel, msg, decoded in reader.iter_decoded_messages(log_time_order=False):
+            yield ("message", channel.topic, msg.log_time, msg.publish_time, msg.sequence,
+                   _canonical(decoded))  # fmt: skip
         for a in reader.iter_attachments():
             yield ("attachment", a.name, a.media_type, a.log_time, a.data)
         for m in reader.iter_metadata():

@@ -119,7 +119,8 @@ class _Template:
         self.varint_widths = [w for k, w in zip(kinds, self.widths, strict=True) if k == "varint"]
 
     def encode(self, blocks: dict[str, np.ndarray]) -> np.ndarray:
-        """The numbers by kind (:func:`_blocks`) -> (N, size) uint8, the N messages' bytes."""
+        """The numbers by kind ({kind: (N, count)}, as :meth:`Stencil.encode` stacks them) ->
+        (N, size) uint8, the N messages' bytes."""
         parts = [np.ascontiguousarray(blocks[k], dtype=_DTYPES[k]).view(np.uint8) for k in _DTYPES]
         parts += [
             varint_bytes(v, w) for v, w in zip(blocks["varint"].T, self.varint_widths, strict=True)
@@ -197,7 +198,8 @@ class Stencil:
         for i in self._varints:  # refused alike on both paths
             if not np.issubdtype(np.asarray(columns[i]).dtype, np.integer):
                 raise ValueError(f"number {i} is a varint: give integers")
-            varint_length(columns[i])  # values >= 0 only
+        # (V, N) each varint's encoded lengths (which refuses values < 0)
+        lengths = np.stack([varint_length(columns[i]) for i in self._varints] or [np.zeros(n, int)])
         if n < self.min_rows:  # the library, message by message: cheaper than a template's set-up
             return self._one_by_one(columns)
         blocks = {
@@ -206,7 +208,6 @@ class Stencil:
             else np.zeros((n, 0))
             for kind in WIDTHS
         }
-        lengths = np.stack([varint_length(columns[i]) for i in self._varints] or [np.zeros(n, int)])
         keys, group = np.unique(lengths.T, axis=0, return_inverse=True)
         group = group.reshape(-1)
         out: list[bytes] = [b""] * n

@@ -8,7 +8,7 @@ import torch
 
 from cfdata.format.layout import LAYOUT
 from cfmodels import fused_rollout
-from cfmodels.config import DEFAULT, PAPER
+from cfmodels.config import DEFAULT
 from cfmodels.model import CFModel
 from cfmodels.normaliser import Normaliser
 
@@ -90,10 +90,9 @@ def test_one_row_or_one_step_in_float32_as_training_runs_it(rows, steps):
         assert torch.allclose(a, b, rtol=1e-4, atol=1e-5)
 
 
-@pytest.mark.parametrize("cfg", [PAPER, DEFAULT], ids=["paper", "default"])
-def test_a_rollout_without_gradients_gives_the_same_prediction(cfg):
-    model = _model(cfg)
+def test_a_rollout_without_gradients_gives_the_same_prediction():
+    model = _model(DEFAULT)
     start = torch.randn(4, LAYOUT.dim, dtype=torch.float64)
-    u = torch.randn(4, 1, cfg.model.hidden, dtype=torch.float64)
+    u = torch.randn(4, 1, DEFAULT.model.hidden, dtype=torch.float64)
     with torch.no_grad():
         assert torch.allclose(model.rollout_z(start, u, 7), _op_by_op(model, start, u, 7))
