@@ -102,7 +102,7 @@ class RunFolder:
         if force and self.root.exists() and any(self.root.iterdir()):
             self.move_aside()
         self.root.mkdir(parents=True, exist_ok=True)
-        self.config.write_text(json.dumps(config, indent=2))
+        atomic.write_text(self.config, json.dumps(config, indent=2))  # whole or not at all
 
     def move_aside(self) -> Path:
         """``--force``: the run it replaces moves to ``RUN.replaced-N``
@@ -121,7 +121,7 @@ class RunFolder:
             if total > step:
                 break
             kept.append(line)
-        self.monitor.write_text("".join(head + kept))
+        atomic.write_text(self.monitor, "".join(head + kept))
 
 
 def fixed_fields(config: dict) -> dict:

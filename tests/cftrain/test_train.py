@@ -108,6 +108,27 @@ def test_a_resumed_run_drops_episodes_logged_after_its_checkpoint(tmp_path):
     assert steps.tolist() == [834] and success.tolist() == [0.5]
 
 
+def test_a_run_folders_config_and_monitor_are_written_whole_or_not_at_all(tmp_path, monkeypatch):
+    """A process killed while writing them leaves the old file or none, never half of one."""
+    from cfdata.base import atomic
+
+    run = RunFolder(tmp_path / "run")
+    run.root.mkdir()
+    monitor = '#{"t_start": 0}\nr,l,t,fractional_success\n1,834,1,0.5\n2,834,2,0.6\n'
+    run.monitor.write_text(monitor)
+
+    def dies(src, dst):  # the moment of the rename
+        raise OSError("killed")
+
+    monkeypatch.setattr(atomic.os, "replace", dies)
+    with pytest.raises(OSError, match="killed"):
+        run.prepare({"seed": 0}, resume=False, force=False)
+    with pytest.raises(OSError, match="killed"):
+        run.truncate_monitor(1000)
+    assert not run.config.exists() and run.monitor.read_text() == monitor
+    assert sorted(p.name for p in run.root.iterdir()) == ["monitor.csv"]  # no temporary left
+
+
 def test_tensorboard_holds_sb3s_scalars_and_a_resume_appends_to_them(tmp_path):
     from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
 
