@@ -5,7 +5,9 @@ share fixed, a GRU cell, a linear delta on the predicted dims), and the same gra
 float rounding (tested against autograd in float64 and float32). Where autograd records every
 small op of every step and replays them one by one, here each step's ops run unrecorded into
 buffers allocated once per rollout, and each weight's gradient is one matmul over all steps and
-rows instead of one per step. It runs once backward (no double backward).
+rows instead of one per step. It runs once backward (no double backward). The steps run in C++
+(:mod:`cfmodels.native`, the same math in a features-first layout) where that is built, else
+from Python as below.
 
 Per step, rows N, hidden H, dims D (``xa`` (N, 2H) holds the edge and node projections of x side
 by side; every other intermediate is (N, H), the gates (N, 3H)):
@@ -25,6 +27,7 @@ from typing import NamedTuple
 import torch
 from torch.autograd.function import once_differentiable
 
+from cfmodels import native
 from cfmodels.gru_cell import Cell, summed_mm
 
 
@@ -97,16 +100,25 @@ class _Rollout(torch.autograd.Function):
     def forward(
         ctx, steps: int, x0: torch.Tensor, h0: torch.Tensor, *weights: torch.Tensor
     ) -> torch.Tensor:
-        w = Weights(*weights)
-        ctx.saved = _forward(x0, h0, w, steps)
+        w, ext = Weights(*weights), native.kernels()
+        ctx.native = ext is not None
         ctx.save_for_backward(*w)
+        if ext is not None:  # the states (N, S, D), a new tensor, then the saved buffers
+            states, *ctx.saved = ext.rollout_forward(x0, h0, list(w), steps)
+            return states
+        ctx.saved = _forward(x0, h0, w, steps)
         # always a copy (never a view of the saved states, whatever N and S)
         return ctx.saved.xs[1:].transpose(0, 1).clone(memory_format=torch.contiguous_format)
 
     @staticmethod
     @once_differentiable
     def backward(ctx, grad: torch.Tensor) -> tuple:
-        gx0, gh0, grads = _backward(Weights(*ctx.saved_tensors), ctx.saved, grad.transpose(0, 1))
+        if ctx.native:
+            ext = native.kernels()
+            gx0, gh0, *grads = ext.rollout_backward(list(ctx.saved_tensors), ctx.saved, grad)
+        else:
+            w = Weights(*ctx.saved_tensors)
+            gx0, gh0, grads = _backward(w, ctx.saved, grad.transpose(0, 1))
         return None, gx0, gh0, *grads
 
 

@@ -11,7 +11,9 @@ Shapes (B batch, T window length, K objects, Dt token width, D flat width, H hid
   network -> GRU cell -> linear -> delta (B, K, Dt) -> x_{t+1} = x_t + gate * delta on the
   predicted dims. ``gate`` is the reference's unsupervised stability head, or 1 without one.
   Without one, for one object (pushing, picking), the steps run as one autograd function
-  (:mod:`cfmodels.fused_rollout`); :meth:`CFModel.step` is the same step, op by op.
+  (:mod:`cfmodels.fused_rollout`); :meth:`CFModel.step` is the same step, op by op. The
+  encoder's GRU runs through :mod:`cfmodels.fused_gru`; both take their loops from C++
+  (:mod:`cfmodels.native`) where that is built.
 - Inputs and outputs are raw observations; the model z-scores them with the training statistics
   it stores (identity for the paper preset).
 """
@@ -22,7 +24,7 @@ import torch
 from torch import nn
 
 from cfdata.format.layout import LAYOUT, ObservationLayout
-from cfmodels import fused_rollout
+from cfmodels import fused_gru, fused_rollout
 from cfmodels.config import ModelConfig, Stability
 from cfmodels.network import Fixed, InteractionNetwork
 from cfmodels.normaliser import Normaliser
@@ -71,8 +73,7 @@ class CFModel(nn.Module):
         b, t, _ = window.shape
         e = self.encoder(self.tok(self.normalise(window)))  # (B, T, K, H)
         e = e.transpose(1, 2).reshape(b * self.objects, t, -1)  # (B*K, T, H)
-        _, last = self.confounder(e)  # (1, B*K, H)
-        return last[0].view(b, self.objects, -1)
+        return fused_gru.last_state(self.confounder, e).view(b, self.objects, -1)  # (B*K, H)
 
     def rollout_z(self, start: torch.Tensor, u: torch.Tensor, steps: int) -> torch.Tensor:
         """Raw start (B, D), U (B, K, H) -> the next ``steps`` states in model units (B, S, D)."""

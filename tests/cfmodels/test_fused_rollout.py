@@ -1,4 +1,5 @@
-"""The fused rollout against the op-by-op step it replaces: the same function, the same grads."""
+"""The fused rollout against the op-by-op step it replaces: the same function, the same grads,
+on both of its paths (the C++ loops of cfmodels.native, and the Python loops)."""
 
 from __future__ import annotations
 
@@ -7,10 +8,18 @@ import pytest
 import torch
 
 from cfdata.format.layout import LAYOUT
-from cfmodels import fused_rollout
+from cfmodels import fused_rollout, native
 from cfmodels.config import DEFAULT
 from cfmodels.model import CFModel
 from cfmodels.normaliser import Normaliser
+
+
+@pytest.fixture(params=["native", "python"], autouse=True)
+def path(request, monkeypatch) -> str:
+    """Every test here runs on both paths; the C++ one must build on this machine."""
+    monkeypatch.setenv(native.ENV, "1" if request.param == "native" else "0")
+    assert (native.kernels() is not None) == (request.param == "native")
+    return request.param
 
 
 def _model(cfg) -> CFModel:
