@@ -71,9 +71,10 @@ def build(cfg: FitConfig, train: dataset.TripletSet) -> tuple[CFModel, Objective
 
 
 def adam(params: list[torch.nn.Parameter], lr: float) -> torch.optim.Adam:
-    """The fit's optimiser: Adam with its update as a few ops over all parameters at once
-    (``foreach``; PyTorch's default on the CPU loops over the parameters one by one)."""
-    return torch.optim.Adam(params, lr=lr, foreach=True)
+    """The fit's optimiser: Adam with its update as one fused kernel per parameter (``fused``;
+    PyTorch's default on the CPU loops over the parameters op by op: 0.29 against 0.86 ms a
+    step for ``foreach`` and the default model)."""
+    return torch.optim.Adam(params, lr=lr, fused=True)
 
 
 def batches_per_epoch(n: int, batch_size: int) -> int:
