@@ -23,18 +23,19 @@ import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
 from common import (  # noqa: E402
-    bare_episode,
+    PLAIN_STEPS,
+    bare_plain,
     bare_triplet,
     best_of,
     interleaved_best_of,
+    plain_config,
     profile,
     seeded,
     stepping_floor,
 )
 
-from cfdata.format.interventions import Target  # noqa: E402
 from cfdata.format.reader import open_recording  # noqa: E402
-from cfdata.recording.config import Mode, RecordConfig  # noqa: E402
+from cfdata.recording.config import RecordConfig  # noqa: E402
 from cfdata.recording.recorder import record, record_shard  # noqa: E402
 from cfdata.sim.actors import PretrainedActor  # noqa: E402
 from cfdata.sim.env import CausalWorldEnv  # noqa: E402
@@ -68,25 +69,15 @@ def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict, rounds: int)
     """Both sides build their environment and step the same episodes (``record`` makes its
     own; so does a user's loop); ``own_env=False`` times the bare loop on a ready one, as
     before (the environment's construction, 50-90 ms, then counts against the recorder)."""
-    goal = dict(confounders=(), intervene=Target.GOAL_POSE)
-    plain = RecordConfig(mode=Mode.PLAIN, count=episodes, out=tmp / "plain.mcap", **goal)
-
-    def bare(own_env: bool) -> None:
-        world = CausalWorldEnv(seed=0) if own_env else env
-        try:
-            for _ in range(episodes):
-                bare_episode(seeded(world), actor, 834, [world.sample(Target.GOAL_POSE)])
-        finally:
-            if own_env:
-                world.close()
+    plain = plain_config(episodes, tmp / "plain.mcap")
 
     own, ready, rec = interleaved_best_of(
-        lambda: bare(True),
-        lambda: bare(False),
+        lambda: bare_plain(None, actor, episodes),
+        lambda: bare_plain(env, actor, episodes),
         lambda: record_shard(plain, 0, lambda n: None),
         repeats=rounds,
     )
-    steps = episodes * 834
+    steps = episodes * PLAIN_STEPS
     out["bare_steps_per_s"] = steps / own
     out["record_steps_per_s"] = steps / rec
     out["record_overhead_ratio"] = rec / own

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from pathlib import Path
 
 import numpy as np
 
 from cfdata.format.interventions import Target
+from cfdata.recording.config import Mode, RecordConfig
 from cfdata.sim.env import CausalWorldEnv
 from cfdata.sim.policy import Policy
 
@@ -47,6 +49,30 @@ def bare_episode(env: CausalWorldEnv, actor: Policy, steps: int, interventions=(
     obs, _ = env.reset(options={"interventions": list(interventions)})
     for _ in range(steps):
         obs, *_ = env.step(actor.act(obs))
+
+
+#: A plain episode's steps (CausalWorld's pushing time limit).
+PLAIN_STEPS = 834
+
+
+def plain_config(episodes: int, out: Path) -> RecordConfig:
+    """The plain recording the overhead benchmarks time: ``episodes`` episodes, a goal drawn at
+    each reset, no confounders."""
+    return RecordConfig(
+        mode=Mode.PLAIN, count=episodes, out=out, confounders=(), intervene=Target.GOAL_POSE
+    )
+
+
+def bare_plain(env: CausalWorldEnv | None, actor: Policy, episodes: int) -> None:
+    """The same episodes as :func:`plain_config`'s, stepped with nothing kept; ``env=None``
+    builds (and closes) the environment, as ``record`` does."""
+    world = CausalWorldEnv(seed=0) if env is None else env
+    try:
+        for _ in range(episodes):
+            bare_episode(seeded(world), actor, PLAIN_STEPS, [world.sample(Target.GOAL_POSE)])
+    finally:
+        if env is None:
+            world.close()
 
 
 def bare_triplet(env: CausalWorldEnv, actor: Policy, horizon: int) -> None:

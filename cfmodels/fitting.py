@@ -17,7 +17,7 @@ from cfdata.base import jsonfile
 from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_output_folder, move_aside
-from cfmodels import checkpoint, dataset
+from cfmodels import checkpoint, dataset, native
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError, FitError
 from cfmodels.evaluate import fit_metrics, flat_u
@@ -91,6 +91,7 @@ class Trainer:
         self.model, self.objective = build(cfg, train)
         self.model.to(self.device)
         self.objective.to(self.device)
+        native.kernels()  # a machine's first fit builds the C++ loops here, before any clock
         params = [*self.model.parameters(), *self.objective.parameters()]
         self.opt = adam(params, cfg.lr)
         self.train = self._tensors(train)

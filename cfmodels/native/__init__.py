@@ -58,13 +58,13 @@ def _load(source: Path, folder: Path) -> ModuleType | None:
     name = f"cfmodels_fused_{folder.name}"  # one name per source: torch never renames it
     if not (folder / f"{name}.so").exists():
         print("cfmodels: building the C++ rollout (once, about a minute)...", file=sys.stderr)
-    folder.mkdir(parents=True, exist_ok=True)
     copy = folder / source.name  # the build refers to this path, the same for every checkout
-    text = source.read_bytes()
-    if not copy.exists() or copy.read_bytes() != text:
-        write_bytes(copy, text)  # whole or not at all: another process may be compiling it
     _ninja_on_path()
     try:
+        folder.mkdir(parents=True, exist_ok=True)
+        text = source.read_bytes()
+        if not copy.exists() or copy.read_bytes() != text:
+            write_bytes(copy, text)  # whole or not at all: another process may be compiling it
         return cpp_extension.load(
             name, [str(copy)], extra_cflags=["-O2"], build_directory=str(folder)
         )

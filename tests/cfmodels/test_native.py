@@ -100,3 +100,15 @@ def test_a_second_checkout_of_the_same_source_loads_the_built_extension(tmp_path
     monkeypatch.setenv(native.ENV, "1")
     ext = native.kernels()
     assert ext is not None and (native.build_dir() / "fused.cpp").read_bytes() == other.read_bytes()
+
+
+def test_a_cache_folder_that_cannot_be_written_falls_back_in_one_line(
+    tmp_path, monkeypatch, capsys
+):
+    blocker = tmp_path / "cache"
+    blocker.write_text("a file where the cache folder would be\n")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(blocker))
+    monkeypatch.setenv(native.ENV, "1")
+    assert native.kernels() is None
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 2 and "could not be built" in err[1]
