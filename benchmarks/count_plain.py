@@ -3,15 +3,15 @@
 The same two sides as ``bench_record.py --only plain`` (``record`` of plain episodes against
 bare stepping, each building its environment), counted by valgrind's callgrind instead of
 timed: on this shared machine the timed ratio moves by 10-20% between rounds, an instruction
-count by a few parts in 10,000. A third side, ``writer``, is the recording writer alone,
-rewriting the same plain episodes (read once from a recording made beforehand).
+count repeats (1.0674 twice for the same workload). A third side, ``writer``, is the recording
+writer alone, rewriting the same plain episodes (read once from a recording made beforehand).
 
 Each side runs in its own process under callgrind, once doing its workload once and once doing
 it twice; the difference is one warm workload, with the imports and set-up cancelled. Six
-processes, two at a time: about 15 min on 2 cores (valgrind: Debian's ``valgrind`` package).
-Instructions are not seconds: the simulator's and the interpreter's code run at different
-instructions per cycle, so the ratio is a repeatable stand-in for the timed one, not the same
-number. Not part of ``make bench``.
+processes, two at a time: about 35 min on 2 cores with 6 episodes, 16 min with 2 (valgrind:
+Debian's ``valgrind`` package). Instructions are not seconds: the simulator's and the
+interpreter's code run at different instructions per cycle, so the ratio is a repeatable
+stand-in for the timed one, not the same number. Not part of ``make bench``.
 """
 
 from __future__ import annotations
@@ -93,7 +93,9 @@ def count(side: str, times: int, episodes: int, tmp: Path, source: Path) -> int:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--episodes", type=int, default=2, help="plain 834-step episodes a workload")
+    ap.add_argument(
+        "--episodes", type=int, default=6, help="plain episodes a workload (6, as bench_record)"
+    )
     ap.add_argument("--jobs", type=int, default=2, help="callgrind processes at a time")
     ap.add_argument("--work", choices=SIDES, help=argparse.SUPPRESS)
     ap.add_argument("--times", type=int, default=1, help=argparse.SUPPRESS)
