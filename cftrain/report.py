@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cfdata.base.atomic import write_text
 from cfdata.base.errors import ConfigError
 
 
@@ -88,8 +89,8 @@ def markdown(table: dict) -> str:
 
 def write_report(table: dict, out: Path) -> None:
     out.mkdir(parents=True, exist_ok=True)
-    (out / "report.json").write_text(json.dumps(table, indent=2))
-    (out / "report.md").write_text(markdown(table))
+    write_text(out / "report.json", json.dumps(table, indent=2))  # each whole or not at all
+    write_text(out / "report.md", markdown(table))
     import matplotlib
 
     matplotlib.use("Agg")

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.base import jsonfile
+from cfdata.base.atomic import write_text
 from cfdata.base.errors import ConfigError
 from cftrain.stats import MIN_EPISODES_FOR_STARS, difference, holm, summary
 
@@ -270,6 +271,6 @@ def write_report(
     result = {**(meta or {}), **analyse(collect(runs), baseline, primary)}
     out.mkdir(parents=True, exist_ok=True)
     jsonfile.write(out / "robustness.json", result)
-    (out / "robustness.md").write_text(markdown(result))
+    write_text(out / "robustness.md", markdown(result))  # whole or not at all
     plot_curves(runs, out / "curves.png")
     return result
