@@ -24,9 +24,6 @@ Tensor step(const Tensor& buffer, int64_t t) { return buffer.select(0, t); }
 
 Tensor rows(const Tensor& x, int64_t from, int64_t count) { return x.narrow(0, from, count); }
 
-// A bias (O) as a column (O, 1), broadcast over the N columns by addmm.
-Tensor column(const Tensor& bias) { return bias.unsqueeze(1); }
-
 // relu'(out) * grad into `into` (autograd's own kernel).
 void relu_grad(const Tensor& grad, const Tensor& out, Tensor into) {
   at::threshold_backward_out(into, grad, out, 0);

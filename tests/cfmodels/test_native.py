@@ -62,6 +62,7 @@ def test_the_encoding_in_float32_is_the_same_on_both_paths(monkeypatch):
     encoded = {}
     for flag in ("1", "0"):
         monkeypatch.setenv(native.ENV, flag)
+        assert (native.kernels() is not None) == (flag == "1")  # each path really taken
         u = model.encode(window)
         grads = torch.autograd.grad(u.square().sum(), list(model.confounder.parameters()))
         encoded[flag] = (u, grads)
