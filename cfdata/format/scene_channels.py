@@ -108,14 +108,18 @@ def _joints_setter(js: JointStates) -> Callable[[Sequence], None]:
 
 class SceneChannels:
     """Writes the scene channels through ``add(topic, t_ns, message, seq)`` (a message the
-    writer serialises) and ``add_raw(topic, t_ns, data, seq)`` (bytes already serialised).
+    writer serialises), ``add_raw(topic, t_ns, data, seq)`` (bytes already serialised) and
+    ``add_run(topic, t_ns, data)`` (a run of serialised messages, one per log time, their
+    sequence numbers 0, 1, ...).
 
     ``urdf``: the robot URDF (the recording header's ``robot_urdf``); without it only the block
     and goal are written.
     """
 
-    def __init__(self, add: Callable, add_raw: Callable, urdf: str | None) -> None:
-        self._add, self._add_raw = add, add_raw
+    def __init__(
+        self, add: Callable, add_raw: Callable, add_run: Callable, urdf: str | None
+    ) -> None:
+        self._add, self._add_raw, self._add_run = add, add_raw, add_run
         self.urdf = urdf
         self.kinematics = Kinematics(urdf) if urdf else None
         self._described = False
@@ -161,8 +165,7 @@ class SceneChannels:
                 _transforms_setter,
                 ["varint"] * 2 + ["double"] * (len(columns) - 2),
             )
-        for i, (t, data) in enumerate(zip(times, self._tf.encode(columns), strict=True)):
-            self._add_raw(schema.TOPIC_TF, t, data, i)
+        self._add_run(schema.TOPIC_TF, times, self._tf.encode(columns))
 
     def _transforms(self) -> FrameTransforms:
         """A step's /tf message before its numbers: the block's and the goal's frames, then one
@@ -179,8 +182,7 @@ class SceneChannels:
         q = raw[:, LAYOUT.slice("robot.joint_positions")]
         dq = raw[:, LAYOUT.slice("robot.joint_velocities")]
         columns = [*_stamps(times), *q.T, *dq.T]
-        for i, (t, data) in enumerate(zip(times, self._js.encode(columns), strict=True)):
-            self._add_raw(schema.TOPIC_JOINTS, t, data, i)
+        self._add_run(schema.TOPIC_JOINTS, times, self._js.encode(columns))
 
     def _cubes(self, raw: np.ndarray, times: list[int]) -> None:
         """The block and the goal as cubes in their own ``/tf`` frames (so a viewer moves them

@@ -18,7 +18,6 @@ from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from google.protobuf.message import Message
-from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from cfdata.base.atomic import partial_path
@@ -26,6 +25,7 @@ from cfdata.base.errors import ConfigError
 from cfdata.format import codec, schema
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.header import RecordingHeader
+from cfdata.format.mcap_writer import McapWriter
 from cfdata.format.records import Episode, TripletLink
 from cfdata.format.scene_channels import STRING_SCHEMA, SceneChannels
 from cfdata.format.stencil import Stencil
@@ -80,12 +80,8 @@ class RecordingWriter:
         except OSError as exc:
             raise ConfigError(f"cannot write {self.partial}: {exc.strerror}") from None
         self._denorm = denormaliser
-        self._w = Writer(
-            self._stream,
-            chunk_size=_CHUNK_SIZE,
-            compression=CompressionType.ZSTD,
-            enable_data_crcs=True,  # DataEnd holds the CRC of the whole data section
-        )
+        # zstd chunks, every index, the summary; DataEnd holds the whole data section's CRC
+        self._w = McapWriter(self._stream, chunk_size=_CHUNK_SIZE)
         self._w.start(profile=schema.PROFILE, library="cfdata")
         self._channels: dict[str, int] = {}
         for topic, cls in schema.TOPIC_MESSAGES.items():
@@ -99,7 +95,7 @@ class RecordingWriter:
             topic=schema.TOPIC_ROBOT_DESCRIPTION, message_encoding="cdr", schema_id=sid
         )
         self._w.add_metadata(schema.RECORDING_METADATA, header.to_metadata())
-        self._scene = SceneChannels(self._add, self._add_raw, header.robot_urdf)
+        self._scene = SceneChannels(self._add, self._add_raw, self._add_run, header.robot_urdf)
         #: log times start at the recorded start time (the header's ``start_time_ns``)
         self._clock_ns = header.start_time_ns or 0
         self.counts = {"episodes": 0, "triplets": 0, "steps": 0, "interventions": 0}
@@ -128,6 +124,12 @@ class RecordingWriter:
     def _add_raw(self, topic: str, t_ns: int, data: bytes, seq: int = 0) -> None:
         self._w.add_message(
             self._channels[topic], log_time=t_ns, data=data, publish_time=t_ns, sequence=seq
+        )
+
+    def _add_run(self, topic: str, t_ns: list[int], data: list[bytes], seq: int = 0) -> None:
+        """Messages ``data`` at log times ``t_ns``, their sequence numbers from ``seq`` on."""
+        self._w.add_messages(
+            self._channels[topic], t_ns, data, sequences=np.arange(seq, seq + len(data))
         )
 
     def write_episode(self, ep: Episode, links: list[TripletLink] = ()) -> None:
@@ -176,8 +178,7 @@ class RecordingWriter:
         if dims not in self._steps:
             kinds = ["varint", "varint", "double", "double", "double"] + ["float"] * sum(dims)
             self._steps[dims] = Stencil(schema.StepMsg, _step_setter(dims[0]), kinds)
-        for i, data in enumerate(self._steps[dims].encode(columns), start=1):
-            self._add_raw(schema.TOPIC_STEP, times[i], data, i)
+        self._add_run(schema.TOPIC_STEP, times[1:], self._steps[dims].encode(columns), 1)
 
     def close(self, complete: bool = True, rename: bool = True) -> Path:
         """Finish the file. ``complete=False`` leaves the indexed file under its partial name;

@@ -168,7 +168,7 @@ def test_the_cubes_are_written_at_the_first_step_and_when_a_size_changes():
     def add(topic, t, msg, seq=0):
         sent.append((topic, t, type(msg).FromString(msg.SerializeToString())))
 
-    scene = SceneChannels(add, lambda *a: None, None)
+    scene = SceneChannels(add, lambda *a: None, lambda *a: None, None)
     scene.episode(raw, np.arange(8) * 10)
     cubes = [(t, msg) for topic, t, msg in sent if topic == schema.TOPIC_SCENE]
     assert [t for t, _ in cubes] == [0, 50]

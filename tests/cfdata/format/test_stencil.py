@@ -71,7 +71,7 @@ def test_steps_decode_as_the_library_writes_them():
 
 def test_tf_and_joint_states_decode_as_the_library_writes_them():
     rng = np.random.default_rng(1)
-    channels = scene_channels.SceneChannels(None, None, trifinger_urdf())
+    channels = scene_channels.SceneChannels(None, None, None, trifinger_urdf())
     assert isinstance(channels.kinematics, Kinematics)
     tf_kinds = ["varint"] * 2 + ["double"] * (14 + 4 * len(channels.kinematics.actuated))
     columns = _random_columns(rng, tf_kinds, 200)
