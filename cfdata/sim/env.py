@@ -132,6 +132,12 @@ class CausalWorldEnv(gym.Env):
     def state_variables(self) -> dict:
         return self._cw.get_current_state_variables()
 
+    def _stage_variables(self) -> dict:
+        """The stage's part of :meth:`state_variables` (the arena and the objects: every key
+        :func:`cfdata.format.interventions.current_value` reads), without the robot's (about
+        0.25 ms a read, mostly pybullet's visual-shape queries for the finger colours)."""
+        return self._cw._stage.get_current_variable_values()
+
     def sample(self, target: ivs.Target, space: Space | None = None, **kw: Any) -> Intervention:
         """Sample an intervention on ``target`` from ``space`` with ``self.rng``; a target with
         an explicit range is always drawn from it."""
@@ -164,14 +170,14 @@ class CausalWorldEnv(gym.Env):
         fast = [i for i, iv in enumerate(items) if iv.target in UNCHECKED and self.unchecked]
         checked = [i for i in range(len(items)) if i not in fast]
         if fast:
-            variables = self.state_variables()
+            variables = self._stage_variables()
             before = {i: ivs.current_value(items[i].target, variables) for i in fast}
             obs = self._latch_unchecked([items[i] for i in fast])
             self._read_back(items, {i: (before[i], True) for i in fast}, events)
             self._refuse_unapplied(items, fast, events)
         for group in ivs.latch_groups([items[i] for i in checked]):
             group = [checked[g] for g in group]
-            variables = self.state_variables()
+            variables = self._stage_variables()
             before = [ivs.current_value(items[i].target, variables) for i in group]
             ok = True
             for d in ivs.merged_calls([items[i] for i in group]):
@@ -205,7 +211,7 @@ class CausalWorldEnv(gym.Env):
         """Events of the latched ``items[i]`` for ``i`` in ``done`` (-> (value before, call
         succeeded)): the value after as the simulator holds it (pybullet's own for the read-back
         targets, which must equal the request)."""
-        variables = self.state_variables()
+        variables = self._stage_variables()
         for i, (before, ok) in done.items():
             iv = items[i]
             after = ivs.current_value(iv.target, variables)
@@ -247,7 +253,7 @@ class CausalWorldEnv(gym.Env):
         if iv.scope is not Scope.STEP:
             raise InterventionError(f"intervene() takes step-scope interventions, got {iv.scope}")
         ivs.check_in_space(iv, self.space_dict(iv.space))
-        before = ivs.current_value(iv.target, self.state_variables())
+        before = ivs.current_value(iv.target, self._stage_variables())
         ok, obs = True, None
         for d in ivs.to_causal_world(iv):
             success, obs = self._cw.do_intervention(d, check_bounds=False)
@@ -290,7 +296,7 @@ class CausalWorldEnv(gym.Env):
     def applied_value(self, target: ivs.Target) -> tuple[float, ...]:
         """The present value of ``target``: from pybullet for the read-back targets (and
         refused where CausalWorld's stored copy differs from it), else from CausalWorld."""
-        stored = ivs.current_value(target, self.state_variables())
+        stored = ivs.current_value(target, self._stage_variables())
         if target not in _READ_BACK:
             return stored
         held = self.physical_value(target)

@@ -3,6 +3,7 @@ import pytest
 from stable_baselines3.common.env_checker import check_env
 
 from cfdata.base.errors import InterventionError
+from cfdata.format import interventions as ivs
 from cfdata.format.interventions import Intervention, Scope, Target
 from cfdata.format.layout import LAYOUT
 from cfdata.sim.actors import PretrainedActor, RandomActor
@@ -91,6 +92,24 @@ def test_latched_interventions_survive_reset_and_options_replace_them(env):
     assert env.state_variables()["tool_block"]["mass"] == pytest.approx(0.03)
     env.reset(options={"interventions": []})
     assert env.state_variables()["tool_block"]["mass"] == pytest.approx(0.02)
+
+
+@pytest.mark.parametrize("task", ["pushing", "picking"])
+def test_the_stage_variables_hold_every_targets_value_as_the_full_state_does(task):
+    """Interventions read their before and after values from the stage's variables alone: the
+    same values as from every state variable, for every target, after a latch and mid-episode."""
+    env = CausalWorldEnv(task, seed=3)
+    try:
+        env.reset(options={"interventions": [env.sample(t) for t in Target]})
+        for _ in range(5):
+            env.step(env.action_space.sample())
+        for variables in (env.state_variables(), env._stage_variables()):
+            assert set(variables) >= {"tool_block", "goal_block", "floor_friction"}
+        full, stage = env.state_variables(), env._stage_variables()
+        for target in Target:
+            assert ivs.current_value(target, stage) == ivs.current_value(target, full)
+    finally:
+        env.close()
 
 
 def test_seeded_reset_makes_sampling_reproducible(env):
