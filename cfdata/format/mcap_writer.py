@@ -5,8 +5,9 @@
 cost, three messages a simulator step). :class:`McapWriter` writes the same records: for the
 same calls in the same order it produces the same bytes as ``mcap.writer.Writer`` with
 chunking, zstd, every index, the summary, its offsets and the data section's CRC (tested byte for
-byte, chunk splits included). :meth:`McapWriter.add_messages` lays out a run's ``Message``
-records and their index entries with numpy, the bytes ``add_message`` one by one would write.
+byte, chunk splits included). :meth:`McapWriter.add_messages` builds a run's ``Message``
+records in one pass and finds its chunk splits and index entries with numpy: the bytes
+``add_message`` one by one would write.
 
 Records other than messages and message indexes are the library's own (``mcap.records``).
 """
@@ -41,10 +42,7 @@ from mcap.records import (
 from mcap.writer import MCAP0_MAGIC
 
 #: A Message record's fixed part: opcode, record length, channel, sequence, log and publish time
-_HEAD = np.dtype(
-    [("op", "u1"), ("len", "<u8"), ("ch", "<u2"), ("seq", "<u4"), ("log", "<u8"), ("pub", "<u8")]
-)
-_HEAD_SIZE = _HEAD.itemsize  # 31: 9 of record header, 22 of fixed fields
+_HEAD = struct.Struct("<BQHIQQ")
 
 
 def _record(record: McapRecord) -> bytes:
@@ -61,16 +59,17 @@ def message_records(
     data: Sequence[bytes],
 ) -> tuple[bytes, np.ndarray]:
     """N messages of one channel -> (their Message records end to end, (N,) where each starts)."""
-    n = len(data)
-    sizes = np.fromiter(map(len, data), np.int64, n) + _HEAD_SIZE
-    head = np.empty(n, _HEAD)
-    head["op"], head["len"], head["ch"] = Opcode.MESSAGE, sizes - 9, channel_id
-    head["seq"], head["log"], head["pub"] = sequences, log_times, publish_times
-    heads = memoryview(head.tobytes())
-    cuts = range(0, n * _HEAD_SIZE, _HEAD_SIZE)
+    pack, op = _HEAD.pack, int(Opcode.MESSAGE)
+    fixed = _HEAD.size - 9  # a record's length leaves out its opcode and the length itself
+    rows = zip(data, sequences.tolist(), log_times.tolist(), publish_times.tolist(), strict=True)
     records = b"".join(
-        [x for at, d in zip(cuts, data, strict=True) for x in (heads[at : at + _HEAD_SIZE], d)]
+        [
+            x
+            for d, seq, log, pub in rows
+            for x in (pack(op, len(d) + fixed, channel_id, seq, log, pub), d)
+        ]
     )
+    sizes = np.fromiter(map(len, data), np.int64, len(data)) + _HEAD.size
     return records, np.cumsum(sizes) - sizes
 
 
@@ -230,8 +229,8 @@ class McapWriter:
     def add_message(
         self, channel_id: int, log_time: int, data: bytes, publish_time: int, sequence: int = 0
     ) -> None:
-        head = struct.pack(
-            "<BQHIQQ", Opcode.MESSAGE, len(data) + 22, channel_id, sequence, log_time, publish_time
+        head = _HEAD.pack(
+            Opcode.MESSAGE, len(data) + _HEAD.size - 9, channel_id, sequence, log_time, publish_time
         )
         self._count_messages(channel_id, 1, log_time, log_time)
         self._index.setdefault(channel_id, []).append(np.array([[log_time, self._count]]))

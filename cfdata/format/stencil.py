@@ -45,7 +45,7 @@ def varint_length(values: np.ndarray) -> np.ndarray:
     v = np.asarray(values, dtype=np.int64)
     if v.size and v.min() < 0:
         raise ValueError("a stencil writes varints of values >= 0 only")
-    return 1 + (v[..., None] >= _VARINT_STEPS).sum(axis=-1)
+    return 1 + np.searchsorted(_VARINT_STEPS, v, side="right")  # the steps at or below v
 
 
 def varint_bytes(values: np.ndarray, length: int) -> np.ndarray:
@@ -200,7 +200,7 @@ class Stencil:
                 raise ValueError(f"number {i} is a varint: give integers")
         # (V, N) each varint's encoded lengths (which refuses values < 0)
         lengths = np.stack([varint_length(columns[i]) for i in self._varints] or [np.zeros(n, int)])
-        if n < self.min_rows:  # the library, message by message: cheaper than a template's set-up
+        if n < self.min_rows or not n:  # the library, message by message: cheaper then
             return self._one_by_one(columns)
         blocks = {
             kind: np.stack([columns[i] for i, k in enumerate(self.kinds) if k == kind], axis=1)
@@ -208,7 +208,13 @@ class Stencil:
             else np.zeros((n, 0))
             for kind in WIDTHS
         }
-        keys, group = np.unique(lengths.T, axis=0, return_inverse=True)
+        # one code per row for its varints' lengths (each at most 10: a hex digit apiece)
+        codes = (lengths << (4 * np.arange(len(lengths)))[:, None]).sum(axis=0)
+        if codes.min() == codes.max():  # one group: no grouping to do
+            keys, group = lengths[:, :1].T, np.zeros(n, np.intp)
+        else:
+            _, first, group = np.unique(codes, return_index=True, return_inverse=True)
+            keys = lengths[:, first].T
         group = group.reshape(-1)
         out: list[bytes] = [b""] * n
         for g, key in enumerate(keys.tolist()):
