@@ -214,7 +214,8 @@ def merged_calls(group: list[Intervention]) -> list[dict]:
 
 
 def current_value(target: Target, variables: dict) -> tuple[float, ...]:
-    """The present value of ``target`` read from ``get_current_state_variables()``."""
+    """The present value of ``target`` read from ``get_current_state_variables()`` (or from
+    the stage's part of it, which holds every key read here)."""
     if target in (Target.FLOOR_FRICTION, Target.STAGE_FRICTION):
         return (float(variables[target.value]),)
     obj = variables[_OBJECT[target]]

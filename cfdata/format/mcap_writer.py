@@ -39,7 +39,7 @@ from mcap.records import (
     Statistics,
     SummaryOffset,
 )
-from mcap.writer import MCAP0_MAGIC
+from mcap.writer import LIBRARY_IDENTIFIER, MCAP0_MAGIC
 
 #: A Message record's fixed part: opcode, record length, channel, sequence, log and publish time
 _HEAD = struct.Struct("<BQHIQQ")
@@ -79,7 +79,10 @@ class McapWriter:
     The calls of ``mcap.writer.Writer`` (``start``, ``register_schema``, ``register_channel``,
     ``add_message``, ``add_attachment``, ``add_metadata``, ``flush``, ``finish``) with its
     defaults and ``enable_data_crcs=True``; ``compression`` is ``"zstd"`` or ``""`` (none).
-    A chunk is closed after the message that takes it past ``chunk_size`` bytes, or by ``flush``.
+    A chunk is closed after the message (or the schema or channel record, if the chunk holds a
+    message) that takes it past ``chunk_size`` bytes, or by ``flush``. Messages are ``bytes``;
+    times are below 2**64. Unlike the library, a channel's metadata is copied when it is
+    registered, and ``stream`` is written to as given (no ``BufferedWriter`` around a raw one).
 
     Example:
         >>> import io
@@ -198,7 +201,7 @@ class McapWriter:
 
     # -- the library's calls ----------------------------------------------------------------
 
-    def start(self, profile: str = "", library: str = "") -> None:
+    def start(self, profile: str = "", library: str = LIBRARY_IDENTIFIER) -> None:
         self._emit(MCAP0_MAGIC)
         self._emit(_record(Header(profile, library)))
 
@@ -233,7 +236,8 @@ class McapWriter:
             Opcode.MESSAGE, len(data) + _HEAD.size - 9, channel_id, sequence, log_time, publish_time
         )
         self._count_messages(channel_id, 1, log_time, log_time)
-        self._index.setdefault(channel_id, []).append(np.array([[log_time, self._count]]))
+        entry = np.array([[log_time, self._count]], np.uint64)
+        self._index.setdefault(channel_id, []).append(entry)
         self._append(head + data)
         self._maybe_close_chunk()
 
@@ -250,8 +254,8 @@ class McapWriter:
         n = len(data)
         if not n:
             return
-        log = np.asarray(log_times, dtype=np.int64)
-        pub = log if publish_times is None else np.asarray(publish_times, dtype=np.int64)
+        log = np.asarray(log_times, dtype=np.uint64)
+        pub = log if publish_times is None else np.asarray(publish_times, dtype=np.uint64)
         seq = np.zeros(n, np.int64) if sequences is None else np.asarray(sequences, np.int64)
         if not len(log) == len(pub) == len(seq) == n:
             raise ValueError("one log time, publish time and sequence per message")
@@ -264,7 +268,7 @@ class McapWriter:
             hi = n if not over.size else lo + int(over[0]) + 1
             part = log[lo:hi]
             self._count_messages(channel_id, hi - lo, int(part.min()), int(part.max()))
-            offsets = self._count + starts[lo:hi] - starts[lo]
+            offsets = (self._count + starts[lo:hi] - starts[lo]).astype(np.uint64)
             self._index.setdefault(channel_id, []).append(np.stack([part, offsets], axis=1))
             self._append(view[starts[lo] : ends[hi - 1]])
             self._maybe_close_chunk()

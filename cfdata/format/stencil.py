@@ -31,6 +31,9 @@ _DTYPES = {"double": "<f8", "float": "<f4"}
 #: 2**7, 2**14, ..., 2**56: where a varint grows by a byte (int64 values reach 9 bytes)
 _VARINT_STEPS = np.int64(1) << (7 * np.arange(1, 9, dtype=np.int64))
 
+#: Up to this many varints a row's encoded lengths (1 to 9 bytes: 4 bits each) make one int64
+_CODED_VARINTS = 15
+
 #: Runs shorter than this are serialised by the library one message at a time: a stencil's
 #: fixed cost per run (about 0.3 ms) is more than it saves on them (a 30-step triplet episode).
 MIN_ROWS = 128
@@ -200,7 +203,7 @@ class Stencil:
                 raise ValueError(f"number {i} is a varint: give integers")
         # (V, N) each varint's encoded lengths (which refuses values < 0)
         lengths = np.stack([varint_length(columns[i]) for i in self._varints] or [np.zeros(n, int)])
-        if n < self.min_rows or not n:  # the library, message by message: cheaper then
+        if n < self.min_rows or not n:  # the library, message by message (cheaper: no set-up)
             return self._one_by_one(columns)
         blocks = {
             kind: np.stack([columns[i] for i, k in enumerate(self.kinds) if k == kind], axis=1)
@@ -208,13 +211,15 @@ class Stencil:
             else np.zeros((n, 0))
             for kind in WIDTHS
         }
-        # one code per row for its varints' lengths (each at most 10: a hex digit apiece)
-        codes = (lengths << (4 * np.arange(len(lengths)))[:, None]).sum(axis=0)
-        if codes.min() == codes.max():  # one group: no grouping to do
-            keys, group = lengths[:, :1].T, np.zeros(n, np.intp)
+        if len(lengths) <= _CODED_VARINTS:  # one code per row: its varints' lengths, 4 bits each
+            codes = (lengths << (4 * np.arange(len(lengths)))[:, None]).sum(axis=0)
+            if codes.min() == codes.max():  # one group: no grouping to do
+                keys, group = lengths[:, :1].T, np.zeros(n, np.intp)
+            else:
+                _, first, group = np.unique(codes, return_index=True, return_inverse=True)
+                keys = lengths[:, first].T
         else:
-            _, first, group = np.unique(codes, return_index=True, return_inverse=True)
-            keys = lengths[:, first].T
+            keys, group = np.unique(lengths.T, axis=0, return_inverse=True)
         group = group.reshape(-1)
         out: list[bytes] = [b""] * n
         for g, key in enumerate(keys.tolist()):

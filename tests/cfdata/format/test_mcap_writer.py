@@ -98,3 +98,19 @@ def test_a_chunk_filled_to_its_size_exactly_stays_open_as_in_the_library():
     for w in (lib, ours):
         w.finish()
     assert outs[1].getvalue() == outs[0].getvalue()
+
+
+def test_times_up_to_2_64_and_the_default_library_name_are_the_librarys():
+    outs = io.BytesIO(), io.BytesIO()
+    lib, ours = Writer(outs[0], enable_data_crcs=True), McapWriter(outs[1])
+    times = [2**63 + 1, 5, 2**64 - 1]
+    for w in (lib, ours):
+        w.start()
+        w.register_channel("/a", "raw", 0)
+    for t in times:
+        lib.add_message(1, log_time=t, data=b"x", publish_time=t)
+    ours.add_messages(1, times, [b"x"] * 3)
+    for w in (lib, ours):
+        w.add_message(1, log_time=2**63, data=b"y", publish_time=0)
+        w.finish()
+    assert outs[1].getvalue() == outs[0].getvalue()

@@ -148,3 +148,21 @@ def test_what_a_stencil_cannot_write_is_refused():
 
     with pytest.raises(ValueError, match="one length"):
         Stencil(Vector3, _setter(two), ["double"] * 2).encode([np.zeros(3), np.zeros(2)])
+
+
+@pytest.mark.parametrize("count", [15, 16, 17])
+def test_rows_are_grouped_by_every_varints_length_however_many(count):
+    """Rows differ only in the lengths of their last or of their first and last varints (a
+    packed repeated field of ``count`` varints): each row keeps its own lengths."""
+    from google.protobuf.descriptor_pb2 import SourceCodeInfo
+
+    def fill(msg, row):
+        msg.path[:] = row
+
+    last = [np.full(40, 5) for _ in range(count)]
+    last[-1] = np.where(np.arange(40) % 2, 5, 2**21)
+    swapped = [np.full(40, 5) for _ in range(count)]
+    swapped[0], swapped[-1] = last[-1], last[-1][::-1].copy()
+    for columns in (last, swapped):
+        same = _check(SourceCodeInfo.Location, _setter(fill), ["varint"] * count, columns)
+        assert same == 40
