@@ -59,8 +59,9 @@ def work(side: str, episodes: int, times: int, folder: Path, source: Path) -> No
                     w.write_episode(ep)
 
 
-def count(side: str, times: int, episodes: int, tmp: Path, source: Path) -> int:
-    """Instructions callgrind counted in one process doing ``side``'s workload ``times`` times."""
+def count(side: str, times: int, tmp: Path, args: list[str], script: str = __file__) -> int:
+    """Instructions callgrind counted in one process running ``script --work side --times
+    times --folder F *args``: ``side``'s workload ``times`` times."""
     folder = tmp / f"{side}-{times}"
     folder.mkdir()
     log = folder / "valgrind.log"
@@ -70,17 +71,14 @@ def count(side: str, times: int, episodes: int, tmp: Path, source: Path) -> int:
         f"--callgrind-out-file={folder / 'callgrind.out'}",
         f"--log-file={log}",
         sys.executable,
-        __file__,
+        script,
         "--work",
         side,
-        "--episodes",
-        str(episodes),
         "--times",
         str(times),
         "--folder",
         str(folder),
-        "--source",
-        str(source),
+        *args,
     ]
     env = {**os.environ, "PYTHONHASHSEED": "0"}  # the same hashes, so the same work, every run
     done = subprocess.run(cmd, capture_output=True, text=True, check=False, env=env)
@@ -120,7 +118,8 @@ def main() -> None:
         )
         runs = [(side, times) for side in SIDES for times in (2, 1)]  # the longest first
         with ThreadPoolExecutor(args.jobs) as pool:
-            found = pool.map(lambda r: count(r[0], r[1], args.episodes, Path(tmp), source), runs)
+            extra = ["--episodes", str(args.episodes), "--source", str(source)]
+            found = pool.map(lambda r: count(r[0], r[1], Path(tmp), extra), runs)
             counts = dict(zip(runs, found, strict=True))
     steps = args.episodes * PLAIN_STEPS
     per_step = {side: (counts[side, 2] - counts[side, 1]) / steps for side in SIDES}
