@@ -18,14 +18,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import re
-import shutil
-import subprocess
-import sys
 import tempfile
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+
+from callgrind import add_worker_options, is_worker, warm_counts
 
 SIDES = ("bare", "record", "writer")
 
@@ -59,55 +55,16 @@ def work(side: str, episodes: int, times: int, folder: Path, source: Path) -> No
                     w.write_episode(ep)
 
 
-def count(side: str, times: int, tmp: Path, args: list[str], script: str = __file__) -> int:
-    """Instructions callgrind counted in one process running ``script --work side --times
-    times --folder F *args``: ``side``'s workload ``times`` times."""
-    folder = tmp / f"{side}-{times}"
-    folder.mkdir()
-    log = folder / "valgrind.log"
-    cmd = [
-        "valgrind",
-        "--tool=callgrind",
-        f"--callgrind-out-file={folder / 'callgrind.out'}",
-        f"--log-file={log}",
-        sys.executable,
-        script,
-        "--work",
-        side,
-        "--times",
-        str(times),
-        "--folder",
-        str(folder),
-        *args,
-    ]
-    env = {**os.environ, "PYTHONHASHSEED": "0"}  # the same hashes, so the same work, every run
-    done = subprocess.run(cmd, capture_output=True, text=True, check=False, env=env)
-    found = re.search(r"Collected : (\d+)", log.read_text() if log.exists() else "")
-    if done.returncode or not found:
-        tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
-        raise SystemExit(f"callgrind run {side} x{times} failed: {tail}")
-    return int(found.group(1))
-
-
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument(
         "--episodes", type=int, default=6, help="plain episodes a workload (6, as bench_record)"
     )
-    ap.add_argument("--jobs", type=int, default=2, help="callgrind processes at a time")
-    ap.add_argument("--work", choices=SIDES, help=argparse.SUPPRESS)
-    ap.add_argument("--times", type=int, default=1, help=argparse.SUPPRESS)
-    ap.add_argument("--folder", type=Path, help=argparse.SUPPRESS)
-    ap.add_argument("--source", type=Path, help=argparse.SUPPRESS)
+    add_worker_options(ap, SIDES)
     args = ap.parse_args()
-    if args.work:
-        if args.folder is None or args.source is None:
-            ap.error("--work needs --folder and --source")
+    if is_worker(ap, args):
         work(args.work, args.episodes, args.times, args.folder, args.source)
         return
-    if shutil.which("valgrind") is None:
-        print("count_plain.py needs valgrind (Debian: apt-get install valgrind)", file=sys.stderr)
-        raise SystemExit(2)
     from common import PLAIN_STEPS, plain_config
 
     from cfdata.recording.recorder import record_shard
@@ -116,13 +73,10 @@ def main() -> None:
         source = record_shard(
             plain_config(args.episodes, Path(tmp) / "source.mcap"), 0, lambda n: None
         )
-        runs = [(side, times) for side in SIDES for times in (2, 1)]  # the longest first
-        with ThreadPoolExecutor(args.jobs) as pool:
-            extra = ["--episodes", str(args.episodes), "--source", str(source)]
-            found = pool.map(lambda r: count(r[0], r[1], Path(tmp), extra), runs)
-            counts = dict(zip(runs, found, strict=True))
+        extra = ["--episodes", str(args.episodes), "--source", str(source)]
+        counts = warm_counts(SIDES, Path(tmp), extra, __file__, args.jobs)
     steps = args.episodes * PLAIN_STEPS
-    per_step = {side: (counts[side, 2] - counts[side, 1]) / steps for side in SIDES}
+    per_step = {side: n / steps for side, n in counts.items()}
     out = {
         **{f"{side}_instructions_per_step": n for side, n in per_step.items()},
         "record_overhead_instructions": per_step["record"] / per_step["bare"],

@@ -24,11 +24,10 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
-import sys
 import tempfile
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+
+from callgrind import add_worker_options, is_worker, warm_counts
 
 SIDES = ("record", "floor", "resets")
 
@@ -67,37 +66,20 @@ def main() -> None:
         default=100,
         help="default triplets a workload (100, as bench_record)",
     )
-    ap.add_argument("--jobs", type=int, default=2, help="callgrind processes at a time")
-    ap.add_argument("--work", choices=SIDES, help=argparse.SUPPRESS)
-    ap.add_argument("--times", type=int, default=1, help=argparse.SUPPRESS)
-    ap.add_argument("--folder", type=Path, help=argparse.SUPPRESS)
-    ap.add_argument("--source", type=Path, help=argparse.SUPPRESS)
+    add_worker_options(ap, SIDES)
     args = ap.parse_args()
-    if args.work:
-        if args.folder is None or args.source is None:
-            ap.error("--work needs --folder and --source")
+    if is_worker(ap, args):
         work(args.work, args.triplets, args.times, args.folder, args.source)
         return
-    if shutil.which("valgrind") is None:
-        print(
-            "count_triplets.py needs valgrind (Debian: apt-get install valgrind)", file=sys.stderr
-        )
-        raise SystemExit(2)
-    sys.path.insert(0, str(Path(__file__).parent))
-    from count_plain import count
-
     from cfdata.recording.config import RecordConfig
     from cfdata.recording.recorder import record_shard
 
     with tempfile.TemporaryDirectory(prefix="cfdata-count-") as tmp:
         config = RecordConfig(count=args.triplets, out=Path(tmp) / "source.mcap")
         source = record_shard(config, 0, lambda n: None)
-        runs = [(side, times) for side in SIDES for times in (2, 1)]  # the longest first
         extra = ["--triplets", str(args.triplets), "--source", str(source)]
-        with ThreadPoolExecutor(args.jobs) as pool:
-            found = pool.map(lambda r: count(r[0], r[1], Path(tmp), extra, __file__), runs)
-            counts = dict(zip(runs, found, strict=True))
-    per = {side: (counts[side, 2] - counts[side, 1]) / args.triplets for side in SIDES}
+        counts = warm_counts(SIDES, Path(tmp), extra, __file__, args.jobs)
+    per = {side: n / args.triplets for side, n in counts.items()}
     floor = per["floor"] - per["resets"]
     out = {
         "record_instructions_per_triplet": per["record"],
