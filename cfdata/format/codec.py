@@ -100,10 +100,20 @@ def episode_to_block(ep: Episode, links: list[TripletLink], info=None) -> bytes:
     return block.SerializeToString()
 
 
+def _check_count(name: str, held: int, claimed: int) -> None:
+    """The counts a block claims (steps x width) against the values it holds."""
+    if held != claimed:
+        raise ValueError(f"{name}: {held} values where the block's counts give {claimed}")
+
+
 def episode_from_block(data: bytes) -> tuple[Episode, list[TripletLink]]:
     block = schema.EpisodeBlockMsg.FromString(data)
     info = block.info
     n, d, a = info.steps, block.observation_dim, block.action_dim
+    _check_count("observations", len(block.observations), (n + 1) * d)
+    _check_count("actions", len(block.actions), n * a)
+    for name, claimed in (("rewards", n), ("fractional_success", n), ("times", n + 1)):
+        _check_count(name, len(getattr(block, name)), claimed)
     obs = np.array(block.observations, dtype=np.float32).reshape(n + 1, d)
     actions = np.array(block.actions, dtype=np.float32).reshape(n, a)
     ep = Episode(

@@ -13,7 +13,8 @@ import zlib
 from pathlib import Path
 
 from mcap.records import DataEnd
-from mcap.stream_reader import StreamReader
+
+from cfdata.format.bounded import open_bounded, records
 
 _MAGIC = b"\x89MCAP0\r\n"
 _FOOTER = 1 + 8 + 8 + 8 + 4  # opcode, record length, summary_start, summary_offset_start, crc
@@ -48,9 +49,10 @@ def check_file(path: Path) -> list[str]:
         if not attachment_ok(data[offset : offset + length]):
             problems.append(f"attachment at byte {offset}: CRC mismatch")
     try:
-        for record in StreamReader(str(path), validate_crcs=True).records:
-            if isinstance(record, DataEnd):
-                break
+        with open_bounded(path) as f:
+            for record in records(f, validate_crcs=True):
+                if isinstance(record, DataEnd):
+                    break
     except Exception as exc:  # CRC errors, and whatever a flipped byte breaks in parsing
         problems.append(f"data section: {type(exc).__name__}: {str(exc)[:120]}")
     return problems + _summary_problems(data)

@@ -19,7 +19,6 @@ import numpy as np
 from mcap.exceptions import McapError
 from mcap.reader import make_reader
 from mcap.records import Attachment, Metadata
-from mcap.stream_reader import StreamReader
 
 from cfdata.base.errors import (
     CorruptRecordingError,
@@ -27,7 +26,8 @@ from cfdata.base.errors import (
     RecordingNotFoundError,
     SchemaVersionError,
 )
-from cfdata.format import codec, schema
+from cfdata.format import bounded, codec, schema
+from cfdata.format.bounded import BoundedReader, open_bounded
 from cfdata.format.header import RecordingHeader
 from cfdata.format.integrity import attachment_ok
 from cfdata.format.records import Episode, Triplet, TripletLink
@@ -43,7 +43,7 @@ class _Scan:
     torn: bool = False
 
 
-def _check_attachment_crcs(f, summary) -> None:
+def _check_attachment_crcs(f: BoundedReader, summary) -> None:
     """Every attachment (the episode blocks) matches its CRC before its bytes are used."""
     for index in summary.attachment_indexes:
         f.seek(index.offset)
@@ -53,7 +53,7 @@ def _check_attachment_crcs(f, summary) -> None:
 
 def _scan(path: Path) -> _Scan:
     out = _Scan()
-    with open(path, "rb") as f:
+    with open_bounded(path) as f:
         try:
             reader = make_reader(f)
             summary = reader.get_summary()
@@ -68,19 +68,27 @@ def _scan(path: Path) -> _Scan:
                 for a in reader.iter_attachments():
                     if a.name.startswith(schema.EPISODE_ATTACHMENT_PREFIX):
                         out.blocks.append(a.data)
-            except (McapError, ValueError, OSError) as exc:
+            except (CorruptRecordingError, McapError, ValueError, OSError, EOFError) as exc:
                 raise CorruptRecordingError(f"{path}: corrupt MCAP index ({exc})") from None
             return out
         f.seek(0)
         try:
-            for record in StreamReader(f, skip_magic=False).records:
+            for record in bounded.records(f, chunks=False):  # they hold no blocks
                 if isinstance(record, Metadata):
                     out.metadata[record.name] = dict(record.metadata)
                 elif isinstance(record, Attachment) and record.name.startswith(
                     schema.EPISODE_ATTACHMENT_PREFIX
                 ):
                     out.blocks.append(record.data)
-        except (McapError, ValueError, EOFError, OSError, AssertionError, struct.error):
+        except (
+            CorruptRecordingError,  # a length beyond the file: a tear
+            McapError,
+            ValueError,
+            EOFError,
+            OSError,
+            AssertionError,
+            struct.error,
+        ):
             out.torn = True  # the tear: everything before it was read
     return out
 
