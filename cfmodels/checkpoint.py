@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from cfdata.base.arrays import load_npy
 from cfdata.base.atomic import replacing
 from cfdata.format.layout import LAYOUT
 from cfmodels.config import FitConfig
@@ -112,7 +113,7 @@ def load_array(path: Path, ndim: int = 1) -> np.ndarray:
     """A saved representation (``causal_rep.npy``, ``rep.npy``): a plain, finite float array of
     ``ndim`` dimensions, never unpickled; anything else is a one-line CheckpointError."""
     try:
-        array = np.load(path, allow_pickle=False)
+        array = load_npy(path)
     except (OSError, ValueError, EOFError) as exc:
         why = "it holds pickled objects, never loaded" if "pickle" in str(exc) else "unreadable"
         raise CheckpointError(f"{path}: not a plain numpy array file ({why})") from None

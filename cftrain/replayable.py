@@ -30,6 +30,7 @@ import numpy as np
 import torch
 
 from cfdata.base import jsonfile
+from cfdata.base.arrays import load_npz
 from cfdata.base.errors import ConfigError
 
 STATE_FILE = "resume.json"
@@ -145,8 +146,7 @@ def restore(model, folder: Path, total_steps: int) -> bool:
         return False
     try:
         state = json.loads((folder / STATE_FILE).read_text())
-        with np.load(folder / ARRAYS_FILE, allow_pickle=False) as f:
-            arrays = {k: f[k] for k in f.files}
+        arrays = dict(load_npz(folder / ARRAYS_FILE))
     except (OSError, ValueError, KeyError) as exc:
         raise ConfigError(f"{folder}: unreadable resume state ({type(exc).__name__})") from None
     vec_env = model.get_env()

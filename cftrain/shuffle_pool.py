@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from cfdata.base.arrays import load_npy
 from cfdata.base.errors import ConfigError
 from cfdata.recording.modes import item_seed
 from cftrain.config import TrainConfig
@@ -51,7 +52,7 @@ def build(cfg: TrainConfig, rep, size: int = SIZE) -> np.ndarray:
 def load(path: Path, width: int) -> np.ndarray:
     """A saved pool, checked: a plain finite float array (N, width), never unpickled."""
     try:
-        pool = np.load(path, allow_pickle=False)
+        pool = load_npy(path)
     except (OSError, ValueError) as exc:
         raise ConfigError(f"{path}: not a shuffle pool ({exc})") from None
     if pool.ndim != 2 or pool.shape[1] != width or len(pool) < 1 or pool.dtype.kind != "f":

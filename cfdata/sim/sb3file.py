@@ -22,6 +22,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from cfdata.base.arrays import load_npz
 from cfdata.base.errors import ConfigError
 
 _NUMBER = re.compile(r"-?inf|-?nan|[-+]?\d*\.?\d+(?:[eE][-+]?\d+)?")
@@ -167,13 +168,13 @@ def save_replay(model, path: Path) -> None:
 def load_replay(model, path: Path) -> None:
     b = model.replay_buffer
     try:
-        with np.load(path, allow_pickle=False) as f:
-            for k in _BUFFER:
-                if k in f.files:
-                    if getattr(b, k).shape != f[k].shape or f[k].dtype.kind not in "fiub":
-                        raise ConfigError(f"{path}: replay buffer of another shape than the run's")
-                    getattr(b, k)[...] = f[k]
-            b.pos, b.full = int(f["pos"]), bool(f["full"])
+        f = load_npz(path)
+        for k in _BUFFER:
+            if k in f:
+                if getattr(b, k).shape != f[k].shape or f[k].dtype.kind not in "fiub":
+                    raise ConfigError(f"{path}: replay buffer of another shape than the run's")
+                getattr(b, k)[...] = f[k]
+        b.pos, b.full = int(f["pos"]), bool(f["full"])
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
         why = "it holds pickled objects, never loaded" if "pickle" in str(exc) else "unreadable"
         raise ConfigError(f"{path}: not a replay buffer of this toolkit ({why})") from None
