@@ -21,7 +21,7 @@ from common import best_of  # noqa: E402
 
 from cfdata.format import schema  # noqa: E402
 from cfdata.format.reader import open_recording  # noqa: E402
-from cfdata.recording.config import Mode, RecordConfig  # noqa: E402
+from cfdata.recording.config import NO_INTERVENTION, Mode, RecordConfig  # noqa: E402
 from cfdata.recording.recorder import record  # noqa: E402
 
 
@@ -37,7 +37,7 @@ def main() -> None:
             mode=Mode.PLAIN,
             count=n,
             confounders=(),
-            intervene=None,
+            intervene=NO_INTERVENTION,  # every episode from the default start
             workers=2,
             out=tmp / "plain.mcap",
         )

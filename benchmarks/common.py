@@ -58,6 +58,8 @@ PLAIN_STEPS = 834
 def plain_config(episodes: int, out: Path) -> RecordConfig:
     """The plain recording the overhead benchmarks time: ``episodes`` episodes, a goal drawn at
     each reset, no confounders."""
+    # The goal is named although it is plain mode's default: the timed work stays what
+    # :func:`bare_plain` does (a goal latched at every reset, on both sides) whatever the default.
     return RecordConfig(
         mode=Mode.PLAIN, count=episodes, out=out, confounders=(), intervene=Target.GOAL_POSE
     )

@@ -34,12 +34,16 @@ def record(
     as_json: Annotated[bool, typer.Option("--json", help="print the summaries as JSON")] = False,
 ) -> None:
     """Record CausalWorld rollouts and interventions into MCAP."""
+    from cfdata.recording.recorder import identical_notice
     from cfdata.recording.recorder import record as run
 
     with shell.guard("finished episodes are kept in the .partial file(s)"):
         config = config.validate()
         with shell.counter(f"recording {config.mode.value}", config.count) as advance:
             paths = run(config, progress=advance, force=force)
+        notice = identical_notice(config, paths)
+    if notice is not None:
+        typer.echo(notice, err=True)
     if as_json:
         from cfdata.format.summary import summaries
 

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from cfdata.recording.config import Mode
+from cfdata.recording.config import NO_INTERVENTION, Mode
 from tests.helpers import fit_model, make
 
 
@@ -30,8 +30,15 @@ def paper_file(rec_dir) -> Path:
 
 @pytest.fixture(scope="session")
 def plain_file(rec_dir) -> Path:
+    """Two plain episodes from CausalWorld's default start (no intervention at reset)."""
     return make(
-        rec_dir, "plain", mode=Mode.PLAIN, count=2, episode_steps=25, confounders=(), intervene=None
+        rec_dir,
+        "plain",
+        mode=Mode.PLAIN,
+        count=2,
+        episode_steps=25,
+        confounders=(),
+        intervene=NO_INTERVENTION,
     )
 
 

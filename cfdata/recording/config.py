@@ -15,7 +15,7 @@ from cfdata.sim.ranges import ConfounderRange, ranges_option
 
 class Mode(StrEnum):
     """``counterfactual``: CoPhy triplets done right. ``paper``: the reference code's data
-    generation. ``plain``: ordinary full episodes."""
+    generation. ``plain``: ordinary full episodes, a new goal at every reset by default."""
 
     COUNTERFACTUAL = "counterfactual"
     PAPER = "paper"
@@ -44,12 +44,17 @@ def parse_confounders(text: str) -> tuple[Target, ...] | None:
     return () if text == "none" else tuple(parse_targets(text))
 
 
-#: ``--intervene none``: no do-intervention (plain mode only; a triplet needs one).
+#: ``--intervene none``: no do-intervention (plain mode only; a triplet needs one): every plain
+#: episode starts from CausalWorld's default start.
 NO_INTERVENTION = "none"
+#: The do-intervention of every mode unless one is given (in plain mode, at every reset: the
+#: paper's training, "goal intervention every reset").
+DEFAULT_INTERVENTION = Target.GOAL_POSE
 
 
 def parse_intervention(text: str) -> Target | str | None:
-    """``default`` (None: the mode's), ``none`` (:data:`NO_INTERVENTION`) or one target."""
+    """``default`` (None: :data:`DEFAULT_INTERVENTION`), ``none`` (:data:`NO_INTERVENTION`) or one
+    target."""
     if text == "default":
         return None
     if text == NO_INTERVENTION:
@@ -81,10 +86,11 @@ class RecordConfig:
         parse=parse_confounders,
         text="default",
     )
-    intervene: Target | None = option(
+    intervene: Target | str | None = option(
         None,
         "the do-intervention turning A into C (goal_pose, block_pose, ...); in plain mode one "
-        "at every reset. 'default': goal_pose, none in plain mode",
+        "drawn at every reset from --intervene-space, seeded per episode. 'default': goal_pose; "
+        "'none' (plain mode only): CausalWorld's default start at every reset",
         parse=parse_intervention,
         text="default",
         choices=("default", "none", *(t.value for t in Target)),
@@ -124,15 +130,19 @@ class RecordConfig:
         if self.confounders is None:
             default = DEFAULT_CONFOUNDERS if self.mode is Mode.COUNTERFACTUAL else ()
             object.__setattr__(self, "confounders", default)
-        if self.intervene == NO_INTERVENTION:
-            if self.mode is not Mode.PLAIN:
-                raise ConfigError(
-                    f"--intervene none: a {self.mode.value} triplet needs a do-intervention "
-                    "(goal_pose by default); no intervention is for plain mode"
-                )
-            object.__setattr__(self, "intervene", None)
-        if self.intervene is None and self.mode is not Mode.PLAIN:
-            object.__setattr__(self, "intervene", Target.GOAL_POSE)
+        if self.intervene is None:
+            object.__setattr__(self, "intervene", DEFAULT_INTERVENTION)
+        elif self.intervene == NO_INTERVENTION and self.mode is not Mode.PLAIN:
+            raise ConfigError(
+                f"--intervene none: a {self.mode.value} triplet needs a do-intervention "
+                "(goal_pose by default); no intervention is for plain mode"
+            )
+
+    @property
+    def do_target(self) -> Target | None:
+        """The do-intervention's target (in plain mode the one drawn at every reset); None for
+        ``--intervene none``."""
+        return None if self.intervene == NO_INTERVENTION else Target(self.intervene)
 
     def validate(self) -> RecordConfig:
         task_spec(self.task)
@@ -161,9 +171,10 @@ class RecordConfig:
                 )
         if self.start_time is not None and not 0 <= self.start_time < 4e9:
             raise ConfigError(f"--start-time must be a Unix time in seconds, got {self.start_time}")
-        if self.mode is Mode.COUNTERFACTUAL and self.intervene in self.confounders:
+        if self.mode is not Mode.PAPER and self.intervene in self.confounders:
+            plain = "; in plain mode add --intervene none" if self.mode is Mode.PLAIN else ""
             raise ConfigError(
-                f"{self.intervene} cannot be both a confounder and the do-intervention"
+                f"{self.intervene} cannot be both a confounder and the do-intervention{plain}"
             )
         if Space.RANGE in (self.space, self.intervene_space):
             raise ConfigError("give explicit ranges with --confounder-range, not --space range")
@@ -184,6 +195,6 @@ class RecordConfig:
         d = asdict(self)
         d["out"] = str(self.out)
         d["confounders"] = [t.value for t in self.confounders]
-        d["intervene"] = self.intervene.value if self.intervene else None
+        d["intervene"] = None if self.do_target is None else self.do_target.value
         d["confounder_range"] = [str(r) for r in self.confounder_range]
         return {k: (v.value if isinstance(v, StrEnum) else v) for k, v in d.items()}

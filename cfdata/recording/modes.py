@@ -190,9 +190,12 @@ class ItemGenerator:
         return ItemResult([ep], [link])
 
     def _plain(self, index: int, seed: int) -> ItemResult:
+        """An ordinary episode from a start drawn with the item's generator: the confounders
+        (``--space``) and, unless ``--intervene none``, the do-intervention (a new goal by
+        default, from ``--intervene-space``) latched at reset, as the paper's training resets."""
         cfg, env = self.cfg, self.env
         conf = self._confounders()
-        targets = [cfg.intervene] if cfg.intervene is not None else []
+        targets = [] if cfg.do_target is None else [cfg.do_target]  # drawn with the item's seed
         obs0 = self._sampled_reset(conf, targets)
         initial = env.state_variables()
         r = rollout(env, self.actor, obs0, cfg.episode_steps)

@@ -6,6 +6,7 @@ not depend on ``--workers``; only their split into shard files does.
 
 from __future__ import annotations
 
+import hashlib
 import importlib.metadata as md
 import json
 import multiprocessing as mp
@@ -28,7 +29,7 @@ from cfdata.format.layout import LAYOUT
 from cfdata.format.manifest import manifest_path, write_manifest
 from cfdata.format.urdf import trifinger_urdf
 from cfdata.format.writer import RecordingWriter, partial_path
-from cfdata.recording.config import RecordConfig
+from cfdata.recording.config import Mode, RecordConfig
 from cfdata.recording.modes import ItemGenerator
 from cfdata.sim.actors import load_actor
 from cfdata.sim.env import CausalWorldEnv
@@ -191,6 +192,41 @@ def record(
         return _record(cfg, actor, progress)
 
 
+def identical_episodes(paths: list[Path]) -> int:
+    """How many episodes ``paths`` hold when there are two or more and all of them have the
+    same observations bit for bit; 0 otherwise (read back one file at a time, stopping at the
+    first that differs)."""
+    from cfdata.format.reader import open_recording
+
+    first, count = None, 0
+    for path in paths:
+        for ep in open_recording(path).episodes():
+            obs = ep.observations
+            digest = hashlib.blake2b(obs.tobytes() + repr(obs.shape).encode()).digest()
+            if first is not None and digest != first:
+                return 0
+            first, count = digest, count + 1
+    return count if count > 1 else 0
+
+
+def identical_notice(cfg: RecordConfig, paths: list[Path]) -> str | None:
+    """One line to show when every episode of the plain recording ``cfg`` wrote into ``paths``
+    is the same (``cfdata record`` prints it on stderr); None otherwise, for the other modes
+    (whose episodes always differ) and for shards not on this machine."""
+    if cfg.mode is not Mode.PLAIN or cfg.count < 2 or not all(p.is_file() for p in paths):
+        return None
+    n = identical_episodes(paths)
+    if n == 0:
+        return None
+    why = (
+        "every reset is the default start, with --intervene none, and the actor is "
+        "deterministic; by default every reset draws a new goal"
+        if cfg.do_target is None and not cfg.confounders
+        else "their starts and actions give the same observations"
+    )
+    return f"cfdata: all {n} episodes are identical ({why})"
+
+
 def _record(cfg: RecordConfig, actor: Policy | None, progress: Callable[[int], None]) -> list[Path]:
     if cfg.ray is not None:
         from cfdata.recording.ray_backend import record_on_ray
@@ -246,4 +282,4 @@ def _record_local(cfg: RecordConfig, progress: Callable[[int], None]) -> list[Pa
     return shard_paths(cfg)
 
 
-__all__ = ["record", "record_shard", "shard_paths"]
+__all__ = ["identical_notice", "record", "record_shard", "shard_paths"]
