@@ -5,6 +5,7 @@ and no input is ever changed."""
 from __future__ import annotations
 
 import json
+import zipfile
 from pathlib import Path
 
 import pytest
@@ -16,6 +17,7 @@ from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import open_recording
 from cfdata.format.writer import RecordingWriter
 from cfmodels.cli import app as cfmodels_app
+from tests import crafted
 from tests.helpers import RawHeader
 
 pytestmark = pytest.mark.slow
@@ -93,7 +95,7 @@ def _foreign(tmp: Path) -> Path:
 def corpus(cf_file, tmp_path_factory) -> dict[str, Path]:
     tmp = tmp_path_factory.mktemp("hostile")
     files = {}
-    for name, data in _bytes_variants(cf_file).items():
+    for name, data in {**_bytes_variants(cf_file), **crafted.claims(cf_file)}.items():
         files[name] = tmp / f"{name.replace(' ', '-').replace('%', 'pc')}.mcap"
         files[name].write_bytes(data)
     files.update(_header_variants(cf_file, tmp))
@@ -142,7 +144,7 @@ def test_no_command_fails_badly_on_any_hostile_input(corpus, cf_model, tmp_path,
         if r.exit_code == 2:
             lines = [ln for ln in r.output.splitlines() if ln.strip()]
             assert len(lines) == 1 and lines[0].startswith("error:"), where
-        if name.startswith("flip") and args[0] == "validate":
+        if name.startswith(("flip", "claims")) and args[0] == "validate":
             assert r.exit_code != 0, f"{name}: validate did not see the flipped bit"
         tried += 1
         assert _snapshot(path) == before, f"{name}: an input was changed"
@@ -207,6 +209,28 @@ def small_run(tmp_path_factory) -> Path:
     return run
 
 
+def _npy_bytes(array) -> bytes:
+    import io
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    np.save(buf, array)
+    return buf.getvalue()
+
+
+def _npy_claim() -> bytes:
+    """A .npy header claiming 10**12 float64 values, followed by 64 bytes."""
+    import io
+
+    import numpy as np
+
+    buf = io.BytesIO()
+    header = {"descr": "<f8", "fortran_order": False, "shape": (10**12,)}
+    np.lib.format.write_array_header_1_0(buf, header)
+    return buf.getvalue() + bytes(64)
+
+
 def _damaged(cf_model: Path, run: Path, fit_file: Path):
     """(name, what to break in a copy at ``d``, the command reading it), class 14: files that
     are not what they claim."""
@@ -235,6 +259,13 @@ def _damaged(cf_model: Path, run: Path, fit_file: Path):
         arrays["observations"] = np.array([{"a": 1}] * 3, dtype=object)
         np.savez(path, **arrays)
 
+    def buffer_claim(d):
+        path = d / "run/checkpoints/step-000000040/replay.npz"
+        arrays = dict(np.load(path, allow_pickle=False))
+        with zipfile.ZipFile(path, "w") as z:
+            for k, v in arrays.items():
+                z.writestr(f"{k}.npy", _npy_claim() if k == "observations" else _npy_bytes(v))
+
     sac = ["cftrain", "sac", "--variant", "cf-intervene", "--cf-model", "{d}/m", "--steps", 5]
     sac += ["--out", "{d}/new"]
     resume = ["cftrain", "sac", "--out", "{d}/run", "--steps", 60, "--checkpoint-every", 20]
@@ -247,6 +278,8 @@ def _damaged(cf_model: Path, run: Path, fit_file: Path):
         ("model without horizon", drop("horizon"), sac),
         ("rep of objects", object_npy("m/causal_rep.npy"), sac),
         ("rep of random bytes", write("m/causal_rep.npy", os.urandom(200)), sac),
+        ("rep claiming 10**12 floats", write("m/causal_rep.npy", _npy_claim()), sac),
+        ("replay buffer claiming 10**12 floats", buffer_claim, resume),
         ("replay buffer of objects", object_buffer, resume),
         (
             "replay buffer of bytes",
@@ -344,3 +377,83 @@ def test_viz_checks_what_its_siblings_check(cf_model, fit_file, cf_file, tmp_pat
     assert not (tmp_path / "v.rrd").exists() and not (tmp_path / "run").exists()
     r = cli.run("cfmodels", *viz, partial, "--model", cf_model, "--allow-incomplete")
     assert r.exit_code == 0, r.output
+
+
+def _two_shards(cf_file, bucket: Path) -> Path:
+    """A manifest over two copies of ``cf_file`` in ``bucket``, as the recorder writes it."""
+    from cfdata.format.manifest import write_manifest
+
+    bucket.mkdir(parents=True)
+    shards = [bucket / f"d-0{k}of02.mcap" for k in (1, 2)]
+    for s in shards:
+        s.write_bytes(cf_file.read_bytes())
+    return write_manifest(bucket / "d.mcap", shards, [range(0, 3), range(3, 6)], {})
+
+
+def _tree(folder: Path) -> dict:
+    """Every file and folder under ``folder``, with the files' bytes."""
+    return {
+        p.relative_to(folder).as_posix(): p.read_bytes() if p.is_file() else None
+        for p in sorted(folder.rglob("*"))
+    }
+
+
+def test_a_refused_fetch_leaves_nothing_and_never_touches_a_users_file(cf_file, tmp_path):
+    """A fetch refused after it started (a shard that is not its manifest's, a shard not there,
+    a manifest that cannot be read) leaves no folder, no manifest without its shards and no
+    file of its own; a user's file named like its temporary one is never written or removed."""
+    from tests import cli
+
+    manifest = _two_shards(cf_file, tmp_path / "bucket")
+    shard, good = tmp_path / "bucket/d-02of02.mcap", manifest.read_bytes()
+    work = tmp_path / "work"
+    (work / "mine").mkdir(parents=True)
+    (work / "mine/notes.txt").write_text("mine")
+    (work / "mine/d-01of02.mcap.partial").write_bytes(b"an unrecovered recording of mine")
+    before = _tree(work)
+    data = shard.read_bytes()
+    shard.write_bytes(data[:-1] + bytes([data[-1] ^ 1]))
+    cases = [("does not match the SHA-256", lambda: None)]
+    cases.append(("d-02of02.mcap is not there", shard.unlink))
+    cases.append(("not a readable cfdata manifest", lambda: manifest.write_text("{")))
+    for expected, damage in cases:
+        damage()
+        for out in (work / "a/b", work / "mine"):
+            r = cli.run("cfdata", "fetch", f"file://{manifest}", "--out", out)
+            assert expected in cli.one_line_error(r), r.output
+            assert _tree(work) == before, f"{expected}: a refused fetch into {out} left files"
+    manifest.write_bytes(good)
+    shard.write_bytes(data)
+    r = cli.run("cfdata", "fetch", f"file://{manifest}", "--out", work / "mine")
+    assert r.exit_code == 0, r.output
+    after = _tree(work)
+    assert {k: after[k] for k in before} == before  # the user's files, as they were
+    assert after["mine/d.manifest.json"] == good and after["mine/d-02of02.mcap"] == data
+    assert sorted(set(after) - set(before)) == [
+        "mine/.cfdata-fetched.json", "mine/d-01of02.mcap", "mine/d-02of02.mcap",
+        "mine/d.manifest.json",
+    ]  # fmt: skip
+
+
+def test_an_export_removes_only_what_it_made(cf_file, tmp_path):
+    """Folders of a user's named as an export's temporary ones (``OUT.partial``,
+    ``OUT.replaced``, the Minari datasets path's ``.partial``) survive every export, also
+    with --force."""
+    from tests import cli
+
+    theirs = ["e.partial", "e.replaced", "m.partial", "m/cf/t-v0.partial", "m/cf/t-v0.replaced"]
+    for name in theirs:
+        (tmp_path / name).mkdir(parents=True)
+        (tmp_path / name / "notes.txt").write_text(f"{name}: mine")
+    before = _tree(tmp_path)
+    minari = ["--format", "minari", "--dataset-id", "cf/t-v0"]
+    for args in (["--out", tmp_path / "e"], ["--out", tmp_path / "m", *minari]):
+        for force in ([], ["--force"]):
+            r = cli.run("cfdata", "export", cf_file, *args, *force)
+            assert r.exit_code == 0, r.output
+            after = _tree(tmp_path)
+            assert {k: after.get(k) for k in before} == before, f"{args} {force}: {r.output}"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["e", *theirs[:2], "m", theirs[2]]
+    assert sorted(p.name for p in (tmp_path / "m/cf").iterdir()) == [
+        "t-v0", "t-v0.partial", "t-v0.replaced",
+    ]  # fmt: skip

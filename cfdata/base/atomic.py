@@ -11,12 +11,24 @@ Example:
     (False, 'u.npy.partial')
     >>> out.read_bytes(), tmp.exists()
     (b'whole', False)
+
+A whole folder is written under a fresh name beside its target and swapped in:
+
+    >>> new = fresh(out.with_name("export"), PARTIAL_TAG, folder=True)
+    >>> new.name.startswith("export.partial-")
+    True
+    >>> _ = (new / "steps.parquet").write_bytes(b"new")
+    >>> swap_folder(new, out.with_name("export"))
+    >>> (out.with_name("export") / "steps.parquet").read_bytes(), new.exists()
+    (b'new', False)
 """
 
 from __future__ import annotations
 
 import contextlib
 import os
+import secrets
+import shutil
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -24,6 +36,9 @@ from pathlib import Path
 PARTIAL_SUFFIX = ".partial"
 #: The suffix of a small file (JSON, a pointer) being replaced.
 TMP_SUFFIX = ".tmp"
+#: :func:`fresh` names: ``NAME.partial-XXXXXXXX`` being written, ``NAME.old-XXXXXXXX`` the folder
+#: a :func:`swap_folder` replaces, until it is deleted.
+PARTIAL_TAG, OLD_TAG = "partial", "old"
 
 
 def partial_path(path: Path, suffix: str = PARTIAL_SUFFIX) -> Path:
@@ -43,6 +58,59 @@ def replacing(path: Path, suffix: str = TMP_SUFFIX) -> Iterator[Path]:
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def fresh(path: Path, tag: str, folder: bool = False) -> Path:
+    """A new empty file (or folder) beside ``path``, named ``NAME.TAG-XXXXXXXX`` (random hex)
+    and created exclusively: it is this process's alone, so no file or folder of anyone else's
+    is ever written into or removed through it. Made with the umask's permissions (unlike
+    :mod:`tempfile`'s private ones), so that it can be renamed into place as it is."""
+    path = Path(path)
+    while True:
+        tmp = path.with_name(f"{path.name}.{tag}-{secrets.token_hex(4)}")
+        try:
+            if folder:
+                os.mkdir(tmp, 0o777)
+            else:
+                os.close(os.open(tmp, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o666))
+            return tmp
+        except FileExistsError:
+            continue
+
+
+@contextlib.contextmanager
+def replacing_fresh(path: Path, tag: str = PARTIAL_TAG) -> Iterator[Path]:
+    """:func:`replacing` under a :func:`fresh` name: for files written among someone else's,
+    where a fixed temporary name could be one of theirs."""
+    tmp = fresh(path, tag)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
+
+
+def swap_folder(new: Path, path: Path) -> None:
+    """Put the folder ``new`` (beside ``path``: one filesystem) at ``path``. An existing ``path``
+    is first moved aside to a :func:`fresh` ``PATH.old-XXXXXXXX``, ``new`` is moved in, and only
+    then is the old folder deleted; if ``new`` cannot be moved in, the old folder goes back.
+    Killed between the two renames, the old folder is kept under its ``.old-`` name."""
+    new, path = Path(new), Path(path)
+    if not path.exists():
+        os.replace(new, path)
+        return
+    aside = fresh(path, OLD_TAG, folder=True)
+    try:
+        os.replace(path, aside)  # onto the empty folder just made for it
+    except BaseException:
+        aside.rmdir()
+        raise
+    try:
+        os.replace(new, path)
+    except BaseException:
+        os.replace(aside, path)
+        raise
+    shutil.rmtree(aside)
 
 
 def write_bytes(path: Path, data: bytes) -> None:

@@ -9,8 +9,8 @@ each (N + 1, 1), one row per observation: ``episode`` (the recorded id), ``tripl
 observation) and ``privileged_<confounder>``: the true confounders, for evaluation only. The
 triplet links and the intervention events are in the Parquet export (``--format parquet``).
 
-The dataset is written to ``OUT/DATASET_ID`` (under ``OUT.partial`` until complete); read it with
-``MINARI_DATASETS_PATH=OUT`` and ``minari.load_dataset(DATASET_ID)``.
+The dataset is written to ``OUT/DATASET_ID`` (under a fresh name beside it until complete); read
+it with ``MINARI_DATASETS_PATH=OUT`` and ``minari.load_dataset(DATASET_ID)``.
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.base.atomic import partial_path
+from cfdata.base.atomic import PARTIAL_TAG, fresh, swap_folder
 from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_replaceable, mark_written
@@ -123,9 +123,8 @@ def export_minari(
     allow_incomplete: bool = False,
 ) -> tuple[Path, int]:
     """Write the Minari dataset ``dataset_id`` under ``out``; returns its folder and the number
-    of episodes."""
-    import minari
-
+    of episodes. Written under a fresh ``DATASET_ID.partial-XXXXXXXX`` beside it and swapped
+    in when complete (:func:`cfdata.base.atomic.swap_folder`)."""
     out = Path(out)
     target = out / dataset_id
     check_replaceable(target, force)
@@ -134,31 +133,36 @@ def export_minari(
     if not episodes:
         raise ConfigError("no complete episode to export")
     confounders = sorted({c for ep in episodes for c in ep.confounders})
-    observation_space, action_space = spaces(recordings[0].header.action_dim or N_JOINTS)
-    with output_lock(target):
-        partial = partial_path(out)
-        shutil.rmtree(partial, ignore_errors=True)
-        with _datasets_path(partial), warnings.catch_warnings():
-            # no evaluation env of its own: the recording's is the one to evaluate in
-            warnings.filterwarnings("ignore", category=UserWarning, module="minari")
-            minari.create_dataset_from_buffers(
-                dataset_id,
-                [buffer(ep, k, confounders) for k, ep in enumerate(episodes)],
-                env=_described_env(recordings[0].task, observation_space, action_space),
-                algorithm_name=", ".join(sorted({ep.actor for ep in episodes})),
-                author={AUTHOR},
-                code_permalink=permalink(),
-                description=(
-                    f"CausalWorld {recordings[0].task} ({recordings[0].mode}) recorded by "
-                    f"cfdata: {ACTIONS}. Observations as the agent saw them; {NORMALISATION}. "
-                    "infos privileged_* hold the true confounders, for evaluation only."
-                ),
-                data_format="arrow",
-            )
-        mark_written(partial / dataset_id, "cfdata export --format minari")
-        if target.exists():
-            shutil.rmtree(target)
-        target.parent.mkdir(parents=True, exist_ok=True)
-        os.replace(partial / dataset_id, target)
-        shutil.rmtree(partial, ignore_errors=True)
+    with output_lock(target):  # its folder is made: the fresh folder goes beside the target
+        partial = fresh(target, PARTIAL_TAG, folder=True)  # this export's own datasets path
+        try:
+            _create(partial, dataset_id, recordings, episodes, confounders)
+            swap_folder(partial / dataset_id, target)
+        finally:
+            shutil.rmtree(partial, ignore_errors=True)
     return target, len(episodes)
+
+
+def _create(partial: Path, dataset_id: str, recordings, episodes, confounders) -> None:
+    """The Minari dataset ``dataset_id`` under the datasets path ``partial``, marked as written."""
+    import minari
+
+    observation_space, action_space = spaces(recordings[0].header.action_dim or N_JOINTS)
+    with _datasets_path(partial), warnings.catch_warnings():
+        # no evaluation env of its own: the recording's is the one to evaluate in
+        warnings.filterwarnings("ignore", category=UserWarning, module="minari")
+        minari.create_dataset_from_buffers(
+            dataset_id,
+            [buffer(ep, k, confounders) for k, ep in enumerate(episodes)],
+            env=_described_env(recordings[0].task, observation_space, action_space),
+            algorithm_name=", ".join(sorted({ep.actor for ep in episodes})),
+            author={AUTHOR},
+            code_permalink=permalink(),
+            description=(
+                f"CausalWorld {recordings[0].task} ({recordings[0].mode}) recorded by "
+                f"cfdata: {ACTIONS}. Observations as the agent saw them; {NORMALISATION}. "
+                "infos privileged_* hold the true confounders, for evaluation only."
+            ),
+            data_format="arrow",
+        )
+    mark_written(partial / dataset_id, "cfdata export --format minari")

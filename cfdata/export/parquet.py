@@ -29,7 +29,6 @@ Example:
 
 from __future__ import annotations
 
-import os
 import shutil
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -40,7 +39,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from cfdata.base import jsonfile
-from cfdata.base.atomic import partial_path
+from cfdata.base.atomic import PARTIAL_TAG, fresh, swap_folder
 from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_replaceable, mark_written
@@ -253,8 +252,8 @@ def open_all(files: list[Path], allow_incomplete: bool) -> tuple[list[Recording]
 
 def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: bool = False):
     """Write ``OUT/`` (see the module docstring) from ``files``; returns an :class:`ExportResult`.
-    Written under ``OUT.partial`` and renamed when complete; an existing ``OUT`` is kept unless
-    ``force``."""
+    Written under a fresh ``OUT.partial-XXXXXXXX`` and swapped in when complete
+    (:func:`cfdata.base.atomic.swap_folder`); an existing ``OUT`` is kept unless ``force``."""
     out = Path(out)
     names = [Path(f).name for f in files]
     if len(set(names)) != len(names):
@@ -263,41 +262,44 @@ def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: 
     recordings, missing = open_all(files, allow_incomplete)
     confounders = sorted({c for r in recordings for ep in r.episodes() for c in ep.confounders})
     with output_lock(out):
-        partial = partial_path(out)
-        shutil.rmtree(partial, ignore_errors=True)
-        partial.mkdir(parents=True)
-        tables: dict[str, list[pa.Table]] = {"steps": [], "triplets": [], "interventions": []}
-        for rec in recordings:
-            name, episodes = rec.path.name, list(rec.episodes())
-            if not episodes:
-                continue
-            tables["steps"].append(
-                step_table(name, episodes, Denormaliser.from_header(rec.header), confounders)
-            )
-            by_id = {e.episode: e for e in episodes}
-            tables["triplets"].append(triplet_table(name, rec, by_id, confounders))
-            tables["interventions"].append(intervention_table(name, episodes))
-        description = describe(recordings)
-        meta = {b"cfdata.export": jsonfile.dumps(description).encode()}
-        counts = {}
-        for kind, parts in tables.items():
-            table = _concat(parts) if parts else pa.table({})
-            counts[kind] = table.num_rows
-            pq.write_table(table.replace_schema_metadata(meta), partial / f"{kind}.parquet")
-        jsonfile.write(partial / "dataset.json", description)
-        jsonfile.write(partial / "stats.json", dataset_stats(recordings))
-        (partial / "README.md").write_text("\n".join(card(r) for r in recordings))
-        mark_written(partial, "cfdata export")
-        old = out.with_name(out.name + ".replaced")
-        if out.exists():  # --force: the old export goes only once the new one is complete
-            shutil.rmtree(old, ignore_errors=True)
-            os.replace(out, old)
-        os.replace(partial, out)
-        shutil.rmtree(old, ignore_errors=True)
-    episodes = int(sum(t.column("is_last").to_numpy().sum() for t in tables["steps"]))
+        partial = fresh(out, PARTIAL_TAG, folder=True)
+        try:
+            counts, episodes = _write(recordings, confounders, partial)
+            swap_folder(partial, out)  # --force: the old export goes once the new one is in
+        finally:
+            shutil.rmtree(partial, ignore_errors=True)  # this export's own, if it was not moved
     return ExportResult(
         out, len(recordings), episodes, counts["steps"], counts["triplets"], missing
     )
+
+
+def _write(recordings: list[Recording], confounders: list[str], partial: Path):
+    """Every file of the export into the folder ``partial``, marked as written; the number of
+    rows of each table and the number of episodes."""
+    tables: dict[str, list[pa.Table]] = {"steps": [], "triplets": [], "interventions": []}
+    for rec in recordings:
+        name, episodes = rec.path.name, list(rec.episodes())
+        if not episodes:
+            continue
+        tables["steps"].append(
+            step_table(name, episodes, Denormaliser.from_header(rec.header), confounders)
+        )
+        by_id = {e.episode: e for e in episodes}
+        tables["triplets"].append(triplet_table(name, rec, by_id, confounders))
+        tables["interventions"].append(intervention_table(name, episodes))
+    description = describe(recordings)
+    meta = {b"cfdata.export": jsonfile.dumps(description).encode()}
+    counts = {}
+    for kind, parts in tables.items():
+        table = _concat(parts) if parts else pa.table({})
+        counts[kind] = table.num_rows
+        pq.write_table(table.replace_schema_metadata(meta), partial / f"{kind}.parquet")
+    jsonfile.write(partial / "dataset.json", description)
+    jsonfile.write(partial / "stats.json", dataset_stats(recordings))
+    (partial / "README.md").write_text("\n".join(card(r) for r in recordings))
+    mark_written(partial, "cfdata export")
+    episodes = int(sum(t.column("is_last").to_numpy().sum() for t in tables["steps"]))
+    return counts, episodes
 
 
 def _concat(parts: list[pa.Table]) -> pa.Table:

@@ -3,7 +3,9 @@ so that a sharded dataset is read as one (``cfdata info``, ``cfmodels fit``,
 :func:`open_dataset`).
 
 ``NAME.manifest.json`` beside the shards (``NAME-01of04.mcap`` ...), written once every shard is
-complete, whatever the backend (local processes or Ray). Shard paths are relative to it.
+complete, whatever the backend (local processes or Ray). Shard paths are relative to it; each
+shard's entry gives its items, its SHA-256 and its size (:func:`shard_problems`, what
+``cfdata validate`` checks).
 
 Example:
     >>> ds = open_dataset(cf_file)  # a manifest gives every shard, in item order
@@ -52,7 +54,7 @@ def write_manifest(out: Path, shards: list[Path], items: list[range], config: di
         "shards": [
             {
                 "file": Path(s).name, "first_item": r.start, "item_count": len(r),
-                "sha256": sha256_file(Path(s)),
+                "sha256": sha256_file(Path(s)), "size": Path(s).stat().st_size,
             }
             for s, r in zip(shards, items, strict=True)
         ],
@@ -69,20 +71,42 @@ def shard_name(name, manifest) -> str:
     return name
 
 
-def shard_files(path: Path) -> list[Path]:
-    """The shard files a manifest names, in item order; a missing one is a one-line error."""
-    path = Path(path)
+def _entries(path: Path) -> list[dict]:
+    """The shard entries of the manifest ``path``, in item order, their names checked."""
     try:
         obj = json.loads(path.read_text())
         entries = sorted(obj["shards"], key=lambda s: s["first_item"])
-        names = [shard_name(s["file"], path) for s in entries]
+        for s in entries:
+            shard_name(s["file"], path)
     except (OSError, ValueError, KeyError, TypeError):
         raise ConfigError(f"{path}: not a readable cfdata manifest") from None
-    files = [path.parent / n for n in names]
+    return entries
+
+
+def shard_files(path: Path) -> list[Path]:
+    """The shard files a manifest names, in item order; a missing one is a one-line error."""
+    path = Path(path)
+    files = [path.parent / s["file"] for s in _entries(path)]
     missing = [f.name for f in files if not f.is_file()]
     if missing:
         raise ConfigError(f"{path} names missing shards: {', '.join(missing)}")
     return files
+
+
+def shard_problems(manifest: Path, shard: Path) -> list[str]:
+    """How the file ``shard`` differs from what ``manifest`` gives for it: its size and its
+    SHA-256 (a shard of a manifest older than sizes is checked on its hash alone)."""
+    manifest, shard = Path(manifest), Path(shard)
+    entry = next((s for s in _entries(manifest) if s["file"] == shard.name), None)
+    if entry is None:
+        return [f"{manifest.name} does not name {shard.name}"]
+    size, sha = entry.get("size"), entry.get("sha256")
+    actual = shard.stat().st_size
+    if size is not None and actual != size:
+        return [f"{actual} bytes, but {manifest.name} gives {size}"]
+    if sha is not None and sha256_file(shard) != sha:
+        return [f"its SHA-256 is not the one {manifest.name} gives"]
+    return []
 
 
 def expand(patterns: list[str | Path]) -> list[Path]:
@@ -90,23 +114,32 @@ def expand(patterns: list[str | Path]) -> list[Path]:
     (their ``*.mcap``), manifests (their shards, in item order), globs (expanded here when the
     shell did not) and URIs (fetched into the local cache, :mod:`cfdata.format.remote`). The one
     reading of file arguments for every command and :func:`open_dataset`."""
+    return list(expand_sources(patterns))
+
+
+def expand_sources(patterns: list[str | Path]) -> dict[Path, Path | None]:
+    """:func:`expand`'s files, each with the manifest that named it (``None`` for a file named
+    otherwise), in the same order."""
     import glob
 
     from cfdata.base.errors import RecordingNotFoundError
     from cfdata.format.remote import fetch, is_uri
 
-    out: list[Path] = []
+    out: list[tuple[Path, Path | None]] = []
     for p in patterns:
         path = fetch(p) if is_uri(p) else Path(p)
         if path.is_dir():
-            found = sorted(path.glob("*.mcap"))
+            found = [(f, None) for f in sorted(path.glob("*.mcap"))]
         elif is_manifest(path) and path.exists():
-            found = shard_files(path)
+            found = [(f, path) for f in shard_files(path)]
         elif path.exists():
-            found = [path]
+            found = [(path, None)]
         else:
-            found = sorted(Path(m) for m in glob.glob(str(p)))
-            found = [f for m in found for f in (shard_files(m) if is_manifest(m) else [m])]
+            found = [
+                f
+                for m in sorted(Path(m) for m in glob.glob(str(p)))
+                for f in ([(s, m) for s in shard_files(m)] if is_manifest(m) else [(m, None)])
+            ]
         if not found and path.is_dir():
             raise RecordingNotFoundError(f"{p}: a folder without *.mcap recordings")
         if not found and not glob.has_magic(str(p)):
@@ -116,7 +149,10 @@ def expand(patterns: list[str | Path]) -> list[Path]:
         out.extend(found)
     if not out:
         raise RecordingNotFoundError("no recordings given")
-    return list(dict.fromkeys(out))
+    sources: dict[Path, Path | None] = {}
+    for f, m in out:
+        sources.setdefault(f, m)
+    return sources
 
 
 def open_dataset(path: Path | str | list):

@@ -18,12 +18,13 @@ Example:
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 from pathlib import Path
 
-from cfdata.base.atomic import PARTIAL_SUFFIX, replacing, write_text
+from cfdata.base.atomic import PARTIAL_SUFFIX, replacing_fresh, write_text
 from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_output_folder
@@ -96,10 +97,13 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
     a folder of the cache named after ``uri``); the local path of what ``uri`` names.
 
     A file already there is kept only when its content is the source's: a shard's SHA-256
-    against the one its manifest gives, any other file against its hash when it was fetched
-    from a source of the same size and mtime (and, for a file fetched by nobody, against the
-    source's own content). In ``folder`` a differing file is never overwritten (one line); in
-    the cache it is replaced. A copy whose hash is not the manifest's is refused."""
+    against the one its manifest gives, the manifest against the one read from the source, a
+    single recording against its hash when it was fetched from a source of the same size and
+    mtime (and, for a file fetched by nobody, against the source's own content). In ``folder`` a
+    differing file is never overwritten (one line); in the cache it is replaced. A copy whose
+    hash is not the manifest's is refused. Every file is checked before any is written, each
+    is copied under a fresh temporary name and renamed, and the manifest comes last, once
+    every shard is in place; a refused fetch removes the files and folders it made."""
     import pyarrow
     import pyarrow.fs
 
@@ -115,9 +119,25 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
         raise ConfigError(f"cannot fetch {uri}: {_why(exc)}") from None
     if missing:  # before anything is made here
         raise ConfigError(f"{uri} is not there")
-    # one fetch into a folder at a time, the others waiting (loader workers share the cache)
-    with output_lock(folder, wait=True):
-        return _fetch_all(fs, uri, path, folder, cached)
+    made = _folders_to_make(folder)
+    try:
+        # one fetch into a folder at a time, the others waiting (loader workers share the cache)
+        with output_lock(folder, wait=True):
+            return _fetch_all(fs, uri, path, folder, cached)
+    except BaseException:
+        for f in made:  # deepest first; only those still empty (nothing of anyone else's)
+            with contextlib.suppress(OSError):
+                f.rmdir()
+        raise
+
+
+def _folders_to_make(folder: Path) -> list[Path]:
+    """``folder`` and its ancestors that do not exist yet, deepest first."""
+    out = []
+    while not folder.exists() and folder != folder.parent:
+        out.append(folder)
+        folder = folder.parent
+    return out
 
 
 def _fetch_all(fs, uri: str, path: str, folder: Path, cached: bool) -> Path:
@@ -126,56 +146,110 @@ def _fetch_all(fs, uri: str, path: str, folder: Path, cached: bool) -> Path:
     parent, name = path.rsplit("/", 1) if "/" in path else ("", path)
     fetched = _read_fetched(folder)
     base = uri.rsplit("/", 1)[0]  # the folder the manifest and its shards are in
+    written: list[Path] = []
     try:
-        expected: dict[str, str | None] = {name: None}
-        if is_manifest(Path(name)):
-            with fs.open_input_stream(path) as f:
-                manifest = json.loads(f.read())
-            expected.update(
-                {shard_name(s["file"], uri): s.get("sha256") for s in manifest["shards"]}
-            )
+        data, files = _listing(fs, uri, path, name)
         folder.mkdir(parents=True, exist_ok=True)  # once the manifest is known to be sound
-        for n, sha in expected.items():
-            src = f"{parent}/{n}" if parent else n
-            fetched[n] = _fetch_one(fs, src, folder / n, sha, fetched.get(n), cached, base)
+        sources = {n: f"{parent}/{n}" if parent else n for n in files}
+        # every file checked before any is written: kept, to fetch, or refused
+        plans = {
+            n: _plan(fs, sources[n], folder / n, sha, fetched.get(n), cached, base)
+            for n, sha in files.items()
+        }
+        if data is not None:
+            plans[name] = _plan(fs, path, folder / name, _sha(data), None, cached, base)
+        for n, sha in files.items():
+            source, kept = plans[n]
+            fetched[n] = kept or _copy(fs, sources[n], folder / n, sha, base, written, source)
+        if data is not None:  # last: a manifest here names shards that are all here
+            source, kept = plans[name]
+            if kept is None:
+                _put(folder / name, data, written)
+            fetched[name] = kept or {"source": source, "sha256": _sha(data)}
     except (OSError, pyarrow.ArrowException) as exc:
+        _remove(written)
         raise ConfigError(f"cannot fetch {uri}: {_why(exc)}") from None
-    except (ValueError, KeyError, TypeError):
+    except (ValueError, KeyError, TypeError, AttributeError):
+        _remove(written)
         raise ConfigError(f"{uri}: not a readable cfdata manifest") from None
+    except BaseException:
+        _remove(written)
+        raise
     write_text(folder / FETCHED, json.dumps(fetched, indent=2, sort_keys=True))
     return folder / name
 
 
-def _fetch_one(fs, src: str, dst: Path, sha: str | None, record, cached: bool, base: str) -> dict:
-    """Fetch ``base``/NAME to ``dst`` unless ``dst`` already holds its content; its new
-    :data:`FETCHED` entry."""
+def _listing(fs, uri: str, path: str, name: str) -> tuple[bytes | None, dict[str, str | None]]:
+    """The manifest's bytes (``None`` for a single recording) and the recording files to fetch,
+    each with the SHA-256 its manifest gives."""
+    if not is_manifest(Path(name)):
+        return None, {name: None}
+    with fs.open_input_stream(path) as f:
+        data = f.read()
+    manifest = json.loads(data)
+    return data, {shard_name(s["file"], uri): s.get("sha256") for s in manifest["shards"]}
+
+
+def _plan(fs, src: str, dst: Path, sha: str | None, record, cached: bool, base: str):
+    """``(source, entry)``: the source's size and mtime, and ``dst``'s :data:`FETCHED` entry
+    when ``dst`` already holds the source's content (``None``: to fetch). A differing ``dst``
+    outside the cache is refused."""
     import pyarrow.fs
 
     info = fs.get_file_info(src)
     if info.type == pyarrow.fs.FileType.NotFound:
         raise ConfigError(f"{join(base, dst.name)} is not there")
     source = {"size": info.size, "mtime_ns": info.mtime_ns}
-    if dst.is_file():
-        local = sha256_file(dst)
-        if sha is not None:
-            same = local == sha
-        elif record is not None and record.get("source") == source:
-            same = local == record.get("sha256")
-        else:
-            same = local == _stream_sha256(fs, src)
-        if same:
-            return {"source": source, "sha256": local}
-        if not cached:
-            there = join(base, dst.name)
-            raise ConfigError(f"{dst} exists and differs from {there}; fetch elsewhere")
-    with replacing(dst, PARTIAL_SUFFIX) as tmp:
+    if not dst.is_file():
+        return source, None
+    local = sha256_file(dst)
+    if sha is not None:
+        same = local == sha
+    elif record is not None and record.get("source") == source:
+        same = local == record.get("sha256")
+    else:
+        same = local == _stream_sha256(fs, src)
+    if same:
+        return source, {"source": source, "sha256": local}
+    if not cached:
+        raise ConfigError(f"{dst} exists and differs from {join(base, dst.name)}; fetch elsewhere")
+    return source, None
+
+
+def _copy(fs, src: str, dst: Path, sha: str | None, base: str, written: list, source) -> dict:
+    """Copy ``src`` to ``dst`` under a fresh temporary name, its hash checked; its
+    :data:`FETCHED` entry. ``dst`` joins ``written`` when it did not exist before."""
+    import pyarrow.fs
+
+    new = not dst.exists()
+    with replacing_fresh(dst) as tmp:
         pyarrow.fs.copy_files(src, str(tmp), source_filesystem=fs)
         digest = sha256_file(tmp)
         if sha is not None and digest != sha:
             raise ConfigError(
                 f"{join(base, dst.name)} does not match the SHA-256 its manifest gives"
             )
+    if new:
+        written.append(dst)
     return {"source": source, "sha256": digest}
+
+
+def _put(dst: Path, data: bytes, written: list[Path]) -> None:
+    new = not dst.exists()
+    with replacing_fresh(dst) as tmp:
+        tmp.write_bytes(data)
+    if new:
+        written.append(dst)
+
+
+def _remove(written: list[Path]) -> None:
+    """The files a refused fetch wrote where there were none."""
+    for f in written:
+        f.unlink(missing_ok=True)
+
+
+def _sha(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
 
 
 def _stream_sha256(fs, src: str) -> str:

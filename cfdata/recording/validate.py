@@ -11,6 +11,7 @@ from mcap.reader import make_reader
 
 from cfdata.base.errors import InterventionError
 from cfdata.format import schema
+from cfdata.format.bounded import indexed_messages, open_bounded
 from cfdata.format.integrity import check_file
 from cfdata.format.interventions import Target, current_value
 from cfdata.format.layout import LAYOUT
@@ -128,8 +129,10 @@ def _check_steps(rec: Recording, report: Report) -> None:
         return
     step_cls = schema.StepMsg
     n, bad = 0, set()
-    with open(rec.path, "rb") as f:
-        for _, _channel, message in make_reader(f).iter_messages(topics=[schema.TOPIC_STEP]):
+    with open_bounded(rec.path) as f:
+        summary = make_reader(f).get_summary()
+        steps = {c.id for c in summary.channels.values() if c.topic == schema.TOPIC_STEP}
+        for message in indexed_messages(f, summary.chunk_indexes, steps):
             msg = step_cls.FromString(message.data)
             ep = rec.episode(msg.episode)
             if not np.array_equal(
@@ -188,16 +191,33 @@ def validate_files(
     progress: Callable[[int], None] | None = None,
 ) -> list[Report]:
     """:func:`validate` every file in turn; ``on_report`` sees each report as it is made,
-    ``progress(1)`` follows every re-simulated episode."""
+    ``progress(1)`` follows every re-simulated episode. A shard a manifest names is checked
+    against the size and SHA-256 the manifest gives (first, so that a shard that differs is
+    reported even when it cannot be read)."""
     if resimulate < 0:
         from cfdata.base.errors import ConfigError
 
         raise ConfigError(f"--resimulate must be 0 or more, got {resimulate}")
-    from cfdata.format.manifest import expand
+    from cfdata.format.manifest import expand_sources
 
     reports = []
-    for f in expand(files):
-        reports.append(validate(open_recording(f), resimulate, progress))
+    for f, manifest in expand_sources(files).items():
+        reports.append(_validate_file(f, manifest, resimulate, progress))
         if on_report:
             on_report(reports[-1])
     return reports
+
+
+def _validate_file(path: Path, manifest: Path | None, resimulate: int, progress) -> Report:
+    from cfdata.base.errors import RecordingError
+    from cfdata.format.manifest import shard_problems
+
+    differs = [f"manifest: {p}" for p in shard_problems(manifest, path)] if manifest else []
+    try:
+        report = validate(open_recording(path), resimulate, progress)
+    except RecordingError as exc:
+        if not differs:
+            raise
+        return Report(str(path), [*differs, f"unreadable: {exc}"])
+    report.problems[:0] = differs
+    return report

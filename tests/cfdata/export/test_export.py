@@ -206,3 +206,24 @@ def test_steps_mean_transitions_everywhere_and_observations_are_named_as_such(cf
     r = invoke("export", cf_file, "--out", tmp_path / "e")
     assert f"{s['steps']} steps ({s['steps'] + s['episodes']} observation rows)" in r.output
     assert pq.read_table(tmp_path / "e/steps.parquet").num_rows == s["steps"] + s["episodes"]
+
+
+def test_a_swap_keeps_the_old_folder_when_the_new_one_cannot_move_in(tmp_path):
+    """Both exports swap through one helper: the old folder is moved aside, the new one moved
+    in, and only then is the old one deleted; a new folder that cannot be renamed (here, gone
+    before its rename) leaves the old one in place and nothing beside it."""
+    from cfdata.base.atomic import swap_folder
+
+    out = tmp_path / "e"
+    out.mkdir()
+    (out / "steps.parquet").write_bytes(b"old")
+    with pytest.raises(FileNotFoundError):
+        swap_folder(tmp_path / "e.partial-gone", out)
+    assert (out / "steps.parquet").read_bytes() == b"old"
+    assert [p.name for p in tmp_path.iterdir()] == ["e"]
+    new = tmp_path / "n"
+    new.mkdir()
+    (new / "steps.parquet").write_bytes(b"new")
+    swap_folder(new, out)
+    assert (out / "steps.parquet").read_bytes() == b"new"
+    assert [p.name for p in tmp_path.iterdir()] == ["e"]
