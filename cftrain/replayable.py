@@ -35,6 +35,17 @@ from cfdata.base.errors import ConfigError
 
 STATE_FILE = "resume.json"
 ARRAYS_FILE = "resume.npz"
+#: SB3's private members a resume reads, writes or calls (off-policy algorithms: SAC, TD3);
+#: ``tests/cftrain/test_replayable.py`` fails in one line naming any that SB3 no longer has,
+#: and pyproject.toml bounds stable-baselines3 below its next minor release.
+SB3_PRIVATE = (
+    "_last_obs",
+    "_last_episode_starts",
+    "_episode_num",
+    "_total_timesteps",
+    "_store_transition",
+    "_update_current_progress_remaining",
+)
 
 
 def _generators(env: gym.Env) -> list[np.random.Generator]:
