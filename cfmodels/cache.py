@@ -8,8 +8,9 @@ Columns: ``triplet``, ``seed`` (int64), ``target`` (string), ``ab`` (T*D float32
 (D float32), ``d`` ((T-1)*D float32), and ``confounder.NAME`` (width float64) per confounder.
 
 An entry is trusted only after checking it: its metadata names the recording it was made from
-(``recording_key``), its row count and a CRC of every column's bytes; an entry that fails any
-check is rebuilt from the recording.
+(``recording_key``), its row count and a CRC of every column's bytes, and it holds every field
+the loader reads (of its type) and every column (of its type and size: rows x T x D, within
+the file); an entry that fails any check is rebuilt from the recording.
 """
 
 from __future__ import annotations
@@ -135,15 +136,81 @@ def _crc(table: pa.Table) -> int:
     return crc
 
 
-def _trusted(table: pa.Table, key: str) -> bool:
-    meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+#: The metadata every entry holds: what :func:`load` and :mod:`cfmodels.dataset` read.
+_META = (
+    "recording_key", "rows", "crc", "complete", "task", "mode", "factual", "layout", "horizon",
+    "source",
+)  # fmt: skip
+#: The columns beside the fixed-size ones (``ab``, ``c``, ``d`` and the confounders').
+_PLAIN = {"triplet": pa.int64(), "seed": pa.uint64(), "target": pa.string()}
+
+
+def _metadata(table: pa.Table) -> dict[str, str]:
+    return {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+
+
+def _shape(meta: dict[str, str]) -> tuple[int, int]:
+    """(T, D): the horizon and the layout's dimension; ValueError, KeyError or TypeError where
+    the metadata does not hold them."""
+    t, layout = int(meta["horizon"]), json.loads(meta["layout"])
+    dim = layout["dim"] if isinstance(layout, dict) else None
+    if type(dim) is not int or dim < 1 or t < 1:
+        raise ValueError("no horizon and layout")
+    return t, dim
+
+
+def _fixed_fits(column: pa.ChunkedArray, rows: int, value_type, width: int | None) -> bool:
+    """``rows`` rows of ``width`` values (any width of at least 1 when None) of ``value_type``,
+    without nulls."""
+    kind = column.type
+    if not pa.types.is_fixed_size_list(kind) or kind.value_type != value_type:
+        return False
+    if (kind.list_size < 1) if width is None else (kind.list_size != width):
+        return False
+    array = column.combine_chunks()
+    return (
+        array.null_count == 0 == array.values.null_count
+        and array.offset == 0
+        and len(array) == rows
+        and len(array.values) == rows * kind.list_size
+    )
+
+
+def _columns_fit(table: pa.Table, meta: dict[str, str], size: int) -> bool:
+    """Every column the loader reads, of its type and of rows x its width (T*D, D, (T-1)*D;
+    a confounder's at least 1), no other column, every buffer as long as its values and the
+    values no more bytes than the file holds."""
+    rows, (t, dim) = int(meta["rows"]), _shape(meta)
+    names = set(table.column_names)
+    confounders = {n for n in names if n.startswith(CONFOUNDER_PREFIX)}
+    fixed = {"ab": (pa.float32(), t * dim), "c": (pa.float32(), dim)}
+    fixed["d"] = (pa.float32(), (t - 1) * dim)
+    fixed.update({n: (pa.float64(), None) for n in confounders})
+    if len(table) != rows or names != set(_PLAIN) | set(fixed):
+        return False
+    if any(table.schema.field(n).type != kind for n, kind in _PLAIN.items()):
+        return False
+    if not all(_fixed_fits(table.column(n), rows, *spec) for n, spec in fixed.items()):
+        return False
+    table.validate(full=True)  # ArrowInvalid where a buffer is shorter than its values
+    kinds = [table.schema.field(n).type for n in fixed]
+    return rows * sum(k.list_size * k.value_type.bit_width // 8 for k in kinds) <= size
+
+
+def _trusted(table: pa.Table, key: str, size: int) -> bool:
+    """The entry (of ``size`` bytes) was made from the recording ``key`` and is what the loader
+    reads: every metadata field, of its type; every column, of its type and size (rows x T x
+    D); the CRC of the columns. Anything else is an entry to rebuild, never an error."""
     try:
+        meta = _metadata(table)
+        if not all(k in meta for k in _META) or meta["complete"] not in ("true", "false"):
+            return False
         return (
             meta["recording_key"] == key
-            and int(meta["rows"]) == len(table)
+            and _columns_fit(table, meta, size)
             and int(meta["crc"]) == _crc(table)
         )
-    except (KeyError, ValueError):
+    except (KeyError, ValueError, TypeError, pa.ArrowException):
         return False
 
 
@@ -169,10 +236,11 @@ def _column(table: pa.Table, name: str, shape: tuple[int, ...]) -> np.ndarray:
 
 def _read(entry: Path, key: str) -> pa.Table | None:
     try:
-        table = pa.ipc.open_file(pa.memory_map(str(entry), "r")).read_all()
-    except (pa.ArrowInvalid, OSError):
+        source = pa.memory_map(str(entry), "r")
+        table = pa.ipc.open_file(source).read_all()
+    except (pa.ArrowException, OSError):
         return None
-    return table if _trusted(table, key) else None
+    return table if _trusted(table, key, source.size()) else None
 
 
 def load(
@@ -197,14 +265,13 @@ def load(
         table = _read(entry, key)
         if table is None:
             raise DatasetError(f"{entry}: the cache entry just written does not check out")
-    meta = {k.decode(): v.decode() for k, v in (table.schema.metadata or {}).items()}
+    meta = _metadata(table)
     if meta["complete"] != "true" and not allow_incomplete:
         raise DatasetError(
             f"{path} is incomplete (its writer did not finish; {meta['rows']} complete "
             "triplets readable): recover it with `cfdata recover`, or pass --allow-incomplete"
         )
-    t = int(meta["horizon"])
-    dim = int(json.loads(meta["layout"])["dim"])
+    t, dim = _shape(meta)  # checked by _trusted, as every column's size
     names = [n for n in table.column_names if n.startswith(CONFOUNDER_PREFIX)]
     return TripletArrays(
         ab=_column(table, "ab", (t, dim)),

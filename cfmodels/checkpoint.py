@@ -17,6 +17,7 @@ import torch
 
 from cfdata.base.arrays import load_npy
 from cfdata.base.atomic import replacing
+from cfdata.base.silence import no_warnings_from
 from cfdata.format.layout import LAYOUT
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError
@@ -61,7 +62,8 @@ def read(path: Path) -> dict:
     if not path.is_file():
         raise CheckpointError(f"{path}: no such checkpoint")
     try:
-        obj = torch.load(path, map_location="cpu", weights_only=True)
+        with no_warnings_from("torch"):  # its note on the file's pickle protocol
+            obj = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as exc:  # truncated zip, not a torch file, unpickling refused
         raise CheckpointError(f"{path}: corrupt checkpoint ({type(exc).__name__})") from None
     if not isinstance(obj, dict) or obj.get("format") != FORMAT:

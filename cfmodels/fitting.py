@@ -174,9 +174,8 @@ class Trainer:
         }
 
     def start_from(self, loaded: checkpoint.LoadedModel) -> None:
-        """Start from a fitted model's weights and statistics (same architecture)."""
-        if loaded.config.model != self.cfg.model:
-            raise CheckpointError("the initial model has another architecture than this fit")
+        """Start from a fitted model's weights and statistics (same architecture: checked by
+        :func:`_initial`)."""
         self.model.load_state_dict(loaded.model.state_dict())
         self.best_model = copy.deepcopy(self.model.state_dict())
 
@@ -241,22 +240,32 @@ def fit(
     with output_lock(out):
         prepare_out(out, resume, force)
         data = dataset.load(files, cache_dir, allow_incomplete)
+        start = _initial(init, cfg) if init is not None and not resume else None
         if force and not resume and out.is_dir() and any(out.iterdir()):
             move_aside(out)  # the fit it replaces, kept as OUT.replaced-N (as `cftrain sac`)
         tb = out / TB_DIR if tensorboard else None
-        return _fit(data, cfg, out, resume, progress, on_start, init, tb)
+        return _fit(data, cfg, out, resume, progress, on_start, start, tb)
 
 
-def _fit(data, cfg, out, resume, progress, on_start, init, tb=None) -> FitResult:
+def _initial(init: Path, cfg: FitConfig) -> checkpoint.LoadedModel:
+    """The model ``--init`` names, checked before the output folder is touched."""
+    loaded = checkpoint.load_model(init)
+    if loaded.config.model != cfg.model:
+        raise CheckpointError("the initial model has another architecture than this fit")
+    return loaded
+
+
+def _fit(data, cfg, out, resume, progress, on_start, start=None, tb=None) -> FitResult:
+    """The fit itself; ``start``: the model to start from (:func:`_initial`)."""
     sp = dataset.split(data, cfg.seed, cfg.val_fraction, cfg.holdout, cfg.holdout_fraction)
     train, val = data.subset(sp.train), data.subset(sp.val)
     trainer = Trainer(cfg, train, val)
     key = fingerprint(data)
-    out.mkdir(parents=True, exist_ok=True)
     if resume:
         trainer.restore(checkpoint.read(out / checkpoint.STATE_FILE), key)
-    elif init is not None:
-        trainer.start_from(checkpoint.load_model(init))
+    elif start is not None:
+        trainer.start_from(start)
+    out.mkdir(parents=True, exist_ok=True)  # once every input checks out
     jsonfile.write(out / "config.json", cfg.to_json())
     per_epoch = batches_per_epoch(len(train), cfg.batch_size)
     if on_start:

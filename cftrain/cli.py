@@ -146,9 +146,11 @@ def report(
     as_json: Annotated[bool, typer.Option("--json", help="print the table as JSON")] = False,
 ) -> None:
     """Aggregate evaluations by variant across seeds (mean +- std): Markdown, JSON, chart."""
+    from cfdata.base.outputs import check_output_folder
     from cftrain.report import aggregate, load_scores, markdown, write_report
 
     with shell.guard():
+        check_output_folder(out)  # before any input is read
         table = aggregate(load_scores(runs), metric.value)
         write_report(table, out)
     typer.echo(json.dumps(table, indent=2) if as_json else markdown(table))

@@ -133,11 +133,12 @@ def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: b
 
 
 def _true_confounders(env, names: list[str]) -> dict[str, tuple[float, ...]]:
-    """PRIVILEGED: the evaluation world's own mass and friction, for an oracle agent."""
-    from cfdata.format.interventions import Target, current_value
+    """PRIVILEGED: the evaluation world's own mass and friction, for an oracle agent: what
+    pybullet holds (CausalWorld's stored copy may differ from it)."""
+    from cfdata.format.interventions import Target
+    from cfdata.sim.env import present_value
 
-    state = env.get_current_state_variables()
-    return {n: current_value(Target(n), state) for n in names}
+    return {n: present_value(env, Target(n)) for n in names}
 
 
 def run_protocol(

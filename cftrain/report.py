@@ -11,6 +11,7 @@ import numpy as np
 
 from cfdata.base.atomic import write_text
 from cfdata.base.errors import ConfigError
+from cfdata.base.outputs import check_folder
 
 
 def find_scores(path: Path) -> Path:
@@ -88,7 +89,9 @@ def markdown(table: dict) -> str:
 
 
 def write_report(table: dict, out: Path) -> None:
-    out.mkdir(parents=True, exist_ok=True)
+    """``report.json``, ``report.md`` and ``report.png`` in the folder ``out`` (made if needed;
+    a file there, or a folder that cannot be written, is one ConfigError)."""
+    check_folder(out)
     write_text(out / "report.json", json.dumps(table, indent=2))  # each whole or not at all
     write_text(out / "report.md", markdown(table))
     import matplotlib

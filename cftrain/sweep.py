@@ -103,16 +103,26 @@ def sweep(
     return SweepResult(out, finished, tuple(t.name for t in todo), report)
 
 
+#: The key of ``sweep.json`` that holds the ``[primary]`` declaration (null: none); no trial
+#: name (``ARM-sSEED``) can take it.
+PRIMARY = "[primary]"
+
+
 def _check_state(cfg: SweepConfig) -> None:
-    """``OUT/sweep.json`` names the trials and their configs; another grid in the same folder is
-    refused before anything runs (a changed trial would also be refused by its run folder)."""
+    """``OUT/sweep.json`` names the trials and their configs, and the declared ``[primary]``
+    contrast; another grid or another primary in the same folder is refused before anything
+    runs (a changed trial would also be refused by its run folder; a primary chosen after the
+    results would not be primary)."""
     state = {t.name: t.config.to_json() for t in cfg.trials}
+    primary = cfg.primary.to_json() if cfg.primary is not None else None
     path = cfg.out / STATE
     if path.is_file():
         try:
             saved = jsonfile.read(path)
         except (OSError, ValueError) as exc:
             raise CfdataError(f"{path}: unreadable ({exc})") from None
+        if not isinstance(saved, dict):
+            raise CfdataError(f"{path}: not a sweep's state")
         changed = [
             n for n in state if n in saved and fixed_fields(saved[n]) != fixed_fields(state[n])
         ]
@@ -121,9 +131,21 @@ def _check_state(cfg: SweepConfig) -> None:
                 f"{cfg.out} holds a sweep whose trials {changed} had other settings; use another "
                 "out folder (finished trials are never retrained under a new config)"
             )
+        if PRIMARY in saved and saved[PRIMARY] != primary:
+            raise CfdataError(
+                f"{cfg.out} holds a sweep whose [primary] is {_contrast(saved[PRIMARY])}, not "
+                f"{_contrast(primary)}; the primary contrast is declared before the sweep runs: "
+                "use another out folder"
+            )
         state = {**saved, **state}
     cfg.out.mkdir(parents=True, exist_ok=True)
-    jsonfile.write(path, state)
+    jsonfile.write(path, {**state, PRIMARY: primary})
+
+
+def _contrast(data) -> str:
+    if isinstance(data, dict) and {"arm", "baseline", "protocol"} <= set(data):
+        return f"{data['arm']} minus {data['baseline']} on {data['protocol']}"
+    return "none" if data is None else repr(data)
 
 
 def _report(cfg: SweepConfig) -> Path | None:

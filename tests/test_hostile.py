@@ -457,3 +457,277 @@ def test_an_export_removes_only_what_it_made(cf_file, tmp_path):
     assert sorted(p.name for p in (tmp_path / "m/cf").iterdir()) == [
         "t-v0", "t-v0.partial", "t-v0.replaced",
     ]  # fmt: skip
+
+
+class _Payload:
+    """An object whose unpickling would create ``marker``: proof that nothing was unpickled."""
+
+    def __init__(self, marker: Path) -> None:
+        self.marker = str(marker)
+
+    def __reduce__(self):
+        return (open, (self.marker, "w"))
+
+
+def _column_as(table, name: str, width: int, dtype: str):
+    """``table`` with column ``name`` of zeros, ``width`` values a row of ``dtype``, and the
+    CRC of the new columns in its metadata."""
+    import numpy as np
+    import pyarrow as pa
+
+    from cfmodels.cache import _crc
+
+    values = pa.array(np.zeros(len(table) * width, dtype))
+    column = pa.FixedSizeListArray.from_arrays(values, width)
+    changed = table.set_column(table.column_names.index(name), name, column)
+    meta = {**table.schema.metadata, b"crc": str(_crc(changed)).encode()}
+    return changed.replace_schema_metadata(meta)
+
+
+def _meta(change):
+    return lambda t: t.replace_schema_metadata(change(dict(t.schema.metadata)))
+
+
+#: Cache entries whose metadata or columns are not what they claim, their columns' CRC matching.
+CACHE_DAMAGE = {
+    "no horizon": _meta(lambda m: {k: v for k, v in m.items() if k != b"horizon"}),
+    "no complete": _meta(lambda m: {k: v for k, v in m.items() if k != b"complete"}),
+    "another horizon": _meta(lambda m: {**m, b"horizon": b"7"}),
+    "horizon not a number": _meta(lambda m: {**m, b"horizon": b"six"}),
+    "layout not JSON": _meta(lambda m: {**m, b"layout": b"{"}),
+    "layout a list": _meta(lambda m: {**m, b"layout": b"[]"}),
+    "layout of another dimension": _meta(lambda m: {**m, b"layout": b'{"dim": 57}'}),
+    "ab of another width": lambda t: _column_as(t, "ab", 6 * 56 - 1, "float32"),
+    "c of float64": lambda t: _column_as(t, "c", 56, "float64"),
+}
+
+
+@pytest.mark.parametrize("case", CACHE_DAMAGE)
+def test_a_cache_entry_that_is_not_what_it_claims_is_rebuilt(cf_model, fit_file, tmp_path, case):
+    """An entry made for this recording (its key and CRC right) whose metadata lacks a field,
+    is malformed or gives another shape than its columns, or whose columns are of another
+    width or type, is treated as missing and rebuilt: never a traceback."""
+    import pyarrow as pa
+
+    from cfmodels import cache
+    from tests import cli
+
+    cache.load(fit_file, tmp_path)
+    (entry,) = tmp_path.glob("*.arrow")
+    with pa.OSFile(str(entry)) as f:
+        table = CACHE_DAMAGE[case](pa.ipc.open_file(f).read_all())
+    with pa.OSFile(str(entry), "wb") as sink, pa.ipc.new_file(sink, table.schema) as w:
+        w.write_table(table)
+    r = cli.run("cfmodels", "eval", fit_file, "--model", cf_model, "--cache-dir", tmp_path)
+    assert r.exit_code == 0 and "Traceback" not in r.output, f"{case}: {r.output[-800:]}"
+    again = cache.load(fit_file, tmp_path)  # the rebuilt entry checks out
+    assert again.cache_hit and again.ab.shape == (12, 6, 56) and again.c.shape == (12, 56), case
+    assert again.ab.dtype == again.c.dtype == "float32", case
+
+
+def _pickled_weights(agent: Path, member: str, marker: Path, protocol: int) -> None:
+    """``member`` (a .pth entry) of the SB3 zip ``agent`` replaced by a torch file holding a
+    pickled object besides a tensor."""
+    import io
+
+    import torch
+
+    buf = io.BytesIO()
+    torch.save({"w": torch.zeros(2), "x": _Payload(marker)}, buf, pickle_protocol=protocol)
+    with zipfile.ZipFile(agent) as z:
+        files = {n: z.read(n) for n in z.namelist()}
+    files[member] = buf.getvalue()
+    with zipfile.ZipFile(agent, "w") as z:
+        for name, content in files.items():
+            z.writestr(name, content)
+
+
+@pytest.mark.parametrize(("member", "protocol"), [("policy.pth", 2), ("pytorch_variables.pth", 4)])
+def test_an_agent_whose_weights_hold_pickled_objects_is_refused_in_one_line(
+    small_run, tmp_path, member, protocol
+):
+    """Every command that loads an agent: one line saying what the file holds, no advice to
+    unpickle it, nothing unpickled, nothing written (--trust-pickle does not unpickle weights)."""
+    import shutil
+
+    from tests import cli
+
+    run, marker = tmp_path / "run", tmp_path / "ran"
+    shutil.copytree(small_run, run)
+    agent = run / "checkpoints/step-000000040/sac.zip"
+    _pickled_weights(agent, member, marker, protocol)
+    evaluate = ["cftrain", "eval", run, "--episodes", 1, "--protocols", "P0"]
+    resume = ["cftrain", "sac", "--out", run, "--steps", 60, "--checkpoint-every", 20]
+    resume += ["--learning-starts", 10, "--batch-size", 8, "--buffer-size", 100]
+    resume += ["--save-replay-buffer", "--episode-steps", 20, "--resume"]
+    commands = [evaluate, [*evaluate, "--trust-pickle"], resume]
+    commands.append(["cfdata", "record", "--actor", agent, "--count", 1, "--horizon", 3, "--out",
+                     tmp_path / "r.mcap"])  # fmt: skip
+    before = _tree(tmp_path)
+    for tool, *args in commands:
+        line = cli.one_line_error(cli.run(tool, *args))
+        assert "pickled objects" in line and "weights_only" not in line, line
+        assert _tree(tmp_path) == before, f"{args}: a refused command changed files"
+    assert not marker.exists()
+
+
+def test_a_report_onto_a_file_or_a_folder_it_cannot_write_is_one_line(tmp_path):
+    import os
+
+    from tests import cli
+
+    scores = tmp_path / "e/scores.json"
+    r = cli.run("cftrain", "eval", "--actor", "pretrained", "--episodes", 1, "--protocols", "P0",
+                "--out", scores.parent)  # fmt: skip
+    assert r.exit_code == 0, r.output
+    (tmp_path / "taken").write_text("a file")
+    outs = [tmp_path / "taken", tmp_path / "taken/sub"]
+    locked = tmp_path / "locked"
+    locked.mkdir(mode=0o500)
+    if os.geteuid() != 0:  # a folder's mode binds only users other than root
+        outs += [locked, locked / "sub"]
+    if Path("/sys/kernel").is_dir():  # a folder no user may write in, root included
+        outs.append(Path("/sys/kernel/causalcf-report"))
+    before = _tree(tmp_path)
+    for out in outs:
+        line = cli.one_line_error(cli.run("cftrain", "report", scores, "--out", out))
+        assert str(out) in line, line
+        assert _tree(tmp_path) == before and not Path("/sys/kernel/causalcf-report").exists()
+    locked.chmod(0o700)
+
+
+def _pickled_model(cf_model: Path, folder: Path, marker: Path, protocol: int = 4) -> Path:
+    """A copy of ``cf_model`` whose model.pt is a torch file of a pickled object (by default of
+    pickle protocol 4, on which torch warns before it refuses)."""
+    import shutil
+
+    import torch
+
+    shutil.copytree(cf_model, folder)
+    record = {"format": "cfmodels.model", "x": _Payload(marker)}
+    torch.save(record, folder / "model.pt", pickle_protocol=protocol)
+    return folder
+
+
+def test_a_pickled_model_file_is_refused_with_one_line_and_nothing_else(
+    cf_model, fit_file, tmp_path
+):
+    from tests import cli
+
+    marker = tmp_path / "ran"
+    bad = _pickled_model(cf_model, tmp_path / "bad", marker)
+    sac = ["cftrain", "sac", "--variant", "cf-intervene", "--cf-model", bad, "--steps", 5]
+    cases = [
+        ["cfmodels", "eval", fit_file, "--model", bad],
+        ["cfmodels", "viz", fit_file, "--model", bad, "--out", tmp_path / "v.rrd"],
+        ["cfmodels", "rep", fit_file, "--model", bad, "--out", tmp_path / "r.npy"],
+        ["cfmodels", "fit", fit_file, "--init", bad, "--epochs", 1, "--out", tmp_path / "f"],
+        [*sac, "--out", tmp_path / "s"],
+    ]
+    before = _tree(tmp_path)
+    for tool, *args in cases:
+        r = cli.run(tool, *args)
+        line = cli.one_line_error(r)
+        assert r.output.count("\n") == 1, r.output  # no warning before it, no blank line
+        assert "weights_only" not in line, line
+        assert _tree(tmp_path) == before, f"{args}: a refused command changed files"
+    assert not marker.exists()
+
+
+def test_a_refused_command_leaves_no_output_folder_behind(cf_model, fit_file, small_run, tmp_path):
+    """The output's folder made by its check or its lock before an input was found bad is
+    removed again; what held a file before is never touched."""
+    import shutil
+
+    from tests import cli
+
+    marker, text = tmp_path / "ran", tmp_path / "text.mcap"
+    text.write_text("not a recording\n")
+    bad = _pickled_model(cf_model, tmp_path / "bad", marker, protocol=2)
+    shutil.copytree(small_run, tmp_path / "run")
+    agent = tmp_path / "run/checkpoints/step-000000040/sac.zip"
+    _pickled_weights(agent, "policy.pth", marker, 2)
+    evaluate = ["cftrain", "eval", tmp_path / "run", "--episodes", 1, "--protocols", "P0"]
+    cases = [
+        ["cfmodels", "fit", fit_file, "--init", bad, "--epochs", 1, "--out", "{new}"],
+        ["cfmodels", "fit", fit_file, "--init", bad, "--epochs", 1, "--out", "{new}/a/b"],
+        ["cfmodels", "rep", text, "--model", cf_model, "--out", "{new}/r.npy"],
+        ["cfmodels", "viz", fit_file, "--model", bad, "--out", "{new}/v.rrd"],
+        [*evaluate, "--out", "{new}"],
+        [*evaluate, "--out", "{new}/a/b"],
+        ["cfdata", "record", "--actor", agent, "--count", 1, "--horizon", 3, "--out",
+         "{new}/x.mcap"],
+    ]  # fmt: skip
+    before = _tree(tmp_path)
+    for k, (tool, *args) in enumerate(cases):
+        new = tmp_path / f"new-{k}"
+        cli.one_line_error(cli.run(tool, *[str(a).format(new=new) for a in args]))
+        assert not new.exists(), f"{args}: left {sorted(new.rglob('*'))}"
+        assert _tree(tmp_path) == before
+    assert not marker.exists()
+
+
+def test_a_sweep_folder_refuses_another_primary_contrast(tmp_path):
+    """The [primary] contrast is kept in sweep.json with the trials: the same folder with
+    another primary (or none) is refused in one line and left as it was."""
+    from cftrain.sweep_config import dumps
+    from tests import cli
+
+    spec = {
+        "out": str(tmp_path / "sweep"),
+        "seeds": [0],
+        "base": {"steps": 4, "checkpoint_every": 2, "episode_steps": 2,
+                 "sac": {"learning_starts": 2, "batch_size": 2, "buffer_size": 20}},
+        "arms": {"none": {"variant": "intervene"}, "goals": {"variant": "no-intervene"}},
+        "eval_confounders": {"protocols": ["corner@block_mass=0.3:0.4"], "episodes": 1,
+                             "steps": 3},
+        "primary": {"arm": "goals", "baseline": "none", "protocol": "corner"},
+    }  # fmt: skip
+    (tmp_path / "a.toml").write_text(dumps(spec))
+    r = cli.run("cftrain", "sweep", tmp_path / "a.toml")
+    assert r.exit_code == 0, r.output
+    before = _tree(tmp_path / "sweep")
+    swapped = {"arm": "none", "baseline": "goals", "protocol": "corner"}
+    for name, primary in (("b", {"primary": swapped}), ("c", {})):
+        changed = {k: v for k, v in spec.items() if k != "primary"} | primary
+        (tmp_path / f"{name}.toml").write_text(dumps(changed))
+        line = cli.one_line_error(cli.run("cftrain", "sweep", tmp_path / f"{name}.toml"))
+        assert "[primary]" in line and "goals minus none on corner" in line, line
+        assert _tree(tmp_path / "sweep") == before
+    r = cli.run("cftrain", "sweep", tmp_path / "a.toml")  # the same declaration goes on
+    assert r.exit_code == 0, r.output
+
+
+def test_the_oracle_is_shown_what_pybullet_holds(tmp_path):
+    """On P0-P11 the oracle's mass and friction are pybullet's own, also where CausalWorld's
+    stored copy no longer says so (here: changed in pybullet after P1 drew the mass)."""
+    import pybullet
+    from causal_world.configs.world_constants import WorldConstants
+
+    from cfdata.sim.world import evaluation_module
+    from cftrain.config import EvalConfig
+    from cftrain.evaluate import _true_confounders, pipeline_kwargs
+
+    cfg = EvalConfig(actor="pretrained", protocols=("P1",), episodes=1)
+    env = evaluation_module().EvaluationPipeline(**pipeline_kwargs(cfg, "P1")).evaluation_env
+    try:
+        env.reset()  # P1 intervenes on the block's mass
+        stage = env.unwrapped._stage
+        block = stage.get_rigid_objects()["tool_block"]
+        pairs = list(zip(block._block_ids, block._pybullet_client_ids, strict=True))
+        for body, client in pairs:
+            pybullet.changeDynamics(body, -1, mass=0.07, physicsClientId=client)
+        for client in stage._rigid_objects_client_instances:
+            pybullet.changeDynamics(
+                WorldConstants.FLOOR_ID, -1, lateralFriction=0.9, physicsClientId=client
+            )
+        (body, client), floor = pairs[0], WorldConstants.FLOOR_ID
+        held = {
+            "block_mass": (pybullet.getDynamicsInfo(body, -1, physicsClientId=client)[0],),
+            "floor_friction": (pybullet.getDynamicsInfo(floor, -1, physicsClientId=client)[1],),
+        }
+        assert held == {"block_mass": (0.07,), "floor_friction": (0.9,)}
+        assert block.get_variable_state("mass") != 0.07  # CausalWorld's copy: P1's draw
+        assert _true_confounders(env, ["block_mass", "floor_friction"]) == held
+    finally:
+        env.close()

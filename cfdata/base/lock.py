@@ -25,6 +25,7 @@ from collections.abc import Iterator
 from pathlib import Path
 
 from cfdata.base.errors import ConfigError
+from cfdata.base.outputs import make_folder
 
 
 def lock_path(output: Path) -> Path:
@@ -37,7 +38,7 @@ def _open_locked(path: Path, output: Path, wait: bool = False) -> int:
     the holder lets go, else refused at once)."""
     while True:
         try:
-            path.parent.mkdir(parents=True, exist_ok=True)
+            make_folder(path.parent)  # removed again if a refusal leaves it empty
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
             raise ConfigError(f"cannot write {path.parent}: {exc.strerror}") from None

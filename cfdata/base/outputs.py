@@ -13,15 +13,57 @@ Example:
 
 from __future__ import annotations
 
+import contextlib
 import os
+from collections.abc import Iterator
+from contextvars import ContextVar
 from pathlib import Path
 
 from cfdata.base.errors import ConfigError
 
+#: The folders :func:`make_folder` made inside the innermost :func:`tidy_on_refusal`.
+_made: ContextVar[list[Path] | None] = ContextVar("cfdata_made_folders", default=None)
+
+
+def make_folder(folder: Path) -> None:
+    """``folder`` and its missing parents made (as ``mkdir -p``); inside
+    :func:`tidy_on_refusal` those it made are remembered."""
+    folder = Path(folder)
+    missing, up = [], folder
+    while not up.exists() and up != up.parent:
+        missing.append(up)
+        up = up.parent
+    folder.mkdir(parents=True, exist_ok=True)
+    made = _made.get()
+    if made is not None:
+        made.extend(reversed(missing))
+
+
+@contextlib.contextmanager
+def tidy_on_refusal() -> Iterator[None]:
+    """When the block fails, the folders :func:`make_folder` made in it (an output's folder,
+    made by its check or its lock before the inputs were read) are removed again while they
+    are empty, deepest first: a refused command leaves no empty folder behind. Nothing that
+    holds a file is ever removed."""
+    if _made.get() is not None:  # an outer block tidies
+        yield
+        return
+    made: list[Path] = []
+    token = _made.set(made)
+    try:
+        yield
+    except Exception:
+        for folder in reversed(made):
+            with contextlib.suppress(OSError):
+                folder.rmdir()  # only while empty
+        raise
+    finally:
+        _made.reset(token)
+
 
 def _writable(folder: Path, what: Path) -> None:
     try:
-        folder.mkdir(parents=True, exist_ok=True)
+        make_folder(folder)
         probe = folder / f".write-test-{os.getpid()}"
         probe.touch()
         probe.unlink()
@@ -38,13 +80,15 @@ def check_folder(folder: Path) -> None:
 
 
 def check_output_folder(folder: Path) -> None:
-    """``folder`` can become the output folder, without creating anything: not a file, and its
-    nearest existing parent a writable folder (a command that must not leave an empty folder
-    behind on bad input checks this first and creates the folder later)."""
+    """``folder`` can become the output folder, without creating anything: not a file, writable
+    if it exists, else its nearest existing parent a writable folder (a command that must not
+    leave an empty folder behind on bad input checks this first and creates the folder later)."""
     folder = Path(folder)
     if folder.exists():
         if not folder.is_dir():
             raise ConfigError(f"{folder} is a file, not a folder")
+        if not os.access(folder, os.W_OK):
+            raise ConfigError(f"cannot write {folder}: it is not writable")
         return
     parent = folder.parent
     while not parent.exists() and parent != parent.parent:

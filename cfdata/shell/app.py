@@ -14,6 +14,7 @@ from rich.markup import escape
 
 from cfdata.base.errors import CfdataError
 from cfdata.base.install import install_hint, missing
+from cfdata.base.outputs import tidy_on_refusal
 from cfdata.shell.console import console
 
 
@@ -83,9 +84,11 @@ def fail(exc: CfdataError) -> typer.Exit:
 @contextlib.contextmanager
 def guard(interrupted: str | None = None) -> Iterator[None]:
     """Turn a :class:`CfdataError` into one line and exit 2, Ctrl-C into ``interrupted`` and
-    exit 130."""
+    exit 130. The folders its checks and locks made are removed again if a refusal leaves them
+    empty (:func:`cfdata.base.outputs.tidy_on_refusal`)."""
     try:
-        yield
+        with tidy_on_refusal():
+            yield
     except CfdataError as exc:
         raise fail(exc) from None
     except ImportError as exc:  # a package this command needs only on some paths

@@ -22,7 +22,7 @@ from cfdata.format.tasks import task_spec
 from cfdata.sim.ranges import ConfounderRange, range_space
 from cfdata.sim.world import FAST_RESET_PERIOD, WorldSpec
 
-__all__ = ["FAST_RESET_PERIOD", "CausalWorldEnv"]
+__all__ = ["FAST_RESET_PERIOD", "CausalWorldEnv", "present_value", "pybullet_value"]
 
 #: Targets latched without CausalWorld's feasibility check: changes of dynamics (no pose moves)
 #: and of the goal, a visual object with no collision (:meth:`CausalWorldEnv._latch_all`).
@@ -272,26 +272,8 @@ class CausalWorldEnv(gym.Env):
         return np.asarray(obs, dtype=np.float32)
 
     def physical_value(self, target: ivs.Target) -> tuple[float, ...]:
-        """What pybullet itself holds for a read-back target (block mass, floor or stage
-        friction), in every physics client CausalWorld keeps, not CausalWorld's stored copy
-        (its state variables report the block mass it stored). Clients that disagree raise."""
-        import pybullet
-        from causal_world.configs.world_constants import WorldConstants
-
-        if target not in _READ_BACK:
-            raise ValueError(f"{target} is not read back from pybullet")
-        if target is ivs.Target.BLOCK_MASS:
-            block = self._cw._stage.get_rigid_objects()["tool_block"]
-            pairs = zip(block._block_ids, block._pybullet_client_ids, strict=True)
-            values = {pybullet.getDynamicsInfo(b, -1, physicsClientId=c)[0] for b, c in pairs}
-        else:
-            floor = target is ivs.Target.FLOOR_FRICTION
-            body = WorldConstants.FLOOR_ID if floor else WorldConstants.STAGE_ID
-            clients = self._cw._stage._rigid_objects_client_instances
-            values = {pybullet.getDynamicsInfo(body, -1, physicsClientId=c)[1] for c in clients}
-        if len(values) != 1:
-            raise InterventionError(f"pybullet's clients hold different {target}: {values}")
-        return (float(values.pop()),)
+        """What pybullet itself holds for a read-back target (:func:`pybullet_value`)."""
+        return pybullet_value(self._cw, target)
 
     def applied_value(self, target: ivs.Target) -> tuple[float, ...]:
         """The present value of ``target``: from pybullet for the read-back targets (and
@@ -332,3 +314,36 @@ class CausalWorldEnv(gym.Env):
             [robot._observation_is_not_normalized, stage._observation_is_not_normalized]
         ).astype(bool)
         return low, high, ~raw
+
+
+def pybullet_value(world, target: ivs.Target) -> tuple[float, ...]:
+    """What pybullet itself holds for a read-back target (block mass, floor or stage friction)
+    in the CausalWorld environment ``world`` (or a gym wrapper of it, such as the evaluation
+    pipeline's), in every physics client it keeps, not CausalWorld's stored copy (its state
+    variables report the block mass it stored). Clients that disagree raise."""
+    import pybullet
+    from causal_world.configs.world_constants import WorldConstants
+
+    if target not in _READ_BACK:
+        raise ValueError(f"{target} is not read back from pybullet")
+    stage = world.unwrapped._stage
+    if target is ivs.Target.BLOCK_MASS:
+        block = stage.get_rigid_objects()["tool_block"]
+        pairs = zip(block._block_ids, block._pybullet_client_ids, strict=True)
+        values = {pybullet.getDynamicsInfo(b, -1, physicsClientId=c)[0] for b, c in pairs}
+    else:
+        floor = target is ivs.Target.FLOOR_FRICTION
+        body = WorldConstants.FLOOR_ID if floor else WorldConstants.STAGE_ID
+        clients = stage._rigid_objects_client_instances
+        values = {pybullet.getDynamicsInfo(body, -1, physicsClientId=c)[1] for c in clients}
+    if len(values) != 1:
+        raise InterventionError(f"pybullet's clients hold different {target}: {values}")
+    return (float(values.pop()),)
+
+
+def present_value(world, target: ivs.Target) -> tuple[float, ...]:
+    """The value of ``target`` the simulation of ``world`` (as :func:`pybullet_value`) holds
+    now: pybullet's own for block mass and the frictions, CausalWorld's for the rest."""
+    if target in _READ_BACK:
+        return pybullet_value(world, target)
+    return ivs.current_value(target, world.unwrapped._stage.get_current_variable_values())

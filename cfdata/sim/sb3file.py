@@ -7,12 +7,15 @@ anyone, so every pickled entry is rebuilt here from the readable JSON beside it 
 state that acting and resuming do not need) and handed to SB3 as ``custom_objects``, which SB3
 then never deserialises. A file with a pickled entry this module cannot rebuild is refused,
 unless the caller passes ``trust_pickle`` (``--trust-pickle``: it runs code from the file).
+Weights that are not plain tensors (a ``.pth`` entry holding pickled objects) are refused in
+one line, ``trust_pickle`` or not: SB3 loads them with ``weights_only``.
 """
 
 from __future__ import annotations
 
 import importlib
 import json
+import pickle
 import re
 import zipfile
 from collections import deque
@@ -24,6 +27,7 @@ import numpy as np
 
 from cfdata.base.arrays import load_npz
 from cfdata.base.errors import ConfigError
+from cfdata.base.silence import no_warnings_from
 
 _NUMBER = re.compile(r"-?inf|-?nan|[-+]?\d*\.?\d+(?:[eE][-+]?\d+)?")
 
@@ -151,7 +155,13 @@ def load_agent(path: Path, cls=None, trust_pickle: bool = False, **kwargs):
             ) from None
         objects = {}
     try:
-        return cls.load(path, custom_objects=objects, **kwargs)
+        with no_warnings_from("torch"):  # its notes on a .pth entry's pickle protocol
+            return cls.load(path, custom_objects=objects, **kwargs)
+    except pickle.UnpicklingError:  # a .pth entry that is not plain tensors: never unpickled
+        raise UnsafeAgentError(
+            f"{path} holds pickled objects in its weights (not plain tensors); refused, never "
+            "loaded"
+        ) from None
     except (ValueError, KeyError, RuntimeError, zipfile.BadZipFile) as exc:
         raise ConfigError(f"{path}: cannot load the agent ({type(exc).__name__}: {exc})") from None
 
