@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.base.atomic import PARTIAL_SUFFIX, replacing
+from cfdata.base.atomic import replacing_fresh
 from cfdata.base.outputs import check_file
 from cfmodels import checkpoint, predict
 from cfmodels.errors import CheckpointError
@@ -93,7 +93,7 @@ def export_representations(
     if on_start is not None:
         on_start(len(data.ab))
     u = representation.infer(data.ab, progress)
-    with replacing(out, PARTIAL_SUFFIX) as tmp:
+    with replacing_fresh(out) as tmp:  # a user's file beside it is never touched
         _write_u(u, data, out.suffix, tmp)
     return u
 

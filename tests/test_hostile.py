@@ -731,3 +731,23 @@ def test_the_oracle_is_shown_what_pybullet_holds(tmp_path):
         assert _true_confounders(env, ["block_mass", "floor_friction"]) == held
     finally:
         env.close()
+
+
+def test_a_users_tmp_or_partial_file_beside_an_output_is_never_touched(
+    cf_model, fit_file, tmp_path
+):
+    """Small files and representations are written under fresh names of their own."""
+    from cfdata.base.atomic import write_text
+    from tests import cli
+
+    for name in ("r.npy.partial", "r.npy.tmp", "notes.json.tmp"):
+        (tmp_path / name).write_text("a user's file")
+    write_text(tmp_path / "notes.json", "{}")
+    r = cli.run("cfmodels", "rep", fit_file, "--model", cf_model, "--out", tmp_path / "r.npy")
+    assert r.exit_code == 0, r.output
+    assert (tmp_path / "notes.json").read_text() == "{}"
+    for name in ("r.npy.partial", "r.npy.tmp", "notes.json.tmp"):
+        assert (tmp_path / name).read_text() == "a user's file", name
+    assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
+        ["r.npy", "notes.json", "r.npy.partial", "r.npy.tmp", "notes.json.tmp"]
+    )

@@ -114,8 +114,9 @@ def swap_folder(new: Path, path: Path) -> None:
 
 
 def write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` whole or not at all."""
-    with replacing(Path(path)) as tmp:
+    """Write ``data`` to ``path`` whole or not at all (through a :func:`fresh` name: a user's
+    ``NAME.tmp`` beside it is never touched)."""
+    with replacing_fresh(Path(path), TMP_SUFFIX.lstrip(".")) as tmp:
         tmp.write_bytes(data)
 
 
