@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import contextlib
+import datetime
 import hashlib
 import os
 import shutil
@@ -22,6 +23,30 @@ from cfdata.viz import require_rerun
 
 APP_ID = "causalcf"
 
+#: A batcher tick that never comes while a file is written (a century; representable on every
+#: platform's monotonic clock).
+_NO_TICK = datetime.timedelta(days=36_500)
+_U64_MAX = 2**64 - 1
+
+
+def batcher_config(rr):
+    """Rerun's chunk batcher cutting chunks only when the stream is flushed.
+
+    Bulk data goes out as ``send_columns`` chunks, made (and given their time-ordered ids) in the
+    calling thread; ``log`` rows wait in the batcher, and a chunk of them gets its id in the
+    batcher's thread when it is cut. A cut on the batcher's clock (every 200 ms by default) or on
+    the size of its backlog happens at a moment the caller does not control, so the same data
+    would come out in a different chunk order (and split differently) from one run to the next,
+    the more so on a busy machine. Cut only by :func:`rrd_stream`'s closing flush, the same data
+    gives the same chunks in the same order. Every threshold is set here, so no ``RERUN_FLUSH_*``
+    variable changes that; the rows held are the few static ``log`` calls of a scene."""
+    return rr.ChunkBatcherConfig(
+        flush_tick=_NO_TICK,
+        flush_num_bytes=_U64_MAX,
+        flush_num_rows=_U64_MAX,
+        chunk_max_rows_if_unsorted=8192,
+    )
+
 
 @contextlib.contextmanager
 def rrd_stream(out: Path, recording_id: str, blueprint_fn, force: bool = False) -> Iterator:
@@ -34,7 +59,7 @@ def rrd_stream(out: Path, recording_id: str, blueprint_fn, force: bool = False) 
     out = Path(out)
     check_file(out, force, ".rrd")
     partial = partial_path(out)
-    rec = rr.RecordingStream(APP_ID, recording_id=recording_id)
+    rec = rr.RecordingStream(APP_ID, recording_id=recording_id, batcher_config=batcher_config(rr))
     rec.save(partial, default_blueprint=blueprint_fn(rrb))
     try:
         rec.log("/", rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)

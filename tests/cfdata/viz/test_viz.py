@@ -86,14 +86,22 @@ def test_view_logs_factual_and_counterfactual_windows_as_recorded(cf_file, cf_vi
 
 
 @pytest.mark.slow
-def test_the_rrd_passes_rerun_verify_and_the_same_seed_gives_the_same_recording(fit_file, tmp_path):
+def test_the_rrd_passes_rerun_verify_and_the_same_seed_gives_the_same_recording(
+    fit_file, tmp_path, monkeypatch
+):
+    # rerun's default batcher would cut chunks every millisecond and at every row, at moments
+    # the logging thread does not control (as a busy machine does with its 200 ms tick): the
+    # writer's own batcher settings hold, so the same data gives the same chunks in the same order
+    monkeypatch.setenv("RERUN_FLUSH_TICK_SECS", "0.001")
+    monkeypatch.setenv("RERUN_FLUSH_NUM_BYTES", "1")
     outs = [tmp_path / f"{k}.rrd" for k in "abc"]
     for out, seed in zip(outs, (4, 4, 5), strict=True):
         r = run("view", fit_file, "--out", out, "--limit", 3, "--seed", seed)
         assert r.exit_code == 0, r.output
     cli = [sys.executable, "-m", "rerun", "rrd"]
     assert subprocess.run([*cli, "verify", outs[0]], capture_output=True).returncode == 0
-    assert subprocess.run([*cli, "compare", outs[0], outs[1]], capture_output=True).returncode == 0
+    same = subprocess.run([*cli, "compare", outs[0], outs[1]], capture_output=True, text=True)
+    assert same.returncode == 0, same.stderr[-2000:]
     assert subprocess.run([*cli, "compare", outs[0], outs[2]], capture_output=True).returncode != 0
 
 
