@@ -1,12 +1,21 @@
-"""The value-of-information map before any learning (``cftrain.voi``), pushing and picking.
+"""The value-of-information map before any learning (``cftrain.voi``): pushing, picking and the
+positive control (``kick``, ``cftrain.kick``).
 
-    python benchmarks/voi_map.py                       # about 40 min on 2 cores
-    python benchmarks/voi_map.py --quick               # a smoke run, a minute
+    python benchmarks/voi_map.py                       # every task, 2 workers
+    python benchmarks/voi_map.py --tasks kick          # the positive control alone
+    python benchmarks/voi_map.py --tasks pushing --knobs effort effort_strike
+    python benchmarks/voi_map.py --quick               # a smoke run
 
-A 3 x 3 grid of block mass x floor friction per task; in each cell every knob value of
-``cftrain.knobs``, the pretrained actor and the do-nothing floor on the same seeded episodes,
-scored over the task's horizon. Each cell is kept in ``OUT/cells/TASK/CELL.json`` as it
-finishes, so a killed run resumes where it stopped. Writes ``OUT/voi.json`` and ``OUT/voi.md``.
+A grid of block mass x floor friction per task. Each cell is scored in parts, each kept in
+``OUT/cells/TASK/CELL/PART.json`` as it finishes, so a killed run resumes where it stopped and a
+knob added later runs alone: ``reference`` (the do-nothing floor and the pretrained actor) and one
+part per knob (every value on the same seeded episodes as the reference, with each episode's
+changed fraction on the knob's own states: ``cftrain.manipulation``). The control's one part
+holds every kick speed and the unkicked floor. ``benchmarks/manipulation_check.py`` fills in the
+changed fractions of parts imported from an earlier run (``--import-episodes``), on the
+pretrained actor's states. Writes ``OUT/voi.json`` and ``OUT/voi.md`` from every part there is
+(``--export DIR``: also into DIR, with every part in ``cells.json``, as ``docs/results/voi``
+holds them).
 """
 
 from __future__ import annotations
@@ -15,69 +24,230 @@ import argparse
 import json
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from cfdata.base import jsonfile
+from cfdata.base.atomic import write_text
 from cftrain.confounder_eval import episode_seeds
-from cftrain.voi import Grid, actor_key, knob_voi, score_cell
+from cftrain.voi import Grid, actor_key, knob_voi
 
-#: task -> (grid, horizon in steps, knob -> values). Pushing: the training ranges (mass
-#: 0.015-0.4 kg, friction 0.3-1.2), 300 steps (the push is over by then). Picking: the masses
-#: where its success falls from about 0.9 to 0.1, the whole 834-step episode (it must lift).
+
+@dataclass(frozen=True)
+class Setting:
+    """A task's grid, its horizon in steps and its knobs (name -> values)."""
+
+    grid: Grid
+    horizon: int
+    knobs: dict
+
+
+#: Pushing: the training ranges (mass 0.015-0.4 kg, friction 0.3-1.2), 300 steps (the push is
+#: over by then). Picking: the masses where its success falls from about 0.9 to 0.1, the whole
+#: 834-step episode (it must lift). The kick: friction columns of 0.06-0.25 (below the regime
+#: where blocks tip), one mass bin (a slide does not depend on mass), 150 steps (the block is at
+#: rest by step 71 at the latest: v / (mu g) at 0.5 m/s and friction 0.06).
 SETTINGS = {
-    "pushing": (
+    "pushing": Setting(
         Grid((0.015, 0.1, 0.25, 0.4), (0.3, 0.6, 0.9, 1.2)),
         300,
         {
             "strike": [0.5, 1.0, 1.5, 2.0, 3.0],
             "gain": [0.5, 1.0, 1.5, 2.0, 3.0],
             "scale": [0.8, 0.9, 1.0, 1.1, 1.2],
+            "effort": [0.25, 0.5, 0.75, 1.0],
+            "effort_strike": [0.25, 0.5, 0.75, 1.0],
         },
     ),
-    "picking": (
+    "picking": Setting(
         Grid((0.015, 0.05, 0.09, 0.13), (0.3, 0.6, 0.9, 1.2)),
         834,
         {"gain": [0.5, 1.0, 1.5, 2.0, 3.0], "scale": [0.8, 0.9, 1.0, 1.1, 1.2]},
     ),
+    "kick": Setting(
+        Grid((0.05, 0.1), (0.06, 0.1, 0.16, 0.25)),
+        150,
+        {"kick": [0.22, 0.26, 0.3, 0.34, 0.38, 0.42, 0.46, 0.5]},
+    ),
 }
+CONTROL = "kick"
 
 
-def _cell_job(task: str, index: int, episodes: int, seed: int, path: str, quick: bool) -> str:
+def setting(task: str, quick: bool) -> Setting:
+    s = SETTINGS[task]
+    if not quick:
+        return s
+    return Setting(s.grid, 40 if task != CONTROL else 60, {k: v[:2] for k, v in s.knobs.items()})
+
+
+def parts(task: str, knobs: list[str] | None) -> list[str]:
+    """The parts of one cell: the reference and the knobs asked for (the control: one)."""
+    if task == CONTROL:
+        return [CONTROL]
+    return ["reference", *(k for k in SETTINGS[task].knobs if knobs is None or k in knobs)]
+
+
+def _part_job(task: str, index: int, part: str, args: dict, path: str) -> str:
     from threadpoolctl import threadpool_limits
 
-    grid, horizon, knobs = SETTINGS[task]
-    if quick:
-        horizon, knobs = 40, {k: [1.0, 2.0] for k in knobs}
-    protocol = grid.protocols()[index]
+    from cftrain.kick import score_kick_cell
+    from cftrain.voi import score_cell
+
+    s = setting(task, args["quick"])
+    protocol = s.grid.protocols()[index]
+    seeds = episode_seeds(args["seed"], index, args["episodes"])
     t0 = time.perf_counter()
     with threadpool_limits(1):
-        out = score_cell(task, protocol, episode_seeds(seed, index, episodes), knobs, horizon)
-    out.update(cell=protocol.name, horizon=horizon, knobs=knobs, seconds=time.perf_counter() - t0)
+        if task == CONTROL:
+            out = score_kick_cell(protocol, seeds, s.knobs[CONTROL], s.horizon)
+        elif part == "reference":
+            out = score_cell(task, protocol, seeds, {}, s.horizon)
+        else:
+            out = score_cell(task, protocol, seeds, {part: s.knobs[part]}, s.horizon, False)
+    out.update(cell=protocol.name, horizon=s.horizon, changed_on="own states")
+    out["seconds"] = time.perf_counter() - t0
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     jsonfile.write(Path(path), out)
     return path
 
 
-def analyse(task: str, cells: list[dict], seed: int) -> dict:
-    grid, _, _ = SETTINGS[task]
-    knobs = cells[0]["knobs"]
-    result = {
-        "grid": {"mass": grid.mass, "friction": grid.friction},
-        "cells": [c["cell"] for c in cells],
-        "horizon": cells[0]["horizon"],
-        "episodes": len(cells[0]["seeds"]),
-        "hold": [float(np.mean(c["scores"]["hold"])) for c in cells],
-        "pretrained": [float(np.mean(c["scores"]["pretrained"])) for c in cells],
+def part_path(out: Path, task: str, cell: str, part: str) -> Path:
+    return out / "cells" / task / cell / f"{part}.json"
+
+
+def run_parts(args: argparse.Namespace, out: Path) -> None:
+    """Every missing part, ``args.workers`` at a time, with progress lines."""
+    jobs = []
+    for task in args.tasks:
+        for index, protocol in enumerate(setting(task, args.quick).grid.protocols()):
+            for part in parts(task, args.knobs):
+                path = part_path(out, task, protocol.name, part)
+                if not path.is_file():
+                    jobs.append((task, index, part, str(path)))
+    cells = sum(len(setting(t, args.quick).grid.protocols()) for t in args.tasks)
+    print(f"{len(jobs)} parts to run ({cells} cells in all)", flush=True)
+    opts = {"quick": args.quick, "seed": args.seed, "episodes": args.episodes}
+    t0 = time.perf_counter()
+    with ProcessPoolExecutor(args.workers) as pool:
+        futures = [pool.submit(_part_job, t, i, p, opts, path) for t, i, p, path in jobs]
+        for n, f in enumerate(as_completed(futures), 1):
+            print(
+                f"[{n}/{len(futures)}] {f.result()} ({time.perf_counter() - t0:.0f} s)", flush=True
+            )
+
+
+def _read_parts(out: Path, task: str, args: argparse.Namespace) -> tuple[list, dict]:
+    """The cells' reference parts and, per knob, the cells' parts (knobs with every cell)."""
+    s = setting(task, args.quick)
+    names = [p.name for p in s.grid.protocols()]
+    found: dict = {}
+    for part in parts(task, None):
+        paths = [part_path(out, task, n, part) for n in names]
+        if all(p.is_file() for p in paths):
+            found[part] = [jsonfile.read(p) for p in paths]
+    for part, cells in found.items():
+        for index, c in enumerate(cells):
+            if c["seeds"] != episode_seeds(args.seed, index, args.episodes):
+                raise SystemExit(f"{out}: {task}/{part} of other settings; use another --out")
+    return found.pop("reference", None), found
+
+
+def _changed(cells: list[dict], kind: str, values: list[float]) -> np.ndarray | None:
+    """(C, K, E) changed fractions of one knob's parts (NaN for value 1, the actor)."""
+    if any("changed" not in c for c in cells):
+        return None
+    e = len(cells[0]["seeds"])
+    nan = [float("nan")] * e
+    return np.array(
+        [[nan if v == 1.0 else c["changed"][actor_key(kind, v)] for v in values] for c in cells]
+    )
+
+
+def analyse(task: str, out: Path, args: argparse.Namespace) -> dict | None:
+    """voi.json's entry of one task from the parts there are (None when there are none)."""
+    from cftrain.kick import control_voi
+
+    s = setting(task, args.quick)
+    reference, knobs = _read_parts(out, task, args)
+    if task == CONTROL:
+        if CONTROL not in knobs:
+            return None
+        control = control_voi(s.knobs[CONTROL], knobs[CONTROL], s.grid, args.seed)
+        control["changed_on"] = "the block's speed read back after the kick"
+        return _header(task, knobs[CONTROL], s) | {"knobs": {CONTROL: control}}
+    if reference is None:
+        return None
+    result = _header(task, reference, s) | {
+        "hold": [float(np.mean(c["scores"]["hold"])) for c in reference],
+        "pretrained": [float(np.mean(c["scores"]["pretrained"])) for c in reference],
         "knobs": {},
     }
-    for kind, values in knobs.items():
+    for kind, cells in knobs.items():
+        values = s.knobs[kind]
         scores = np.array(
-            [[c["scores"][actor_key(kind, v)] for v in values] for c in cells]
+            [
+                [(r if v == 1.0 else c)["scores"][actor_key(kind, v)] for v in values]
+                for r, c in zip(reference, cells, strict=True)
+            ]
         )  # (C, K, E)
-        result["knobs"][kind] = knob_voi(values, scores, grid, seed)
+        entry = knob_voi(values, scores, s.grid, args.seed, _changed(cells, kind, values))
+        entry["changed_on"] = cells[0].get("changed_on")
+        result["knobs"][kind] = entry
     return result
+
+
+def _header(task: str, cells: list[dict], s: Setting) -> dict:
+    return {
+        "grid": {"mass": s.grid.mass, "friction": s.grid.friction},
+        "cells": [c["cell"] for c in cells],
+        "horizon": s.horizon,
+        "episodes": len(cells[0]["seeds"]),
+    }
+
+
+def _knob_line(kind: str, k: dict) -> str:
+    lo, hi = k["ci95"]
+    mono = [a for a, ok in k["monotone"].items() if ok] or ["neither"]
+    cf = k.get("changed_fraction")
+    check = "not measured" if cf is None else f"{cf:.3f} (on {k.get('changed_on')})"
+    return (
+        f"{kind}: VoI (cross-validated) {k['voi']:+.3f} [{lo:+.3f}, {hi:+.3f}] (95%, bootstrap "
+        f"over paired episodes); in-sample {k['in_sample']:+.3f}; best single value "
+        f"{k['best_single']:g}; best value monotone in: {', '.join(mono)}; changed fraction "
+        f"{check}; **{k.get('verdict') or ('has value' if k['has_value'] else 'no value')}**."
+    )
+
+
+def _knob_table(r: dict, kind: str, k: dict) -> list[str]:
+    floor = r.get("hold") or k.get("hold")
+    head = "| cell | hold (floor) | " + " | ".join(f"{kind}={v:g}" for v in k["values"])
+    lines = [head + " |", "|---|---|" + "---|" * len(k["values"])]
+    for c, name in enumerate(r["cells"]):
+        row = k["means"][c]
+        best = int(np.argmax(row))
+        cells = [f"**{v:.3f}**" if i == best else f"{v:.3f}" for i, v in enumerate(row)]
+        lines.append(f"| {name} | {floor[c]:.3f} | " + " | ".join(cells) + " |")
+    return lines
+
+
+def _control_lines(k: dict) -> list[str]:
+    sh = k["shuffled"]
+    best = ", ".join(
+        f"{b:g} (physics {p:.3f} at mean friction {f:.3f})"
+        for b, p, f in zip(
+            k["best_per_cell"], k["best_speed_physics"], k["friction_mean"], strict=True
+        )
+    )
+    return [
+        f"Best speed per friction column: {best}.",
+        "",
+        f"Friction labels shuffled ({sh['shuffles']} shuffles): VoI {sh['voi_mean']:+.3f} on "
+        f"average (range {sh['voi_range'][0]:+.3f} to {sh['voi_range'][1]:+.3f}); lower bound "
+        f"above 0 in {sh['lower_bound_above_0']} of {sh['shuffles']}.",
+        "",
+    ]
 
 
 def markdown(results: dict) -> str:
@@ -90,62 +260,93 @@ def markdown(results: dict) -> str:
             "",
         ]
         for kind, k in r["knobs"].items():
-            head = "| cell | hold (floor) | " + " | ".join(f"{kind}={v:g}" for v in k["values"])
-            lines += [head + " |", "|---|---|" + "---|" * len(k["values"])]
-            for c, name in enumerate(r["cells"]):
-                row = k["means"][c]
-                best = int(np.argmax(row))
-                cells = [f"**{v:.3f}**" if i == best else f"{v:.3f}" for i, v in enumerate(row)]
-                lines.append(f"| {name} | {r['hold'][c]:.3f} | " + " | ".join(cells) + " |")
-            lo, hi = k["ci95"]
-            mono = [a for a, ok in k["monotone"].items() if ok] or ["neither"]
-            lines += [
-                "",
-                f"{kind}: VoI (cross-validated) {k['voi']:+.3f} [{lo:+.3f}, {hi:+.3f}] (95%, "
-                f"bootstrap over paired episodes); in-sample {k['in_sample']:+.3f}; best single "
-                f"value {k['best_single']:g}; best value monotone in: {', '.join(mono)}; "
-                f"**{'has value' if k['has_value'] else 'no value'}**.",
-                "",
-            ]
+            lines += [*_knob_table(r, kind, k), "", _knob_line(kind, k), ""]
+            if task == CONTROL:
+                lines += _control_lines(k)
     return "\n".join(lines)
+
+
+def import_episodes(path: Path, out: Path, args: argparse.Namespace) -> None:
+    """Parts from an earlier run's ``episodes.json`` (task -> cell -> scores of every actor),
+    for the parts not there yet; their changed fractions are left to
+    ``benchmarks/manipulation_check.py``."""
+    earlier = jsonfile.read(path)
+    for task in args.tasks:
+        if task not in earlier or task == CONTROL:
+            continue
+        for cell, c in earlier[task].items():
+            for part in parts(task, args.knobs):
+                names = ["hold", "pretrained"] if part == "reference" else None
+                scores = {
+                    n: v
+                    for n, v in c["scores"].items()
+                    if (n in names if names else n.startswith(f"{part}="))
+                }
+                target = part_path(out, task, cell, part)
+                if scores and not target.is_file():
+                    keep = {k: c[k] for k in ("seeds", "confounders", "horizon")}
+                    target.parent.mkdir(parents=True, exist_ok=True)
+                    jsonfile.write(
+                        target, {**keep, "cell": cell, "scores": scores, "from": str(path)}
+                    )
+
+
+def _rounded(x):
+    if isinstance(x, dict):
+        return {k: _rounded(v) for k, v in x.items()}
+    if isinstance(x, list):
+        return [_rounded(v) for v in x]
+    return round(x, 6) if isinstance(x, float) else x
+
+
+def export(out: Path, folder: Path, results: dict) -> None:
+    """The map into ``folder``: ``voi.json``, ``voi.md`` and ``cells.json`` (task -> cell ->
+    part, every part there is, to 6 decimals; confounders in the reference parts only); the
+    control's entry and cells also in ``positive-kick/``."""
+    cells: dict = {}
+    for path in sorted((out / "cells").glob("*/*/*.json")):
+        task, cell, part = path.parts[-3], path.parts[-2], path.stem
+        data = jsonfile.read(path)
+        if part not in ("reference", CONTROL):
+            data.pop("confounders", None)
+        cells.setdefault(task, {}).setdefault(cell, {})[part] = _rounded(data)
+    control = folder / "positive-kick"
+    control.mkdir(parents=True, exist_ok=True)
+    jsonfile.write(folder / "voi.json", results)
+    (folder / "voi.md").write_text(markdown(results))
+    compact = lambda path, obj: write_text(path, jsonfile.dumps(obj))  # noqa: E731
+    compact(folder / "cells.json", {t: c for t, c in cells.items() if t != CONTROL})
+    if CONTROL in results:
+        jsonfile.write(control / "voi.json", results[CONTROL])
+        (control / "voi.md").write_text(markdown({CONTROL: results[CONTROL]}))
+        compact(control / "cells.json", cells.get(CONTROL, {}))
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--tasks", nargs="+", default=list(SETTINGS), choices=list(SETTINGS))
+    ap.add_argument("--knobs", nargs="+", default=None, help="run only these knobs' parts")
     ap.add_argument("--episodes", type=int, default=20, help="paired episodes per cell")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="default runs/voi (--quick: -quick)")
     ap.add_argument("--quick", action="store_true", help="4 episodes, 40 steps, 2 values")
+    ap.add_argument("--import-episodes", type=Path, default=None, help="an earlier episodes.json")
+    ap.add_argument("--analyse-only", action="store_true", help="run nothing; write the map")
+    ap.add_argument("--export", type=Path, default=None, help="also write the map into a folder")
     args = ap.parse_args()
     if args.quick:
         args.episodes = 4
     out = args.out or Path("runs/voi-quick" if args.quick else "runs/voi")
-    jobs = {}
-    for task in args.tasks:
-        for index, protocol in enumerate(SETTINGS[task][0].protocols()):
-            path = out / "cells" / task / f"{protocol.name}.json"
-            if not path.is_file():
-                jobs[str(path)] = (task, index)
-    t0 = time.perf_counter()
-    with ProcessPoolExecutor(args.workers) as pool:
-        futures = [
-            pool.submit(_cell_job, task, i, args.episodes, args.seed, path, args.quick)
-            for path, (task, i) in jobs.items()
-        ]
-        for n, f in enumerate(as_completed(futures), 1):
-            print(f"[{n}/{len(futures)}] {f.result()} ({time.perf_counter() - t0:.0f} s)")
-    results = {}
-    for task in args.tasks:
-        names = [p.name for p in SETTINGS[task][0].protocols()]
-        cells = [jsonfile.read(out / "cells" / task / f"{n}.json") for n in names]
-        wanted = episode_seeds(args.seed, 0, args.episodes)
-        if any(len(c["seeds"]) != args.episodes for c in cells) or cells[0]["seeds"] != wanted:
-            raise SystemExit(f"{out}: cells of other settings (episodes, seed); use another --out")
-        results[task] = analyse(task, cells, args.seed)
+    if args.import_episodes:
+        import_episodes(args.import_episodes, out, args)
+    if not args.analyse_only:
+        run_parts(args, out)
+    results = {t: r for t in SETTINGS if (r := analyse(t, out, args)) is not None}
     jsonfile.write(out / "voi.json", results)
     (out / "voi.md").write_text(markdown(results))
+    if args.export:
+        export(out, args.export, results)
     print(markdown(results))
     print(json.dumps({t: {k: v["voi"] for k, v in r["knobs"].items()} for t, r in results.items()}))
 

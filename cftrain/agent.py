@@ -87,6 +87,12 @@ class AgentPolicy:
             return extra
         return self.episode_rep.step(obs, {})
 
+    @property
+    def reference(self) -> Policy | None:
+        """The unadjusted actor a residual agent acts on (None otherwise): what the
+        manipulation check compares its applied torque with (:mod:`cftrain.manipulation`)."""
+        return self.residual.base if self.residual else None
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float32)
         x = np.concatenate([obs, self._extra(obs)])

@@ -96,7 +96,7 @@ def _has(table: dict, arm: str, key: str, protocol: str) -> bool:
 
 
 def analyse(table: dict, baseline: str = "none", primary: Contrast | None = None) -> dict:
-    """Per protocol and arm: mean with the crossed-bootstrap 95% CI and the t-interval over
+    """Per protocol and arm: mean with the two-way (seed + episode) 95% CI and the t-interval over
     seeds; the difference to ``baseline`` on the same episodes (each arm's seeds drawn on
     their own, so a one-row reference is compared with the baseline's mean over all its seeds).
 
@@ -213,7 +213,7 @@ def markdown(result: dict) -> str:
         others = [a for a in arms if a not in (base, FLOOR)]
         lines += [
             "",
-            f"Difference to `{base}` on the same episodes [crossed-bootstrap 95% CI] (* : "
+            f"Difference to `{base}` on the same episodes [two-way 95% CI] (* : "
             f"Holm-adjusted p < 0.05, on cells of at least {MIN_EPISODES_FOR_STARS} episodes "
             "per seed)",
             "",

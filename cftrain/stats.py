@@ -2,23 +2,31 @@
 
 A score table is ``(S, E)``: S training seeds (runs) by E evaluation episodes. The design is
 crossed: every seed of every arm meets the same E episodes (the same starts, goals and
-confounders). The bootstrap respects that: each replicate draws S seeds with replacement and
-**one** set of E episode indices, shared by every seed (and, for a difference, by both arms).
-Drawing episodes independently within each seed would divide the episode variance by S and give
-intervals that are too narrow (on 3 x 20 tables with a shared episode effect, 0.75 coverage
-instead of 0.95, against 0.92 for this bootstrap: :func:`coverage` measures it).
+confounders), so a score is ``y[s, e] = mu + a_s + b_e + noise``: a seed effect, an episode
+effect shared by every seed, and noise.
 
-With few seeds a percentile bootstrap over seeds has few distinct resamples (10 for S = 3) and
-shrinks the seed variance by (S - 1) / S, so :func:`summary` also reports a t-interval over the
-seed means (``t95``). That interval speaks of the mean over *these* episodes (the episode effect
-is shared by every seed mean and cancels from their spread); the bootstrap one also generalises
-over episodes.
+Every table's interval (``ci95`` of :func:`summary` and :func:`difference`) is a **two-way
+random-effects interval** (:func:`two_way_interval`): the variance of the grand mean,
+``var(a)/S + var(b)/E + var(noise)/(S E)``, estimated from the two-way ANOVA mean squares
+(``(MS_seed + MS_episode - MS_residual) / (S E)``, each variance component kept at 0 or more),
+with a Student t quantile at Satterthwaite's degrees of freedom. With three seeds and a large
+seed effect the degrees of freedom fall towards 2 and the interval widens as it must. On
+synthetic tables (episode SD 0.25, noise 0.05) it covers the true mean 0.93-0.95 of the time at
+seed SDs 0.03, 0.1 and 0.2 (3 x 20) and 0.1 (5 x 100) (:func:`coverage`, in the tests), where
+the crossed bootstrap covered 0.93 / 0.88 / 0.81 and the t-interval over seed means 0.76 at
+seed SD 0.03.
+
+The crossed bootstrap (:func:`bootstrap_ci`: seeds drawn with replacement and one set of episode
+indices per replicate, shared by every seed) is kept beside it (``bootstrap95``); it shrinks the
+seed variance by (S - 1) / S and has few distinct resamples for S = 3, so it undercovers when the
+seed effect is large. ``t95`` is the t-interval over seed means: it speaks of the mean over
+*these* episodes (the episode effect is shared by every seed mean and cancels from their spread).
 
 Many contrasts: :func:`holm` adjusts their p-values (Holm's step-down, family-wise 5%).
 
 Example:
     >>> a = np.array([[0.9, 0.8, 0.7], [0.6, 0.9, 0.8]])
-    >>> lo, hi = bootstrap_ci(a, seed=0)
+    >>> lo, hi = two_way_interval(a)
     >>> bool(lo <= a.mean() <= hi)
     True
     >>> holm([0.01, 0.04, 0.03])
@@ -95,36 +103,105 @@ def welch_interval(a: np.ndarray, b: np.ndarray, level: float = 0.95) -> tuple[f
     return diff - half, diff + half
 
 
+def _mean_squares(y: np.ndarray) -> tuple[float, float, float]:
+    """Two-way ANOVA mean squares of (S, E), S, E >= 2: seeds, episodes, residual."""
+    s, e = y.shape
+    m, rows, cols = y.mean(), y.mean(axis=1), y.mean(axis=0)
+    ms_seed = e * float(((rows - m) ** 2).sum()) / (s - 1)
+    ms_episode = s * float(((cols - m) ** 2).sum()) / (e - 1)
+    resid = y - rows[:, None] - cols[None, :] + m
+    return ms_seed, ms_episode, float((resid**2).sum()) / ((s - 1) * (e - 1))
+
+
+def _seed_terms(y: np.ndarray) -> list[tuple[float, int]]:
+    """The seed part of the variance of a crossed table's mean, ``var(a) / S``, as
+    Satterthwaite terms (value, degrees of freedom): ``(MS_seed - MS_residual) / (S E)``, kept
+    at 0 or more; none for one seed."""
+    s, e = y.shape
+    if s < 2:
+        return []
+    if e < 2:
+        return [(float(y.var(ddof=1)) / s, s - 1)]
+    ms_seed, _, ms_resid = _mean_squares(y)
+    if ms_seed <= ms_resid:
+        return []
+    return [(ms_seed / (s * e), s - 1), (-ms_resid / (s * e), (s - 1) * (e - 1))]
+
+
+def _t_from_terms(mean: float, terms: list[tuple[float, int]], level: float):
+    """``mean`` +- t(df) sqrt(V), V the sum of the terms, df Satterthwaite's; p of mean = 0."""
+    var = sum(v for v, _ in terms)
+    if var <= 0:
+        return (mean, mean), float(mean == 0)
+    df = var**2 / sum(v**2 / d for v, d in terms)
+    half = float(scipy_stats.t.ppf(0.5 + level / 2, df) * np.sqrt(var))
+    p = float(2 * scipy_stats.t.sf(abs(mean) / np.sqrt(var), df))
+    return (mean - half, mean + half), p
+
+
+def two_way_interval(scores: np.ndarray, level: float = 0.95) -> tuple[float, float] | None:
+    """The two-way (seed + episode) random-effects interval of the mean of a crossed table
+    ``scores`` (S, E), Satterthwaite's degrees of freedom; one seed or one episode: the
+    t-interval over the other; None for a single value."""
+    y = _table(scores)
+    s, e = y.shape
+    if y.size < 2:
+        return None
+    if s == 1 or e == 1:
+        x = y.ravel()
+        terms = [(float(x.var(ddof=1)) / x.size, x.size - 1)]
+        return _t_from_terms(float(x.mean()), terms, level)[0]
+    _, ms_episode, ms_resid = _mean_squares(y)
+    terms = [(max(ms_episode, ms_resid) / (s * e), e - 1), *_seed_terms(y)]
+    return _t_from_terms(float(y.mean()), terms, level)[0]
+
+
+def two_way_difference(a: np.ndarray, b: np.ndarray, level: float = 0.95) -> dict:
+    """``mean(a) - mean(b)`` for crossed tables (Sa, E) and (Sb, E) on the same E episodes,
+    independent seeds: the variance is ``var_e(d_e) / E`` (``d_e`` the difference of the two
+    arms' means on episode e: the episode effects cancel, the arm x episode interaction and the
+    noise remain) plus each arm's seed part, Satterthwaite's degrees of freedom. Returns
+    ``mean``, ``ci`` (None from one episode and one seed each) and ``p`` (two-sided, of a
+    difference of 0)."""
+    a, b = _table(a), _table(b)
+    d = a.mean(axis=0) - b.mean(axis=0)
+    mean = float(d.mean())
+    terms = _seed_terms(a) + _seed_terms(b)
+    if len(d) > 1:
+        terms.append((float(d.var(ddof=1)) / len(d), len(d) - 1))
+    if not terms and a.size == 1 and b.size == 1:
+        return {"mean": mean, "ci": None, "p": None}
+    ci, p = _t_from_terms(mean, terms, level)
+    return {"mean": mean, "ci": list(ci), "p": p}
+
+
 def summary(scores: np.ndarray, seed: int = 0) -> dict:
-    """``mean``, ``ci95`` [lo, hi] (crossed bootstrap; None from a single value), ``t95`` (the
-    t-interval over seed means; None for one seed), ``seeds`` and ``episodes`` of (S, E)."""
+    """``mean``, ``ci95`` [lo, hi] (:func:`two_way_interval`; None from a single value),
+    ``bootstrap95`` (the crossed bootstrap), ``t95`` (the t-interval over seed means; None for
+    one seed), ``seeds`` and ``episodes`` of (S, E)."""
     scores = _table(scores)
-    ci = list(bootstrap_ci(scores, seed)) if scores.size > 1 else None
+    ci = two_way_interval(scores)
+    boot = list(bootstrap_ci(scores, seed)) if scores.size > 1 else None
     t = t_interval(scores)
     return {
         "mean": float(scores.mean()),
-        "ci95": ci,
+        "ci95": list(ci) if ci is not None else None,
+        "bootstrap95": boot,
         "t95": list(t) if t is not None else None,
         "seeds": int(scores.shape[0]),
         "episodes": int(scores.shape[1]),
     }
 
 
-def _p_value(replicates: np.ndarray) -> float:
-    """Two-sided bootstrap p-value of "the difference is 0": twice the smaller tail mass."""
-    n = len(replicates)  # (count + 1) / (n + 1): never exactly 0 from n replicates
-    below, above = np.sum(replicates <= 0), np.sum(replicates >= 0)
-    return float(min(1.0, 2 * (min(below, above) + 1) / (n + 1)))
-
-
 def difference(a: np.ndarray, b: np.ndarray, seed: int = 0, resamples: int = RESAMPLES) -> dict:
     """``mean(a) - mean(b)`` for tables (Sa, E) and (Sb, E) on the same E episodes.
 
-    Seeds are independent training runs, drawn with replacement for each arm on its own; the
-    episode indices are drawn once per replicate and shared by both arms (the pairing). A table
-    of one row (a deterministic reference, e.g. the pretrained actor) is compared against the
-    other arm's mean over all its seeds. Returns the summary fields plus ``p`` (two-sided
-    bootstrap p-value) and ``excludes_zero``.
+    ``ci95`` and ``p`` (two-sided) are :func:`two_way_difference`'s. Beside them,
+    ``bootstrap95``: the crossed bootstrap, seeds (independent training runs) drawn with
+    replacement for each arm on its own, the episode indices drawn once per replicate and shared
+    by both arms (the pairing); ``t95``: Welch's interval over seed means. A table of one row (a
+    deterministic reference, e.g. the pretrained actor) is compared against the other arm's mean
+    over all its seeds.
     """
     a, b = _table(a), _table(b)
     if a.shape[1] != b.shape[1]:
@@ -134,15 +211,17 @@ def difference(a: np.ndarray, b: np.ndarray, seed: int = 0, resamples: int = RES
     episodes = rng.integers(e, size=(resamples, e))
     reps = crossed_means(a, rng, resamples, episodes) - crossed_means(b, rng, resamples, episodes)
     one_value = a.size == 1 and b.size == 1
-    ci = None if one_value else list(_percentile(reps, 0.95))
+    two_way = two_way_difference(a, b)
     t = welch_interval(a.mean(axis=1), b.mean(axis=1))
+    ci = two_way["ci"]
     return {
         "mean": float(a.mean() - b.mean()),
         "ci95": ci,
+        "bootstrap95": None if one_value else list(_percentile(reps, 0.95)),
         "t95": list(t) if t is not None else None,
         "seeds": [int(a.shape[0]), int(b.shape[0])],
         "episodes": int(e),
-        "p": None if one_value else _p_value(reps),
+        "p": two_way["p"],
         "excludes_zero": ci is not None and bool(ci[0] > 0 or ci[1] < 0),
     }
 

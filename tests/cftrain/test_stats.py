@@ -1,4 +1,5 @@
-"""Bootstrap intervals over seeds and paired episodes, in a crossed design."""
+"""Intervals over seeds and paired episodes, in a crossed design: the two-way random-effects
+interval every table uses, and the crossed bootstrap beside it."""
 
 import numpy as np
 import pytest
@@ -12,8 +13,31 @@ from cftrain.stats import (
     paired_difference,
     summary,
     t_interval,
+    two_way_difference,
+    two_way_interval,
     welch_interval,
 )
+
+#: (seeds, episodes, seed SD) of the regimes the interval must hold in; episode SD 0.25, noise
+#: 0.05, as in the experiments' tables.
+REGIMES = [(3, 20, 0.03), (3, 20, 0.1), (3, 20, 0.2), (5, 100, 0.1)]
+
+
+@pytest.mark.parametrize(("seeds", "episodes", "seed_sd"), REGIMES)
+def test_every_table_s_interval_covers_the_true_mean_in_every_regime(seeds, episodes, seed_sd):
+    """2,000 seeded synthetic tables per regime (a coverage of 0.95 reads 0.93-0.97 at 4 SE);
+    ``summary(table)["ci95"]`` is this interval."""
+    cover = coverage(two_way_interval, seeds, episodes, seed_sd, 0.25, 0.05, tables=2000)
+    assert 0.90 <= cover <= 0.99
+    table = np.random.default_rng(0).normal(size=(seeds, episodes))
+    assert summary(table)["ci95"] == list(two_way_interval(table))
+
+
+def test_the_crossed_bootstrap_undercovers_when_the_seed_effect_is_large():
+    """Why the tables no longer use it: 3 x 20, seed SD 0.2 (the two-way interval: 0.93)."""
+    boot = coverage(lambda y: bootstrap_ci(y, resamples=500), 3, 20, 0.2, 0.25, 0.05, tables=300)
+    assert boot < 0.88
+    assert coverage(two_way_interval, 3, 20, 0.2, 0.25, 0.05, tables=300) > boot + 0.05
 
 
 def _within_seed_bootstrap(y, n=1000):
@@ -100,7 +124,27 @@ def test_holm_adjusts_step_down_and_keeps_the_order():
     assert MIN_EPISODES_FOR_STARS == 10
 
 
-def test_a_bootstrap_p_value_is_never_zero():
-    a = np.full((3, 20), 0.6) + np.linspace(0, 0.01, 20)
-    d = difference(a, a - 0.2, resamples=500)
-    assert d["p"] == pytest.approx(2 / 501)
+def test_one_row_against_one_row_is_the_paired_t_test_over_episodes():
+    from scipy import stats as scipy_stats
+
+    rng = np.random.default_rng(3)
+    a, b = rng.uniform(size=(1, 20)), rng.uniform(size=(1, 20))
+    d = difference(a, b)
+    t = scipy_stats.ttest_rel(a[0], b[0])
+    assert d["p"] == pytest.approx(t.pvalue)
+    lo, hi = t.confidence_interval()
+    assert d["ci95"] == pytest.approx([lo, hi])
+    assert two_way_difference(a, b)["ci"] == pytest.approx(d["ci95"])
+
+
+def test_a_difference_of_crossed_tables_covers_with_a_large_seed_effect():
+    """Independent seeds (SD 0.2) per arm, shared episodes, an arm x episode interaction."""
+    rng = np.random.default_rng(5)
+    hits = 0
+    for _ in range(1000):
+        shared = rng.normal(0, 0.25, (1, 20))
+        a = rng.normal(0, 0.2, (3, 1)) + shared + rng.normal(0, 0.05, (1, 20))
+        b = rng.normal(0, 0.2, (3, 1)) + shared + rng.normal(0, 0.05, (3, 20))
+        lo, hi = two_way_difference(a, b + rng.normal(0, 0.05, (3, 20)))["ci"]
+        hits += lo <= 0 <= hi
+    assert 0.90 <= hits / 1000 <= 0.99

@@ -1,0 +1,117 @@
+"""The manipulation check of the map's knob parts that have none (parts imported from an earlier
+run by ``benchmarks/voi_map.py --import-episodes``), on the pretrained actor's states.
+
+    python benchmarks/manipulation_check.py --tasks pushing    # about 3 min on one core
+
+Per cell, the pretrained actor is rolled out on the map's seeded episodes (its own states, the
+horizon of the map); on those states every knob value of every part without changed fractions is
+compared with the actor (``cftrain.manipulation.changed_fractions``: a strike knob counts the
+steps from the episode's start). Each part gets ``changed`` (value -> per-episode fractions) and
+``changed_on``; a part that has them is skipped, so a killed run resumes. The actor's scores on
+these rollouts are checked against the part's reference scores (the same episodes, so the same
+numbers; an imported reference holds them rounded to 4 decimals). The same states give the
+changed fraction of the residual agent's form, ``clip(actor + 0.3 r, -1, 1)``, with r uniform
+(``agents.json``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cfdata.base import jsonfile
+from cftrain.confounder_eval import episode_seeds
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+ON = "the pretrained actor's states"
+
+
+def actor_states(task: str, protocol, seeds: list[int], horizon: int) -> tuple[list, list]:
+    """The pretrained actor's observations (T, D) and scores on each seeded episode."""
+    from cfdata.sim.actors import PretrainedActor
+    from cfdata.sim.rollout import rollout
+    from cftrain.confounder_eval import EpisodeWorld
+
+    world, actor = EpisodeWorld(protocol, task), PretrainedActor(task)
+    states, scores = [], []
+    try:
+        for s in seeds:
+            obs, _ = world.reset(s)
+            r = rollout(world.env.unwrapped, actor, obs, horizon)
+            states.append(r.observations[: len(r.actions)])
+            scores.append(float(np.mean(r.fractional_success)))
+    finally:
+        world.close()
+    return states, scores
+
+
+def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) -> list[str]:
+    """Fill in every part of one cell folder that has no changed fractions."""
+    from voi_map import SETTINGS, part_path
+
+    from cfdata.sim.actors import PretrainedActor
+    from cftrain.knobs import KnobActor
+    from cftrain.manipulation import RandomResidual, changed_fractions
+
+    s = SETTINGS[task]
+    protocol = s.grid.protocols()[index]
+    todo = [k for k in s.knobs if "changed" not in _read(part_path(folder, task, protocol.name, k))]
+    agents = part_path(folder, task, protocol.name, "agents")
+    if not todo and agents.is_file():
+        return []
+    seeds = episode_seeds(args.seed, index, args.episodes)
+    states, scores = actor_states(task, protocol, seeds, s.horizon)
+    reference = _read(part_path(folder, task, protocol.name, "reference"))
+    # an imported reference holds its scores to 4 decimals
+    if reference and not np.allclose(reference["scores"]["pretrained"], scores, atol=5e-5):
+        raise SystemExit(f"{task}/{protocol.name}: the actor's rollouts differ from the reference")
+    base = PretrainedActor(task)
+    for kind in todo:
+        path = part_path(folder, task, protocol.name, kind)
+        part = _read(path)
+        part["changed"] = {
+            f"{kind}={v:g}": changed_fractions(KnobActor(base, kind, v), base, states)
+            for v in s.knobs[kind]
+            if v != 1.0
+        }
+        part["changed_on"] = ON
+        jsonfile.write(path, part)
+    if not agents.is_file():  # the residual agent's form, with a random agent
+        random = RandomResidual(base, 0.3, seed=index)
+        changed = {random.name: changed_fractions(random, base, states)}
+        jsonfile.write(agents, {"changed": changed, "changed_on": ON, "seeds": seeds})
+        todo.append("agents")
+    return todo
+
+
+def _read(path: Path) -> dict:
+    return jsonfile.read(path) if path.is_file() else {"changed": None}
+
+
+def main() -> None:
+    from voi_map import SETTINGS
+
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--tasks", nargs="+", default=["pushing", "picking"])
+    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=Path("runs/voi"))
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    for task in args.tasks:
+        for index, protocol in enumerate(SETTINGS[task].grid.protocols()):
+            done = check_cell(task, index, args.out, args)
+            print(
+                f"{task}/{protocol.name}: {', '.join(done) or 'nothing to do'} "
+                f"({time.perf_counter() - t0:.0f} s)",
+                flush=True,
+            )
+
+
+if __name__ == "__main__":
+    main()
