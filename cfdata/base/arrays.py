@@ -97,7 +97,7 @@ class Npz(Mapping[str, np.ndarray]):
         try:
             with zipfile.ZipFile(self.path) as z, z.open(member) as fp:
                 return np.lib.format.read_array(fp, allow_pickle=False)
-        except (zipfile.BadZipFile, EOFError, ValueError, OSError) as exc:
+        except (zipfile.BadZipFile, EOFError, ValueError, OSError, RuntimeError) as exc:
             raise ArrayFileError(f"{self.path}[{name}]: unreadable ({exc})") from None
 
     def __iter__(self) -> Iterator[str]:
@@ -121,7 +121,8 @@ def load_npz(path: str | Path) -> Npz:
         return Npz(path, names)
     except ArrayFileError:
         raise
-    except (zipfile.BadZipFile, EOFError, ValueError, KeyError) as exc:
+    except (zipfile.BadZipFile, EOFError, ValueError, KeyError, RuntimeError) as exc:
+        # RuntimeError and NotImplementedError: encrypted or unsupported members
         raise ArrayFileError(f"{path}: not a plain .npz archive ({exc})") from None
 
 

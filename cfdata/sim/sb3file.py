@@ -181,9 +181,11 @@ def load_replay(model, path: Path) -> None:
         f = load_npz(path)
         for k in _BUFFER:
             if k in f:
-                if getattr(b, k).shape != f[k].shape or f[k].dtype.kind not in "fiub":
+                array = f[k]  # read once: each item of the archive is read when asked for
+                if getattr(b, k).shape != array.shape or array.dtype.kind not in "fiub":
                     raise ConfigError(f"{path}: replay buffer of another shape than the run's")
-                getattr(b, k)[...] = f[k]
+                getattr(b, k)[...] = array
+                del array
         b.pos, b.full = int(f["pos"]), bool(f["full"])
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
         why = "it holds pickled objects, never loaded" if "pickle" in str(exc) else "unreadable"

@@ -137,7 +137,10 @@ def _build_unless_failed(source: Path, folder: Path) -> ModuleType | None:
     try:
         ext = _build(name, source, folder, built)
     except (OSError, RuntimeError, ImportError) as err:
-        _failed(source, folder, _reason(err))
+        if _lasting(err):
+            _failed(source, folder, _reason(err))
+        else:  # a full disk, a killed compiler, a .so that did not load: the next run retries
+            _say(f"the C++ rollout could not be built ({_reason(err)}); using the Python loops")
         return None
     record.unlink(missing_ok=True)  # built after all (a retry, another compiler)
     return ext
@@ -154,6 +157,14 @@ def _build(name: str, source: Path, folder: Path, built: bool) -> ModuleType:
     if not copy.exists() or copy.read_bytes() != text:
         write_bytes(copy, text)  # whole or not at all
     return cpp_extension.load(name, [str(copy)], extra_cflags=["-O2"], build_directory=str(folder))
+
+
+def _lasting(err: BaseException) -> bool:
+    """Whether a failed build will fail again on this toolchain: the compiler's own errors or no
+    compiler (recorded), not a full disk, a compiler killed on the way or a load that failed."""
+    text = str(err)
+    compiled = "error:" in text or text.startswith("no C++ compiler")
+    return isinstance(err, RuntimeError) and compiled and "Killed" not in text
 
 
 def _failed(source: Path, folder: Path, reason: str) -> None:

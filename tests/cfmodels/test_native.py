@@ -259,3 +259,12 @@ def test_the_suite_builds_into_a_cache_of_its_own_shared_by_its_workers(tmp_path
     run = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
     assert home.parent == run and cache.is_relative_to(home)  # one for the run, all workers
     assert native.build_dir().is_relative_to(cache)
+
+
+def test_only_a_failure_that_will_happen_again_is_recorded():
+    compiler_error = "Error building extension 'x': fused.cpp:3:1: error: expected ';'"
+    assert native._lasting(RuntimeError(compiler_error))
+    assert native._lasting(RuntimeError("no C++ compiler: 'c++' is not on PATH"))
+    assert not native._lasting(RuntimeError(compiler_error + "\nc++: fatal error: Killed signal"))
+    assert not native._lasting(OSError(28, "No space left on device"))
+    assert not native._lasting(ImportError("undefined symbol: x"))

@@ -71,3 +71,14 @@ def test_not_an_array_file(tmp_path):
         load_npy(tmp_path / "t.npy")
     with pytest.raises(ArrayFileError):
         load_npz(tmp_path / "t.npz")
+
+
+def test_an_encrypted_member_is_refused(tmp_path):
+    np.savez(tmp_path / "e.npz", a=np.ones(3))
+    data = bytearray((tmp_path / "e.npz").read_bytes())
+    for signature, flags in ((b"PK\x03\x04", 6), (b"PK\x01\x02", 8)):
+        pos = data.index(signature)
+        data[pos + flags] |= 0x01  # the "encrypted" bit of the general-purpose flags
+    (tmp_path / "e.npz").write_bytes(bytes(data))
+    with pytest.raises(ArrayFileError):
+        load_npz(tmp_path / "e.npz")
