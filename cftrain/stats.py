@@ -13,8 +13,8 @@ with a Student t quantile at Satterthwaite's degrees of freedom. With three seed
 seed effect the degrees of freedom fall towards 2 and the interval widens as it must. On
 synthetic tables (episode SD 0.25, noise 0.05) it covers the true mean 0.93-0.95 of the time at
 seed SDs 0.03, 0.1 and 0.2 (3 x 20) and 0.1 (5 x 100) (:func:`coverage`, in the tests), where
-the crossed bootstrap covered 0.93 / 0.88 / 0.81 and the t-interval over seed means 0.76 at
-seed SD 0.03.
+the crossed bootstrap covers 0.92 / 0.875 / 0.82 and 0.878 (400 tables each) and the
+t-interval over seed means 0.685 / 0.905 / 0.955 and 0.925 (:func:`coverage`, seed 0).
 
 The crossed bootstrap (:func:`bootstrap_ci`: seeds drawn with replacement and one set of episode
 indices per replicate, shared by every seed) is kept beside it (``bootstrap95``); it shrinks the

@@ -22,9 +22,9 @@ make_all() {  # CODE OUT: every recording made with the code in CODE, into OUT
   "${tool[@]}" record --factual canonical --count 6 --seed 5 --out "$out/cf-canonical.mcap" \
     --confounder-range block_mass=0.015:0.2,floor_friction=0.3:1.2 "${t[@]}"
   "${tool[@]}" record --mode paper --count 4 --seed 6 --out "$out/paper.mcap" "${t[@]}"
-  "${tool[@]}" record --mode plain --count 3 --episode-steps 40 --seed 7 --out "$out/plain.mcap" \
-    "${t[@]}"
-  "${tool[@]}" record --mode plain --count 1 --episode-steps 200 --seed 9 \
+  "${tool[@]}" record --mode plain --intervene none --count 3 --episode-steps 40 --seed 7 \
+    --out "$out/plain.mcap" "${t[@]}"
+  "${tool[@]}" record --mode plain --intervene none --count 1 --episode-steps 200 --seed 9 \
     --out "$out/plain-long.mcap" "${t[@]}"  # episodes long enough for the stencil
   "${tool[@]}" record --task picking --count 4 --seed 8 --workers 2 --out "$out/pick.mcap" "${t[@]}"
   "${tool[@]}" export "$out/cf-sampled.mcap" --out "$out/export"
