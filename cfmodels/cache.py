@@ -167,12 +167,12 @@ def _fixed_fits(column: pa.ChunkedArray, rows: int, value_type, width: int | Non
         return False
     if (kind.list_size < 1) if width is None else (kind.list_size != width):
         return False
-    array = column.combine_chunks()
-    return (
-        array.null_count == 0 == array.values.null_count
-        and array.offset == 0
-        and len(array) == rows
-        and len(array.values) == rows * kind.list_size
+    if len(column) != rows:
+        return False
+    return all(  # chunk by chunk: the memory-mapped buffers are looked at, never copied
+        chunk.null_count == 0 == chunk.values.null_count
+        and len(chunk.values) == len(chunk) * kind.list_size
+        for chunk in column.chunks
     )
 
 
