@@ -48,16 +48,21 @@ def partial_path(path: Path, suffix: str = PARTIAL_SUFFIX) -> Path:
 
 
 @contextlib.contextmanager
-def replacing(path: Path, suffix: str = TMP_SUFFIX) -> Iterator[Path]:
-    """Yield the temporary path to write ``path``'s content to; when the block ends, it
-    replaces ``path`` in one rename. On an error the temporary file is removed and ``path``
-    is left as it was."""
-    tmp = partial_path(path, suffix)
+def _renamed_into(tmp: Path, path: Path) -> Iterator[Path]:
+    """Yield ``tmp``; when the block ends it replaces ``path`` in one rename. On an error
+    ``tmp`` is removed and ``path`` is left as it was."""
     try:
         yield tmp
         os.replace(tmp, path)
     finally:
         tmp.unlink(missing_ok=True)
+
+
+def replacing(path: Path, suffix: str = TMP_SUFFIX) -> contextlib.AbstractContextManager[Path]:
+    """Yield the temporary path (``path`` + ``suffix``) to write ``path``'s content to; when
+    the block ends, it replaces ``path`` in one rename. On an error the temporary file is
+    removed and ``path`` is left as it was."""
+    return _renamed_into(partial_path(path, suffix), Path(path))
 
 
 def fresh(path: Path, tag: str, folder: bool = False) -> Path:
@@ -78,16 +83,10 @@ def fresh(path: Path, tag: str, folder: bool = False) -> Path:
             continue
 
 
-@contextlib.contextmanager
-def replacing_fresh(path: Path, tag: str = PARTIAL_TAG) -> Iterator[Path]:
+def replacing_fresh(path: Path, tag: str = PARTIAL_TAG) -> contextlib.AbstractContextManager[Path]:
     """:func:`replacing` under a :func:`fresh` name: for files written among someone else's,
     where a fixed temporary name could be one of theirs."""
-    tmp = fresh(path, tag)
-    try:
-        yield tmp
-        os.replace(tmp, path)
-    finally:
-        tmp.unlink(missing_ok=True)
+    return _renamed_into(fresh(path, tag), Path(path))
 
 
 def swap_folder(new: Path, path: Path) -> None:
