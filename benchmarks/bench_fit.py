@@ -19,11 +19,12 @@ from pathlib import Path
 import torch
 
 sys.path.insert(0, str(Path(__file__).parent))
+import stepwise  # noqa: E402
 from common import best_of, interleaved_best_rate  # noqa: E402
 
 from cfdata.recording.config import RecordConfig  # noqa: E402
 from cfdata.recording.recorder import record  # noqa: E402
-from cfmodels import cache, dataset, fitting, stepwise  # noqa: E402
+from cfmodels import cache, dataset, fitting  # noqa: E402
 from cfmodels.config import preset  # noqa: E402
 from cfmodels.fitting import build  # noqa: E402
 

@@ -25,10 +25,10 @@ import torch
 sys.path.insert(0, str(Path(__file__).parent))
 from bench_sac import cf_model  # noqa: E402
 
-from cftrain.config import SACConfig, TrainConfig, Variant  # noqa: E402
-from cftrain.envs import make_env  # noqa: E402
-from cftrain.representation import load_representation  # noqa: E402
-from cftrain.train import new_sac  # noqa: E402
+from cftrain.common.config import SACConfig, TrainConfig, Variant  # noqa: E402
+from cftrain.common.envs import make_env  # noqa: E402
+from cftrain.training.representation import load_representation  # noqa: E402
+from cftrain.training.sac import new_sac  # noqa: E402
 
 WARMUP = 1000
 
@@ -56,11 +56,20 @@ def sbx(cfg: TrainConfig, rep, steps: int) -> float | None:
     env, _ = make_env(cfg, rep)
     s = cfg.sac
     model = SBXSAC(
-        "MlpPolicy", env, learning_rate=s.learning_rate, buffer_size=s.buffer_size,
-        learning_starts=WARMUP, batch_size=s.batch_size, tau=s.tau, gamma=s.gamma,
-        train_freq=s.train_freq, gradient_steps=s.gradient_steps,
-        policy_kwargs={"net_arch": list(s.net_arch)}, seed=cfg.seed, verbose=0,
-    )  # fmt: skip
+        "MlpPolicy",
+        env,
+        learning_rate=s.learning_rate,
+        buffer_size=s.buffer_size,
+        learning_starts=WARMUP,
+        batch_size=s.batch_size,
+        tau=s.tau,
+        gamma=s.gamma,
+        train_freq=s.train_freq,
+        gradient_steps=s.gradient_steps,
+        policy_kwargs={"net_arch": list(s.net_arch)},
+        seed=cfg.seed,
+        verbose=0,
+    )
     try:
         return timed(model, steps)
     finally:
@@ -79,9 +88,11 @@ def main() -> None:
     cfg = TrainConfig(variant=Variant.CF_INTERVENE, cf_model=folder, sac=base, episode_steps=300)
     rep = load_representation(cfg)
     tuned = TrainConfig(
-        variant=Variant.CF_INTERVENE, cf_model=folder, episode_steps=300,
+        variant=Variant.CF_INTERVENE,
+        cf_model=folder,
+        episode_steps=300,
         sac=SACConfig(learning_starts=WARMUP, train_freq=4, gradient_steps=4, batch_size=128),
-    )  # fmt: skip
+    )
     out = {
         "sb3_steps_per_s": sb3(cfg, rep, args.steps),
         "sb3_tuned_steps_per_s": sb3(tuned, rep, args.steps),

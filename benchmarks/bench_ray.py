@@ -26,7 +26,8 @@ os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
 sys.path.insert(0, str(Path(__file__).parent))
 from common import best_of  # noqa: E402
 
-from cfdata.format.manifest import manifest_path, open_dataset  # noqa: E402
+from cfdata.datasets.manifest import manifest_path
+from cfdata.datasets.sources import open_dataset  # noqa: E402
 from cfdata.recording.config import RecordConfig  # noqa: E402
 from cfdata.recording.recorder import record  # noqa: E402
 

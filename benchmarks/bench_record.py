@@ -36,7 +36,8 @@ from common import (  # noqa: E402
 
 from cfdata.format.reader import open_recording  # noqa: E402
 from cfdata.recording.config import RecordConfig  # noqa: E402
-from cfdata.recording.recorder import record, record_shard  # noqa: E402
+from cfdata.recording.recorder import record  # noqa: E402
+from cfdata.recording.shard import record_shard  # noqa: E402
 from cfdata.sim.actors import PretrainedActor  # noqa: E402
 from cfdata.sim.env import CausalWorldEnv  # noqa: E402
 

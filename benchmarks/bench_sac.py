@@ -27,10 +27,10 @@ from cfdata.recording.config import RecordConfig  # noqa: E402
 from cfdata.recording.recorder import record  # noqa: E402
 from cfmodels.config import preset  # noqa: E402
 from cfmodels.fitting import fit  # noqa: E402
-from cftrain.config import RepMode, SACConfig, TrainConfig, Variant  # noqa: E402
-from cftrain.envs import make_env  # noqa: E402
-from cftrain.representation import load_representation  # noqa: E402
-from cftrain.train import new_sac  # noqa: E402
+from cftrain.common.config import RepMode, SACConfig, TrainConfig, Variant  # noqa: E402
+from cftrain.common.envs import make_env  # noqa: E402
+from cftrain.training.representation import load_representation  # noqa: E402
+from cftrain.training.sac import new_sac  # noqa: E402
 
 
 def cf_model(tmp: Path) -> Path:

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.format.interventions import Target
+from cfdata.data.interventions import Target
 from cfdata.recording.config import Mode, RecordConfig
 from cfdata.sim.env import CausalWorldEnv
 from cfdata.sim.policy import Policy

@@ -35,7 +35,7 @@ def work(side: str, episodes: int, times: int, folder: Path, source: Path) -> No
     from cfdata.format.denormalise import Denormaliser
     from cfdata.format.reader import open_recording
     from cfdata.format.writer import RecordingWriter
-    from cfdata.recording.recorder import record_shard
+    from cfdata.recording.shard import record_shard
     from cfdata.sim.actors import PretrainedActor
 
     torch.set_num_threads(1)
@@ -67,7 +67,7 @@ def main() -> None:
         return
     from common import PLAIN_STEPS, plain_config
 
-    from cfdata.recording.recorder import record_shard
+    from cfdata.recording.shard import record_shard
 
     with tempfile.TemporaryDirectory(prefix="cfdata-count-") as tmp:
         source = record_shard(

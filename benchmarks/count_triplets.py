@@ -39,7 +39,7 @@ def work(side: str, triplets: int, times: int, folder: Path, source: Path) -> No
 
     from cfdata.format.reader import open_recording
     from cfdata.recording.config import RecordConfig
-    from cfdata.recording.recorder import record_shard
+    from cfdata.recording.shard import record_shard
     from cfdata.sim.env import CausalWorldEnv
 
     torch.set_num_threads(1)
@@ -72,7 +72,7 @@ def main() -> None:
         work(args.work, args.triplets, args.times, args.folder, args.source)
         return
     from cfdata.recording.config import RecordConfig
-    from cfdata.recording.recorder import record_shard
+    from cfdata.recording.shard import record_shard
 
     with tempfile.TemporaryDirectory(prefix="cfdata-count-") as tmp:
         config = RecordConfig(count=args.triplets, out=Path(tmp) / "source.mcap")

@@ -5,7 +5,7 @@ run by ``benchmarks/voi_map.py --import-episodes``), on the pretrained actor's s
 
 Per cell, the pretrained actor is rolled out on the map's seeded episodes (its own states, the
 horizon of the map); on those states every knob value of every part without changed fractions is
-compared with the actor (``cftrain.manipulation.changed_fractions``: a strike knob counts the
+compared with the actor (``cftrain.common.manipulation.changed_fractions``: a strike knob counts the
 steps from the episode's start). Each part gets ``changed`` (value -> per-episode fractions) and
 ``changed_on``; a part that has them is skipped, so a killed run resumes. The actor's scores on
 these rollouts are checked against the part's reference scores (the same episodes, so the same
@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.base import jsonfile
-from cftrain.confounder_eval import episode_seeds
+from cftrain.evaluation.confounder_eval import episode_seeds
 
 sys.path.insert(0, str(Path(__file__).parent))
 
@@ -35,7 +35,7 @@ def actor_states(task: str, protocol, seeds: list[int], horizon: int) -> tuple[l
     """The pretrained actor's observations (T, D) and scores on each seeded episode."""
     from cfdata.sim.actors import PretrainedActor
     from cfdata.sim.rollout import rollout
-    from cftrain.confounder_eval import EpisodeWorld
+    from cftrain.evaluation.confounder_eval import EpisodeWorld
 
     world, actor = EpisodeWorld(protocol, task), PretrainedActor(task)
     states, scores = [], []
@@ -55,8 +55,8 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
     from voi_map import SETTINGS, part_path
 
     from cfdata.sim.actors import PretrainedActor
-    from cftrain.knobs import KnobActor
-    from cftrain.manipulation import RandomResidual, changed_fractions
+    from cftrain.common.knobs import KnobActor
+    from cftrain.common.manipulation import RandomResidual, changed_fractions
 
     s = SETTINGS[task]
     protocol = s.grid.protocols()[index]

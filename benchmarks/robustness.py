@@ -77,19 +77,53 @@ def cf_stage(args, times: dict) -> Path:
     data, model = args.out / "cf-data", args.out / "cf"
     if not list(data.glob("wide*.mcap")):
         times["cf_record"] = run(
-            [BIN / "cfdata", "record", "--count", args.cf_triplets, "--workers", 2, "--seed", 21,
-             *ranges(), "--out", data / "wide.mcap", "--force"],
-        )  # fmt: skip
+            [
+                BIN / "cfdata",
+                "record",
+                "--count",
+                args.cf_triplets,
+                "--workers",
+                2,
+                "--seed",
+                21,
+                *ranges(),
+                "--out",
+                data / "wide.mcap",
+                "--force",
+            ],
+        )
     if not (model / "model.pt").is_file():
         again = "--resume" if (model / "checkpoint.pt").is_file() else "--force"
         times["cf_fit"] = run(
-            [BIN / "cfmodels", "fit", *sorted(data.glob("wide*.mcap")), "--out", model,
-             "--epochs", args.cf_epochs, "--seed", 0, again],
-        )  # fmt: skip
+            [
+                BIN / "cfmodels",
+                "fit",
+                *sorted(data.glob("wide*.mcap")),
+                "--out",
+                model,
+                "--epochs",
+                args.cf_epochs,
+                "--seed",
+                0,
+                again,
+            ],
+        )
     fresh, probe = args.out / "cf-fresh/fresh.mcap", args.out / "cf-probe.json"
     if not fresh.is_file():
-        run([BIN / "cfdata", "record", "--count", args.fresh_triplets, "--seed", 22, *ranges(),
-             "--out", fresh, "--force"])  # fmt: skip
+        run(
+            [
+                BIN / "cfdata",
+                "record",
+                "--count",
+                args.fresh_triplets,
+                "--seed",
+                22,
+                *ranges(),
+                "--out",
+                fresh,
+                "--force",
+            ]
+        )
     if not probe.is_file():
         run([BIN / "cfmodels", "eval", fresh, "--model", model, "--json"], probe, True)
     return model
@@ -118,25 +152,31 @@ def sweep_spec(args, cf_model: Path) -> dict:
         "out": str(args.out / "arms"),
         "seeds": list(args.seeds),
         "base": {
-            "steps": args.steps, "residual": True, "episode_steps": args.episode_steps,
-            "confounder_range": RANGES, "heldout_corner": [CORNER],
-            "checkpoint_every": args.checkpoint_every, "save_replay_buffer": True,
+            "steps": args.steps,
+            "residual": True,
+            "episode_steps": args.episode_steps,
+            "confounder_range": RANGES,
+            "heldout_corner": [CORNER],
+            "checkpoint_every": args.checkpoint_every,
+            "save_replay_buffer": True,
             "sac": {"learning_starts": 1000, "buffer_size": args.steps},
         },
         "arms": arms,
         "eval_confounders": {
-            "protocols": PROTOCOLS, "episodes": args.episodes, "seed": 0,
+            "protocols": PROTOCOLS,
+            "episodes": args.episodes,
+            "seed": 0,
             "steps": args.episode_steps,
         },
         "eval": {"episodes": args.p_episodes, "seed": 0},
         **({"primary": PRIMARY} if has_primary(args) else {}),
-    }  # fmt: skip
+    }
 
 
 def sweep_stage(args, cf_model: Path, times: dict) -> list[Path]:
     """`cftrain sweep` (with --jobs > 1 on a local Ray: a trial per core at a time); finished
     trials are skipped, a killed one resumes from its last checkpoint."""
-    from cftrain.sweep_config import dumps
+    from cftrain.sweeps.config import dumps
 
     config = args.out / "sweep.toml"
     config.write_text(dumps(sweep_spec(args, cf_model)) + "\n")
@@ -151,9 +191,9 @@ def reference_jobs(args) -> list[Path]:
     and the episodes are the same for every seed."""
     from cfdata.base import jsonfile
     from cfdata.sim.actors import PretrainedActor
-    from cftrain.confounder_eval import evaluate_confounders
-    from cftrain.knobs import HoldStill
-    from cftrain.protocols import ConfounderProtocol
+    from cftrain.common.knobs import HoldStill
+    from cftrain.evaluation.confounder_eval import evaluate_confounders
+    from cftrain.evaluation.protocols import ConfounderProtocol
 
     out = []
     for name, make in (("pretrained", lambda: PretrainedActor("pushing")), ("hold", HoldStill)):
@@ -181,9 +221,11 @@ def reference_jobs(args) -> list[Path]:
 def finished(args) -> list[Path]:
     """The arm runs evaluated on the confounder protocols so far."""
     return [
-        r for arm in args.arms for seed in args.seeds
+        r
+        for arm in args.arms
+        for seed in args.seeds
         if list((r := args.out / "arms" / f"{arm}-s{seed}").glob("eval/*/confounder_scores.json"))
-    ]  # fmt: skip
+    ]
 
 
 def main() -> None:
@@ -234,7 +276,7 @@ def main() -> None:
 
 def report(runs: list[Path], args, times: dict) -> None:
     """``OUT/report/``: the arms and the pretrained actor's reference row."""
-    from cftrain.robustness import Contrast, write_report
+    from cftrain.analysis.robustness import Contrast, write_report
 
     runs = [*runs, *reference_jobs(args)]
     meta = {"steps": args.steps, "seeds": args.seeds, "arms": args.arms, "times": times}

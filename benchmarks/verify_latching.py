@@ -21,7 +21,7 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
-from cfdata.format.interventions import Target
+from cfdata.data.interventions import Target
 from cfdata.recording.config import Factual, Mode, RecordConfig, parse_confounders
 from cfdata.recording.recorder import record
 from cfdata.sim.env import CausalWorldEnv
@@ -32,10 +32,12 @@ MODES = {
     "counterfactual canonical": {"mode": Mode.COUNTERFACTUAL, "factual": Factual.CANONICAL},
     "paper": {"mode": Mode.PAPER},
     "plain": {
-        "mode": Mode.PLAIN, "confounders": parse_confounders("block_mass,floor_friction"),
-        "intervene": Target.GOAL_POSE, "episode_steps": 40,
+        "mode": Mode.PLAIN,
+        "confounders": parse_confounders("block_mass,floor_friction"),
+        "intervene": Target.GOAL_POSE,
+        "episode_steps": 40,
     },
-}  # fmt: skip
+}
 
 
 def messages(path: Path) -> list[tuple[str, int, bytes]]:
@@ -62,9 +64,13 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         for name, kw in MODES.items():
             cfg = RecordConfig(
-                count=args.count, horizon=args.horizon, seed=3, start_time=1.8e9,
-                out=Path(tmp) / "r.mcap", **kw,
-            ).validate()  # fmt: skip
+                count=args.count,
+                horizon=args.horizon,
+                seed=3,
+                start_time=1.8e9,
+                out=Path(tmp) / "r.mcap",
+                **kw,
+            ).validate()
             fast, t_fast = recorded(cfg, True)
             slow, t_slow = recorded(cfg, False)
             same = fast == slow

@@ -1,5 +1,5 @@
-"""The value-of-information map before any learning (``cftrain.voi``): pushing, picking and the
-positive control (``kick``, ``cftrain.kick``).
+"""The value-of-information map before any learning (``cftrain.analysis.voi``): pushing, picking and
+the positive control (``kick``, ``cftrain.analysis.kick``).
 
     python benchmarks/voi_map.py                       # every task, 2 workers
     python benchmarks/voi_map.py --tasks kick          # the positive control alone
@@ -10,7 +10,7 @@ A grid of block mass x floor friction per task. Each cell is scored in parts, ea
 ``OUT/cells/TASK/CELL/PART.json`` as it finishes, so a killed run resumes where it stopped and a
 knob added later runs alone: ``reference`` (the do-nothing floor and the pretrained actor) and one
 part per knob (every value on the same seeded episodes as the reference, with each episode's
-changed fraction on the knob's own states: ``cftrain.manipulation``). The control's one part
+changed fraction on the knob's own states: ``cftrain.common.manipulation``). The control's one part
 holds every kick speed and the unkicked floor. ``benchmarks/manipulation_check.py`` fills in the
 changed fractions of parts imported from an earlier run (``--import-episodes``), on the
 pretrained actor's states. Writes ``OUT/voi.json`` and ``OUT/voi.md`` from every part there is
@@ -31,8 +31,8 @@ import numpy as np
 
 from cfdata.base import jsonfile
 from cfdata.base.atomic import write_text
-from cftrain.confounder_eval import episode_seeds
-from cftrain.voi import Grid, actor_key, knob_voi
+from cftrain.analysis.voi import Grid, actor_key, knob_voi
+from cftrain.evaluation.confounder_eval import episode_seeds
 
 
 @dataclass(frozen=True)
@@ -92,8 +92,8 @@ def parts(task: str, knobs: list[str] | None) -> list[str]:
 def _part_job(task: str, index: int, part: str, args: dict, path: str) -> str:
     from threadpoolctl import threadpool_limits
 
-    from cftrain.kick import score_kick_cell
-    from cftrain.voi import score_cell
+    from cftrain.analysis.kick import score_kick_cell
+    from cftrain.analysis.voi import score_cell
 
     s = setting(task, args["quick"])
     protocol = s.grid.protocols()[index]
@@ -167,7 +167,7 @@ def _changed(cells: list[dict], kind: str, values: list[float]) -> np.ndarray | 
 
 def analyse(task: str, out: Path, args: argparse.Namespace) -> dict | None:
     """voi.json's entry of one task from the parts there are (None when there are none)."""
-    from cftrain.kick import control_voi
+    from cftrain.analysis.kick import control_voi
 
     s = setting(task, args.quick)
     reference, knobs = _read_parts(out, task, args)

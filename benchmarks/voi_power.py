@@ -1,16 +1,17 @@
-"""The VoI instrument's power on the map's own noise: how often ``cftrain.voi.knob_voi`` says
-"has value" when a known VoI is planted on the real residuals of each knob's table.
+"""The VoI instrument's power on the map's own noise: how often ``cftrain.analysis.voi.knob_voi``
+says "has value" when a known VoI is planted on the real residuals of each knob's table.
 
     python benchmarks/voi_power.py                  # about 10 min on one core
     python benchmarks/voi_power.py --knobs effort --episodes 40 80 160
 
 Reads ``docs/results/voi/cells.json`` and ``docs/results/voi/positive-kick/cells.json`` (written
 by ``benchmarks/voi_map.py --export``). For every knob: its (cells, values, episodes) scores minus
-each cell's and value's mean (``cftrain.voi.residuals``), then ``cftrain.voi.detection_rate`` at
-true VoIs of 0, 0.06 and 0.1 (``cftrain.voi.planted``: episodes resampled within cells, a bonus
-for one value per cell that moves with mass). ``--episodes`` larger than a table's resamples its
-episodes with replacement to that many (the power a larger map would have if its noise were the
-same). Prints one line per knob and episode count and writes ``OUT`` (JSON).
+each cell's and value's mean (``cftrain.analysis.voi.residuals``), then
+``cftrain.analysis.voi.detection_rate`` at true VoIs of 0, 0.06 and 0.1
+(``cftrain.analysis.voi.planted``: episodes resampled within cells, a bonus for one value per cell
+that moves with mass). ``--episodes`` larger than a table's resamples its episodes with replacement
+to that many (the power a larger map would have if its noise were the same). Prints one line per
+knob and episode count and writes ``OUT`` (JSON).
 """
 
 from __future__ import annotations
@@ -22,8 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.base import jsonfile
-from cftrain.kick import kick_key
-from cftrain.voi import actor_key, detection_rate, residuals
+from cftrain.analysis.kick import kick_key
+from cftrain.analysis.voi import actor_key, detection_rate, residuals
 
 sys.path.insert(0, str(Path(__file__).parent))
 from voi_map import CONTROL, SETTINGS  # noqa: E402

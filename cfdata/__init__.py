@@ -10,26 +10,26 @@ import importlib
 from typing import TYPE_CHECKING
 
 _EXPORTS = {
-    "LAYOUT": "cfdata.format.layout",
+    "LAYOUT": "cfdata.data.layout",
     "CfdataError": "cfdata.base.errors",
     "RecordingError": "cfdata.base.errors",
-    "Intervention": "cfdata.format.interventions",
-    "InterventionEvent": "cfdata.format.interventions",
+    "Intervention": "cfdata.data.interventions",
+    "InterventionEvent": "cfdata.data.interventions",
     "Policy": "cfdata.sim.policy",
     "RecordConfig": "cfdata.recording.config",
     "WorldSpec": "cfdata.sim.world",
     "record": "cfdata.recording.recorder",
-    "Scope": "cfdata.format.interventions",
-    "Space": "cfdata.format.interventions",
-    "Target": "cfdata.format.interventions",
+    "Scope": "cfdata.data.interventions",
+    "Space": "cfdata.data.interventions",
+    "Target": "cfdata.data.interventions",
     "Recording": "cfdata.format.reader",
-    "Dataset": "cfdata.format.dataset",
+    "Dataset": "cfdata.datasets.dataset",
     "open_recording": "cfdata.format.reader",
-    "open_dataset": "cfdata.format.manifest",
-    "Episode": "cfdata.format.records",
-    "Role": "cfdata.format.records",
-    "Triplet": "cfdata.format.records",
-    "TripletLink": "cfdata.format.records",
+    "open_dataset": "cfdata.datasets.sources",
+    "Episode": "cfdata.data.records",
+    "Role": "cfdata.data.records",
+    "Triplet": "cfdata.data.records",
+    "TripletLink": "cfdata.data.records",
 }
 __all__ = [
     "CfdataError",
@@ -56,12 +56,12 @@ __all__ = [
 
 if TYPE_CHECKING:
     from cfdata.base.errors import CfdataError, RecordingError
-    from cfdata.format.dataset import Dataset
-    from cfdata.format.interventions import Intervention, InterventionEvent, Scope, Space, Target
-    from cfdata.format.layout import LAYOUT
-    from cfdata.format.manifest import open_dataset
+    from cfdata.data.interventions import Intervention, InterventionEvent, Scope, Space, Target
+    from cfdata.data.layout import LAYOUT
+    from cfdata.data.records import Episode, Role, Triplet, TripletLink
+    from cfdata.datasets.dataset import Dataset
+    from cfdata.datasets.sources import open_dataset
     from cfdata.format.reader import Recording, open_recording
-    from cfdata.format.records import Episode, Role, Triplet, TripletLink
     from cfdata.recording.config import RecordConfig
     from cfdata.recording.recorder import record
     from cfdata.sim.policy import Policy

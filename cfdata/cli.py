@@ -45,7 +45,7 @@ def record(
     if notice is not None:
         typer.echo(notice, err=True)
     if as_json:
-        from cfdata.format.summary import summaries
+        from cfdata.reports.summary import summaries
 
         typer.echo(json.dumps(summaries(paths), indent=2))
         return
@@ -60,7 +60,7 @@ def fetch(
     out: Annotated[Path, typer.Option(help="local folder")] = Path("recordings"),
 ) -> None:
     """Copy a recording, or a manifest and its shards, from a pyarrow.fs filesystem."""
-    from cfdata.format.remote import fetch as run
+    from cfdata.datasets.remote import fetch as run
 
     with shell.guard():
         typer.echo(str(run(uri, out)))
@@ -77,18 +77,18 @@ def info(
     ] = False,
 ) -> None:
     """Counts of episodes, triplets, steps and interventions; task, mode, completeness."""
-    from cfdata.format.summary import summaries, summary_table
+    from cfdata.reports.summary import summaries, summary_table
 
     with shell.guard():
         rows = summaries(files)
         if stats:
-            from cfdata.format.summary import print_stats
+            from cfdata.reports.summary import print_stats
 
             return print_stats(files, as_json)
         if card:
-            from cfdata.format.card import card as make_card
-            from cfdata.format.manifest import expand
+            from cfdata.datasets.sources import expand
             from cfdata.format.reader import open_recording
+            from cfdata.reports.card import card as make_card
 
             typer.echo("\n".join(make_card(open_recording(f)) for f in expand(files)))
             return

@@ -138,9 +138,17 @@ def _crc(table: pa.Table) -> int:
 
 #: The metadata every entry holds: what :func:`load` and :mod:`cfmodels.dataset` read.
 _META = (
-    "recording_key", "rows", "crc", "complete", "task", "mode", "factual", "layout", "horizon",
+    "recording_key",
+    "rows",
+    "crc",
+    "complete",
+    "task",
+    "mode",
+    "factual",
+    "layout",
+    "horizon",
     "source",
-)  # fmt: skip
+)
 #: The columns beside the fixed-size ones (``ab``, ``c``, ``d`` and the confounders').
 _PLAIN = {"triplet": pa.int64(), "seed": pa.uint64(), "target": pa.string()}
 
@@ -152,7 +160,8 @@ def _metadata(table: pa.Table) -> dict[str, str]:
 def _shape(meta: dict[str, str]) -> tuple[int, int]:
     """(T, D): the horizon and the layout's dimension; ValueError, KeyError or TypeError where
     the metadata does not hold them."""
-    t, layout = int(meta["horizon"]), json.loads(meta["layout"])
+    t = int(meta["horizon"])
+    layout = json.loads(meta["layout"])
     dim = layout["dim"] if isinstance(layout, dict) else None
     if type(dim) is not int or dim < 1 or t < 1:
         raise ValueError("no horizon and layout")

@@ -18,7 +18,7 @@ import torch
 from cfdata.base.arrays import load_npy
 from cfdata.base.atomic import replacing
 from cfdata.base.silence import no_warnings_from
-from cfdata.format.layout import LAYOUT
+from cfdata.data.layout import LAYOUT
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError
 from cfmodels.model import CFModel
@@ -104,7 +104,8 @@ def load_model(folder: str | Path, device: str = "cpu") -> LoadedModel:
             raise CheckpointError(f"{path}: non-finite weights ({', '.join(bad[:3])})")
         model = CFModel(cfg.model, _stats(obj["model"]))
         model.load_state_dict(obj["model"])
-        task, horizon = str(obj["task"]), int(obj["horizon"])
+        task = str(obj["task"])
+        horizon = int(obj["horizon"])
     except (KeyError, TypeError, ValueError, RuntimeError, AttributeError) as exc:
         raise CheckpointError(f"{path}: checkpoint does not match the model ({exc!r})") from None
     model.eval()

@@ -57,12 +57,10 @@ def fit(
     if tensorboard:
         shell.require("tensorboard")
     hint = f"finished epochs are kept; continue with --resume --out {out}"
+    opts = dict(resume=resume, force=force, init=init, cache_dir=cache_dir, tensorboard=tensorboard)
+    opts["allow_incomplete"] = allow_incomplete
     with shell.guard(hint), fit_progress() as (progress, on_start):
-        result = run(
-            files, config.validate(), out, resume=resume, force=force, cache_dir=cache_dir,
-            progress=progress, on_start=on_start, init=init, allow_incomplete=allow_incomplete,
-            tensorboard=tensorboard,
-        )  # fmt: skip
+        result = run(files, config.validate(), out, progress=progress, on_start=on_start, **opts)
     typer.echo("\n".join([*summary_lines(result.metrics), str(result.out)]))
 
 
@@ -106,9 +104,15 @@ def rep(
 
     with shell.guard(), shell.counter("encoding", None) as advance:
         u = export_representations(
-            files, model, out, force=force, cache_dir=cache_dir,
-            allow_incomplete=allow_incomplete, on_start=advance.start, progress=advance,
-        )  # fmt: skip
+            files,
+            model,
+            out,
+            force=force,
+            cache_dir=cache_dir,
+            allow_incomplete=allow_incomplete,
+            on_start=advance.start,
+            progress=advance,
+        )
     typer.echo(f"{out}: {u.shape[0]} representations of {u.shape[1]} values")
 
 
@@ -136,7 +140,7 @@ def viz(
 @app.command()
 def layout(as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False) -> None:
     """The observation layout the CF model's tokenizer reads (variables and index ranges)."""
-    from cfdata.format.layout import LAYOUT
+    from cfdata.data.layout import LAYOUT
 
     if as_json:
         typer.echo(json.dumps(LAYOUT.to_json()))

@@ -8,16 +8,16 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.base.errors import RecordingNotFoundError
-from cfdata.format import manifest
+from cfdata.datasets import sources
 from cfmodels import cache
 from cfmodels.errors import DatasetError
 
 
 def expand(patterns: list[str | Path]) -> list[Path]:
-    """:func:`cfdata.format.manifest.expand` (files, folders, manifests, globs, URIs), its
+    """:func:`cfdata.datasets.sources.expand` (files, folders, manifests, globs, URIs), its
     refusal as a :class:`DatasetError`."""
     try:
-        return manifest.expand(patterns)
+        return sources.expand(patterns)
     except RecordingNotFoundError as exc:
         raise DatasetError(str(exc)) from None
 

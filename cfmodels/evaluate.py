@@ -61,7 +61,8 @@ def probe_figures(
     trained: CFModel, initial: CFModel, train: TripletSet, test: TripletSet, seed: int
 ) -> dict:
     """The U probes and the two reference probes, fitted on ``train`` and scored on ``test``."""
-    lt, lv = train.labels(), test.labels()
+    lt = train.labels()
+    lv = test.labels()
     if not lt:
         return {}
     width = initial.objects * initial.cfg.hidden
@@ -91,7 +92,9 @@ def fit_metrics(
     """Metrics of the selected ``model`` on the validation and held-out triplets (``initial``:
     the same model at its seeded initialisation, for the random-encoder probe). Computes and
     returns; :func:`cfmodels.fit` writes them."""
-    train, val, held = data.subset(sp.train), data.subset(sp.val), data.subset(sp.heldout)
+    train = data.subset(sp.train)
+    val = data.subset(sp.val)
+    held = data.subset(sp.heldout)
     metrics: dict = {
         "preset": cfg.preset,
         "data": {

@@ -98,7 +98,8 @@ class Trainer:
         self.val = self._tensors(val)
         self.epoch = 0
         self.history: list[dict] = []
-        self.best_epoch, self.best_val = -1, float("inf")
+        self.best_epoch = -1
+        self.best_val = float("inf")
         self.best_model = copy.deepcopy(self.model.state_dict())
 
     def _tensors(self, data: dataset.TripletSet) -> tuple[torch.Tensor, ...]:
@@ -136,7 +137,8 @@ class Trainer:
             "seconds": time.perf_counter() - t0,
         }
         if val["loss"] < self.best_val:
-            self.best_epoch, self.best_val = self.epoch + 1, val["loss"]
+            self.best_epoch = self.epoch + 1
+            self.best_val = val["loss"]
             self.best_model = copy.deepcopy(self.model.state_dict())
         self.history.append(record)
         self.epoch += 1
@@ -148,7 +150,8 @@ class Trainer:
         training batch size so that contrastive terms compare with the training ones."""
         self.model.eval()
         sums: dict[str, float] = {}
-        n, size = len(self.val[0]), self.cfg.batch_size
+        n = len(self.val[0])
+        size = self.cfg.batch_size
         for start in range(0, n, size):
             part = [a[start : start + size] for a in self.val]
             loss, terms = self.objective(self.model, *part)
@@ -190,7 +193,8 @@ class Trainer:
         self.opt.load_state_dict(state["optimizer"])
         self.epoch = int(state["epoch"])
         self.history = json.loads(state["history"])
-        self.best_epoch, self.best_val = int(state["best_epoch"]), float(state["best_val"])
+        self.best_epoch = int(state["best_epoch"])
+        self.best_val = float(state["best_val"])
         self.best_model = state["best_model"]
 
 
@@ -258,7 +262,8 @@ def _initial(init: Path, cfg: FitConfig) -> checkpoint.LoadedModel:
 def _fit(data, cfg, out, resume, progress, on_start, start=None, tb=None) -> FitResult:
     """The fit itself; ``start``: the model to start from (:func:`_initial`)."""
     sp = dataset.split(data, cfg.seed, cfg.val_fraction, cfg.holdout, cfg.holdout_fraction)
-    train, val = data.subset(sp.train), data.subset(sp.val)
+    train = data.subset(sp.train)
+    val = data.subset(sp.val)
     trainer = Trainer(cfg, train, val)
     key = fingerprint(data)
     if resume:

@@ -68,12 +68,15 @@ class _Saved:
     def __init__(self, x0: torch.Tensor, h0: torch.Tensor, steps: int) -> None:
         (rows, dim), hidden = x0.shape, h0.shape[1]
         new = x0.new_empty
-        self.xs, self.xa = new(steps + 1, rows, dim), new(steps, rows, 2 * hidden)
+        self.xs = new(steps + 1, rows, dim)
+        self.xa = new(steps, rows, 2 * hidden)
         self.r0, self.r1, self.msg, self.r2, self.dyn = (new(steps, rows, hidden) for _ in range(5))
         self.xs[0] = x0
         self.cell = Cell(h0, steps)
-        self.xs_, self.xa_ = self.xs.unbind(0), self.xa.unbind(0)
-        self.xa_e, self.xa_n = self.xa[..., :hidden].unbind(0), self.xa[..., hidden:].unbind(0)
+        self.xs_ = self.xs.unbind(0)
+        self.xa_ = self.xa.unbind(0)
+        self.xa_e = self.xa[..., :hidden].unbind(0)
+        self.xa_n = self.xa[..., hidden:].unbind(0)
         self.r0_, self.r1_, self.msg_, self.r2_, self.dyn_ = (
             b.unbind(0) for b in (self.r0, self.r1, self.msg, self.r2, self.dyn)
         )
@@ -81,8 +84,15 @@ class _Saved:
 
 def _forward(x0: torch.Tensor, h0: torch.Tensor, w: Weights, steps: int) -> _Saved:
     s = _Saved(x0, h0, steps)
-    wx, e1, e2, nm, n1 = w.wx.T, w.e1.T, w.e2.T, w.nm.T, w.n1.T
-    wih, whh, wd, hs = w.wih.T, w.whh.T, w.wd.T, s.cell.h_
+    wx = w.wx.T
+    e1 = w.e1.T
+    e2 = w.e2.T
+    nm = w.nm.T
+    n1 = w.n1.T
+    wih = w.wih.T
+    whh = w.whh.T
+    wd = w.wd.T
+    hs = s.cell.h_
     for t in range(steps):
         torch.addmm(w.c, s.xs_[t], wx, out=s.xa_[t])
         torch.clamp_min(s.xa_e[t], 0, out=s.r0_[t])
@@ -100,7 +110,8 @@ class _Rollout(torch.autograd.Function):
     def forward(
         ctx, steps: int, x0: torch.Tensor, h0: torch.Tensor, *weights: torch.Tensor
     ) -> torch.Tensor:
-        w, ext = Weights(*weights), native.kernels()
+        w = Weights(*weights)
+        ext = native.kernels()
         ctx.native = ext is not None
         ctx.save_for_backward(*w)
         if ext is not None:  # the states (N, S, D), a new tensor, then the saved buffers
@@ -127,13 +138,16 @@ def _backward(
 ) -> tuple[torch.Tensor, torch.Tensor, Weights]:
     """grad (S, N, D) of the states -> grads of x0 (N, D), h0 (N, H) and of each weight."""
     steps, rows, hidden = s.r0.shape
-    new, cell = s.r0.new_empty, s.cell
+    new = s.r0.new_empty
+    cell = s.cell
     g_xn = new(steps, rows, s.xs.shape[2])  # of x_{t+1}, all paths
     g_xa, g_p1, g_p2, g_p3 = new(steps, rows, 2 * hidden), *(new(s.r0.shape) for _ in range(3))
     gxn, gxa, gp1, gp2, gp3 = (b.unbind(0) for b in (g_xn, g_xa, g_p1, g_p2, g_p3))
-    gxa_e, gxa_n = g_xa[..., :hidden].unbind(0), g_xa[..., hidden:].unbind(0)
+    gxa_e = g_xa[..., :hidden].unbind(0)
+    gxa_n = g_xa[..., hidden:].unbind(0)
     cell.grad_buffers()
-    gx, gh = torch.zeros_like(s.xs[0]), torch.zeros_like(cell.hs[0])
+    gx = torch.zeros_like(s.xs[0])
+    gh = torch.zeros_like(cell.hs[0])
     for t in reversed(range(steps)):
         torch.add(gx, grad[t], out=gxn[t])
         gh = cell.backward(t, torch.addmm(gh, gxn[t], w.wd), w.whh)  # dL/dh_t
@@ -156,13 +170,24 @@ def _weight_grads(
 ) -> Weights:
     """Each weight's gradient as one matmul over every step and row, from the gradients (S, N, .)
     of x_{t+1} (all paths), of xa, and of the edge's and node's hidden pre-activations."""
-    hidden, g_gi, hs = s.r0.shape[2], s.cell.g_gi, s.cell.hs
+    hidden = s.r0.shape[2]
+    g_gi = s.cell.g_gi
+    hs = s.cell.hs
     g_whh, g_bhh = s.cell.hidden_grads()
     return Weights(
-        wx=summed_mm(g_xa, s.xs[:-1]), c=g_xa.sum(0),
-        e1=summed_mm(g_p1, s.r0), e1b=g_p1.sum((0, 1)),
-        e2=summed_mm(g_p2, s.r1), e2b=g_p2.sum((0, 1)),
-        nm=summed_mm(g_xa[..., hidden:], s.msg), n1=summed_mm(g_p3, s.r2), n1b=g_p3.sum((0, 1)),
-        wih=summed_mm(g_gi, s.dyn), bih=g_gi.sum((0, 1)), whh=g_whh, bhh=g_bhh,
-        wd=summed_mm(g_xn, hs[1:]), bd=g_xn.sum((0, 1)),
-    )  # fmt: skip
+        wx=summed_mm(g_xa, s.xs[:-1]),
+        c=g_xa.sum(0),
+        e1=summed_mm(g_p1, s.r0),
+        e1b=g_p1.sum((0, 1)),
+        e2=summed_mm(g_p2, s.r1),
+        e2b=g_p2.sum((0, 1)),
+        nm=summed_mm(g_xa[..., hidden:], s.msg),
+        n1=summed_mm(g_p3, s.r2),
+        n1b=g_p3.sum((0, 1)),
+        wih=summed_mm(g_gi, s.dyn),
+        bih=g_gi.sum((0, 1)),
+        whh=g_whh,
+        bhh=g_bhh,
+        wd=summed_mm(g_xn, hs[1:]),
+        bd=g_xn.sum((0, 1)),
+    )

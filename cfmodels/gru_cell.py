@@ -28,7 +28,8 @@ class Cell:
         rows, hidden = h0.shape
         new = h0.new_empty
         self.hidden = hidden
-        self.hs, self.rz = new(steps + 1, rows, hidden), new(steps, rows, 2 * hidden)
+        self.hs = new(steps + 1, rows, hidden)
+        self.rz = new(steps, rows, 2 * hidden)
         self.ghn, self.n, self.hn = (new(steps, rows, hidden) for _ in range(3))
         self.hs[0] = h0
         self.g_gi: torch.Tensor | None = None  # (S, N, 3H), set by grad_buffers
@@ -38,13 +39,18 @@ class Cell:
     def _views(self) -> None:
         """Per-step views of every buffer (indexing one step at a time costs an op each)."""
         h = self.hidden
-        self.h_, self.rz_, self.ghn_ = self.hs.unbind(0), self.rz.unbind(0), self.ghn.unbind(0)
-        self.n_, self.hn_ = self.n.unbind(0), self.hn.unbind(0)
-        self.r_, self.z_ = self.rz[..., :h].unbind(0), self.rz[..., h:].unbind(0)
+        self.h_ = self.hs.unbind(0)
+        self.rz_ = self.rz.unbind(0)
+        self.ghn_ = self.ghn.unbind(0)
+        self.n_ = self.n.unbind(0)
+        self.hn_ = self.hn.unbind(0)
+        self.r_ = self.rz[..., :h].unbind(0)
+        self.z_ = self.rz[..., h:].unbind(0)
 
     def forward(self, t: int, gi: torch.Tensor, whh_t: torch.Tensor, bhh: torch.Tensor) -> None:
         """Step ``t``: gi (N, 3H), ``whh_t`` = Whh^T; writes h_{t+1} into ``hs``."""
-        two, h = 2 * self.hidden, self.h_[t]
+        two = 2 * self.hidden
+        h = self.h_[t]
         gh = torch.addmm(bhh, h, whh_t)
         torch.sigmoid(gi[:, :two] + gh[:, :two], out=self.rz_[t])
         self.ghn_[t].copy_(gh[:, two:])
@@ -58,8 +64,10 @@ class Cell:
         self.g_gi, self.g_gh = (self.n.new_empty(steps, rows, 3 * h) for _ in range(2))
         parts = (slice(None, h), slice(h, 2 * h), slice(2 * h, None), slice(None, 2 * h))
         self.gi_r, self.gi_z, self.gi_n, self.gi_rz = (self.g_gi[..., p].unbind(0) for p in parts)
-        self.gg_n, self.gg_rz = self.g_gh[..., 2 * h :].unbind(0), self.g_gh[..., : 2 * h].unbind(0)
-        self.gi_, self.gg_ = self.g_gi.unbind(0), self.g_gh.unbind(0)
+        self.gg_n = self.g_gh[..., 2 * h :].unbind(0)
+        self.gg_rz = self.g_gh[..., : 2 * h].unbind(0)
+        self.gi_ = self.g_gi.unbind(0)
+        self.gg_ = self.g_gh.unbind(0)
 
     def backward(self, t: int, gh: torch.Tensor, whh: torch.Tensor) -> torch.Tensor:
         """gh = dL/dh_{t+1} (N, H) -> dL/dh_t through step ``t``; fills ``g_gi[t]`` and

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cfdata.format.layout import LAYOUT
+from cfdata.data.layout import LAYOUT
 from cfmodels import predict
 from cfmodels.dataset import TripletSet
 from cfmodels.model import CFModel

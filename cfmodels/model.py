@@ -23,7 +23,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from cfdata.format.layout import LAYOUT, ObservationLayout
+from cfdata.data.layout import LAYOUT, ObservationLayout
 from cfmodels import fused_gru, fused_rollout
 from cfmodels.config import ModelConfig, Stability
 from cfmodels.network import Fixed, InteractionNetwork
@@ -43,7 +43,8 @@ class CFModel(nn.Module):
         super().__init__()
         self.cfg = cfg
         self.tok = Tokenizer(layout)
-        h, dt = cfg.hidden, self.tok.token_dim
+        h = cfg.hidden
+        dt = self.tok.token_dim
         self.encoder = InteractionNetwork(dt, h)
         self.confounder = nn.GRU(h, h, batch_first=True)
         self.dynamics = InteractionNetwork(dt + h, h)
@@ -96,13 +97,25 @@ class CFModel(nn.Module):
         f = self.dynamics.fixed(u)
         _, e1, e2 = (m for m in self.dynamics.edge if isinstance(m, nn.Linear))
         _, n1 = (m for m in self.dynamics.node if isinstance(m, nn.Linear))
-        cell, p = self.cell, self.predict
+        cell = self.cell
+        p = self.predict
         return fused_rollout.Weights(
-            torch.cat([f.edge_x, f.node_x]), torch.cat([f.edge_c, f.node_c], dim=-1)[:, 0],
-            e1.weight, e1.bias, e2.weight, e2.bias, f.node_m, n1.weight, n1.bias,
-            cell.weight_ih, cell.bias_ih, cell.weight_hh, cell.bias_hh,
-            self.delta.weight * p[:, None], self.delta.bias * p,
-        )  # fmt: skip
+            torch.cat([f.edge_x, f.node_x]),
+            torch.cat([f.edge_c, f.node_c], dim=-1)[:, 0],
+            e1.weight,
+            e1.bias,
+            e2.weight,
+            e2.bias,
+            f.node_m,
+            n1.weight,
+            n1.bias,
+            cell.weight_ih,
+            cell.bias_ih,
+            cell.weight_hh,
+            cell.bias_hh,
+            self.delta.weight * p[:, None],
+            self.delta.bias * p,
+        )
 
     def step(
         self, x: torch.Tensor, u: torch.Tensor, h: torch.Tensor, fixed: Fixed | None = None

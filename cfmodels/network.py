@@ -40,7 +40,9 @@ class InteractionNetwork(nn.Module):
         calls (U over a rollout): their share of the first edge and node layers, computed once.
         The calls then pass the other features only: ``forward(x, fixed)``, x (..., 1, d_in - C).
         """
-        first, node, d = self.edge[0], self.node[0], self.d_in
+        first = self.edge[0]
+        node = self.node[0]
+        d = self.d_in
         n = d - c.shape[-1]
         w = self._pair_weight()
         edge_c = F.linear(c, w[:, n:], first.bias)

@@ -33,6 +33,7 @@ class Normaliser:
         if not scale:
             return cls(np.zeros(dim, np.float32), np.ones(dim, np.float32), moving)
         frames = np.concatenate([ab.reshape(-1, dim), c, d.reshape(-1, dim)]).astype(np.float64)
-        mean, std = frames.mean(axis=0), frames.std(axis=0)
+        mean = frames.mean(axis=0)
+        std = frames.std(axis=0)
         std = np.where(std > MOVING_EPS, std, 1.0)
         return cls(mean.astype(np.float32), std.astype(np.float32), moving)

@@ -49,7 +49,8 @@ class Objective(torch.nn.Module):
     def forward(
         self, model: CFModel, ab: torch.Tensor, c: torch.Tensor, d: torch.Tensor
     ) -> tuple[torch.Tensor, dict[str, float]]:
-        steps, n = ab.shape[1] - 1, len(ab)
+        steps = ab.shape[1] - 1
+        n = len(ab)
         contrastive = self.cfg.contrastive > 0 and n > 1
         if contrastive:  # U(AB) and U(CD) in one pass over a batch of 2B windows
             u, u_cd = model.encode(torch.cat([ab, torch.cat([c[:, None], d], dim=1)])).split(n)

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.format.layout import LAYOUT
+from cfdata.data.layout import LAYOUT
 
 
 def plot_history(history: list[dict], path: Path) -> None:

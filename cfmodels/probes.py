@@ -20,13 +20,15 @@ def r2(pred: np.ndarray, y: np.ndarray) -> float:
 
 
 def _standardise(train: np.ndarray, test: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    mean, std = train.mean(axis=0), train.std(axis=0)
+    mean = train.mean(axis=0)
+    std = train.std(axis=0)
     std = np.where(std > 1e-12, std, 1.0)
     return (train - mean) / std, (test - mean) / std
 
 
 def _ridge_fit(x: np.ndarray, y: np.ndarray, alpha: float) -> tuple[np.ndarray, float]:
-    xm, ym = x.mean(axis=0), y.mean()
+    xm = x.mean(axis=0)
+    ym = y.mean()
     xc = x - xm
     w = np.linalg.solve(xc.T @ xc + alpha * len(x) * np.eye(x.shape[1]), xc.T @ (y - ym))
     return w, float(ym - xm @ w)
@@ -100,14 +102,16 @@ def supervised_baseline(
         return {}
     torch.manual_seed(seed)
     y = np.stack([labels_train[k] for k in names], axis=1)
-    ym, ys = y.mean(axis=0), np.where(y.std(axis=0) > 0, y.std(axis=0), 1.0)
+    ym = y.mean(axis=0)
+    ys = np.where(y.std(axis=0) > 0, y.std(axis=0), 1.0)
     x = torch.as_tensor(ab_train, dtype=torch.float32)
     yt = torch.as_tensor((y - ym) / ys, dtype=torch.float32)
     n_fit = max(1, int(0.9 * len(x)))
     model = _Regressor(model, width, len(names))
     opt = torch.optim.Adam(model.parameters(), lr=1e-3)
     gen = torch.Generator().manual_seed(seed)
-    best, best_state = float("inf"), None
+    best = float("inf")
+    best_state = None
     for _ in range(epochs):
         model.train()
         for idx in torch.randperm(n_fit, generator=gen).split(64):
@@ -120,7 +124,8 @@ def supervised_baseline(
             target = yt[n_fit:] if n_fit < len(x) else yt
             loss = float(nn.functional.mse_loss(model(hold), target))
         if loss < best:
-            best, best_state = loss, {k: v.clone() for k, v in model.state_dict().items()}
+            best = loss
+            best_state = {k: v.clone() for k, v in model.state_dict().items()}
     model.load_state_dict(best_state)
     with torch.no_grad():
         pred = model(torch.as_tensor(ab_test, dtype=torch.float32)).numpy() * ys + ym

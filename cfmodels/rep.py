@@ -106,11 +106,13 @@ def _write_u(u: np.ndarray, data, suffix: str, tmp: Path) -> None:
 
         names = np.array([Path(f).name for f in data.files])[data.source]
         flat = pa.array(u.astype(np.float32).ravel())
-        table = pa.table({
-            "recording": pa.array(names).dictionary_encode(),
-            "triplet": pa.array(data.triplet, pa.int64()),
-            "u": pa.FixedSizeListArray.from_arrays(flat, u.shape[1]),
-        })  # fmt: skip
+        table = pa.table(
+            {
+                "recording": pa.array(names).dictionary_encode(),
+                "triplet": pa.array(data.triplet, pa.int64()),
+                "u": pa.FixedSizeListArray.from_arrays(flat, u.shape[1]),
+            }
+        )
         pq.write_table(table, tmp)
     else:
         with open(tmp, "wb") as f:

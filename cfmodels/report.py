@@ -29,7 +29,8 @@ def _f(x: float | None) -> str:
 def summary_lines(m: dict) -> list[str]:
     """Prediction against copy-C, the U ablations and the probes, a line each; then the fit's
     warnings."""
-    model, copy_c = m.get("val_mse_moving"), m.get("copy_c_mse_moving")
+    model = m.get("val_mse_moving")
+    copy_c = m.get("copy_c_mse_moving")
     ratio = model / copy_c if model is not None and copy_c else None
     lines = [
         f"val_mse_moving {_f(model)} vs copy-C {_f(copy_c)} (ratio {_f(ratio)}); "

@@ -2,7 +2,7 @@
 
 A token is CoPhy's node: the robot block, then that object's features, then its goal's features
 (28 + 17 + 11 = 56 for pushing and picking, K = 1 object). The index map is built from the named
-layout in :mod:`cfdata.format.layout`, never from hard-coded offsets.
+layout in :mod:`cfdata.data.layout`, never from hard-coded offsets.
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from cfdata.format.layout import LAYOUT, ObservationLayout
+from cfdata.data.layout import LAYOUT, ObservationLayout
 
 
 def token_index(layout: ObservationLayout = LAYOUT) -> torch.Tensor:
@@ -22,7 +22,8 @@ def token_index(layout: ObservationLayout = LAYOUT) -> torch.Tensor:
         offset += block.width
     widths = {b.prefix: b.width for b in layout.blocks}
     robot, *rest = dict.fromkeys(b.prefix for b in layout.blocks)
-    objects, goals = starts[rest[0]], starts[rest[1]]
+    objects = starts[rest[0]]
+    goals = starts[rest[1]]
     rows = []
     for obj, goal in zip(objects, goals, strict=True):
         rows.append(

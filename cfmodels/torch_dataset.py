@@ -32,7 +32,7 @@ from cfmodels.dataset import expand
 
 class TripletDataset(Dataset):
     """``paths``: files, folders, manifests, globs or URIs
-    (:func:`cfdata.format.manifest.expand`)."""
+    (:func:`cfdata.datasets.sources.expand`)."""
 
     def __init__(
         self,
@@ -58,7 +58,8 @@ class TripletDataset(Dataset):
         if not 0 <= index < len(self):
             raise IndexError(f"triplet {index} out of range: the dataset holds {len(self)}")
         k = bisect.bisect_right(self._ends, index)
-        part, i = self.parts[k], index - (self._ends[k - 1] if k else 0)
+        part = self.parts[k]
+        i = index - (self._ends[k - 1] if k else 0)
         item = tuple(torch.from_numpy(np.array(a[i])) for a in (part.ab, part.c, part.d))
         if not self.confounders:
             return item

@@ -17,8 +17,8 @@ import numpy as np
 
 from cfdata.base.errors import ConfigError
 from cfdata.base.outputs import check_file
+from cfdata.data.layout import LAYOUT
 from cfdata.format.denormalise import Denormaliser
-from cfdata.format.layout import LAYOUT
 from cfdata.format.reader import open_complete
 from cfdata.viz import blueprint, rrd, scene
 from cfmodels import checkpoint, predict
@@ -114,12 +114,17 @@ def viz(cfg: VizConfig) -> VizResult:
     cfg.validate()
     if cfg.model is None:
         raise ConfigError("--model is required: a folder made by `cfmodels fit`")
-    model_dir, path, out, png, force = cfg.model, cfg.file, cfg.output, cfg.figure, cfg.force
+    model_dir = cfg.model
+    path = cfg.file
+    out = cfg.output
+    png = cfg.figure
+    force = cfg.force
     check_file(out, force, ".rrd")  # both outputs before any work
     if png is not None:
         check_file(png, force, ".png")
-    p, recording = predictions(model_dir, path, cfg.triplets, cfg.limit, cfg.seed,
-                               cfg.allow_incomplete)  # fmt: skip
+    p, recording = predictions(
+        model_dir, path, cfg.triplets, cfg.limit, cfg.seed, cfg.allow_incomplete
+    )
     denorm = Denormaliser.from_header(recording.header)
     dt = rrd.step_period(recording)
     starts, gaps = scene.place([p.truth.shape[1]] * len(p.indices))

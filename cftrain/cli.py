@@ -12,8 +12,8 @@ import typer
 
 import cfmodels.install  # noqa: F401  (its needs in the install hints; SB3 is in the base table)
 from cfdata import shell
-from cftrain.config import METRICS, EvalConfig, TrainConfig
-from cftrain.protocols import ConfounderEvalConfig
+from cftrain.common.config import METRICS, EvalConfig, TrainConfig
+from cftrain.evaluation.protocols import ConfounderEvalConfig
 
 #: ``cftrain report --metric``: the metrics of scores.json.
 Metric = StrEnum("Metric", {m: m for m in METRICS.values()})
@@ -29,7 +29,7 @@ def _root(version: Annotated[bool, shell.version_option("cftrain")] = False) -> 
 @app.command()
 def tasks(as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False) -> None:
     """The supported tasks with the paper's dense reward weights and frame skip."""
-    from cfdata.format.tasks import SKIP_FRAME, TASKS
+    from cfdata.data.tasks import SKIP_FRAME, TASKS
 
     rows = {
         name: {"dense_reward_weights": list(t.dense_reward_weights), "skip_frame": SKIP_FRAME}
@@ -39,7 +39,8 @@ def tasks(as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = 
         typer.echo(json.dumps(rows))
         return
     for name, row in rows.items():
-        weights, skip = row["dense_reward_weights"], row["skip_frame"]
+        weights = row["dense_reward_weights"]
+        skip = row["skip_frame"]
         typer.echo(f"{name}: dense reward weights {weights}, skip_frame {skip}")
 
 
@@ -53,8 +54,8 @@ def sac(
     force: Annotated[bool, typer.Option(help="start over in a folder that holds a run")] = False,
 ) -> None:
     """Train SAC on a variant (the paper's settings by default); checkpoints, resumes."""
-    from cftrain.progress import train_progress
-    from cftrain.train import train
+    from cftrain.training.progress import train_progress
+    from cftrain.training.sac import train
 
     hint = f"checkpoints are kept; continue with --resume --out {out}"
     if config.tensorboard:
@@ -74,7 +75,7 @@ def evaluate(
     run: Annotated[Path | None, typer.Argument(help="a `cftrain sac` run folder")] = None,
 ) -> None:
     """Evaluate a run's checkpoint (or the pretrained actor) on the protocols P0-P11."""
-    from cftrain.eval_output import run_eval
+    from cftrain.evaluation.output import run_eval
 
     hint = "finished protocols are kept; continue with --resume"
     with (
@@ -97,7 +98,7 @@ def eval_confounders(
 ) -> None:
     """Evaluate a run's checkpoint on protocols that shift only mass and friction (the same
     seeded episodes for every run)."""
-    from cftrain.confounder_eval import evaluate_run
+    from cftrain.evaluation.confounder_eval import evaluate_run
 
     config = replace(config, run=run)
     total = config.episodes * len(config.protocols)
@@ -109,7 +110,7 @@ def eval_confounders(
 @app.command()
 @shell.needs(*AGENT)
 def sweep(
-    config: Annotated[Path, typer.Argument(help="the sweep's TOML (see cftrain/sweep_config.py)")],
+    config: Annotated[Path, typer.Argument(help="the sweep's TOML (see cftrain/sweeps/config.py)")],
     ray: Annotated[
         str | None,
         typer.Option(
@@ -119,8 +120,8 @@ def sweep(
 ) -> None:
     """Train, evaluate and report a grid of runs (arms x seeds); a killed sweep resumes where it
     stopped when started again."""
-    from cftrain.sweep import sweep as run_sweep
-    from cftrain.sweep_config import load
+    from cftrain.sweeps.config import load
+    from cftrain.sweeps.sweep import sweep as run_sweep
 
     if ray is not None:
         shell.require("ray")
@@ -147,7 +148,7 @@ def report(
 ) -> None:
     """Aggregate evaluations by variant across seeds (mean +- std): Markdown, JSON, chart."""
     from cfdata.base.outputs import check_output_folder
-    from cftrain.report import aggregate, load_scores, markdown, write_report
+    from cftrain.analysis.report import aggregate, load_scores, markdown, write_report
 
     with shell.guard():
         check_output_folder(out)  # before any input is read

@@ -19,7 +19,7 @@ trap 'kill $XVFB; rm -rf "$TMP"' EXIT
 sleep 2
 DISPLAY=:97 xdotool mousemove 3390 1990
 export ROS_PACKAGE_PATH
-ROS_PACKAGE_PATH=$($BIN/python -c "from cfdata.format.urdf import assets_dir; print(assets_dir())")
+ROS_PACKAGE_PATH=$($BIN/python -c "from cfdata.data.urdf import assets_dir; print(assets_dir())")
 for name in pred view mcap; do
   file="$TMP/$name.rrd"; [ "$name" = mcap ] && file="$TMP/scene.mcap"
   DISPLAY=:97 timeout 120 $BIN/rerun "$file" --port 9897 --window-size 1600x900 \

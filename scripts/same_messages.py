@@ -36,8 +36,14 @@ def records(path: str) -> Iterator[tuple]:
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[ProtobufDecoderFactory(), _AsBytes()])
         for _, channel, msg, decoded in reader.iter_decoded_messages(log_time_order=False):
-            yield ("message", channel.topic, msg.log_time, msg.publish_time, msg.sequence,
-                   _canonical(decoded))  # fmt: skip
+            yield (
+                "message",
+                channel.topic,
+                msg.log_time,
+                msg.publish_time,
+                msg.sequence,
+                _canonical(decoded),
+            )
         for a in reader.iter_attachments():
             yield ("attachment", a.name, a.media_type, a.log_time, a.data)
         for m in reader.iter_metadata():

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.format.interventions import Intervention, InterventionEvent, Scope, Space, Target
-from cfdata.format.records import Episode, Role, TripletLink
+from cfdata.data.interventions import Intervention, InterventionEvent, Scope, Space, Target
+from cfdata.data.records import Episode, Role, TripletLink
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
 
@@ -75,14 +75,14 @@ class RawHeader:
 
 def tiny_sac():
     """SAC settings small enough for a test: learning after 50 steps, batches of 16."""
-    from cftrain.config import SACConfig
+    from cftrain.common.config import SACConfig
 
     return replace(SACConfig(), learning_starts=50, batch_size=16, buffer_size=2000)
 
 
 def tiny(variant, cf_model=None, **kw):
     """A 150-step training config with checkpoints every 50 steps."""
-    from cftrain.config import TrainConfig
+    from cftrain.common.config import TrainConfig
 
     base = dict(steps=150, checkpoint_every=50, sac=tiny_sac())
     return TrainConfig(variant=variant, cf_model=cf_model, **{**base, **kw})

@@ -71,7 +71,7 @@ def test_every_link_to_a_file_of_the_repository_leads_to_one(page):
 
 @pytest.mark.parametrize("path", sorted((ROOT / "docs" / "sweeps").glob("*.toml")), ids=str)
 def test_every_documented_sweep_loads(path):
-    from cftrain.sweep_config import load
+    from cftrain.sweeps.config import load
 
     config = load(path)
     assert config.trials and all(t.config.steps > 0 for t in config.trials)

@@ -10,7 +10,7 @@ import time
 
 import pytest
 
-from cfdata.base.errors import ConfigError
+from cfdata.base.errors import ConfigError, OutputError
 from cfdata.base.lock import output_lock
 from cfdata.format.reader import open_recording
 from cfdata.format.recover import recover
@@ -92,7 +92,7 @@ def test_a_second_writer_of_the_same_output_is_refused(tmp_path):
     )
     try:
         assert holder.stdout.readline().strip() == "held"
-        with pytest.raises(ConfigError, match=f"pid {holder.pid}"):
+        with pytest.raises(OutputError, match=f"pid {holder.pid}"):
             record(RecordConfig(out=out, **TINY))
         assert not out.exists() and not (tmp_path / "z.mcap.partial").exists()
     finally:
@@ -127,7 +127,7 @@ def test_a_writer_that_locked_a_removed_lock_file_locks_the_path_afresh(tmp_path
     try:
         assert os.fstat(fd).st_ino == os.stat(path).st_ino
         fcntl.flock(stale, fcntl.LOCK_EX | fcntl.LOCK_NB)  # the old inode is free, unused
-        with pytest.raises(ConfigError, match="another process"), output_lock(out):
+        with pytest.raises(OutputError, match="another process"), output_lock(out):
             pass
     finally:
         os.close(fd)
@@ -139,14 +139,14 @@ def test_two_fits_into_one_folder_are_refused(fit_file, tmp_path):
     from cfmodels.fitting import fit
 
     out = tmp_path / "m"
-    with output_lock(out), pytest.raises(ConfigError, match="another process"):
+    with output_lock(out), pytest.raises(OutputError, match="another process"):
         fit([fit_file], preset("default", epochs=1, batch_size=4), out)
     assert not out.exists()
 
 
 def test_sac_force_moves_the_old_run_aside(tmp_path):
-    from cftrain.config import Variant
-    from cftrain.train import train
+    from cftrain.common.config import Variant
+    from cftrain.training.sac import train
     from tests.helpers import tiny
 
     run = tmp_path / "run"
@@ -193,7 +193,7 @@ def test_a_sac_run_killed_by_sigkill_keeps_its_checkpoints_and_resumes(tmp_path,
 
 
 def test_checkpoints_fall_where_sb3_trains():
-    from cftrain.config import SACConfig, TrainConfig
+    from cftrain.common.config import SACConfig, TrainConfig
 
     with pytest.raises(ConfigError, match="multiple of --train-freq"):
         TrainConfig(checkpoint_every=45, sac=SACConfig(train_freq=2)).validate()

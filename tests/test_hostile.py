@@ -196,14 +196,18 @@ def test_an_output_that_cannot_be_written_is_one_line_and_leaves_nothing(
 
 @pytest.fixture(scope="module")
 def small_run(tmp_path_factory) -> Path:
-    from cftrain.config import SACConfig, TrainConfig, Variant
-    from cftrain.train import train
+    from cftrain.common.config import SACConfig, TrainConfig, Variant
+    from cftrain.training.sac import train
 
     sac = SACConfig(learning_starts=10, batch_size=8, buffer_size=100)
     cfg = TrainConfig(
-        variant=Variant.INTERVENE, steps=40, checkpoint_every=20, episode_steps=20, sac=sac,
+        variant=Variant.INTERVENE,
+        steps=40,
+        checkpoint_every=20,
+        episode_steps=20,
+        sac=sac,
         save_replay_buffer=True,
-    )  # fmt: skip
+    )
     run = tmp_path_factory.mktemp("hostile-run") / "run"
     train(cfg, run)
     return run
@@ -368,9 +372,20 @@ def test_viz_checks_what_its_siblings_check(cf_model, fit_file, cf_file, tmp_pat
         ("cfmodels", [*viz, cf_file, "--model", cf_model], "fitted on T ="),
         ("cfmodels", [*viz, fit_file, "--model", nan_model], "non-finite weights"),
         ("cfmodels", ["eval", fit_file, "--model", nan_model], "non-finite weights"),
-        ("cftrain", ["sac", "--variant", "cf-intervene", "--cf-model", nan_model, "--out",
-                     tmp_path / "run"], "non-finite weights"),
-    ]  # fmt: skip
+        (
+            "cftrain",
+            [
+                "sac",
+                "--variant",
+                "cf-intervene",
+                "--cf-model",
+                nan_model,
+                "--out",
+                tmp_path / "run",
+            ],
+            "non-finite weights",
+        ),
+    ]
     for tool, args, expected in cases:
         line = cli.one_line_error(cli.run(tool, *args))
         assert expected in line, line
@@ -381,7 +396,7 @@ def test_viz_checks_what_its_siblings_check(cf_model, fit_file, cf_file, tmp_pat
 
 def _two_shards(cf_file, bucket: Path) -> Path:
     """A manifest over two copies of ``cf_file`` in ``bucket``, as the recorder writes it."""
-    from cfdata.format.manifest import write_manifest
+    from cfdata.datasets.manifest import write_manifest
 
     bucket.mkdir(parents=True)
     shards = [bucket / f"d-0{k}of02.mcap" for k in (1, 2)]
@@ -430,9 +445,11 @@ def test_a_refused_fetch_leaves_nothing_and_never_touches_a_users_file(cf_file, 
     assert {k: after[k] for k in before} == before  # the user's files, as they were
     assert after["mine/d.manifest.json"] == good and after["mine/d-02of02.mcap"] == data
     assert sorted(set(after) - set(before)) == [
-        "mine/.cfdata-fetched.json", "mine/d-01of02.mcap", "mine/d-02of02.mcap",
+        "mine/.cfdata-fetched.json",
+        "mine/d-01of02.mcap",
+        "mine/d-02of02.mcap",
         "mine/d.manifest.json",
-    ]  # fmt: skip
+    ]
 
 
 def test_an_export_removes_only_what_it_made(cf_file, tmp_path):
@@ -455,8 +472,10 @@ def test_an_export_removes_only_what_it_made(cf_file, tmp_path):
             assert {k: after.get(k) for k in before} == before, f"{args} {force}: {r.output}"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["e", *theirs[:2], "m", theirs[2]]
     assert sorted(p.name for p in (tmp_path / "m/cf").iterdir()) == [
-        "t-v0", "t-v0.partial", "t-v0.replaced",
-    ]  # fmt: skip
+        "t-v0",
+        "t-v0.partial",
+        "t-v0.replaced",
+    ]
 
 
 class _Payload:
@@ -561,8 +580,20 @@ def test_an_agent_whose_weights_hold_pickled_objects_is_refused_in_one_line(
     resume += ["--learning-starts", 10, "--batch-size", 8, "--buffer-size", 100]
     resume += ["--save-replay-buffer", "--episode-steps", 20, "--resume"]
     commands = [evaluate, [*evaluate, "--trust-pickle"], resume]
-    commands.append(["cfdata", "record", "--actor", agent, "--count", 1, "--horizon", 3, "--out",
-                     tmp_path / "r.mcap"])  # fmt: skip
+    commands.append(
+        [
+            "cfdata",
+            "record",
+            "--actor",
+            agent,
+            "--count",
+            1,
+            "--horizon",
+            3,
+            "--out",
+            tmp_path / "r.mcap",
+        ]
+    )
     before = _tree(tmp_path)
     for tool, *args in commands:
         line = cli.one_line_error(cli.run(tool, *args))
@@ -577,8 +608,18 @@ def test_a_report_onto_a_file_or_a_folder_it_cannot_write_is_one_line(tmp_path):
     from tests import cli
 
     scores = tmp_path / "e/scores.json"
-    r = cli.run("cftrain", "eval", "--actor", "pretrained", "--episodes", 1, "--protocols", "P0",
-                "--out", scores.parent)  # fmt: skip
+    r = cli.run(
+        "cftrain",
+        "eval",
+        "--actor",
+        "pretrained",
+        "--episodes",
+        1,
+        "--protocols",
+        "P0",
+        "--out",
+        scores.parent,
+    )
     assert r.exit_code == 0, r.output
     (tmp_path / "taken").write_text("a file")
     outs = [tmp_path / "taken", tmp_path / "taken/sub"]
@@ -655,9 +696,19 @@ def test_a_refused_command_leaves_no_output_folder_behind(cf_model, fit_file, sm
         ["cfmodels", "viz", fit_file, "--model", bad, "--out", "{new}/v.rrd"],
         [*evaluate, "--out", "{new}"],
         [*evaluate, "--out", "{new}/a/b"],
-        ["cfdata", "record", "--actor", agent, "--count", 1, "--horizon", 3, "--out",
-         "{new}/x.mcap"],
-    ]  # fmt: skip
+        [
+            "cfdata",
+            "record",
+            "--actor",
+            agent,
+            "--count",
+            1,
+            "--horizon",
+            3,
+            "--out",
+            "{new}/x.mcap",
+        ],
+    ]
     before = _tree(tmp_path)
     for k, (tool, *args) in enumerate(cases):
         new = tmp_path / f"new-{k}"
@@ -670,19 +721,22 @@ def test_a_refused_command_leaves_no_output_folder_behind(cf_model, fit_file, sm
 def test_a_sweep_folder_refuses_another_primary_contrast(tmp_path):
     """The [primary] contrast is kept in sweep.json with the trials: the same folder with
     another primary (or none) is refused in one line and left as it was."""
-    from cftrain.sweep_config import dumps
+    from cftrain.sweeps.config import dumps
     from tests import cli
 
     spec = {
         "out": str(tmp_path / "sweep"),
         "seeds": [0],
-        "base": {"steps": 4, "checkpoint_every": 2, "episode_steps": 2,
-                 "sac": {"learning_starts": 2, "batch_size": 2, "buffer_size": 20}},
+        "base": {
+            "steps": 4,
+            "checkpoint_every": 2,
+            "episode_steps": 2,
+            "sac": {"learning_starts": 2, "batch_size": 2, "buffer_size": 20},
+        },
         "arms": {"none": {"variant": "intervene"}, "goals": {"variant": "no-intervene"}},
-        "eval_confounders": {"protocols": ["corner@block_mass=0.3:0.4"], "episodes": 1,
-                             "steps": 3},
+        "eval_confounders": {"protocols": ["corner@block_mass=0.3:0.4"], "episodes": 1, "steps": 3},
         "primary": {"arm": "goals", "baseline": "none", "protocol": "corner"},
-    }  # fmt: skip
+    }
     (tmp_path / "a.toml").write_text(dumps(spec))
     r = cli.run("cftrain", "sweep", tmp_path / "a.toml")
     assert r.exit_code == 0, r.output
@@ -705,8 +759,8 @@ def test_the_oracle_is_shown_what_pybullet_holds(tmp_path):
     from causal_world.configs.world_constants import WorldConstants
 
     from cfdata.sim.world import evaluation_module
-    from cftrain.config import EvalConfig
-    from cftrain.evaluate import _true_confounders, pipeline_kwargs
+    from cftrain.common.config import EvalConfig
+    from cftrain.evaluation.evaluate import _true_confounders, pipeline_kwargs
 
     cfg = EvalConfig(actor="pretrained", protocols=("P1",), episodes=1)
     env = evaluation_module().EvaluationPipeline(**pipeline_kwargs(cfg, "P1")).evaluation_env

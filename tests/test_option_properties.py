@@ -16,8 +16,8 @@ from cfdata.recording.config import RecordConfig
 from cfdata.sim.ranges import parse_ranges
 from cfdata.viz.config import parse_indices
 from cfmodels.config import FitConfig
-from cftrain.config import EvalConfig, SACConfig, TrainConfig
-from cftrain.protocols import ConfounderEvalConfig, ConfounderProtocol
+from cftrain.common.config import EvalConfig, SACConfig, TrainConfig
+from cftrain.evaluation.protocols import ConfounderEvalConfig, ConfounderProtocol
 
 INTS = st.integers(min_value=-(2**70), max_value=2**70)
 FLOATS = st.floats(allow_nan=True, allow_infinity=True)
@@ -153,10 +153,15 @@ def _string_options():
     from cfmodels.viz_config import VizConfig
 
     classes = {
-        "record": RecordConfig, "export": ExportConfig, "view": ViewConfig, "fit": FitConfig,
-        "viz": VizConfig, "sac": TrainConfig, "eval": EvalConfig,
+        "record": RecordConfig,
+        "export": ExportConfig,
+        "view": ViewConfig,
+        "fit": FitConfig,
+        "viz": VizConfig,
+        "sac": TrainConfig,
+        "eval": EvalConfig,
         "eval-confounders": ConfounderEvalConfig,
-    }  # fmt: skip
+    }
     for command, cls in classes.items():
         for o in _options(cls, None):
             shown = typing.get_args(o.param.annotation)[0]

@@ -10,8 +10,8 @@ from typer.testing import CliRunner
 
 from cfdata.sim.sb3file import UnsafeAgentError, load_agent
 from cftrain.cli import app
-from cftrain.config import Variant
-from cftrain.train import train
+from cftrain.common.config import Variant
+from cftrain.training.sac import train
 from tests.helpers import tiny
 
 

@@ -90,7 +90,8 @@ class Npz(Mapping[str, np.ndarray]):
     each array read when it is asked for (one in memory at a time, as ``np.load`` gives)."""
 
     def __init__(self, path: Path, names: dict[str, str]) -> None:
-        self.path, self._members = path, names
+        self.path = path
+        self._members = names
 
     def __getitem__(self, name: str) -> np.ndarray:
         member = self._members[name]

@@ -38,7 +38,8 @@ PARTIAL_SUFFIX = ".partial"
 TMP_SUFFIX = ".tmp"
 #: :func:`fresh` names: ``NAME.partial-XXXXXXXX`` being written, ``NAME.old-XXXXXXXX`` the folder
 #: a :func:`swap_folder` replaces, until it is deleted.
-PARTIAL_TAG, OLD_TAG = "partial", "old"
+PARTIAL_TAG = "partial"
+OLD_TAG = "old"
 
 
 def partial_path(path: Path, suffix: str = PARTIAL_SUFFIX) -> Path:

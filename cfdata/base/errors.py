@@ -35,3 +35,8 @@ class SchemaVersionError(RecordingError):
 
 class ConfigError(CfdataError):
     """An invalid option or combination of options."""
+
+
+class OutputError(CfdataError):
+    """An output that cannot be written: it exists (without ``--force``), it is another's, its
+    folder is not writable or is locked by another writer, or a write failed."""

@@ -36,10 +36,17 @@ PACKAGES = {
 }
 #: import name -> the extra of pyproject.toml that installs it (the base install has the rest).
 EXTRAS = {
-    "gymnasium": "sim", "pybullet": "sim", "gym": "sim", "causal_world": "sim",
-    "threadpoolctl": "sim", "stable_baselines3": "train", "torch": "train", "rerun": "viz",
-    "minari": "minari", "ray": "ray",
-}  # fmt: skip
+    "gymnasium": "sim",
+    "pybullet": "sim",
+    "gym": "sim",
+    "causal_world": "sim",
+    "threadpoolctl": "sim",
+    "stable_baselines3": "train",
+    "torch": "train",
+    "rerun": "viz",
+    "minari": "minari",
+    "ray": "ray",
+}
 #: What reading a recording needs.
 READ = ("numpy", "mcap", "mcap_protobuf", "foxglove_schemas_protobuf", "google.protobuf")
 #: What stepping the simulator needs.

@@ -24,7 +24,7 @@ import os
 from collections.abc import Iterator
 from pathlib import Path
 
-from cfdata.base.errors import ConfigError
+from cfdata.base.errors import OutputError
 from cfdata.base.outputs import make_folder
 
 
@@ -41,13 +41,13 @@ def _open_locked(path: Path, output: Path, wait: bool = False) -> int:
             make_folder(path.parent)  # removed again if a refusal leaves it empty
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
-            raise ConfigError(f"cannot write {path.parent}: {exc.strerror}") from None
+            raise OutputError(f"cannot write {path.parent}: {exc.strerror}") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | (0 if wait else fcntl.LOCK_NB))
         except BlockingIOError:
             holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
             os.close(fd)
-            raise ConfigError(
+            raise OutputError(
                 f"{output} is being written by another process (pid {holder}); wait for it or "
                 "choose another output"
             ) from None

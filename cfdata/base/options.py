@@ -15,7 +15,7 @@ Example:
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import MISSING, Field, field
+from dataclasses import MISSING, field
 from typing import Any
 
 #: The ``--device`` choices of the commands that run torch.
@@ -42,13 +42,13 @@ def option(
     accepts (shown in ``--help``; anything else is a one-line usage error).
     """
     meta = {
-        "help": help, "parse": parse, "text": text, "cli": cli, "multiple": multiple,
+        "help": help,
+        "parse": parse,
+        "text": text,
+        "cli": cli,
+        "multiple": multiple,
         "choices": choices,
-    }  # fmt: skip
+    }
     if factory is not None:
         return field(default_factory=factory, metadata=meta)
     return field(default=default, metadata=meta)
-
-
-def help_of(f: Field) -> str:
-    return f.metadata.get("help", "")

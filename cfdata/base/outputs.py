@@ -6,9 +6,9 @@ Example:
     >>> check_folder(tmp / "runs/eval/step-000050000")  # a folder that can be made: fine
     >>> try:
     ...     check_file(tmp / "viz.png", suffix=".rrd")
-    ... except ConfigError as exc:
+    ... except OutputError as exc:
     ...     print(type(exc).__name__)
-    ConfigError
+    OutputError
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ from collections.abc import Iterator
 from contextvars import ContextVar
 from pathlib import Path
 
-from cfdata.base.errors import ConfigError
+from cfdata.base.errors import OutputError
 
 #: The folders :func:`make_folder` made inside the innermost :func:`tidy_on_refusal`.
 _made: ContextVar[list[Path] | None] = ContextVar("cfdata_made_folders", default=None)
@@ -29,7 +29,8 @@ def make_folder(folder: Path) -> None:
     """``folder`` and its missing parents made (as ``mkdir -p``); inside
     :func:`tidy_on_refusal` those it made are remembered."""
     folder = Path(folder)
-    missing, up = [], folder
+    missing = []
+    up = folder
     while not up.exists() and up != up.parent:
         missing.append(up)
         up = up.parent
@@ -68,14 +69,14 @@ def _writable(folder: Path, what: Path) -> None:
         probe.touch()
         probe.unlink()
     except OSError as exc:
-        raise ConfigError(f"cannot write {what}: {exc.strerror}") from None
+        raise OutputError(f"cannot write {what}: {exc.strerror}") from None
 
 
 def check_folder(folder: Path) -> None:
     """``folder`` is, or can be made, a writable folder."""
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
-        raise ConfigError(f"{folder} is a file, not a folder")
+        raise OutputError(f"{folder} is a file, not a folder")
     _writable(folder, folder)
 
 
@@ -86,17 +87,17 @@ def check_output_folder(folder: Path) -> None:
     folder = Path(folder)
     if folder.exists():
         if not folder.is_dir():
-            raise ConfigError(f"{folder} is a file, not a folder")
+            raise OutputError(f"{folder} is a file, not a folder")
         if not os.access(folder, os.W_OK):
-            raise ConfigError(f"cannot write {folder}: it is not writable")
+            raise OutputError(f"cannot write {folder}: it is not writable")
         return
     parent = folder.parent
     while not parent.exists() and parent != parent.parent:
         parent = parent.parent
     if not parent.is_dir():
-        raise ConfigError(f"cannot write {folder}: {parent} is a file")
+        raise OutputError(f"cannot write {folder}: {parent} is a file")
     if not os.access(parent, os.W_OK):
-        raise ConfigError(f"cannot write {folder}: {parent} is not writable")
+        raise OutputError(f"cannot write {folder}: {parent} is not writable")
 
 
 def check_file(path: Path, force: bool = False, suffix: str | None = None) -> None:
@@ -104,11 +105,11 @@ def check_file(path: Path, force: bool = False, suffix: str | None = None) -> No
     file unless ``force``, and its folder writable."""
     path = Path(path)
     if suffix is not None and path.suffix != suffix:
-        raise ConfigError(f"{path}: the output must be a {suffix} file")
+        raise OutputError(f"{path}: the output must be a {suffix} file")
     if path.is_dir():
-        raise ConfigError(f"{path} is a folder, not a file")
+        raise OutputError(f"{path} is a folder, not a file")
     if path.exists() and not force:
-        raise ConfigError(f"{path} exists; pass --force to overwrite it")
+        raise OutputError(f"{path} exists; pass --force to overwrite it")
     _writable(path.parent, path)
 
 
@@ -151,20 +152,20 @@ def check_replaceable(folder: Path, force: bool) -> None:
     if not folder.exists():
         return
     if not folder.is_dir():
-        raise ConfigError(f"{folder} is a file, not a folder")
+        raise OutputError(f"{folder} is a file, not a folder")
     if not force:
-        raise ConfigError(f"{folder} exists; pass --force to replace it")
+        raise OutputError(f"{folder} exists; pass --force to replace it")
     try:
         written = set(jsonfile.read(folder / MARKER)["files"])
     except (OSError, ValueError, KeyError, TypeError):
-        raise ConfigError(
+        raise OutputError(
             f"{folder} was not written by this toolkit (no {MARKER}); --force replaces only an "
             "earlier export: choose another --out"
         ) from None
     extra = sorted(_files(folder) - written)
     if extra:
         shown = ", ".join(extra[:3]) + (", ..." if len(extra) > 3 else "")
-        raise ConfigError(
+        raise OutputError(
             f"{folder} holds files the toolkit did not write ({shown}); --force never deletes "
             "them: move them away or choose another --out"
         )

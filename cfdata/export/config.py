@@ -4,23 +4,18 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from enum import StrEnum
 from pathlib import Path
 
 from cfdata.base.errors import ConfigError
 from cfdata.base.options import option
-
-
-class ExportFormat(StrEnum):
-    PARQUET = "parquet"
-    MINARI = "minari"
+from cfdata.export import formats
 
 
 @dataclass(frozen=True)
 class ExportConfig:
-    """``cfdata export``: recordings as Parquet tables or a Minari dataset."""
+    """``cfdata export``: recordings in one of the formats of :mod:`cfdata.export.formats`."""
 
-    format: ExportFormat = option(ExportFormat.PARQUET, "parquet or minari")
+    format: str = option("parquet", f"the format: {' or '.join(formats.names())}")
     out: Path = option(Path("export"), "output folder")
     dataset_id: str = option(
         "", "minari: the dataset id, e.g. causalcf/pushing/cf-v0 (default: from the task and mode)"
@@ -36,6 +31,11 @@ class ExportConfig:
                 f"--dataset-id {self.dataset_id!r}: give (namespace/)(env/)name-vN, e.g. "
                 "causalcf/pushing/cf-v0"
             )
-        if self.dataset_id and self.format is not ExportFormat.MINARI:
-            raise ConfigError("--dataset-id goes with --format minari")
+        formats.load(self.format)  # one line naming the formats if it is none of them
+        own = {f: formats.load(f).OPTIONS for f in formats.names()}
+        for name in sorted(set().union(*own.values()) - set(own[self.format])):
+            if getattr(self, name) != getattr(ExportConfig, name):
+                owners = [f for f, options in own.items() if name in options]
+                option = "--" + name.replace("_", "-")
+                raise ConfigError(f"{option} goes with --format {' or '.join(owners)}")
         return self

@@ -10,9 +10,9 @@ from dataclasses import fields
 
 import numpy as np
 
+from cfdata.data.interventions import Intervention, InterventionEvent
+from cfdata.data.records import Episode, Role, TripletLink
 from cfdata.format import schema
-from cfdata.format.interventions import Intervention, InterventionEvent
-from cfdata.format.records import Episode, Role, TripletLink
 
 
 def to_json(obj) -> str:
@@ -109,7 +109,9 @@ def _check_count(name: str, held: int, claimed: int) -> None:
 def episode_from_block(data: bytes) -> tuple[Episode, list[TripletLink]]:
     block = schema.EpisodeBlockMsg.FromString(data)
     info = block.info
-    n, d, a = info.steps, block.observation_dim, block.action_dim
+    n = info.steps
+    d = block.observation_dim
+    a = block.action_dim
     _check_count("observations", len(block.observations), (n + 1) * d)
     _check_count("actions", len(block.actions), n * a)
     for name, claimed in (("rewards", n), ("fractional_success", n), ("times", n + 1)):

@@ -12,7 +12,9 @@ class Denormaliser:
     """Maps normalised observations (N, D) back to physical units with the env's bounds."""
 
     def __init__(self, low: np.ndarray, high: np.ndarray, normalised: np.ndarray) -> None:
-        self.low, self.high, self.normalised = low, high, normalised.astype(bool)
+        self.low = low
+        self.high = high
+        self.normalised = normalised.astype(bool)
 
     @classmethod
     def from_header(cls, header: RecordingHeader) -> Denormaliser:

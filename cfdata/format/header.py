@@ -96,7 +96,7 @@ class RecordingHeader:
     mode: str
     #: the full :class:`cfdata.recording.config.RecordConfig` as JSON
     config: dict
-    #: :meth:`cfdata.format.layout.Layout.to_json` of the observation layout
+    #: :meth:`cfdata.data.layout.ObservationLayout.to_json` of the observation layout
     observation_layout: dict
     #: raw bounds of every observation value (D,), and which values are normalised to [-1, 1]
     observation_low: tuple[float, ...]

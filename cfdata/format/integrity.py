@@ -60,7 +60,8 @@ def check_file(path: Path) -> list[str]:
 
 def _attachment_offsets(data: bytes) -> list[tuple[int, int]]:
     """(offset, length) of every top-level attachment record, by walking the records."""
-    out, pos = [], len(_MAGIC)
+    out = []
+    pos = len(_MAGIC)
     while pos + 9 <= len(data):
         opcode = data[pos]
         (length,) = struct.unpack_from("<Q", data, pos + 1)

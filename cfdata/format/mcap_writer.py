@@ -39,7 +39,7 @@ from mcap.records import (
     Statistics,
     SummaryOffset,
 )
-from mcap.writer import LIBRARY_IDENTIFIER, MCAP0_MAGIC
+from mcap.writer import LIBRARY_IDENTIFIER, MCAP0_MAGIC, CompressionType, Writer
 
 #: A Message record's fixed part: opcode, record length, channel, sequence, log and publish time
 _HEAD = struct.Struct("<BQHIQQ")
@@ -59,7 +59,8 @@ def message_records(
     data: Sequence[bytes],
 ) -> tuple[bytes, np.ndarray]:
     """N messages of one channel -> (their Message records end to end, (N,) where each starts)."""
-    pack, op = _HEAD.pack, int(Opcode.MESSAGE)
+    pack = _HEAD.pack
+    op = int(Opcode.MESSAGE)
     fixed = _HEAD.size - 9  # a record's length leaves out its opcode and the length itself
     rows = zip(data, sequences.tolist(), log_times.tolist(), publish_times.tolist(), strict=True)
     records = b"".join(
@@ -102,7 +103,9 @@ class McapWriter:
     ) -> None:
         if compression not in ("zstd", ""):
             raise ValueError(f"compression {compression!r}: use 'zstd' or ''")
-        self._stream, self._chunk_size, self._compression = stream, chunk_size, compression
+        self._stream = stream
+        self._chunk_size = chunk_size
+        self._compression = compression
         self._crc = 0  # of the data section, as it is written
         self._schemas: list[Schema] = []
         self._channels: list[Channel] = []
@@ -158,7 +161,9 @@ class McapWriter:
         start = self._stream.tell()
         record = _record(chunk)
         self._emit(record)
-        offsets, indexes, at = {}, [], start + len(record)
+        offsets = {}
+        indexes = []
+        at = start + len(record)
         for channel, entries in self._index.items():
             pairs = np.concatenate(entries).astype("<u8")
             head = struct.pack(
@@ -260,7 +265,8 @@ class McapWriter:
         if not len(log) == len(pub) == len(seq) == n:
             raise ValueError("one log time, publish time and sequence per message")
         records, starts = message_records(channel_id, log, pub, seq, data)
-        view, ends = memoryview(records), np.append(starts[1:], len(records))
+        view = memoryview(records)
+        ends = np.append(starts[1:], len(records))
         lo = 0
         while lo < n:
             # the library closes the chunk after the first message that takes it past its size
@@ -313,7 +319,8 @@ class McapWriter:
         self._close_chunk()
         self._emit(_record(DataEnd(self._crc)))
         summary_start = self._stream.tell()
-        builder, offsets = RecordBuilder(), []
+        builder = RecordBuilder()
+        offsets = []
         groups = [
             (Opcode.SCHEMA, self._schemas),
             (Opcode.CHANNEL, self._channels),
@@ -345,3 +352,34 @@ class McapWriter:
         )
         self._stream.write(_record(footer))
         self._stream.write(MCAP0_MAGIC)
+
+
+class LibraryWriter(Writer):
+    """mcap's own ``Writer`` with :class:`McapWriter`'s constructor and ``add_messages``: the
+    reference the fast writer is checked against, and what recordings are written with when
+    ``CFDATA_FAST_WRITER=0`` (:func:`cfdata.format.stencil.fast_writer`). The same calls give
+    the same bytes (``tests/cfdata/format/test_mcap_writer.py``)."""
+
+    def __init__(
+        self, stream: IO[bytes], chunk_size: int = 1 << 20, compression: str = "zstd"
+    ) -> None:
+        kind = {"zstd": CompressionType.ZSTD, "": CompressionType.NONE}[compression]
+        super().__init__(stream, chunk_size=chunk_size, compression=kind, enable_data_crcs=True)
+
+    def add_messages(
+        self,
+        channel_id: int,
+        log_times: Sequence[int],
+        data: Sequence[bytes],
+        publish_times: Sequence[int] | None = None,
+        sequences: Sequence[int] | None = None,
+    ) -> None:
+        """:meth:`McapWriter.add_messages`, one ``add_message`` at a time."""
+        for k, (t, d) in enumerate(zip(log_times, data, strict=True)):
+            self.add_message(
+                channel_id,
+                log_time=int(t),
+                data=d,
+                publish_time=int(t if publish_times is None else publish_times[k]),
+                sequence=0 if sequences is None else int(sequences[k]),
+            )

@@ -26,11 +26,11 @@ from cfdata.base.errors import (
     RecordingNotFoundError,
     SchemaVersionError,
 )
+from cfdata.data.records import Episode, Triplet, TripletLink
 from cfdata.format import bounded, codec, schema
 from cfdata.format.bounded import BoundedReader, open_bounded
 from cfdata.format.header import RecordingHeader
 from cfdata.format.integrity import attachment_ok
-from cfdata.format.records import Episode, Triplet, TripletLink
 
 _MAGIC = b"\x89MCAP0\r\n"
 
@@ -198,7 +198,8 @@ class Recording:
     def triplet_of(self, link: TripletLink) -> Triplet:
         """The triplet a link of :meth:`complete_links` points at."""
         episodes = self._decoded[0]
-        fact, cf = episodes[link.factual_episode], episodes[link.counterfactual_episode]
+        fact = episodes[link.factual_episode]
+        cf = episodes[link.counterfactual_episode]
         ab = fact.observations[link.ab_start : link.ab_start + link.ab_length]
         d = cf.observations[link.c_index + 1 : link.c_index + 1 + link.d_length]
         k = link.intervention_event

@@ -2,7 +2,7 @@
 needs to show the robot, the block and the goal from the file alone, in physical units.
 
 - ``/robot_description`` (``std_msgs/msg/String``, CDR; once): the scene URDF
-  (:func:`cfdata.format.urdf.scene_urdf`): the TriFinger with its joint and link names, a ``world``
+  (:func:`cfdata.data.urdf.scene_urdf`): the TriFinger with its joint and link names, a ``world``
   root, and the block and goal as box links of their recorded sizes. Its meshes are
   ``package://robot_properties_fingers/...``: a viewer finds them with the causal-world assets
   on ``ROS_PACKAGE_PATH``.
@@ -29,10 +29,10 @@ from foxglove_schemas_protobuf.JointState_pb2 import JointState
 from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 
+from cfdata.data.layout import JOINT_NAMES, LAYOUT, ROOT_FRAME
+from cfdata.data.urdf import BLOCK_LINK, GOAL_LINK, Kinematics, scene_urdf
 from cfdata.format import schema
-from cfdata.format.layout import JOINT_NAMES, LAYOUT
 from cfdata.format.stencil import Stencil
-from cfdata.format.urdf import BLOCK_LINK, GOAL_LINK, Kinematics, scene_urdf
 
 _NS = 1_000_000_000
 #: ROS 2's ``std_msgs/msg/String``: the schema Rerun's importer and ROS tools read a
@@ -73,9 +73,11 @@ def _transforms_setter(tf: FrameTransforms) -> Callable[[Sequence], None]:
     joints = [f.rotation for f in tf.transforms[2:]]
 
     def set_row(row: Sequence) -> None:
-        sec, nanos = row[0], row[1]
+        sec = row[0]
+        nanos = row[1]
         for stamp in stamps:
-            stamp.seconds, stamp.nanos = sec, nanos
+            stamp.seconds = sec
+            stamp.nanos = nanos
         k = 2
         for v, r in poses:
             v.x, v.y, v.z = row[k : k + 3]
@@ -95,13 +97,16 @@ def _joint_states() -> JointStates:
 def _joints_setter(js: JointStates) -> Callable[[Sequence], None]:
     """One step's numbers into /joint_states: the stamp, then the positions, then the
     velocities of the joints in ``JOINT_NAMES`` order."""
-    joints, stamp = list(js.joints), js.timestamp
+    joints = list(js.joints)
+    stamp = js.timestamp
     n = len(joints)
 
     def set_row(row: Sequence) -> None:
-        stamp.seconds, stamp.nanos = row[0], row[1]
+        stamp.seconds = row[0]
+        stamp.nanos = row[1]
         for j, joint in enumerate(joints):
-            joint.position, joint.velocity = row[2 + j], row[2 + n + j]
+            joint.position = row[2 + j]
+            joint.velocity = row[2 + n + j]
 
     return set_row
 
@@ -119,7 +124,9 @@ class SceneChannels:
     def __init__(
         self, add: Callable, add_raw: Callable, add_run: Callable, urdf: str | None
     ) -> None:
-        self._add, self._add_raw, self._add_run = add, add_raw, add_run
+        self._add = add
+        self._add_raw = add_raw
+        self._add_run = add_run
         self.urdf = urdf
         self.kinematics = Kinematics(urdf) if urdf else None
         self._described = False
@@ -172,7 +179,7 @@ class SceneChannels:
         per actuated joint (its translation is fixed: set here)."""
         tf = FrameTransforms()
         for k in (BLOCK_LINK, GOAL_LINK):
-            tf.transforms.add(parent_frame_id=schema.WORLD_FRAME, child_frame_id=k)
+            tf.transforms.add(parent_frame_id=ROOT_FRAME, child_frame_id=k)
         for j in self.kinematics.actuated if self.kinematics is not None else ():
             frame = tf.transforms.add(parent_frame_id=j.parent, child_frame_id=j.child)
             frame.translation.x, frame.translation.y, frame.translation.z = j.xyz.tolist()

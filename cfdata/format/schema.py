@@ -1,7 +1,7 @@
 """The MCAP format of cfdata recordings: topics, schema version and protobuf messages.
 
 Writer and reader share this one module. The Python names of the protobuf classes end in ``Msg``
-(``TripletLinkMsg`` is the message of :class:`cfdata.format.records.TripletLink`), so that
+(``TripletLinkMsg`` is the message of :class:`cfdata.data.records.TripletLink`), so that
 they never collide with the records they carry. Messages are protobuf, defined here in code (one
 ``cfdata.proto`` file descriptor; the commented source ships as ``cfdata/format/cfdata.proto``) and
 embedded in every file as a FileDescriptorSet, so any MCAP
@@ -49,7 +49,6 @@ EPISODE_ATTACHMENT_PREFIX = "episode-"
 EPISODE_BLOCK_MEDIA_TYPE = "application/x-protobuf; proto=cfdata.EpisodeBlock"
 
 PARTIAL_SUFFIX = atomic.PARTIAL_SUFFIX  # a recording still being written
-WORLD_FRAME = "world"
 
 _F = descriptor_pb2.FieldDescriptorProto
 _TYPES = {

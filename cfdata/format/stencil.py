@@ -18,6 +18,7 @@ the encoded lengths of their varints, one template per group (cached). A run of 
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Sequence
 
 import numpy as np
@@ -37,6 +38,16 @@ _CODED_VARINTS = 15
 #: Runs shorter than this are serialised by the library one message at a time: a stencil's
 #: fixed cost per run (about 0.3 ms) is more than it saves on them (a 30-step triplet episode).
 MIN_ROWS = 128
+#: ``0`` writes recordings with mcap's own writer and protobuf's serialisation of each message
+#: (the reference the fast paths are checked against); anything else, or unset, the fast paths.
+FAST_WRITER_ENV = "CFDATA_FAST_WRITER"
+
+
+def fast_writer() -> bool:
+    """Whether recordings are written through the fast paths (this module's stencils and
+    :class:`cfdata.format.mcap_writer.McapWriter`) or through the libraries alone."""
+    return os.environ.get(FAST_WRITER_ENV, "1") != "0"
+
 
 #: ``setter(msg)`` -> ``set_row(row)``: writes one row's numbers into ``msg`` (references to
 #: its sub-messages taken once, as a loop over one reused message would).
@@ -100,7 +111,8 @@ class _Template:
         self.widths = [WIDTHS[k] or lengths[i] for i, k in enumerate(kinds)]
         values = [_sentinel(k, w, 0) for k, w in zip(kinds, self.widths, strict=True)]
         base = np.frombuffer(serialise(values), np.uint8)
-        self.base, self.size = base, len(base)
+        self.base = base
+        self.size = len(base)
         self.starts: list[np.ndarray] = []
         for i, (kind, width) in enumerate(zip(kinds, self.widths, strict=True)):
             other = np.frombuffer(
@@ -167,13 +179,16 @@ class Stencil:
         unknown = set(kinds) - set(WIDTHS)
         if unknown:
             raise ValueError(f"unknown kinds {sorted(unknown)}: use {sorted(WIDTHS)}")
-        self._make, self._setter, self.kinds = make, setter, tuple(kinds)
+        self._make = make
+        self._setter = setter
+        self.kinds = tuple(kinds)
         self.min_rows = min_rows
         self._varints = [i for i, k in enumerate(self.kinds) if k == "varint"]
         self._templates: dict[tuple[int, ...], _Template] = {}
 
     def _one_by_one(self, columns: Sequence[np.ndarray]) -> list[bytes]:
-        msg, out = self._make(), []
+        msg = self._make()
+        out = []
         set_row = self._setter(msg)
         for row in zip(*(np.asarray(c).tolist() for c in columns), strict=True):
             set_row(row)  # every number is set: one message serves every row
@@ -203,7 +218,7 @@ class Stencil:
                 raise ValueError(f"number {i} is a varint: give integers")
         # (V, N) each varint's encoded lengths (which refuses values < 0)
         lengths = np.stack([varint_length(columns[i]) for i in self._varints] or [np.zeros(n, int)])
-        if n < self.min_rows or not n:  # the library, message by message (cheaper: no set-up)
+        if n < self.min_rows or not n or not fast_writer():  # the library, message by message
             return self._one_by_one(columns)
         blocks = {
             kind: np.stack([columns[i] for i, k in enumerate(self.kinds) if k == kind], axis=1)
@@ -214,7 +229,8 @@ class Stencil:
         if len(lengths) <= _CODED_VARINTS:  # one code per row: its varints' lengths, 4 bits each
             codes = (lengths << (4 * np.arange(len(lengths)))[:, None]).sum(axis=0)
             if codes.min() == codes.max():  # one group: no grouping to do
-                keys, group = lengths[:, :1].T, np.zeros(n, np.intp)
+                keys = lengths[:, :1].T
+                group = np.zeros(n, np.intp)
             else:
                 _, first, group = np.unique(codes, return_index=True, return_inverse=True)
                 keys = lengths[:, first].T
@@ -226,7 +242,8 @@ class Stencil:
             template = self._template(tuple(key) if self._varints else ())
             rows = np.flatnonzero(group == g) if len(keys) > 1 else None
             part = blocks if rows is None else {k: b[rows] for k, b in blocks.items()}
-            blob, size = template.encode(part).tobytes(), template.size
+            blob = template.encode(part).tobytes()
+            size = template.size
             for j, r in enumerate(range(n) if rows is None else rows.tolist()):
                 out[r] = blob[j * size : (j + 1) * size]
         return out

@@ -21,14 +21,14 @@ from google.protobuf.message import Message
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from cfdata.base.atomic import partial_path
-from cfdata.base.errors import ConfigError
+from cfdata.base.errors import OutputError
+from cfdata.data.records import Episode, TripletLink
 from cfdata.format import codec, schema
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.header import RecordingHeader
-from cfdata.format.mcap_writer import McapWriter
-from cfdata.format.records import Episode, TripletLink
+from cfdata.format.mcap_writer import LibraryWriter, McapWriter
 from cfdata.format.scene_channels import STRING_SCHEMA, SceneChannels
-from cfdata.format.stencil import Stencil
+from cfdata.format.stencil import Stencil, fast_writer
 
 _NS = 1_000_000_000
 _CHUNK_SIZE = 1 << 20
@@ -78,10 +78,11 @@ class RecordingWriter:
             self.partial.parent.mkdir(parents=True, exist_ok=True)
             self._stream = open(self.partial, "xb" if partial else "wb")  # noqa: SIM115
         except OSError as exc:
-            raise ConfigError(f"cannot write {self.partial}: {exc.strerror}") from None
+            raise OutputError(f"cannot write {self.partial}: {exc.strerror}") from None
         self._denorm = denormaliser
         # zstd chunks, every index, the summary; DataEnd holds the whole data section's CRC
-        self._w = McapWriter(self._stream, chunk_size=_CHUNK_SIZE)
+        writer = McapWriter if fast_writer() else LibraryWriter  # the same bytes either way
+        self._w = writer(self._stream, chunk_size=_CHUNK_SIZE)
         self._w.start(profile=schema.PROFILE, library="cfdata")
         self._channels: dict[str, int] = {}
         for topic, cls in schema.TOPIC_MESSAGES.items():

@@ -8,8 +8,8 @@ from pathlib import Path
 
 from cfdata.base.errors import ConfigError
 from cfdata.base.options import option
-from cfdata.format.targets import Space, Target, parse_targets
-from cfdata.format.tasks import TASK_NAMES, task_spec
+from cfdata.data.targets import Space, Target, parse_targets
+from cfdata.data.tasks import TASK_NAMES, task_spec
 from cfdata.sim.ranges import ConfounderRange, ranges_option
 
 
@@ -163,7 +163,7 @@ class RecordConfig:
         if self.seed < 0:
             raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
         if self.upload is not None:
-            from cfdata.format.remote import SCHEMES, is_uri
+            from cfdata.datasets.remote import SCHEMES, is_uri
 
             if not is_uri(self.upload):
                 raise ConfigError(

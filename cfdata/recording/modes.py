@@ -11,8 +11,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from cfdata.base.errors import InterventionError
-from cfdata.format.interventions import Intervention, Scope, Target
-from cfdata.format.records import Episode, Role, TripletLink
+from cfdata.data.interventions import Intervention, Scope, Target
+from cfdata.data.records import Episode, Role, TripletLink
 from cfdata.recording.config import Factual, Mode, RecordConfig
 from cfdata.sim.actors import RandomActor
 from cfdata.sim.env import CausalWorldEnv
@@ -36,7 +36,9 @@ class ItemGenerator:
     """Generates the items (triplets or plain episodes) of one recording in one process."""
 
     def __init__(self, cfg: RecordConfig, env: CausalWorldEnv, actor: Policy) -> None:
-        self.cfg, self.env, self.actor = cfg, env, actor
+        self.cfg = cfg
+        self.env = env
+        self.actor = actor
 
     def item(self, index: int) -> ItemResult:
         seed = item_seed(self.cfg.seed, index)
@@ -118,7 +120,8 @@ class ItemGenerator:
 
     # -- modes --------------------------------------------------------------------------------
     def _counterfactual(self, index: int, seed: int) -> ItemResult:
-        cfg, env = self.cfg, self.env
+        cfg = self.cfg
+        env = self.env
         conf = self._confounders()
         start = {
             Factual.CANONICAL: [],
@@ -160,7 +163,8 @@ class ItemGenerator:
         """The reference: AB = steps 1..T from the default start, a goal do-intervention at step T
         mid-episode gives C, D = the next T-1 steps. Block mass is latched once per epoch (the
         reference meant to; its per-epoch intervention was undone by the next reset)."""
-        cfg, env = self.cfg, self.env
+        cfg = self.cfg
+        env = self.env
         epoch_rng = np.random.default_rng(item_seed(cfg.seed, index // cfg.paper_epoch, 2))
         env.rng, item_rng = epoch_rng, env.rng
         mass = env.sample(Target.BLOCK_MASS, cfg.space)  # its range, when one is given
@@ -193,7 +197,8 @@ class ItemGenerator:
         """An ordinary episode from a start drawn with the item's generator: the confounders
         (``--space``) and, unless ``--intervene none``, the do-intervention (a new goal by
         default, from ``--intervene-space``) latched at reset, as the paper's training resets."""
-        cfg, env = self.cfg, self.env
+        cfg = self.cfg
+        env = self.env
         conf = self._confounders()
         targets = [] if cfg.do_target is None else [cfg.do_target]  # drawn with the item's seed
         obs0 = self._sampled_reset(conf, targets)

@@ -18,7 +18,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
-from cfdata.base.errors import CfdataError, ConfigError
+from cfdata.base.errors import CfdataError, ConfigError, OutputError
 from cfdata.base.silence import quiet_fds
 from cfdata.recording.config import RecordConfig
 
@@ -71,7 +71,7 @@ def write_shard(cfg: RecordConfig, k: int, progress: Callable[[int], None]) -> s
     """Record shard ``k`` where this worker runs; what fails there (a destination this node
     cannot write: on a cluster the path must be one every node reaches) is one line naming the
     node."""
-    from cfdata.recording.recorder import record_shard, shard_paths
+    from cfdata.recording.shard import record_shard, shard_paths
 
     node = socket.gethostname()
     try:
@@ -80,7 +80,7 @@ def write_shard(cfg: RecordConfig, k: int, progress: Callable[[int], None]) -> s
         raise type(exc)(f"on node {node}: {exc}") from None
     except OSError as exc:
         why = exc.strerror or type(exc).__name__
-        raise ConfigError(f"on node {node}: cannot write {shard_paths(cfg)[k]}: {why}") from None
+        raise OutputError(f"on node {node}: cannot write {shard_paths(cfg)[k]}: {why}") from None
 
 
 class Batched:
@@ -89,8 +89,10 @@ class Batched:
     per item."""
 
     def __init__(self, send: Callable[[int], None], period: float = 0.25) -> None:
-        self.send, self.period = send, period
-        self.pending, self.last = 0, time.monotonic()
+        self.send = send
+        self.period = period
+        self.pending = 0
+        self.last = time.monotonic()
 
     def __call__(self, n: int) -> None:
         self.pending += n
@@ -100,7 +102,8 @@ class Batched:
     def flush(self) -> None:
         if self.pending:
             self.send(self.pending)
-        self.pending, self.last = 0, time.monotonic()
+        self.pending = 0
+        self.last = time.monotonic()
 
 
 def _shard_task():
@@ -143,7 +146,7 @@ def record_on_ray(cfg: RecordConfig, progress: Callable[[int], None]) -> list[Pa
     """Record every shard of ``cfg`` as a Ray task; ``progress(n)`` as items finish."""
     import ray
 
-    from cfdata.recording.recorder import shard_paths
+    from cfdata.recording.shard import shard_paths
 
     connect(cfg.ray)
     counter = progress_counter()

@@ -10,11 +10,11 @@ import numpy as np
 from mcap.reader import make_reader
 
 from cfdata.base.errors import InterventionError
+from cfdata.data.interventions import Target, current_value
+from cfdata.data.layout import LAYOUT
 from cfdata.format import schema
 from cfdata.format.bounded import indexed_messages, open_bounded
 from cfdata.format.integrity import check_file
-from cfdata.format.interventions import Target, current_value
-from cfdata.format.layout import LAYOUT
 from cfdata.format.reader import Recording, open_recording
 from cfdata.recording.config import Mode
 
@@ -82,7 +82,8 @@ def _check_triplets(rec: Recording, report: Report) -> None:
     n = 0
     for t in rec.triplets():
         n += 1
-        fact, cf = rec.episode(t.factual_episode), rec.episode(t.counterfactual_episode)
+        fact = rec.episode(t.factual_episode)
+        cf = rec.episode(t.counterfactual_episode)
         report.problems.extend(
             f"triplet {t.index}: {p}" for p in _confounder_problems(fact, cf, t.confounders)
         )
@@ -113,7 +114,8 @@ def _confounder_problems(fact, cf, labels: dict[str, tuple[float, ...]]) -> list
     each other and the triplet's confounder labels."""
     out = []
     for name, label in labels.items():
-        a, c = _simulated(name, fact.initial_state), _simulated(name, cf.initial_state)
+        a = _simulated(name, fact.initial_state)
+        c = _simulated(name, cf.initial_state)
         if a is None or c is None:
             out.append(f"{name} is missing from the simulator state recorded at the start")
         elif not np.allclose(a, c, rtol=0, atol=1e-9):
@@ -128,7 +130,8 @@ def _check_steps(rec: Recording, report: Report) -> None:
     if not rec.indexed:
         return
     step_cls = schema.StepMsg
-    n, bad = 0, set()
+    n = 0
+    bad = set()
     with open_bounded(rec.path) as f:
         summary = make_reader(f).get_summary()
         steps = {c.id for c in summary.channels.values() if c.topic == schema.TOPIC_STEP}
@@ -198,7 +201,7 @@ def validate_files(
         from cfdata.base.errors import ConfigError
 
         raise ConfigError(f"--resimulate must be 0 or more, got {resimulate}")
-    from cfdata.format.manifest import expand_sources
+    from cfdata.datasets.sources import expand_sources
 
     reports = []
     for f, manifest in expand_sources(files).items():
@@ -210,7 +213,7 @@ def validate_files(
 
 def _validate_file(path: Path, manifest: Path | None, resimulate: int, progress) -> Report:
     from cfdata.base.errors import RecordingError
-    from cfdata.format.manifest import shard_problems
+    from cfdata.datasets.manifest import shard_problems
 
     differs = [f"manifest: {p}" for p in shard_problems(manifest, path)] if manifest else []
     try:

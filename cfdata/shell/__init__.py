@@ -3,12 +3,13 @@
 (:mod:`~cfdata.shell.progress`), and commands whose options come from a config dataclass
 (:mod:`~cfdata.shell.commands`).
 
-The only cfdata layer besides the tools' own ``cli`` modules that imports typer; it imports
-:mod:`cfdata.base` and nothing above it.
+The only cfdata layer besides the tools' own ``cli`` modules that imports typer; it sits just under
+the ``cli`` modules and imports :mod:`cfdata.base` only.
 """
 
 from cfdata.base.install import READ, SIMULATE, install_hint
-from cfdata.shell.app import fail, guard, needs, require, run_app, version, version_option
+from cfdata.base.version import version
+from cfdata.shell.app import fail, guard, needs, require, run_app, version_option
 from cfdata.shell.commands import config_command
 from cfdata.shell.console import console
 from cfdata.shell.progress import Advance, PlainProgress, counter, progress_bar

@@ -15,6 +15,7 @@ from rich.markup import escape
 from cfdata.base.errors import CfdataError
 from cfdata.base.install import install_hint, missing
 from cfdata.base.outputs import tidy_on_refusal
+from cfdata.base.version import version
 from cfdata.shell.console import console
 
 
@@ -102,17 +103,6 @@ def guard(interrupted: str | None = None) -> Iterator[None]:
     except KeyboardInterrupt:
         console.print(f"interrupted: {escape(interrupted or 'stopped')}", highlight=False)
         raise typer.Exit(code=130) from None
-
-
-def version() -> str:
-    """The installed version of the toolkit."""
-    from importlib.metadata import PackageNotFoundError
-    from importlib.metadata import version as installed
-
-    try:
-        return installed("causalcf")
-    except PackageNotFoundError:
-        return "unknown (not installed)"
 
 
 def version_option(tool: str) -> Any:

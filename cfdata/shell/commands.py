@@ -21,7 +21,8 @@ _NONE = type(None)
 
 def _cli_type(tp: Any) -> tuple[Any, Callable[[Any], Any] | None]:
     """The command-line type of a field type, and the conversion back (None: as is)."""
-    origin, args = typing.get_origin(tp), typing.get_args(tp)
+    origin = typing.get_origin(tp)
+    args = typing.get_args(tp)
     if origin in (types.UnionType, typing.Union) and _NONE in args:
         inner = next(a for a in args if a is not _NONE)
         t, conv = _cli_type(inner)
@@ -70,9 +71,12 @@ def _option(f: dataclasses.Field, tp: Any, presets: dict | None, path: tuple[str
     help_text = f.metadata.get("help", "")
     parse = f.metadata.get("parse")
     if f.metadata.get("multiple"):
-        cli_tp, convert, default = list[str] | None, parse, None
+        cli_tp = list[str] | None
+        convert = parse
+        default = None
     elif parse is not None:
-        cli_tp, convert = str, parse
+        cli_tp = str
+        convert = parse
         default = f.metadata.get("text")
     else:
         cli_tp, convert = _cli_type(tp)
@@ -222,7 +226,9 @@ def _as_command(
     command.__annotations__ = {
         p.name: p.annotation for p in command.__signature__.parameters.values()
     }
-    command.__name__, command.__doc__ = fn.__name__, fn.__doc__
-    command.__module__, command.__qualname__ = fn.__module__, fn.__qualname__
+    command.__name__ = fn.__name__
+    command.__doc__ = fn.__doc__
+    command.__module__ = fn.__module__
+    command.__qualname__ = fn.__qualname__
     command.__cf_needs__ = getattr(fn, "__cf_needs__", ())
     return command

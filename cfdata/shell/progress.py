@@ -85,7 +85,8 @@ class Advance:
     """``advance(n)`` moves a bar on by n; ``advance.start(total)`` sets a total learned late."""
 
     def __init__(self, bar: Progress, job: Any) -> None:
-        self.bar, self.job = bar, job
+        self.bar = bar
+        self.job = job
 
     def __call__(self, n: int) -> None:
         self.bar.advance(self.job, n)

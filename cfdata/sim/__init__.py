@@ -2,5 +2,6 @@
 ranges, actors and the policy protocol, rollouts, replay and the loading of SB3 agents
 (without pickle).
 
-May import :mod:`cfdata.format` and below; not :mod:`cfdata.recording`, export or viz.
+May import :mod:`cfdata.format`, :mod:`cfdata.data` and :mod:`cfdata.base`; not
+:mod:`cfdata.recording`, export or viz.
 """

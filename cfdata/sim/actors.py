@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.base.errors import ConfigError
-from cfdata.format.tasks import task_spec
+from cfdata.data.tasks import task_spec
 from cfdata.sim.policy import Policy
 from cfdata.sim.world import causal_world
 

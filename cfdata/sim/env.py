@@ -15,10 +15,10 @@ import gymnasium as gym
 import numpy as np
 
 from cfdata.base.errors import InterventionError
-from cfdata.format import interventions as ivs
-from cfdata.format.interventions import Intervention, InterventionEvent, Scope, Space
-from cfdata.format.layout import LAYOUT
-from cfdata.format.tasks import task_spec
+from cfdata.data import interventions as ivs
+from cfdata.data.interventions import Intervention, InterventionEvent, Scope, Space
+from cfdata.data.layout import LAYOUT
+from cfdata.data.tasks import task_spec
 from cfdata.sim.ranges import ConfounderRange, range_space
 from cfdata.sim.world import FAST_RESET_PERIOD, WorldSpec
 
@@ -134,7 +134,7 @@ class CausalWorldEnv(gym.Env):
 
     def _stage_variables(self) -> dict:
         """The stage's part of :meth:`state_variables` (the arena and the objects: every key
-        :func:`cfdata.format.interventions.current_value` reads), without the robot's (about
+        :func:`cfdata.data.interventions.current_value` reads), without the robot's (about
         0.25 ms a read, mostly pybullet's visual-shape queries for the finger colours)."""
         return self._cw._stage.get_current_variable_values()
 
@@ -159,7 +159,7 @@ class CausalWorldEnv(gym.Env):
         dynamics change leaves every pose as it was, and the goal is a visual object with no
         collision. Anything that moves or resizes the block goes through CausalWorld's own
         ``set_starting_state``, check included, grouped by
-        :func:`cfdata.format.interventions.latch_groups`.
+        :func:`cfdata.data.interventions.latch_groups`.
         """
         for iv in items:
             if iv.scope is not Scope.START:
@@ -254,7 +254,8 @@ class CausalWorldEnv(gym.Env):
             raise InterventionError(f"intervene() takes step-scope interventions, got {iv.scope}")
         ivs.check_in_space(iv, self.space_dict(iv.space))
         before = ivs.current_value(iv.target, self._stage_variables())
-        ok, obs = True, None
+        ok = True
+        obs = None
         for d in ivs.to_causal_world(iv):
             success, obs = self._cw.do_intervention(d, check_bounds=False)
             ok = ok and success is not False

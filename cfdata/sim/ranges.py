@@ -19,7 +19,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from cfdata.base.errors import ConfigError
-from cfdata.format.targets import Target
+from cfdata.data.targets import Target
 
 if TYPE_CHECKING:
     from cfdata.format.header import RecordingHeader

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cfdata.format.interventions import Scope
-from cfdata.format.records import Episode
+from cfdata.data.interventions import Scope
+from cfdata.data.records import Episode
 from cfdata.sim.env import CausalWorldEnv
 
 

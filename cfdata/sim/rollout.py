@@ -47,7 +47,8 @@ def rollout(
     """
     if start:
         first_obs = start_episode(actor, first_obs, lambda a: env.step(a)[0], env.restart)
-    dim, adim = first_obs.shape[0], env.action_space.shape[0]
+    dim = first_obs.shape[0]
+    adim = env.action_space.shape[0]
     obs = np.empty((steps + 1, dim), np.float32)
     actions = np.empty((steps, adim), np.float32)
     rewards = np.empty(steps, np.float64)

@@ -57,8 +57,10 @@ def _array(text: str, shape: list[int]) -> np.ndarray:
 def _box(entry: dict) -> gym.spaces.Box:
     if "Box" not in entry.get(":type:", ""):
         raise UnsafeAgentError(f"a space of type {entry.get(':type:')} (only Box is rebuilt)")
-    shape, dtype = list(entry["_shape"]), np.dtype(entry["dtype"])
-    low, high = _array(entry["low"], shape), _array(entry["high"], shape)
+    shape = list(entry["_shape"])
+    dtype = np.dtype(entry["dtype"])
+    low = _array(entry["low"], shape)
+    high = _array(entry["high"], shape)
     return gym.spaces.Box(low.astype(dtype), high.astype(dtype), shape, dtype)
 
 
@@ -186,7 +188,8 @@ def load_replay(model, path: Path) -> None:
                     raise ConfigError(f"{path}: replay buffer of another shape than the run's")
                 getattr(b, k)[...] = array
                 del array
-        b.pos, b.full = int(f["pos"]), bool(f["full"])
+        b.pos = int(f["pos"])
+        b.full = bool(f["full"])
     except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as exc:
         why = "it holds pickled objects, never loaded" if "pickle" in str(exc) else "unreadable"
         raise ConfigError(f"{path}: not a replay buffer of this toolkit ({why})") from None

@@ -28,8 +28,8 @@ from typing import Any
 from cfdata.base.errors import MissingDependencyError
 from cfdata.base.install import install_hint
 from cfdata.base.silence import quiet_fds
-from cfdata.format.targets import Space
-from cfdata.format.tasks import SKIP_FRAME, task_spec
+from cfdata.data.targets import Space
+from cfdata.data.tasks import SKIP_FRAME, task_spec
 
 _INSTALL = (
     "install CausalWorld with "

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from cfdata.format.layout import LAYOUT
+from cfdata.data.layout import LAYOUT
 from cfdata.viz.scene import KEY_ORIGIN
 
 ROBOT_NAME = "trifingeredu"  # the URDF's robot name: its meshes lie under ROOT/<name>

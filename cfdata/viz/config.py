@@ -29,7 +29,8 @@ def parse_indices(text: str | None) -> tuple[int, ...] | None:
             a, _, b = part.strip().partition("-")
             if b and int(b) < int(a):
                 raise ValueError
-            first, last = int(a), int(b) if b else int(a)
+            first = int(a)
+            last = int(b) if b else int(a)
             if len(out) + last - first + 1 > MAX_SELECTED:
                 raise ConfigError(f"--triplets selects more than {MAX_SELECTED} positions")
             out.extend(range(first, last + 1))

@@ -17,8 +17,8 @@ import numpy as np
 from cfdata.base.atomic import partial_path
 from cfdata.base.errors import ConfigError
 from cfdata.base.outputs import check_file
-from cfdata.format.interventions import InterventionEvent
-from cfdata.format.records import Triplet
+from cfdata.data.interventions import InterventionEvent
+from cfdata.data.records import Triplet
 from cfdata.viz import require_rerun
 
 APP_ID = "causalcf"
@@ -123,8 +123,10 @@ def open_viewer(path: Path) -> bool:
     if sys.platform.startswith("linux") and not (
         os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
     ):
-        print(f"warning: no display to open the viewer on; open it with: rerun {path}",
-              file=sys.stderr)  # fmt: skip
+        print(
+            f"warning: no display to open the viewer on; open it with: rerun {path}",
+            file=sys.stderr,
+        )
         return False
     # the viewer of the rerun-sdk this Python imports (its console script), else rerun's module
     exe = shutil.which("rerun", path=str(Path(sys.executable).parent))

@@ -22,8 +22,8 @@ from importlib.resources import files
 
 import numpy as np
 
-from cfdata.format.layout import JOINT_NAMES, LAYOUT, N_JOINTS
-from cfdata.format.urdf import FLOOR_HEIGHT
+from cfdata.data.layout import JOINT_NAMES, LAYOUT, N_JOINTS
+from cfdata.data.urdf import FLOOR_HEIGHT
 
 #: Colours (RGBA) of the tracks, the same in the 3D view and the plots.
 TRUTH = (44, 160, 44, 255)
@@ -93,7 +93,8 @@ def place(lengths: list[int]) -> tuple[list[int], np.ndarray]:
         >>> place([3, 2])
         ([0, 4], array([3, 6]))
     """
-    starts, step = [], 0
+    starts = []
+    step = 0
     for n in lengths:
         starts.append(step)
         step += n + 1
@@ -190,7 +191,8 @@ def log_bodies(rr, rec, path: str, track: Track, dt: float, solid: bool = True) 
 def log_trails(rr, rec, path: str, track: Track, dt: float) -> None:
     """Each window's block and fingertip trajectories under ``path/trail``, shown from the
     window's first step."""
-    raw, w = track.raw, track.windows
+    raw = track.raw
+    w = track.windows
     index = time_columns(rr, track.steps[w[:, 0]], dt)
     path = f"{path}/trail"
     for name in ("block", "tips"):

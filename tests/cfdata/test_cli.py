@@ -137,9 +137,16 @@ def test_off_a_terminal_progress_is_a_plain_line_at_an_interval(tmp_path):
 
     out = tmp_path / "p.mcap"
     r = cli.run(
-        "cfdata", "record", "--count", 2, "--horizon", 6, "--out", out,
+        "cfdata",
+        "record",
+        "--count",
+        2,
+        "--horizon",
+        6,
+        "--out",
+        out,
         env={"CFDATA_PROGRESS_INTERVAL": "0"},
-    )  # fmt: skip
+    )
     assert r.exit_code == 0, r.output
     lines = [ln for ln in r.output.splitlines() if ln.startswith("recording counterfactual:")]
     assert "recording counterfactual: 2/2" in lines[-1]  # the last line when it stops

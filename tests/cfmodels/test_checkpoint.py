@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import torch
 
-from cfdata.format.layout import LAYOUT
+from cfdata.data.layout import LAYOUT
 from cfmodels import checkpoint, dataset, predict
 from cfmodels.config import preset
 from cfmodels.errors import CheckpointError

@@ -102,7 +102,10 @@ def test_rep_reports_its_progress_over_every_triplet(model_dir, fit_file, tmp_pa
 
     seen: dict[str, list[int]] = {"start": [], "step": []}
     u = export_representations(
-        [fit_file], model_dir, tmp_path / "u.npy",
-        on_start=seen["start"].append, progress=seen["step"].append,
-    )  # fmt: skip
+        [fit_file],
+        model_dir,
+        tmp_path / "u.npy",
+        on_start=seen["start"].append,
+        progress=seen["step"].append,
+    )
     assert seen["start"] == [len(u)] == [sum(seen["step"])]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 import torch
 
-from cfdata.format.layout import LAYOUT
+from cfdata.data.layout import LAYOUT
 from cfmodels import fused_rollout, native
 from cfmodels.config import DEFAULT
 from cfmodels.model import CFModel
@@ -85,9 +85,22 @@ def test_the_fused_function_passes_gradcheck():
         return torch.randn(*shape, dtype=torch.float64, requires_grad=True)
 
     w = fused_rollout.Weights(
-        t(2 * h, d), t(n, 2 * h), t(h, h), t(h), t(h, h), t(h), t(h, h), t(h, h), t(h),
-        t(3 * h, h), t(3 * h), t(3 * h, h), t(3 * h), t(d, h), t(d),
-    )  # fmt: skip
+        t(2 * h, d),
+        t(n, 2 * h),
+        t(h, h),
+        t(h),
+        t(h, h),
+        t(h),
+        t(h, h),
+        t(h, h),
+        t(h),
+        t(3 * h, h),
+        t(3 * h),
+        t(3 * h, h),
+        t(3 * h),
+        t(d, h),
+        t(d),
+    )
     x0, h0 = t(n, d), t(n, h)
     assert torch.autograd.gradcheck(
         lambda *a: fused_rollout.rollout(*a[:2], a[2:], 3), (x0, h0, *w)

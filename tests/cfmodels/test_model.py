@@ -1,9 +1,11 @@
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 import torch
 
-from cfdata.format.layout import LAYOUT
-from cfmodels import stepwise
+from cfdata.data.layout import LAYOUT
 from cfmodels.config import DEFAULT, PAPER
 from cfmodels.model import CFModel
 from cfmodels.normaliser import Normaliser
@@ -51,8 +53,18 @@ def test_default_keeps_constant_dims_at_c(windows):
     assert not torch.allclose(pred[:, :, moving], c[:, None, moving])
 
 
+def _stepwise():
+    """``benchmarks/stepwise.py``: the batch-1 loop, with the GRU unrolled by hand."""
+    path = Path(__file__).resolve().parents[2] / "benchmarks" / "stepwise.py"
+    spec = importlib.util.spec_from_file_location("stepwise", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
 @pytest.mark.parametrize("cfg", [PAPER, DEFAULT], ids=["paper", "default"])
 def test_stepwise_loop_gives_the_vectorised_result(cfg, windows):
+    stepwise = _stepwise()
     model = build(cfg, windows).eval()
     ab, c, _ = (torch.as_tensor(a) for a in windows)
     with torch.no_grad():

@@ -16,7 +16,7 @@ import torch
 from torch.utils.file_baton import FileBaton
 
 from cfdata.base import jsonfile
-from cfdata.format.layout import LAYOUT
+from cfdata.data.layout import LAYOUT
 from cfmodels import fused_gru, native
 from cfmodels.config import DEFAULT
 from cfmodels.model import CFModel

@@ -26,7 +26,7 @@ def test_the_batched_passes_give_the_terms_of_separate_ones():
     term is what a pass of its own gives."""
     import numpy as np
 
-    from cfdata.format.layout import LAYOUT
+    from cfdata.data.layout import LAYOUT
     from cfmodels.config import DEFAULT
     from cfmodels.model import CFModel
     from cfmodels.normaliser import Normaliser
@@ -48,12 +48,12 @@ def test_the_batched_passes_give_the_terms_of_separate_ones():
             "d": masked_mse(model.rollout_z(c, u, 6), model.normalise(d), objective.mask),
             "b": masked_mse(
                 model.rollout_z(ab[:, 0], u, 6), model.normalise(ab[:, 1:]), objective.mask
-            ),  # fmt: skip
+            ),
             "nce": info_nce(
                 objective.head(u.flatten(1)),
                 objective.head(u_cd.flatten(1)),
                 DEFAULT.loss.temperature,
-            ),  # fmt: skip
+            ),
         }
     for name, value in want.items():
         assert abs(terms[name] - float(value)) < 1e-5 * max(1.0, abs(float(value))), name

@@ -1,7 +1,7 @@
 import numpy as np
 import torch
 
-from cfdata.format.layout import LAYOUT
+from cfdata.data.layout import LAYOUT
 from cfmodels.config import DEFAULT
 from cfmodels.model import CFModel
 from cfmodels.normaliser import Normaliser

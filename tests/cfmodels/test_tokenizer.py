@@ -1,6 +1,6 @@
 import torch
 
-from cfdata.format.layout import LAYOUT
+from cfdata.data.layout import LAYOUT
 from cfmodels.tokenizer import Tokenizer, token_index
 
 

@@ -7,8 +7,8 @@ import pytest
 import torch
 from typer.testing import CliRunner
 
+from cfdata.data.layout import LAYOUT
 from cfdata.format.denormalise import Denormaliser
-from cfdata.format.layout import LAYOUT
 from cfdata.format.reader import open_recording
 from cfdata.viz.scene import place, series_groups, series_path
 from cfmodels import checkpoint, predict

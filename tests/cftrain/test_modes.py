@@ -6,14 +6,14 @@ import numpy as np
 import pytest
 
 from cfdata.base.errors import ConfigError
-from cfdata.format.layout import LAYOUT
+from cfdata.data.layout import LAYOUT
 from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.ranges import parse_ranges
-from cftrain.config import EvalConfig, RepMode, TrainConfig, Variant
-from cftrain.envs import make_env
-from cftrain.eval_output import run_eval as evaluate
-from cftrain.train import new_sac, train
-from cftrain.wrappers import ResidualAction
+from cftrain.common.config import EvalConfig, RepMode, TrainConfig, Variant
+from cftrain.common.envs import make_env
+from cftrain.common.wrappers import ResidualAction
+from cftrain.evaluation.output import run_eval as evaluate
+from cftrain.training.sac import new_sac, train
 from tests.helpers import tiny
 
 WIDE = parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")
@@ -59,7 +59,7 @@ def test_every_mode_trains_and_evaluates_as_it_trained(variant, mode, width, cf_
     scores = json.loads((result.out / "scores.json").read_text())
     assert 0.0 <= scores["protocols"]["P0"]["full_integrated"]["mean"] <= 1.0
     assert ("(privileged)" in scores["label"]) == mode.privileged
-    from cftrain.sb3 import SAC
+    from cftrain.common.sb3 import SAC
 
     model = SAC.load(run / "checkpoints/step-000000150/sac.zip")
     assert model.observation_space.shape == (LAYOUT.dim + width,)

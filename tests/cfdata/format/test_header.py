@@ -5,20 +5,28 @@ import numpy as np
 import pytest
 
 from cfdata.base.errors import CorruptRecordingError
-from cfdata.format.card import card
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.header import RecordingHeader
 from cfdata.format.reader import _scan, open_recording
 from cfdata.format.recover import recover
 from cfdata.format.schema import RECORDING_METADATA
 from cfdata.format.writer import RecordingWriter
+from cfdata.reports.card import card
 from tests.helpers import RawHeader
 
 #: The keys a schema-2 writer has always written; the rest came later.
 OLDEST = (
-    "schema_version", "task", "mode", "config", "observation_layout", "observation_low",
-    "observation_high", "observation_normalised", "spaces", "dt",
-)  # fmt: skip
+    "schema_version",
+    "task",
+    "mode",
+    "config",
+    "observation_layout",
+    "observation_low",
+    "observation_high",
+    "observation_normalised",
+    "spaces",
+    "dt",
+)
 
 
 def _metadata(path) -> dict[str, str]:

@@ -127,7 +127,7 @@ def test_truncated_file_keeps_complete_episodes_and_recovers(tmp_path, cf_file):
 
 
 def test_header_bounds_map_observations_back_to_metres(cf_file):
-    from cfdata.format.layout import LAYOUT
+    from cfdata.data.layout import LAYOUT
 
     rec = open_recording(cf_file)
     ep = rec.episode(0)

@@ -15,11 +15,11 @@ import pytest
 from mcap.reader import make_reader
 from mcap_protobuf.decoder import DecoderFactory
 
+from cfdata.data.layout import JOINT_NAMES, LAYOUT, ROOT_FRAME, TIP_FRAMES
+from cfdata.data.urdf import assets_dir, quat_mul, quat_rotate
 from cfdata.format import schema
 from cfdata.format.denormalise import Denormaliser
-from cfdata.format.layout import JOINT_NAMES, LAYOUT, TIP_FRAMES
 from cfdata.format.reader import open_recording
-from cfdata.format.urdf import assets_dir, quat_mul, quat_rotate
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
 from tests.helpers import TINY
@@ -41,7 +41,7 @@ def _world_positions(poses: dict[str, tuple], frame: str) -> np.ndarray:
         parent, t, q = poses[frame]
         pos, rot = t + quat_rotate(q, pos), quat_mul(q, rot)
         frame = parent
-    assert frame == schema.WORLD_FRAME
+    assert frame == ROOT_FRAME
     return pos
 
 
@@ -154,7 +154,7 @@ def test_rerun_importer_shows_the_robot_block_and_goal_from_the_file(cf_file, tm
     for link in visuals:  # every shown link hangs from the world through /tf
         while link in parents:
             link = parents[link]
-        assert link == schema.WORLD_FRAME
+        assert link == ROOT_FRAME
 
 
 def test_the_cubes_are_written_at_the_first_step_and_when_a_size_changes():

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
 
+from cfdata.data.urdf import Kinematics, trifinger_urdf
 from cfdata.format import scene_channels, schema
 from cfdata.format.stencil import Stencil, varint_bytes, varint_length
-from cfdata.format.urdf import Kinematics, trifinger_urdf
 from cfdata.format.writer import _step_setter
 
 

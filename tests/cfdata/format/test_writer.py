@@ -2,9 +2,9 @@
 
 import numpy as np
 
+from cfdata.data.layout import LAYOUT
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.header import RecordingHeader
-from cfdata.format.layout import LAYOUT
 from cfdata.format.reader import open_recording
 from cfdata.format.writer import RecordingWriter
 from tests.helpers import episode, link

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from cfdata.base.errors import InterventionError
-from cfdata.format.interventions import Space, Target, bounds, current_value
+from cfdata.data.interventions import Space, Target, bounds, current_value
 from cfdata.recording.config import Factual, RecordConfig
 from cfdata.recording.modes import ItemGenerator, item_seed
 from cfdata.sim.actors import RandomActor

@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 
 from cfdata.cli import app
-from cfdata.format.interventions import Space, Target, bounds
-from cfdata.format.layout import LAYOUT
+from cfdata.data.interventions import Space, Target, bounds
+from cfdata.data.layout import LAYOUT
+from cfdata.data.records import Episode
 from cfdata.format.reader import open_recording
-from cfdata.format.records import Episode
 from cfdata.recording.config import NO_INTERVENTION, Mode, RecordConfig
 from cfdata.sim.env import CausalWorldEnv
 from tests.cli import invoke, one_line_error

@@ -7,8 +7,9 @@ import time
 
 import pytest
 
-from cfdata.base.errors import ConfigError
-from cfdata.format.manifest import manifest_path, open_dataset
+from cfdata.base.errors import ConfigError, OutputError
+from cfdata.datasets.manifest import manifest_path
+from cfdata.datasets.sources import open_dataset
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
 from tests.helpers import TINY, messages
@@ -67,7 +68,7 @@ def test_a_destination_a_worker_cannot_write_is_one_line_naming_its_node(tmp_pat
     blocker = tmp_path / "file"
     blocker.write_text("not a folder")
     cfg = RecordConfig(out=blocker / "x.mcap", **RUN)
-    with pytest.raises(ConfigError, match="on node .*: cannot write .*x-01of02.mcap"):
+    with pytest.raises(OutputError, match="on node .*: cannot write .*x-01of02.mcap"):
         write_shard(cfg, 0, lambda n: None)
     assert blocker.read_text() == "not a folder"
 

@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from cfdata.format.interventions import Target, current_value
-from cfdata.format.layout import LAYOUT
+from cfdata.data.interventions import Target, current_value
+from cfdata.data.layout import LAYOUT
 from cfdata.format.reader import open_recording
 from cfdata.recording.config import Factual, Mode, RecordConfig
 from cfdata.recording.modes import ItemGenerator

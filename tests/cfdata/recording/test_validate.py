@@ -69,7 +69,7 @@ def _sharded(folder, shards, sizes=True):
     (or without the shards' sizes, as manifests written before them)."""
     import json
 
-    from cfdata.format.manifest import write_manifest
+    from cfdata.datasets.manifest import write_manifest
 
     folder.mkdir(exist_ok=True)
     files = []

@@ -3,9 +3,9 @@ import pytest
 from stable_baselines3.common.env_checker import check_env
 
 from cfdata.base.errors import InterventionError
-from cfdata.format import interventions as ivs
-from cfdata.format.interventions import Intervention, Scope, Target
-from cfdata.format.layout import LAYOUT
+from cfdata.data import interventions as ivs
+from cfdata.data.interventions import Intervention, Scope, Target
+from cfdata.data.layout import LAYOUT
 from cfdata.sim.actors import PretrainedActor, RandomActor
 from cfdata.sim.env import CausalWorldEnv
 from cfdata.sim.rollout import rollout

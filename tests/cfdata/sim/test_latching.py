@@ -5,7 +5,7 @@ same comparison on 200 seeds per mode)."""
 import pytest
 from mcap.reader import make_reader
 
-from cfdata.format.interventions import Target
+from cfdata.data.interventions import Target
 from cfdata.recording.config import Factual, Mode, RecordConfig, parse_confounders
 from cfdata.recording.recorder import record
 from cfdata.sim.env import CausalWorldEnv
@@ -16,10 +16,12 @@ MODES = {
     "counterfactual-canonical": {"mode": Mode.COUNTERFACTUAL, "factual": Factual.CANONICAL},
     "paper": {"mode": Mode.PAPER},
     "plain": {
-        "mode": Mode.PLAIN, "confounders": parse_confounders("block_mass,floor_friction"),
-        "intervene": Target.GOAL_POSE, "episode_steps": 20,
+        "mode": Mode.PLAIN,
+        "confounders": parse_confounders("block_mass,floor_friction"),
+        "intervene": Target.GOAL_POSE,
+        "episode_steps": 20,
     },
-}  # fmt: skip
+}
 
 
 def _messages(path):

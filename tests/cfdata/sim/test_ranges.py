@@ -6,7 +6,7 @@ from typer.testing import CliRunner
 
 from cfdata.base.errors import ConfigError, InterventionError
 from cfdata.cli import app
-from cfdata.format.interventions import Intervention, Space, Target, current_value
+from cfdata.data.interventions import Intervention, Space, Target, current_value
 from cfdata.format.reader import open_recording
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record

@@ -9,8 +9,8 @@ from typer.testing import CliRunner
 
 from cfdata.base.errors import MissingDependencyError
 from cfdata.cli import app
+from cfdata.data.layout import LAYOUT
 from cfdata.format.denormalise import Denormaliser
-from cfdata.format.layout import LAYOUT
 from cfdata.format.reader import open_recording
 from cfdata.viz import require_rerun
 from cfdata.viz.config import parse_indices

@@ -1,0 +1,34 @@
+"""What every export format reads first: the recordings it is given (an unfinished one refused
+unless asked for), and the wording every format uses for privileged columns and the
+normalisation."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from cfdata.base.errors import ConfigError
+from cfdata.format.reader import Recording, open_recording
+
+#: The prefix of a column that holds a true confounder: for evaluation only.
+PRIVILEGED = "privileged."
+#: How an observation relates to its physical value.
+NORMALISATION = (
+    "observation = 2 * (raw - low) / (high - low) - 1 for the values marked normalised, with "
+    "low and high from observation_low / observation_high; raw = (observation + 1) / 2 * "
+    "(high - low) + low"
+)
+
+
+def open_all(files: list[Path], allow_incomplete: bool) -> tuple[list[Recording], list[str]]:
+    """The recordings of ``files`` and the names of those whose writer did not finish (refused
+    unless ``allow_incomplete``)."""
+    from cfdata.datasets.sources import expand
+
+    recordings = [open_recording(f) for f in expand(files)]
+    missing = [r.path.name for r in recordings if not r.complete]
+    if missing and not allow_incomplete:
+        raise ConfigError(
+            f"{missing[0]} is incomplete (its writer did not finish): recover it with "
+            "`cfdata recover`, or pass --allow-incomplete to export its complete episodes"
+        )
+    return recordings, missing

@@ -1,0 +1,117 @@
+"""A SAC agent as a :class:`cfdata.sim.policy.Policy`: the one way this toolkit runs a trained
+agent, in causalcf-iter's recordings and in evaluation alike.
+
+The agent reads the observation with the representation appended, exactly as it was trained:
+nothing (variants without a representation), the constant U (``--rep-mode constant``), or U
+inferred per episode (``--rep-mode episode``) from a probe of the episode's start by the
+pretrained actor (privileged: the probe rewinds the simulator to the episode's start).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from cfdata.sim.policy import Policy, Step
+from cfdata.sim.rollout import window
+from cftrain.common.episode_reps import EpisodeRep
+
+#: ``encoder(window (T, D)) -> U (R,)``.
+Encoder = Callable[[np.ndarray], np.ndarray]
+
+
+class EpisodeEncoder:
+    """U of an episode: ``probe`` acts ``horizon - 1`` steps from its first observation and the
+    encoder turns that window (T, D) into U (R,)."""
+
+    def __init__(self, encoder: Encoder, horizon: int, probe: Policy) -> None:
+        self.encoder = encoder
+        self.horizon = horizon
+        self.probe = probe
+
+    def __call__(self, first_obs: np.ndarray, step: Step) -> np.ndarray:
+        ab = window(step, self.probe, first_obs, self.horizon)
+        return np.asarray(self.encoder(ab), dtype=np.float32)
+
+
+@dataclass(frozen=True)
+class Residual:
+    """The residual warm start: ``clip(base(o) + alpha * agent(o, z), -1, 1)``."""
+
+    base: Policy
+    alpha: float
+
+    def combine(self, obs: np.ndarray, action: np.ndarray) -> np.ndarray:
+        return np.clip(self.base.act(obs) + self.alpha * action, -1.0, 1.0).astype(np.float32)
+
+
+class AgentPolicy:
+    """``act(obs (D,)) -> action``: the SB3 model on ``[obs, rep]``, as it was trained.
+
+    ``rep`` (R,) or empty: a fixed vector (the constant U). ``episodes`` (an
+    :class:`EpisodeEncoder`): an episodic policy that probes at every episode start, restarts the
+    episode and acts with that episode's U (privileged). ``episode_rep`` (an
+    :mod:`cftrain.common.episode_reps` object): the vector it gives at each observation, after
+    :meth:`begin` at every episode start. ``residual``: the agent is a residual over a base actor.
+    """
+
+    name = "sac-agent"
+
+    def __init__(
+        self,
+        model,
+        rep: np.ndarray | None = None,
+        episodes: EpisodeEncoder | None = None,
+        *,
+        episode_rep: EpisodeRep | None = None,
+        residual: Residual | None = None,
+    ) -> None:
+        self.model = model
+        self.rep = np.zeros(0, np.float32) if rep is None else np.asarray(rep, np.float32)
+        self.episodes = episodes
+        self.episode_rep = episode_rep
+        self.residual = residual
+        self._pending: np.ndarray | None = None  # the vector of the episode's first observation
+        self._started = False
+
+    def begin(self, obs: np.ndarray, info: dict) -> None:
+        """An episode starts at ``obs``; ``info["confounders"]`` for an oracle."""
+        if self.episode_rep is not None:
+            self._pending = self.episode_rep.reset(np.asarray(obs, np.float32), info)
+            self._started = True
+
+    def _extra(self, obs: np.ndarray) -> np.ndarray:
+        if self.episode_rep is None:
+            return self.rep
+        if not self._started:
+            raise RuntimeError("begin() must be called at every episode start")
+        if self._pending is not None:
+            extra, self._pending = self._pending, None
+            return extra
+        return self.episode_rep.step(obs, {})
+
+    @property
+    def reference(self) -> Policy | None:
+        """The unadjusted actor a residual agent acts on (None otherwise): what the
+        manipulation check compares its applied torque with (:mod:`cftrain.common.manipulation`)."""
+        return self.residual.base if self.residual else None
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        obs = np.asarray(obs, dtype=np.float32)
+        x = np.concatenate([obs, self._extra(obs)])
+        action = np.asarray(self.model.predict(x, deterministic=True)[0], dtype=np.float32)
+        return self.residual.combine(obs, action) if self.residual else action
+
+    def start_episode(
+        self, first_obs: np.ndarray, step: Step, restart: Callable[[], np.ndarray]
+    ) -> np.ndarray:
+        """Probe mode: probe with ``step``, set this episode's U, ``restart()``. With an
+        episode representation: :meth:`begin`. Otherwise nothing to do."""
+        if self.episode_rep is not None:
+            self.begin(first_obs, {})
+        if self.episodes is None:
+            return first_obs
+        self.rep = self.episodes(first_obs, step)
+        return restart()

@@ -1,0 +1,297 @@
+"""Typed configuration of ``cftrain sac``: the paper's SAC settings and the training variants."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+from enum import StrEnum
+from pathlib import Path
+
+from cfdata.base.errors import ConfigError
+from cfdata.base.options import DEVICES, option
+from cfdata.data.tasks import TASK_NAMES, task_spec
+from cfdata.sim.ranges import ConfounderRange, parse_ranges, ranges_option
+
+
+class Variant(StrEnum):
+    """The paper's training variants.
+
+    ``no-intervene``: the task's fixed default start. ``intervene``: a new goal from space A at
+    every reset. ``cf-intervene``: as ``intervene``, observations carrying the representation of
+    a CF model fitted beforehand. ``causalcf-iter``: as ``cf-intervene``, the CF model refitted
+    on triplets recorded with the current agent during training. ``transfer``: as
+    ``cf-intervene`` with a CF model fitted on another task.
+    """
+
+    NO_INTERVENE = "no-intervene"
+    INTERVENE = "intervene"
+    CF_INTERVENE = "cf-intervene"
+    CAUSALCF_ITER = "causalcf-iter"
+    TRANSFER = "transfer"
+
+    @property
+    def uses_representation(self) -> bool:
+        return self in (Variant.CF_INTERVENE, Variant.CAUSALCF_ITER, Variant.TRANSFER)
+
+    @property
+    def new_goal_every_reset(self) -> bool:
+        return self is not Variant.NO_INTERVENE
+
+
+class RepMode(StrEnum):
+    """What the agent appends to its observation (:mod:`cftrain.common.episode_reps`).
+
+    With a CF model (cf-intervene, causalcf-iter, transfer): ``constant``, the paper's single
+    vector; ``online``, U inferred from the agent's own first T observations of the episode;
+    ``shuffled``, the online U of another episode (a control); ``probe-privileged``, U from a
+    probing rollout of the pretrained actor from the episode's start, after which the simulator
+    is rewound (PRIVILEGED: a deployed agent cannot rewind the world). Without one (intervene,
+    no-intervene): ``none``, or ``oracle``, the true confounder values (PRIVILEGED: the upper
+    bound).
+    """
+
+    NONE = "none"
+    CONSTANT = "constant"
+    ONLINE = "online"
+    SHUFFLED = "shuffled"
+    ORACLE = "oracle"
+    PROBE_PRIVILEGED = "probe-privileged"
+
+    @property
+    def needs_cf_model(self) -> bool:
+        return self in (
+            RepMode.CONSTANT,
+            RepMode.ONLINE,
+            RepMode.SHUFFLED,
+            RepMode.PROBE_PRIVILEGED,
+        )
+
+    @property
+    def privileged(self) -> bool:
+        return self in (RepMode.ORACLE, RepMode.PROBE_PRIVILEGED)
+
+    @classmethod
+    def of(cls, value: str) -> RepMode:
+        """A run config's mode (``episode``: the older name of ``probe-privileged``)."""
+        return cls.PROBE_PRIVILEGED if value == "episode" else cls(value)
+
+
+@dataclass(frozen=True)
+class SACConfig:
+    """The reference's SAC settings (stable-baselines 2 there, stable-baselines3 here)."""
+
+    gamma: float = option(0.95, "discount")
+    tau: float = option(1e-3, "target network update rate")
+    ent_coef: float = option(1e-3, "fixed entropy coefficient (not learned), as in the reference")
+    learning_rate: float = option(1e-4, "learning rate")
+    buffer_size: int = option(1_000_000, "replay buffer size")
+    learning_starts: int = option(1000, "steps before learning starts")
+    batch_size: int = option(256, "SAC batch size")
+    net_arch: tuple[int, ...] = option((256, 256), "hidden layers of actor and critics")
+    train_freq: int = option(1, "steps between updates")
+    gradient_steps: int = option(1, "gradient steps per update")
+
+    def validate(self) -> SACConfig:
+        import math
+
+        checks = {
+            "--gamma must be in (0, 1]": 0 < self.gamma <= 1,
+            "--tau must be in (0, 1]": 0 < self.tau <= 1,
+            "--ent-coef must be finite and 0 or more": math.isfinite(self.ent_coef)
+            and self.ent_coef >= 0,
+            "--learning-rate must be finite and positive": math.isfinite(self.learning_rate)
+            and self.learning_rate > 0,
+            "--batch-size must be at least 1": self.batch_size >= 1,
+            "--buffer-size must be at least --batch-size": self.buffer_size >= self.batch_size,
+            "--learning-starts must be 0 or more": self.learning_starts >= 0,
+            "--train-freq and --gradient-steps must be at least 1": self.train_freq >= 1
+            and self.gradient_steps >= 1,
+            "--net-arch needs positive widths": bool(self.net_arch)
+            and all(w >= 1 for w in self.net_arch),
+        }
+        for message, ok in checks.items():
+            if not ok:
+                raise ConfigError(message)
+        return self
+
+
+#: Fields :meth:`TrainConfig.from_json` rebuilds from their JSON form.
+_PARSED = ("sac", "variant", "rep_mode", "cf_model", "confounder_range", "heldout_corner")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """Everything that determines a training run."""
+
+    task: str = option("pushing", "the task", choices=TASK_NAMES)
+    variant: Variant = option(Variant.INTERVENE, "training variant")
+    steps: int = option(7_000_000, "environment steps in all (the paper: 7M)")
+    seed: int = option(0, "seed of SAC and the environment")
+    sac: SACConfig = option(factory=SACConfig)
+    cf_model: Path | None = option(
+        None, "a `cfmodels fit` folder (cf-intervene, causalcf-iter, transfer)"
+    )
+    rep_mode: RepMode | None = option(
+        None,
+        "with a CF model: constant (the paper's, the default), online (U from the agent's own "
+        "first T observations), shuffled (another episode's online U), probe-privileged "
+        "(PRIVILEGED: a probe of each episode's start, then the simulator is rewound; at "
+        "evaluation a twin is handed the protocol's true interventions); without: none (the "
+        "default) or oracle (PRIVILEGED: the true confounder values)",
+        parse=lambda v: None if v == "default" else RepMode.of(v),
+        text="default",
+        choices=("default", *(m.value for m in RepMode)),
+    )
+    confounder_range: tuple[ConfounderRange, ...] = ranges_option(
+        "confounders drawn per training episode from this range, e.g. block_mass=0.015:0.4 "
+        "(repeat the option); none: the task's defaults every episode"
+    )
+    heldout_corner: tuple[ConfounderRange, ...] = ranges_option(
+        "a corner of the ranges never trained on: episodes whose confounders all lie in these "
+        "ranges are redrawn, e.g. block_mass=0.3:0.4,floor_friction=1.0:1.2"
+    )
+    residual: bool = option(
+        False,
+        "warm start: the agent is a residual over the pretrained actor, "
+        "a = clip(pretrained(o) + alpha * sac(o, z)), its mean starting at zero",
+    )
+    residual_alpha: float = option(0.3, "alpha, the scale of the residual")
+    episode_steps: int = option(834, "steps per training episode (834: CausalWorld's 10 s)")
+    iter_start: int = option(1_500_000, "causalcf-iter: steps before the first refit")
+    iter_every: int = option(500_000, "causalcf-iter: steps between refits")
+    iter_triplets: int = option(40, "causalcf-iter: triplets recorded with the agent per refit")
+    iter_epochs: int = option(5, "causalcf-iter: epochs of each refit")
+    checkpoint_every: int = option(100_000, "steps between checkpoints")
+    save_replay_buffer: bool = option(False, "store the replay buffer with checkpoints")
+    threads: int = option(1, "torch threads (1: the environment shares the cores)")
+    device: str = option("auto", "torch device", choices=DEVICES)
+    tensorboard: bool = option(
+        False, "also write SB3's training scalars for TensorBoard to RUN/tensorboard"
+    )
+
+    def __post_init__(self) -> None:
+        if self.rep_mode is None:
+            mode = RepMode.CONSTANT if self.variant.uses_representation else RepMode.NONE
+            object.__setattr__(self, "rep_mode", mode)
+
+    def validate(self) -> TrainConfig:
+        task_spec(self.task)
+        if self.variant.uses_representation != self.rep_mode.needs_cf_model:
+            kind = "needs" if self.rep_mode.needs_cf_model else "takes no"
+            raise ConfigError(
+                f"--rep-mode {self.rep_mode.value} {kind} a CF model; it goes with "
+                + (
+                    "cf-intervene, causalcf-iter or transfer"
+                    if self.rep_mode.needs_cf_model
+                    else "intervene or no-intervene"
+                )
+            )
+        if self.rep_mode is RepMode.ORACLE and not self.confounder_range:
+            raise ConfigError("--rep-mode oracle needs confounders that vary: --confounder-range")
+        ranged = {r.target for r in self.confounder_range}
+        if any(r.target not in ranged for r in self.heldout_corner):
+            raise ConfigError("--heldout-corner names a confounder without --confounder-range")
+        if not 0 < self.residual_alpha <= 2 or not 1 <= self.episode_steps <= 834:
+            raise ConfigError("need 0 < --residual-alpha <= 2 and 1 <= --episode-steps <= 834")
+        if self.seed < 0 or self.threads < 1:
+            raise ConfigError("--seed must be 0 or more and --threads at least 1")
+        self.sac.validate()
+        if self.steps < 1 or self.checkpoint_every < 1:
+            raise ConfigError("steps and checkpoint interval must be at least 1")
+        if self.checkpoint_every % self.sac.train_freq:
+            raise ConfigError(
+                f"--checkpoint-every {self.checkpoint_every} must be a multiple of --train-freq "
+                f"{self.sac.train_freq}: a checkpoint falls where SB3 trains, so that a resume "
+                "continues exactly"
+            )
+        if self.variant.uses_representation and self.cf_model is None:
+            raise ConfigError(f"variant {self.variant.value} needs --cf-model DIR")
+        if not self.variant.uses_representation and self.cf_model is not None:
+            raise ConfigError(f"variant {self.variant.value} takes no --cf-model")
+        if self.iter_every < 1 or self.iter_start < 0 or self.iter_triplets < 2:
+            raise ConfigError("need --iter-every >= 1, --iter-start >= 0, --iter-triplets >= 2")
+        return self
+
+    def to_json(self) -> dict:
+        data = asdict(self)
+        data["cf_model"] = str(self.cf_model) if self.cf_model else None
+        data["sac"]["net_arch"] = list(self.sac.net_arch)
+        data["confounder_range"] = [str(r) for r in self.confounder_range]
+        data["heldout_corner"] = [str(r) for r in self.heldout_corner]
+        return data
+
+    @classmethod
+    def from_json(cls, data: dict) -> TrainConfig:
+        """The config a run folder's ``config.json`` holds (older runs: the defaults of the
+        fields they lack; a ``rep_mode`` of None: the variant's default)."""
+        data = dict(data)
+        sac = dict(data.pop("sac"))
+        sac["net_arch"] = tuple(sac["net_arch"])
+        known = {f.name for f in fields(cls)}
+        return cls(
+            **{k: v for k, v in data.items() if k in known and k not in _PARSED},
+            sac=SACConfig(**sac),
+            variant=Variant(data["variant"]),
+            rep_mode=RepMode.of(data["rep_mode"]) if data.get("rep_mode") else None,
+            cf_model=Path(data["cf_model"]) if data.get("cf_model") else None,
+            confounder_range=parse_ranges(data.get("confounder_range", [])),
+            heldout_corner=parse_ranges(data.get("heldout_corner", [])),
+        )
+
+    def excluded(self, values: dict[str, tuple[float, ...]]) -> bool:
+        """True for confounder values inside the held-out corner (never trained on)."""
+        return bool(self.heldout_corner) and all(
+            r.contains(values[r.target.value][0]) for r in self.heldout_corner
+        )
+
+
+PROTOCOLS = tuple(f"P{i}" for i in range(12))
+#: CausalWorld's metric names and the short names of scores.json.
+METRICS = {
+    "full_integrated_fractional_success": "full_integrated",
+    "last_fractional_success": "last",
+    "last_integrated_fractional_success": "last_integrated",
+}
+DEFAULT_EPISODES = 200
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """What to evaluate, on which protocols, with how many episodes."""
+
+    run: Path | None = option(None, "a `cftrain sac` run folder", cli=False)
+    checkpoint: int | None = option(None, "checkpoint step (default: the latest)")
+    actor: str | None = option(None, "evaluate `pretrained` (CausalWorld's actor) instead")
+    task: str = option(
+        "pushing", "task, with --actor (a run's own task otherwise)", choices=TASK_NAMES
+    )
+    protocols: tuple[str, ...] = option(PROTOCOLS, "comma-separated, e.g. P0,P5")
+    episodes: int = option(DEFAULT_EPISODES, "episodes per protocol (the paper: 200)")
+    seed: int = option(0, "seed of the pipeline and protocols")
+    out: Path | None = option(None, "output folder (default: RUN/eval/step-N)")
+    resume: bool = option(
+        False, "continue an interrupted evaluation in the output folder (finished protocols kept)"
+    )
+    force: bool = option(False, "start over: replace an earlier evaluation in the output folder")
+    ray: str | None = option(
+        None, "run the protocols as Ray tasks: 'local', 'auto' (the running cluster) or HOST:PORT"
+    )
+    trust_pickle: bool = option(
+        False,
+        "let stable-baselines3 unpickle agent entries that cannot be rebuilt safely; this RUNS "
+        "CODE FROM THE FILE",
+    )
+
+    def validate(self) -> EvalConfig:
+        task_spec(self.task)
+        unknown = [p for p in self.protocols if p not in PROTOCOLS]
+        if unknown or not self.protocols:
+            raise ConfigError(f"unknown protocols {unknown}; known: {', '.join(PROTOCOLS)}")
+        if self.episodes < 1:
+            raise ConfigError("--episodes must be at least 1")
+        if self.seed < 0:
+            raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
+        if (self.run is None) == (self.actor is None):
+            raise ConfigError("give a run folder or --actor pretrained")
+        if self.actor not in (None, "pretrained"):
+            raise ConfigError(f"unknown actor {self.actor!r}; only 'pretrained'")
+        return self

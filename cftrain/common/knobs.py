@@ -1,0 +1,107 @@
+"""Knobs: one-number adjustments of the pretrained actor, and the do-nothing floor.
+
+A knob turns the actor's action ``pi(o)`` (target joint positions, normalised to [-1, 1]) and the
+current joint positions ``q`` (normalised the same way) into another action:
+
+- ``gain g``: ``q + g (pi(o) - q)`` on every step: the joint targets moved nearer (g < 1) or
+  farther (g > 1);
+- ``strike g``: the same, on the first :data:`STRIKE_STEPS` steps of the episode only, the
+  actor's own action after;
+- ``scale s``: ``s pi(o)``: the joint targets scaled about the middle of their ranges;
+- ``effort e``: the joint error capped so that the controller's torque is at most ``e`` times
+  its cap: ``q + kv qdot / kp + clip(target - q - kv qdot / kp, +-e delta_sat)`` in radians,
+  ``delta_sat = cap / kp`` the error at which the proportional torque saturates (at rest this is
+  ``q + clip(target - q, +-e delta_sat)``; the velocity term keeps the cap at ``e`` times the
+  torque whatever the joint's speed). The gains and the cap are CausalWorld's own
+  (:class:`cftrain.common.manipulation.Controller`);
+- ``effort_strike e``: the effort cap on the first :data:`STRIKE_STEPS` steps only.
+
+The pretrained actor commands targets at the edge of their range (most of its action components
+are at +-1, joint errors of 1.5-2 rad against a saturation error of 0.036 rad), so ``gain``,
+``strike`` and ``scale`` mostly move targets that stay far away and leave the applied torque as
+it was (:mod:`cftrain.common.manipulation` measures it); ``effort`` acts below the clip.
+
+Value 1 of every knob is the pretrained actor itself (for ``effort``: the cap at the full torque
+equals the actor's torque on each step's first sub-step, and is not applied).
+:class:`HoldStill` commands the current joint positions: the score of doing nothing (the floor
+every table carries).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cfdata.data.layout import LAYOUT
+from cfdata.sim.policy import Policy
+
+_Q = LAYOUT.slice("robot.joint_positions")
+#: Steps of an episode that the strike knobs act on (a pushing actor reaches the block at steps
+#: 4-12).
+STRIKE_STEPS = 30
+KINDS = ("gain", "strike", "scale", "effort", "effort_strike")
+#: Knobs that act through the effort cap (they need the controller's constants).
+EFFORT = ("effort", "effort_strike")
+
+
+def effort_capped(action: np.ndarray, obs: np.ndarray, e: float, control) -> np.ndarray:
+    """``action`` (9,) with its joint error capped to ``e`` times the saturation error, the
+    velocity feedback allowed for (see the module's docstring); normalised, float32."""
+    q, qdot = control.state(obs)
+    shift = control.kv * qdot / control.kp
+    err = np.clip(control.target(action) - q - shift, -e * control.delta_sat, e * control.delta_sat)
+    return np.clip(control.normalise(q + shift + err), -1.0, 1.0).astype(np.float32)
+
+
+@dataclass
+class KnobActor:
+    """``base`` adjusted by knob ``kind`` at ``value``; ``begin`` restarts its step count. The
+    effort knobs use ``control`` (default: CausalWorld's, read once per process)."""
+
+    base: Policy
+    kind: str
+    value: float
+    t: int = 0
+    control: object = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown knob {self.kind!r}; known: {', '.join(KINDS)}")
+        if self.kind in EFFORT and not 0 < self.value <= 1:
+            raise ValueError(f"an effort cap is in (0, 1], got {self.value}")
+        if self.kind in EFFORT and self.control is None:
+            from cftrain.common.manipulation import controller
+
+            self.control = controller()
+        self.name = f"{self.kind}={self.value:g}"
+
+    @property
+    def acting(self) -> bool:
+        """Whether the knob acted on the last step (a strike acts on its first steps only)."""
+        return not self.kind.endswith("strike") or self.t <= STRIKE_STEPS
+
+    def begin(self, obs: np.ndarray, info: dict) -> None:
+        self.t = 0
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        """obs (D,) -> action (9,) float32."""
+        a = self.base.act(obs)
+        self.t += 1
+        if self.kind == "scale":
+            return np.clip(self.value * a, -1.0, 1.0).astype(np.float32)
+        if self.kind.endswith("strike") and self.t > STRIKE_STEPS:
+            return a
+        if self.kind in EFFORT:
+            return a if self.value == 1.0 else effort_capped(a, obs, self.value, self.control)
+        q = obs[_Q]
+        return np.clip(q + self.value * (a - q), -1.0, 1.0).astype(np.float32)
+
+
+class HoldStill:
+    """Commands the current joint positions: the do-nothing floor."""
+
+    name = "hold"
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return np.asarray(obs[_Q], np.float32)

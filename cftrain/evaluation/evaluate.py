@@ -1,0 +1,311 @@
+"""``cftrain eval``: CausalWorld's evaluation pipeline over the benchmark protocols P0-P11.
+
+The agent is evaluated as an :class:`cftrain.common.agent.AgentPolicy` with the representation that
+was active in the evaluated checkpoint (``rep.npy`` beside ``sac.zip``), or, for
+``--rep-mode episode`` runs, with U from a probed twin of every evaluation episode (privileged).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import numpy as np
+
+from cfdata.base import jsonfile
+from cfdata.base.errors import CfdataError, ConfigError
+from cfdata.data.layout import LAYOUT
+from cfdata.recording.config import EPISODE_STEPS
+from cfdata.recording.modes import item_seed
+from cfdata.sim.policy import Policy
+from cfdata.sim.world import WorldSpec, benchmark, evaluation_module
+from cftrain.common.agent import AgentPolicy, Residual
+from cftrain.common.config import (
+    DEFAULT_EPISODES,
+    METRICS,
+    PROTOCOLS,
+    EvalConfig,
+    RepMode,
+    TrainConfig,
+)
+
+__all__ = ["DEFAULT_EPISODES", "METRICS", "PROTOCOLS", "EvalConfig", "evaluate", "evaluate_policy"]
+
+
+def pipeline_kwargs(cfg: EvalConfig, protocol: str) -> dict:
+    """Arguments of CausalWorld's EvaluationPipeline for one protocol of ``cfg``: the task's
+    world as :class:`cfdata.sim.world.WorldSpec` builds it for training."""
+    spec = WorldSpec(cfg.task)
+    return {
+        "evaluation_protocols": [
+            p for p in benchmark(cfg.task)["evaluation_protocols"] if p.get_name() == protocol
+        ],
+        "task_params": spec.task_params(),
+        "world_params": spec.world_params(),
+        "initial_seed": cfg.seed,
+    }
+
+
+def protocol_seed(seed: int, protocol: str) -> int:
+    """The numpy seed of one protocol: its interventions depend on the seed and the protocol
+    alone, not on which protocols ran before it (so that a resumed evaluation is exact)."""
+    return item_seed(seed, PROTOCOLS.index(protocol), 13) % 2**32
+
+
+def evaluate_protocol(
+    policy: Policy, cfg: EvalConfig, protocol: str, make_pipeline=None, progress=None
+) -> dict:
+    """Run ``policy`` (obs (56,) -> action (9,)) through a pipeline of one protocol
+    (``make_pipeline(**kwargs)``, CausalWorld's own by default); returns
+    ``{metric: {"mean", "std"}}`` for the three fractional-success metrics and the number of
+    episodes. ``progress(1)`` after each episode (every 834 steps of the pipeline's)."""
+    make_pipeline = make_pipeline or evaluation_module().EvaluationPipeline
+    pipeline = make_pipeline(**pipeline_kwargs(cfg, protocol))
+    np.random.seed(protocol_seed(cfg.seed, protocol))  # the protocols sample from global numpy
+    act = policy.act
+    steps = [0]
+
+    def step(obs):
+        steps[0] += 1
+        if progress and steps[0] % EPISODE_STEPS == 0 and steps[0] // EPISODE_STEPS <= cfg.episodes:
+            progress(1)
+        return act(np.asarray(obs, np.float32))
+
+    raw = pipeline.evaluate_policy(step, fraction=cfg.episodes / DEFAULT_EPISODES)
+    unreported = cfg.episodes - min(cfg.episodes, steps[0] // EPISODE_STEPS)
+    if progress and unreported:  # episodes the step count did not see end
+        progress(unreported)
+    scores = raw[protocol]
+    out: dict = {
+        short: {"mean": float(scores[f"mean_{m}"]), "std": float(scores[f"std_{m}"])}
+        for m, short in METRICS.items()
+    }
+    out["episodes"] = cfg.episodes
+    return out
+
+
+def evaluate_policy(policy: Policy, cfg: EvalConfig) -> dict:
+    """:func:`evaluate_protocol` for every protocol of ``cfg``: protocol -> scores."""
+    return {name: evaluate_protocol(policy, cfg, name) for name in cfg.protocols}
+
+
+def _agent(checkpoint: Path, width: int, trust_pickle: bool = False):
+    from cfdata.sim.sb3file import load_agent
+
+    # nothing unpickled unless trust_pickle
+    model = load_agent(checkpoint / "sac.zip", trust_pickle=trust_pickle, device="cpu")
+    if model.observation_space.shape[0] != LAYOUT.dim + width:
+        raise ConfigError(
+            f"{checkpoint}: the agent reads {model.observation_space.shape[0]} values, the "
+            f"observation and representation give {LAYOUT.dim + width}"
+        )
+    return model
+
+
+def run_of(checkpoint: Path) -> Path:
+    """The run folder of a checkpoint folder ``RUN/checkpoints/step-N``."""
+    return Path(checkpoint).parents[1]
+
+
+def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: bool = False):
+    """The agent of a run checkpoint exactly as it trained, and the CF model active at that
+    checkpoint (or None): its representation mode and its residual over the pretrained actor."""
+    from cfdata.sim.actors import PretrainedActor
+    from cftrain.common.envs import episode_rep
+
+    rep = None
+    if cfg.rep_mode.needs_cf_model:
+        from cfmodels.rep import CausalRepresentation
+
+        cf_dir = checkpoint / "cf" if (checkpoint / "cf").is_dir() else Path(cfg.cf_model)
+        rep = CausalRepresentation.load(cf_dir)
+    residual = Residual(PretrainedActor(cfg.task), cfg.residual_alpha) if cfg.residual else None
+    if cfg.rep_mode in (RepMode.NONE, RepMode.CONSTANT, RepMode.PROBE_PRIVILEGED):
+        constant = rep.constant if rep is not None else None
+        if cfg.rep_mode is RepMode.CONSTANT and (checkpoint / "rep.npy").is_file():
+            from cfmodels.checkpoint import load_array
+
+            constant = load_array(checkpoint / "rep.npy").astype(np.float32)
+        width = 0 if constant is None else len(constant)
+        agent = AgentPolicy(_agent(checkpoint, width, trust_pickle), constant, residual=residual)
+    else:
+        pool = None
+        if cfg.rep_mode is RepMode.SHUFFLED:
+            from cftrain.common import shuffle_pool
+
+            pool = shuffle_pool.load(run_of(checkpoint) / shuffle_pool.FILE, rep.dim)
+        per_episode = episode_rep(cfg, rep, seed, pool)
+        model = _agent(checkpoint, per_episode.width, trust_pickle)
+        agent = AgentPolicy(model, episode_rep=per_episode, residual=residual)
+    return agent, rep
+
+
+def _true_confounders(env, names: list[str]) -> dict[str, tuple[float, ...]]:
+    """PRIVILEGED: the evaluation world's own mass and friction, for an oracle agent: what
+    pybullet holds (CausalWorld's stored copy may differ from it)."""
+    from cfdata.data.interventions import Target
+    from cfdata.sim.env import present_value
+
+    return {n: present_value(env, Target(n)) for n in names}
+
+
+def run_protocol(
+    train_cfg: TrainConfig, checkpoint: Path, cfg: EvalConfig, protocol: str, progress=None
+) -> dict:
+    """One protocol through CausalWorld's pipeline with a fresh agent of a run checkpoint (so that
+    no state crosses protocols); every episode starts with what the agent's mode sees at a start.
+    Returns the protocol's scores (with the twin's start deviation for a privileged probe)."""
+    agent, rep = run_agent(train_cfg, checkpoint, cfg.seed, cfg.trust_pickle)
+    if train_cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
+        from cftrain.evaluation.probing import EpisodeProbe, probing_pipeline
+
+        probe = EpisodeProbe(cfg.task, cfg.seed, rep.infer, rep.horizon)
+
+        def make(**kwargs):
+            return probing_pipeline(probe, lambda u: setattr(agent, "rep", u), **kwargs)
+
+        scores = evaluate_protocol(agent, cfg, protocol, make, progress)
+        return {**scores, "probe_start_deviation": probe.deviation}
+    if agent.episode_rep is None:
+        return evaluate_protocol(agent, cfg, protocol, progress=progress)
+    from cftrain.evaluation.probing import episode_pipeline
+
+    names = [r.target.value for r in train_cfg.confounder_range]
+
+    def on_start(obs, env) -> None:
+        info = {"confounders": _true_confounders(env, names)} if names else {}
+        agent.begin(obs, info)
+
+    return evaluate_protocol(
+        agent, cfg, protocol, lambda **kw: episode_pipeline(on_start, **kw), progress
+    )
+
+
+def label_of(cfg: TrainConfig) -> str:
+    """``variant``, with the representation mode when there is one, and ``(privileged)``."""
+    label = cfg.variant.value
+    if cfg.rep_mode is not RepMode.NONE and not (
+        cfg.rep_mode is RepMode.CONSTANT and cfg.variant.uses_representation
+    ):
+        label += f" {cfg.rep_mode.value}"
+    if cfg.residual:
+        label += " residual"
+    return label + (" (privileged)" if cfg.rep_mode.privileged else "")
+
+
+@dataclass(frozen=True)
+class Subject:
+    """What an evaluation evaluates: the pretrained actor of a task (``run_config`` None), or a
+    run's checkpoint, and where its scores go."""
+
+    label: str
+    out: Path
+    step: str | None = None
+    run_config: TrainConfig | None = None
+    checkpoint: Path | None = None
+
+    def protocol(self, cfg: EvalConfig, name: str, progress=None) -> dict:
+        """The scores of protocol ``name`` (a fresh agent for each protocol)."""
+        if self.run_config is None:
+            from cfdata.sim.actors import PretrainedActor
+
+            return evaluate_protocol(PretrainedActor(cfg.task), cfg, name, progress=progress)
+        return run_protocol(self.run_config, self.checkpoint, cfg, name, progress)
+
+    def identity(self, cfg: EvalConfig) -> dict:
+        """What makes two evaluations the same (kept in their scores, checked on --resume)."""
+        return {
+            "label": self.label,
+            "task": cfg.task,
+            "run": str(cfg.run) if cfg.run else None,
+            "step": self.step,
+            "seed": cfg.seed,
+            "episodes": cfg.episodes,
+        }
+
+
+def subject_of(cfg: EvalConfig) -> tuple[EvalConfig, Subject]:
+    """The subject ``cfg`` names, and ``cfg`` with the task of the run it evaluates."""
+    if cfg.actor is not None:
+        out = cfg.out or Path("runs/eval") / f"pretrained-{cfg.task}"
+        return cfg, Subject(f"pretrained {cfg.task}", out)
+    config, path = checkpoint_of(cfg)
+    cfg = replace(cfg, task=config.task)
+    out = cfg.out or cfg.run / "eval" / path.name
+    return cfg, Subject(label_of(config), out, path.name, config, path)
+
+
+@dataclass(frozen=True)
+class EvalResult:
+    label: str
+    #: protocol -> {metric: {"mean", "std"}, "episodes": n}, in the order of the protocols
+    scores: dict
+    out: Path
+    #: what ``scores.json`` holds beside the protocols (label, task, seed, run, ...); from
+    #: :func:`cftrain.evaluation.output.run_eval`, the whole of ``scores.json``
+    content: dict = field(default_factory=dict)
+
+
+def evaluate(
+    cfg: EvalConfig, progress=None, log=None, subject: Subject | None = None
+) -> EvalResult:
+    """Compute the scores of every protocol of ``cfg`` and return them; writes nothing but the
+    ``log`` it is given.
+
+    ``log`` (a :class:`cftrain.evaluation.protocol_log.ProtocolLog`) holds protocols finished
+    before, which are not run again, and keeps each protocol as it finishes. ``subject``: what
+    :func:`subject_of` gave for ``cfg`` (resolved once by the caller, so that a checkpoint
+    written meanwhile changes nothing). ``progress(1)`` after each episode.
+    :func:`cftrain.evaluation.output.run_eval` writes ``scores.json`` and ``scores.png``."""
+    cfg = cfg.validate()
+    if subject is None:
+        cfg, subject = subject_of(cfg)
+    done = dict(log.done) if log is not None else {}
+    todo = [name for name in cfg.protocols if name not in done]
+    if progress and len(todo) < len(cfg.protocols):  # those kept from before
+        progress((len(cfg.protocols) - len(todo)) * cfg.episodes)
+
+    def keep(name: str, scores: dict) -> None:
+        done[name] = scores
+        if log is not None:
+            log.save(name, scores)
+
+    def one(name: str, progress=None) -> dict:  # a plain function: Ray runs it as a task
+        return subject.protocol(cfg, name, progress)
+
+    if cfg.ray is not None:
+        from cftrain.evaluation.ray_eval import run_protocols
+
+        each = (lambda n: progress(n * cfg.episodes)) if progress else None
+        run_protocols(one, todo, cfg.ray, keep, each)
+    else:
+        for name in todo:
+            keep(name, one(name, progress))
+    identity = subject.identity(cfg)
+    content = {k: identity[k] for k in ("label", "task", "seed", "run")}
+    deviations = [s["probe_start_deviation"] for s in done.values() if "probe_start_deviation" in s]
+    if deviations:
+        content["probe_start_deviation"] = max(deviations)
+    return EvalResult(subject.label, {p: done[p] for p in cfg.protocols}, subject.out, content)
+
+
+def checkpoint_of(cfg) -> tuple[TrainConfig, Path]:
+    """A run's config and the folder of the checkpoint ``cfg.checkpoint`` (the latest when
+    None) of ``cfg.run``."""
+    from cftrain.common.runfolder import RunFolder
+
+    folder = RunFolder(cfg.run)
+    if not folder.config.is_file():
+        raise ConfigError(f"{cfg.run}: not a cftrain run folder")
+    try:
+        config = TrainConfig.from_json(jsonfile.read(folder.config))
+    except (ValueError, KeyError, TypeError, CfdataError):
+        raise ConfigError(f"{folder.config}: not a valid run config") from None
+    latest = folder.latest()
+    if latest is None:
+        raise ConfigError(f"{cfg.run}: no checkpoint yet")
+    step = cfg.checkpoint if cfg.checkpoint is not None else latest[0]
+    path = folder.checkpoint(step)
+    if not (path / "sac.zip").is_file():
+        raise ConfigError(f"{cfg.run}: no checkpoint at step {step}")
+    return config, path
