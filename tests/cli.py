@@ -10,10 +10,18 @@ def one_line_error(r) -> str:
     return lines[0]
 
 
-def invoke(app, *args):
-    """Run a typer ``app`` in-process with ``args`` (paths and numbers as text)."""
+#: The tools' typer apps, by name.
+APPS = {"cfdata": "cfdata.cli", "cfmodels": "cfmodels.cli", "cftrain": "cftrain.cli"}
+
+
+def invoke(tool, *args):
+    """Run a tool (``"cfdata"``, ``"cfmodels"``, ``"cftrain"``, or a typer app) in-process with
+    ``args`` (paths and numbers as text): the one in-process runner of the tests."""
+    import importlib
+
     from typer.testing import CliRunner
 
+    app = importlib.import_module(APPS[tool]).app if isinstance(tool, str) else tool
     return CliRunner().invoke(app, [str(a) for a in args])
 
 
@@ -26,9 +34,9 @@ class Completed:
         self.output = proc.stdout + proc.stderr
 
 
-def run(tool: str, *args, cwd=None, env=None) -> Completed:
+def run_subprocess(tool: str, *args, cwd=None, env=None) -> Completed:
     """The real entry point ``python -m TOOL ARGS`` in a subprocess (paths and numbers as
-    text)."""
+    text): the one subprocess runner of the tests."""
     import os
     import subprocess
     import sys

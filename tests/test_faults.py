@@ -62,7 +62,7 @@ def test_a_recover_killed_at_any_moment_leaves_its_input_whole(cf_file, tmp_path
 
 def test_recover_refuses_an_output_that_is_not_an_mcap_file(cf_file, tmp_path):
     partial = _partial_copy(cf_file, tmp_path / "x.mcap.partial")
-    r = cli.run("cfdata", "recover", partial, "--out", tmp_path / "r.txt")
+    r = cli.run_subprocess("cfdata", "recover", partial, "--out", tmp_path / "r.txt")
     assert ".mcap" in cli.one_line_error(r)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["x.mcap.partial"]
 

@@ -5,6 +5,7 @@ and no input is ever changed."""
 from __future__ import annotations
 
 import json
+import re
 import zipfile
 from pathlib import Path
 
@@ -130,17 +131,43 @@ def _snapshot(path: Path):
 COMMANDS = [" ".join(args[:2]) for _, args in _commands(Path("p"), Path("o"), Path("m"))]
 
 
+def _as_intact(output: str, path: Path, out: Path) -> str:
+    """A command's output with its input and output paths named alike and a table's padding
+    and elapsed times dropped (to compare runs)."""
+    named = output.replace(str(out), "<out>").replace(str(path), "<in>").replace(path.name, "<in>")
+    return re.sub(r"[━─\s]+", " ", re.sub(r"\b\d+(\.\d+)? s\b", "<t>", named))
+
+
 @pytest.mark.parametrize("command", range(len(COMMANDS)), ids=COMMANDS)
-def test_no_command_fails_badly_on_any_hostile_input(corpus, cf_model, tmp_path, command):
+def test_no_command_fails_badly_on_any_hostile_input(corpus, cf_file, cf_model, tmp_path, command):
+    """Each command on each hostile input: a one-line refusal (exit 2), ``validate`` reporting
+    problems (exit 1), or exit 0; a flipped byte or a false length claim that a command reads
+    without refusing must be in a place it never reads: its output is the intact file's
+    (anything else is corrupt data read as good). A torn file read as torn, or a header of an
+    older writer, may give other output."""
     runner, tried = CliRunner(), 0
-    for n, (name, path) in enumerate(corpus.items()):
+    intact = tmp_path / "intact" / cf_file.name
+    intact.parent.mkdir()
+    intact.write_bytes(cf_file.read_bytes())
+    app, args = _commands(intact, tmp_path / "out-intact", cf_model)[command]
+    r = runner.invoke(app, args)
+    expected = (r.exit_code, _as_intact(r.output, intact, tmp_path / "out-intact"))
+    for n, (name, source) in enumerate(corpus.items()):
+        path = source  # a file goes under the intact file's name, so that outputs compare
+        if source.is_file():
+            path = tmp_path / f"in-{n}" / intact.name
+            path.parent.mkdir()
+            path.write_bytes(source.read_bytes())
         before = _snapshot(path)
         app, args = _commands(path, tmp_path / f"out-{n}", cf_model)[command]
         r = runner.invoke(app, args)
         where = f"{name}: {' '.join(args[:1])} exited {r.exit_code}\n{r.output[-800:]}"
         assert r.exception is None or isinstance(r.exception, SystemExit), where
         assert "Traceback" not in r.output, where
-        assert r.exit_code in (0, 1, 2), where
+        assert r.exit_code in ((0, 1, 2) if args[0] == "validate" else (0, 2)), where
+        if r.exit_code == 0 and name.startswith(("flip", "claims")):
+            got = (0, _as_intact(r.output, path, tmp_path / f"out-{n}"))
+            assert got == expected, f"{name}: exit 0, unlike the intact file\n{got}\n{expected}"
         if r.exit_code == 2:
             lines = [ln for ln in r.output.splitlines() if ln.strip()]
             assert len(lines) == 1 and lines[0].startswith("error:"), where
@@ -186,7 +213,7 @@ def test_an_output_that_cannot_be_written_is_one_line_and_leaves_nothing(
             (work / name).mkdir()
         given = [str(a).format(dir=work / "taken-dir", file=work / "taken") for a in args]
         before = sorted(p.name for p in work.iterdir())
-        r = cli.run(tool, *given)
+        r = cli.run_subprocess(tool, *given)
         where = f"{tool} {' '.join(given)}\n{r.output[-600:]}"
         assert r.exit_code == 2, where
         cli.one_line_error(r)
@@ -328,7 +355,7 @@ def test_files_that_are_not_what_they_claim_are_refused_in_one_line_changing_not
     shutil.copytree(small_run, d / "run")
     damage(d)
     before = {p: p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()}
-    r = cli.run(command[0], *[str(c).format(d=d) for c in command[1:]])
+    r = cli.run_subprocess(command[0], *[str(c).format(d=d) for c in command[1:]])
     where = f"{case}: {r.output[-600:]}"
     assert r.exit_code == 2, where
     line = cli.one_line_error(r)
@@ -342,7 +369,7 @@ def test_a_cache_entry_that_is_a_folder_is_rebuilt(cf_model, fit_file, tmp_path)
     from tests import cli
 
     (tmp_path / "cache" / f"{content_key(fit_file)}.arrow").mkdir(parents=True)
-    r = cli.run(
+    r = cli.run_subprocess(
         "cfmodels", "eval", fit_file, "--model", cf_model, "--cache-dir", tmp_path / "cache"
     )
     assert r.exit_code == 0, r.output
@@ -387,10 +414,10 @@ def test_viz_checks_what_its_siblings_check(cf_model, fit_file, cf_file, tmp_pat
         ),
     ]
     for tool, args, expected in cases:
-        line = cli.one_line_error(cli.run(tool, *args))
+        line = cli.one_line_error(cli.run_subprocess(tool, *args))
         assert expected in line, line
     assert not (tmp_path / "v.rrd").exists() and not (tmp_path / "run").exists()
-    r = cli.run("cfmodels", *viz, partial, "--model", cf_model, "--allow-incomplete")
+    r = cli.run_subprocess("cfmodels", *viz, partial, "--model", cf_model, "--allow-incomplete")
     assert r.exit_code == 0, r.output
 
 
@@ -434,12 +461,12 @@ def test_a_refused_fetch_leaves_nothing_and_never_touches_a_users_file(cf_file, 
     for expected, damage in cases:
         damage()
         for out in (work / "a/b", work / "mine"):
-            r = cli.run("cfdata", "fetch", f"file://{manifest}", "--out", out)
+            r = cli.run_subprocess("cfdata", "fetch", f"file://{manifest}", "--out", out)
             assert expected in cli.one_line_error(r), r.output
             assert _tree(work) == before, f"{expected}: a refused fetch into {out} left files"
     manifest.write_bytes(good)
     shard.write_bytes(data)
-    r = cli.run("cfdata", "fetch", f"file://{manifest}", "--out", work / "mine")
+    r = cli.run_subprocess("cfdata", "fetch", f"file://{manifest}", "--out", work / "mine")
     assert r.exit_code == 0, r.output
     after = _tree(work)
     assert {k: after[k] for k in before} == before  # the user's files, as they were
@@ -466,7 +493,7 @@ def test_an_export_removes_only_what_it_made(cf_file, tmp_path):
     minari = ["--format", "minari", "--dataset-id", "cf/t-v0"]
     for args in (["--out", tmp_path / "e"], ["--out", tmp_path / "m", *minari]):
         for force in ([], ["--force"]):
-            r = cli.run("cfdata", "export", cf_file, *args, *force)
+            r = cli.run_subprocess("cfdata", "export", cf_file, *args, *force)
             assert r.exit_code == 0, r.output
             after = _tree(tmp_path)
             assert {k: after.get(k) for k in before} == before, f"{args} {force}: {r.output}"
@@ -537,7 +564,9 @@ def test_a_cache_entry_that_is_not_what_it_claims_is_rebuilt(cf_model, fit_file,
         table = CACHE_DAMAGE[case](pa.ipc.open_file(f).read_all())
     with pa.OSFile(str(entry), "wb") as sink, pa.ipc.new_file(sink, table.schema) as w:
         w.write_table(table)
-    r = cli.run("cfmodels", "eval", fit_file, "--model", cf_model, "--cache-dir", tmp_path)
+    r = cli.run_subprocess(
+        "cfmodels", "eval", fit_file, "--model", cf_model, "--cache-dir", tmp_path
+    )
     assert r.exit_code == 0 and "Traceback" not in r.output, f"{case}: {r.output[-800:]}"
     again = cache.load(fit_file, tmp_path)  # the rebuilt entry checks out
     assert again.cache_hit and again.ab.shape == (12, 6, 56) and again.c.shape == (12, 56), case
@@ -596,7 +625,7 @@ def test_an_agent_whose_weights_hold_pickled_objects_is_refused_in_one_line(
     )
     before = _tree(tmp_path)
     for tool, *args in commands:
-        line = cli.one_line_error(cli.run(tool, *args))
+        line = cli.one_line_error(cli.run_subprocess(tool, *args))
         assert "pickled objects" in line and "weights_only" not in line, line
         assert _tree(tmp_path) == before, f"{args}: a refused command changed files"
     assert not marker.exists()
@@ -608,7 +637,7 @@ def test_a_report_onto_a_file_or_a_folder_it_cannot_write_is_one_line(tmp_path):
     from tests import cli
 
     scores = tmp_path / "e/scores.json"
-    r = cli.run(
+    r = cli.run_subprocess(
         "cftrain",
         "eval",
         "--actor",
@@ -631,7 +660,7 @@ def test_a_report_onto_a_file_or_a_folder_it_cannot_write_is_one_line(tmp_path):
         outs.append(Path("/sys/kernel/causalcf-report"))
     before = _tree(tmp_path)
     for out in outs:
-        line = cli.one_line_error(cli.run("cftrain", "report", scores, "--out", out))
+        line = cli.one_line_error(cli.run_subprocess("cftrain", "report", scores, "--out", out))
         assert str(out) in line, line
         assert _tree(tmp_path) == before and not Path("/sys/kernel/causalcf-report").exists()
     locked.chmod(0o700)
@@ -667,7 +696,7 @@ def test_a_pickled_model_file_is_refused_with_one_line_and_nothing_else(
     ]
     before = _tree(tmp_path)
     for tool, *args in cases:
-        r = cli.run(tool, *args)
+        r = cli.run_subprocess(tool, *args)
         line = cli.one_line_error(r)
         assert r.output.count("\n") == 1, r.output  # no warning before it, no blank line
         assert "weights_only" not in line, line
@@ -712,7 +741,7 @@ def test_a_refused_command_leaves_no_output_folder_behind(cf_model, fit_file, sm
     before = _tree(tmp_path)
     for k, (tool, *args) in enumerate(cases):
         new = tmp_path / f"new-{k}"
-        cli.one_line_error(cli.run(tool, *[str(a).format(new=new) for a in args]))
+        cli.one_line_error(cli.run_subprocess(tool, *[str(a).format(new=new) for a in args]))
         assert not new.exists(), f"{args}: left {sorted(new.rglob('*'))}"
         assert _tree(tmp_path) == before
     assert not marker.exists()
@@ -738,17 +767,17 @@ def test_a_sweep_folder_refuses_another_primary_contrast(tmp_path):
         "primary": {"arm": "goals", "baseline": "none", "protocol": "corner"},
     }
     (tmp_path / "a.toml").write_text(dumps(spec))
-    r = cli.run("cftrain", "sweep", tmp_path / "a.toml")
+    r = cli.run_subprocess("cftrain", "sweep", tmp_path / "a.toml")
     assert r.exit_code == 0, r.output
     before = _tree(tmp_path / "sweep")
     swapped = {"arm": "none", "baseline": "goals", "protocol": "corner"}
     for name, primary in (("b", {"primary": swapped}), ("c", {})):
         changed = {k: v for k, v in spec.items() if k != "primary"} | primary
         (tmp_path / f"{name}.toml").write_text(dumps(changed))
-        line = cli.one_line_error(cli.run("cftrain", "sweep", tmp_path / f"{name}.toml"))
+        line = cli.one_line_error(cli.run_subprocess("cftrain", "sweep", tmp_path / f"{name}.toml"))
         assert "[primary]" in line and "goals minus none on corner" in line, line
         assert _tree(tmp_path / "sweep") == before
-    r = cli.run("cftrain", "sweep", tmp_path / "a.toml")  # the same declaration goes on
+    r = cli.run_subprocess("cftrain", "sweep", tmp_path / "a.toml")  # the same declaration goes on
     assert r.exit_code == 0, r.output
 
 
@@ -797,7 +826,9 @@ def test_a_users_tmp_or_partial_file_beside_an_output_is_never_touched(
     for name in ("r.npy.partial", "r.npy.tmp", "notes.json.tmp"):
         (tmp_path / name).write_text("a user's file")
     write_text(tmp_path / "notes.json", "{}")
-    r = cli.run("cfmodels", "rep", fit_file, "--model", cf_model, "--out", tmp_path / "r.npy")
+    r = cli.run_subprocess(
+        "cfmodels", "rep", fit_file, "--model", cf_model, "--out", tmp_path / "r.npy"
+    )
     assert r.exit_code == 0, r.output
     assert (tmp_path / "notes.json").read_text() == "{}"
     for name in ("r.npy.partial", "r.npy.tmp", "notes.json.tmp"):

@@ -22,6 +22,7 @@ def base_env(tmp_path_factory) -> Path:
 
 
 @pytest.mark.slow
+@pytest.mark.network
 def test_the_base_install_reads_validates_and_exports(base_env, cf_file, tmp_path):
     def run(*args):
         return subprocess.run([str(a) for a in args], capture_output=True, text=True, cwd=tmp_path)

@@ -1,25 +1,20 @@
-"""The cfdata CLI through typer's CliRunner: happy paths and bad input (exit 2, one line)."""
+"""The cfdata CLI in-process (:func:`tests.cli.invoke`): happy paths and bad input (exit 2,
+one line)."""
 
 import json
 from pathlib import Path
 
 import pytest
-from typer.testing import CliRunner
 
 from cfdata.cli import app
-
-runner = CliRunner()
-
-
-def run(*args):
-    return runner.invoke(app, [str(a) for a in args])
+from tests.cli import invoke
 
 
 def test_record_info_validate(tmp_path):
     out = tmp_path / "r.mcap"
-    r = run("record", "--count", 2, "--horizon", 5, "--seed", 3, "--out", out)
+    r = invoke("cfdata", "record", "--count", 2, "--horizon", 5, "--seed", 3, "--out", out)
     assert r.exit_code == 0, r.output
-    info = json.loads(run("info", "--json", out).output)
+    info = json.loads(invoke("cfdata", "info", "--json", out).output)
     assert {
         k: info[k]
         for k in ("schema_version", "task", "mode", "episodes", "triplets", "steps", "complete")
@@ -32,15 +27,16 @@ def test_record_info_validate(tmp_path):
         "steps": 16,
         "complete": True,
     }
-    table = run("info", out)
+    table = invoke("cfdata", "info", out)
     assert table.exit_code == 0 and "counterfactual" in table.output
-    v = run("validate", out, "--resimulate", 2)
+    v = invoke("cfdata", "validate", out, "--resimulate", 2)
     assert v.exit_code == 0 and "max deviation 0" in v.output
 
 
 def test_plain_mode_defaults_to_no_confounders(tmp_path):
     out = tmp_path / "p.mcap"
-    r = run(
+    r = invoke(
+        "cfdata",
         "record",
         "--mode",
         "plain",
@@ -54,7 +50,7 @@ def test_plain_mode_defaults_to_no_confounders(tmp_path):
         out,
     )
     assert r.exit_code == 0, r.output
-    info = json.loads(run("info", "--json", out).output)
+    info = json.loads(invoke("cfdata", "info", "--json", out).output)
     assert info["interventions"] == {"goal_pose": 1} and info["triplets"] == 0
 
 
@@ -73,7 +69,7 @@ def test_plain_mode_defaults_to_no_confounders(tmp_path):
     ],
 )
 def test_bad_input_exits_2_with_one_line(args, message):
-    r = run(*args)
+    r = invoke("cfdata", *args)
     assert r.exit_code == 2, r.output
     lines = [ln for ln in r.output.splitlines() if ln.strip()]
     assert len(lines) == 1 and message in lines[0] and "Traceback" not in r.output
@@ -81,13 +77,15 @@ def test_bad_input_exits_2_with_one_line(args, message):
 
 def test_existing_output_is_never_overwritten_without_force(tmp_path):
     out = tmp_path / "keep.mcap"
-    assert run("record", "--count", 1, "--horizon", 3, "--out", out).exit_code == 0
+    assert invoke("cfdata", "record", "--count", 1, "--horizon", 3, "--out", out).exit_code == 0
     before = out.read_bytes()
-    r = run("record", "--count", 1, "--horizon", 3, "--seed", 9, "--out", out)
+    r = invoke("cfdata", "record", "--count", 1, "--horizon", 3, "--seed", 9, "--out", out)
     assert r.exit_code == 2 and "already exists" in r.output
     assert out.read_bytes() == before
     assert (
-        run("record", "--count", 1, "--horizon", 3, "--seed", 9, "--out", out, "--force").exit_code
+        invoke(
+            "cfdata", "record", "--count", 1, "--horizon", 3, "--seed", 9, "--out", out, "--force"
+        ).exit_code
         == 0
     )
     assert out.read_bytes() != before
@@ -96,11 +94,11 @@ def test_existing_output_is_never_overwritten_without_force(tmp_path):
 def test_corrupt_and_truncated_files_exit_2(tmp_path, cf_file):
     bad = tmp_path / "bad.mcap"
     bad.write_bytes(b"\x00" * 100)
-    r = run("info", bad)
+    r = invoke("cfdata", "info", bad)
     assert r.exit_code == 2 and "not an MCAP file" in r.output
     cut = tmp_path / "cut.mcap"
     cut.write_bytes(cf_file.read_bytes()[:20])
-    r = run("info", "--json", cut)
+    r = invoke("cfdata", "info", "--json", cut)
     assert r.exit_code == 2 and "not a cfdata recording" in r.output
 
 
@@ -108,14 +106,13 @@ def test_validate_flags_an_incomplete_file(tmp_path, cf_file):
     cut = tmp_path / "half.mcap.partial"
     data = cf_file.read_bytes()
     cut.write_bytes(data[: len(data) // 2])
-    r = run("validate", cut)
+    r = invoke("cfdata", "validate", cut)
     assert r.exit_code == 1 and "incomplete" in r.output
 
 
 def test_json_from_validate_recover_and_record(cf_file, tmp_path):
     import json
 
-    from cfdata.cli import app
     from tests.cli import invoke
 
     r = invoke(app, "validate", "--json", cf_file)
@@ -136,7 +133,7 @@ def test_off_a_terminal_progress_is_a_plain_line_at_an_interval(tmp_path):
     from tests import cli
 
     out = tmp_path / "p.mcap"
-    r = cli.run(
+    r = cli.run_subprocess(
         "cfdata",
         "record",
         "--count",
@@ -154,7 +151,7 @@ def test_off_a_terminal_progress_is_a_plain_line_at_an_interval(tmp_path):
 
 
 def test_info_takes_a_folder_as_every_command_does(cf_file):
-    r = run("info", "--json", cf_file.parent)
+    r = invoke("cfdata", "info", "--json", cf_file.parent)
     assert r.exit_code == 0, r.output
     rows = json.loads(r.output)
     assert cf_file.name in {

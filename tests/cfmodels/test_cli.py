@@ -3,52 +3,48 @@ import json
 import numpy as np
 import pytest
 import torch
-from typer.testing import CliRunner
 
-from cfmodels.cli import app
 from cfmodels.config import DEFAULT
-from tests.cli import one_line_error
+from tests.cli import invoke, one_line_error
 
 SPLIT = ["--batch-size", 4, "--val-fraction", 0.25, "--holdout-fraction", 0.25]
 FAST = ["--epochs", 2, *SPLIT]
 
 
-def run(*args):
-    return CliRunner().invoke(app, [str(a) for a in args])
-
-
 def test_layout_lists_every_variable_with_its_range():
-    r = run("layout", "--json")
+    r = invoke("cfmodels", "layout", "--json")
     assert r.exit_code == 0
     data = json.loads(r.output)
     assert data["dim"] == 56
     assert ["tool_block.cartesian_position", 32, 35] in data["variables"]
-    assert " 49- 51  goal_block.cartesian_position" in run("layout").output
+    assert " 49- 51  goal_block.cartesian_position" in invoke("cfmodels", "layout").output
 
 
 @pytest.fixture(scope="module")
 def model_dir(fit_file, tmp_path_factory):
     out = tmp_path_factory.mktemp("cli") / "model"
-    r = run("fit", str(fit_file.parent / "fit*.mcap"), "--out", out, "--seed", "1", *FAST)
+    r = invoke(
+        "cfmodels", "fit", str(fit_file.parent / "fit*.mcap"), "--out", out, "--seed", "1", *FAST
+    )
     assert r.exit_code == 0, r.output
     assert "val_mse_moving" in r.output and "u_probe_r2" in r.output
     return out
 
 
 def test_fit_then_eval_and_rep(model_dir, fit_file, tmp_path):
-    r = run("eval", fit_file, "--model", model_dir, "--json")
+    r = invoke("cfmodels", "eval", fit_file, "--model", model_dir, "--json")
     assert r.exit_code == 0, r.output
     metrics = json.loads(r.output)
     assert metrics["triplets"] == 12 and metrics["copy_c_mse_moving"] > 0
     assert "u_probe_r2_cv" in metrics
-    assert "copy-C" in run("eval", fit_file, "--model", model_dir).output
+    assert "copy-C" in invoke("cfmodels", "eval", fit_file, "--model", model_dir).output
     out = tmp_path / "reps.npy"
-    r = run("rep", fit_file, "--model", model_dir, "--out", out)
+    r = invoke("cfmodels", "rep", fit_file, "--model", model_dir, "--out", out)
     assert r.exit_code == 0, r.output
     assert np.load(out).shape == (12, DEFAULT.model.hidden)
-    assert run("rep", fit_file, "--model", model_dir, "--out", out).exit_code == 2
+    assert invoke("cfmodels", "rep", fit_file, "--model", model_dir, "--out", out).exit_code == 2
     table = tmp_path / "reps.parquet"
-    assert run("rep", fit_file, "--model", model_dir, "--out", table).exit_code == 0
+    assert invoke("cfmodels", "rep", fit_file, "--model", model_dir, "--out", table).exit_code == 0
     import pyarrow.parquet as pq
 
     rows = pq.read_table(table)
@@ -57,13 +53,28 @@ def test_fit_then_eval_and_rep(model_dir, fit_file, tmp_path):
 
     assert rows["triplet"].to_pylist() == [t.index for t in open_recording(fit_file).triplets()]
     assert set(rows["recording"].to_pylist()) == {fit_file.name}
-    assert ".parquet" in run("rep", fit_file, "--model", model_dir, "--out", "r.txt").output
+    assert (
+        ".parquet"
+        in invoke("cfmodels", "rep", fit_file, "--model", model_dir, "--out", "r.txt").output
+    )
 
 
 def test_fit_resume_through_the_cli(model_dir, fit_file):
-    r = run("fit", fit_file, "--out", model_dir, "--seed", "1", *FAST)
+    r = invoke("cfmodels", "fit", fit_file, "--out", model_dir, "--seed", "1", *FAST)
     assert r.exit_code == 2 and "--resume" in r.output
-    r = run("fit", fit_file, "--out", model_dir, "--seed", 1, "--resume", "--epochs", 3, *SPLIT)
+    r = invoke(
+        "cfmodels",
+        "fit",
+        fit_file,
+        "--out",
+        model_dir,
+        "--seed",
+        1,
+        "--resume",
+        "--epochs",
+        3,
+        *SPLIT,
+    )
     assert r.exit_code == 0, r.output
     metrics = json.loads((model_dir / "metrics.json").read_text())
     assert metrics["epochs"] == 3
@@ -74,25 +85,29 @@ def test_bad_input_gives_one_line_and_exit_2(
     model_dir, fit_file, plain_file, picking_file, tmp_path
 ):
     assert "no recordings match" in one_line_error(
-        run("fit", tmp_path / "*.mcap", "--out", tmp_path / "m")
+        invoke("cfmodels", "fit", tmp_path / "*.mcap", "--out", tmp_path / "m")
     )
-    assert "no triplets" in one_line_error(run("fit", plain_file, "--out", tmp_path / "m"))
+    assert "no triplets" in one_line_error(
+        invoke("cfmodels", "fit", plain_file, "--out", tmp_path / "m")
+    )
     assert "mix tasks" in one_line_error(
-        run("fit", fit_file, picking_file, "--out", tmp_path / "m")
+        invoke("cfmodels", "fit", fit_file, picking_file, "--out", tmp_path / "m")
     )
-    assert "no such model" in one_line_error(run("eval", fit_file, "--model", tmp_path / "none"))
+    assert "no such model" in one_line_error(
+        invoke("cfmodels", "eval", fit_file, "--model", tmp_path / "none")
+    )
     bad = tmp_path / "bad"
     bad.mkdir()
     (bad / "model.pt").write_bytes(b"not a checkpoint")
-    assert "corrupt" in one_line_error(run("eval", fit_file, "--model", bad))
+    assert "corrupt" in one_line_error(invoke("cfmodels", "eval", fit_file, "--model", bad))
     assert "corrupt" in one_line_error(
-        run("rep", fit_file, "--model", bad, "--out", tmp_path / "r.npy")
+        invoke("cfmodels", "rep", fit_file, "--model", bad, "--out", tmp_path / "r.npy")
     )
     broken = tmp_path / "broken.mcap"
     broken.write_bytes(b"\x89MCAP0\r\n garbage")
-    assert one_line_error(run("eval", broken, "--model", model_dir))
+    assert one_line_error(invoke("cfmodels", "eval", broken, "--model", model_dir))
     if not torch.cuda.is_available():
-        r = run("fit", fit_file, "--device", "cuda", "--out", tmp_path / "m")
+        r = invoke("cfmodels", "fit", fit_file, "--device", "cuda", "--out", tmp_path / "m")
         assert "CUDA is not available" in one_line_error(r)
     assert not (tmp_path / "m").exists()
 

@@ -5,28 +5,24 @@ import json
 import numpy as np
 import pytest
 import torch
-from typer.testing import CliRunner
 
 from cfdata.data.layout import LAYOUT
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import open_recording
 from cfdata.viz.scene import place, series_groups, series_path
 from cfmodels import checkpoint, predict
-from cfmodels.cli import app
 from tests import rrd
-from tests.cli import one_line_error
+from tests.cli import invoke, one_line_error
 
 CHOSEN = [1, 4, 7]
-
-
-def run(*args):
-    return CliRunner().invoke(app, [str(a) for a in args])
 
 
 @pytest.fixture(scope="module")
 def viz_out(cf_model, fit_file, tmp_path_factory):
     out = tmp_path_factory.mktemp("viz") / "viz.rrd"
-    r = run("viz", fit_file, "--model", cf_model, "--out", out, "--triplets", "1,4,7")
+    r = invoke(
+        "cfmodels", "viz", fit_file, "--model", cf_model, "--out", out, "--triplets", "1,4,7"
+    )
     assert r.exit_code == 0, r.output
     assert "3 triplets" in r.output and "(z-units)" in r.output and f"rerun {out}" in r.output
     return out
@@ -87,22 +83,24 @@ def test_the_figure_is_written_beside_the_rrd(viz_out):
 def test_bad_input_gives_one_line(cf_model, fit_file, plain_file, viz_out, tmp_path):
     out = tmp_path / "v.rrd"
     assert "no triplets" in one_line_error(
-        run("viz", plain_file, "--model", cf_model, "--out", out)
+        invoke("cfmodels", "viz", plain_file, "--model", cf_model, "--out", out)
     )
     assert "out of range" in one_line_error(
-        run("viz", fit_file, "--model", cf_model, "--out", out, "--triplets", "12")
+        invoke("cfmodels", "viz", fit_file, "--model", cf_model, "--out", out, "--triplets", "12")
     )
-    assert "exists" in one_line_error(run("viz", fit_file, "--model", cf_model, "--out", viz_out))
+    assert "exists" in one_line_error(
+        invoke("cfmodels", "viz", fit_file, "--model", cf_model, "--out", viz_out)
+    )
     other = tmp_path / "other"
     other.mkdir()
     obj = torch.load(cf_model / "model.pt", weights_only=True)
     obj["layout"] = json.dumps({**LAYOUT.to_json(), "dim": 73})
     torch.save(obj, other / "model.pt")
     assert "another observation layout" in one_line_error(
-        run("viz", fit_file, "--model", other, "--out", out)
+        invoke("cfmodels", "viz", fit_file, "--model", other, "--out", out)
     )
     assert "no such model" in one_line_error(
-        run("viz", fit_file, "--model", tmp_path / "none", "--out", out)
+        invoke("cfmodels", "viz", fit_file, "--model", tmp_path / "none", "--out", out)
     )
     assert not out.exists() and not out.with_suffix(".png").exists()
 
@@ -112,9 +110,9 @@ def test_every_output_is_checked_before_the_rrd_is_written(cf_model, fit_file, t
     (tmp_path / "folder.png").mkdir()
     for png, message in ((tmp_path / "folder.png", "is a folder"), (tmp_path / "f.jpg", ".png")):
         args = ("viz", fit_file, "--model", cf_model, "--out", out, "--png", png)
-        assert message in one_line_error(run(*args))
+        assert message in one_line_error(invoke("cfmodels", *args))
         assert not out.exists() and not out.with_name("v.rrd.partial").exists()
     (tmp_path / "file").write_text("x")  # a file where the figure's folder should be
     args = ("viz", fit_file, "--model", cf_model, "--out", out, "--png", tmp_path / "file/x.png")
-    assert "cannot write" in one_line_error(run(*args))
+    assert "cannot write" in one_line_error(invoke("cfmodels", *args))
     assert not out.exists()

@@ -2,41 +2,46 @@
 
 import pytest
 
-from cfdata.cli import app
 from tests import cli
-from tests.cli import one_line_error
-
-
-def invoke(*args):
-    return cli.invoke(app, *args)
+from tests.cli import invoke, one_line_error
 
 
 def test_export_bad_input(cf_file, parquet, tmp_path):
-    assert "exists" in one_line_error(invoke("export", cf_file, "--out", parquet))
+    assert "exists" in one_line_error(invoke("cfdata", "export", cf_file, "--out", parquet))
     assert "--format minari" in one_line_error(
-        invoke("export", cf_file, "--out", tmp_path / "x", "--dataset-id", "a/b-v0")
+        invoke("cfdata", "export", cf_file, "--out", tmp_path / "x", "--dataset-id", "a/b-v0")
     )
     assert "--dataset-id" in one_line_error(
-        invoke("export", cf_file, "--format", "minari", "--out", tmp_path, "--dataset-id", "../x")
+        invoke(
+            "cfdata",
+            "export",
+            cf_file,
+            "--format",
+            "minari",
+            "--out",
+            tmp_path,
+            "--dataset-id",
+            "../x",
+        )
     )
     before = (parquet / "steps.parquet").read_bytes()
-    assert invoke("export", cf_file, "--out", parquet, "--force").exit_code == 0
+    assert invoke("cfdata", "export", cf_file, "--out", parquet, "--force").exit_code == 0
     assert (parquet / "steps.parquet").read_bytes() == before  # deterministic
 
 
 def test_force_replaces_an_earlier_export_and_nothing_else(cf_file, tmp_path):
     out = tmp_path / "e"
-    assert cli.run("cfdata", "export", cf_file, "--out", out).exit_code == 0
+    assert cli.run_subprocess("cfdata", "export", cf_file, "--out", out).exit_code == 0
     assert (out / ".cfdata-written.json").is_file()
-    assert cli.run("cfdata", "export", cf_file, "--out", out, "--force").exit_code == 0
+    assert cli.run_subprocess("cfdata", "export", cf_file, "--out", out, "--force").exit_code == 0
     (out / "notes.txt").write_text("mine")  # a user's file in the earlier export
-    r = cli.run("cfdata", "export", cf_file, "--out", out, "--force")
+    r = cli.run_subprocess("cfdata", "export", cf_file, "--out", out, "--force")
     assert "did not write (notes.txt)" in cli.one_line_error(r)
     assert (out / "notes.txt").read_text() == "mine" and (out / "steps.parquet").is_file()
     own = tmp_path / "mine"
     own.mkdir()
     (own / "notes.txt").write_text("mine")  # a folder the export never wrote
-    r = cli.run("cfdata", "export", cf_file, "--out", own, "--force")
+    r = cli.run_subprocess("cfdata", "export", cf_file, "--out", own, "--force")
     assert "not written by this toolkit" in cli.one_line_error(r)
     assert [p.name for p in own.iterdir()] == ["notes.txt"]
     assert not list(tmp_path.glob("*.lock"))  # refused commands leave no lock behind

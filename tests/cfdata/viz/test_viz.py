@@ -5,10 +5,8 @@ import sys
 
 import numpy as np
 import pytest
-from typer.testing import CliRunner
 
 from cfdata.base.errors import MissingDependencyError
-from cfdata.cli import app
 from cfdata.data.layout import LAYOUT
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import open_recording
@@ -17,19 +15,15 @@ from cfdata.viz.config import parse_indices
 from cfdata.viz.rrd import pick
 from cfdata.viz.scene import URDF_JOINTS, place
 from tests import rrd
-from tests.cli import one_line_error
+from tests.cli import invoke, one_line_error
 
 POS = LAYOUT.slice("tool_block.cartesian_position")
-
-
-def run(*args):
-    return CliRunner().invoke(app, [str(a) for a in args])
 
 
 @pytest.fixture(scope="module")
 def cf_view(cf_file, tmp_path_factory):
     out = tmp_path_factory.mktemp("view") / "cf.rrd"
-    r = run("view", cf_file, "--out", out)
+    r = invoke("cfdata", "view", cf_file, "--out", out)
     assert r.exit_code == 0, r.output
     return out
 
@@ -96,7 +90,7 @@ def test_the_rrd_passes_rerun_verify_and_the_same_seed_gives_the_same_recording(
     monkeypatch.setenv("RERUN_FLUSH_NUM_BYTES", "1")
     outs = [tmp_path / f"{k}.rrd" for k in "abc"]
     for out, seed in zip(outs, (4, 4, 5), strict=True):
-        r = run("view", fit_file, "--out", out, "--limit", 3, "--seed", seed)
+        r = invoke("cfdata", "view", fit_file, "--out", out, "--limit", 3, "--seed", seed)
         assert r.exit_code == 0, r.output
     cli = [sys.executable, "-m", "rerun", "rrd"]
     assert subprocess.run([*cli, "verify", outs[0]], capture_output=True).returncode == 0
@@ -107,7 +101,7 @@ def test_the_rrd_passes_rerun_verify_and_the_same_seed_gives_the_same_recording(
 
 def test_plain_recordings_show_their_episodes(plain_file, tmp_path):
     out = tmp_path / "plain.rrd"
-    r = run("view", plain_file, "--out", out, "--triplets", "1")
+    r = invoke("cfdata", "view", plain_file, "--out", out, "--triplets", "1")
     assert r.exit_code == 0, r.output
     ep = list(open_recording(plain_file).episodes())[1]
     denorm = Denormaliser.from_header(open_recording(plain_file).header)
@@ -119,16 +113,16 @@ def test_plain_recordings_show_their_episodes(plain_file, tmp_path):
 
 def test_bad_input_gives_one_line_and_keeps_existing_files(cf_file, cf_view, tmp_path):
     before = cf_view.read_bytes()
-    assert "exists" in one_line_error(run("view", cf_file, "--out", cf_view))
+    assert "exists" in one_line_error(invoke("cfdata", "view", cf_file, "--out", cf_view))
     assert cf_view.read_bytes() == before
     assert "out of range" in one_line_error(
-        run("view", cf_file, "--out", tmp_path / "x.rrd", "--triplets", "0,9")
+        invoke("cfdata", "view", cf_file, "--out", tmp_path / "x.rrd", "--triplets", "0,9")
     )
     assert "cannot read the indices" in one_line_error(
-        run("view", cf_file, "--out", tmp_path / "x.rrd", "--triplets", "a")
+        invoke("cfdata", "view", cf_file, "--out", tmp_path / "x.rrd", "--triplets", "a")
     )
-    assert ".rrd" in one_line_error(run("view", cf_file, "--out", tmp_path / "x.txt"))
-    assert "no such recording" in one_line_error(run("view", tmp_path / "none.mcap"))
+    assert ".rrd" in one_line_error(invoke("cfdata", "view", cf_file, "--out", tmp_path / "x.txt"))
+    assert "no such recording" in one_line_error(invoke("cfdata", "view", tmp_path / "none.mcap"))
     assert not list(tmp_path.iterdir())
 
 
@@ -136,7 +130,7 @@ def test_spawn_without_a_display_says_so_after_writing(cf_file, tmp_path, monkey
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     out = tmp_path / "s.rrd"
-    r = run("view", cf_file, "--out", out, "--spawn")
+    r = invoke("cfdata", "view", cf_file, "--out", out, "--spawn")
     assert r.exit_code == 0 and "Traceback" not in r.output  # the file is written: no failure
     assert "warning: no display to open the viewer on" in r.output
     assert out.is_file() and rrd.recording(out) is not None
@@ -154,6 +148,6 @@ def test_a_missing_rerun_gives_one_line_with_what_to_install(cf_file, tmp_path, 
     monkeypatch.setitem(sys.modules, "rerun", None)  # what Python does for an absent package
     with pytest.raises(MissingDependencyError, match=r"pip install -e '\.\[viz\]'"):
         require_rerun()
-    line = one_line_error(run("view", cf_file, "--out", tmp_path / "x.rrd"))
+    line = one_line_error(invoke("cfdata", "view", cf_file, "--out", tmp_path / "x.rrd"))
     assert "rerun-sdk 0.41 is not installed" in line
     assert not list(tmp_path.iterdir())

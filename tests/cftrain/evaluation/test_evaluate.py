@@ -3,10 +3,9 @@ import subprocess
 import sys
 
 import pytest
-from typer.testing import CliRunner
 
-from cftrain.cli import app
 from cftrain.evaluation.evaluate import PROTOCOLS
+from tests.cli import invoke
 
 TRAIN = [
     "--steps",
@@ -21,11 +20,6 @@ TRAIN = [
 EVAL = ["--protocols", "P0,P4", "--episodes", "1"]
 
 
-def invoke(*args):
-    r = CliRunner().invoke(app, [str(a) for a in args])
-    return r
-
-
 @pytest.fixture(scope="module")
 def evaluated(cf_model, tmp_path_factory):
     root = tmp_path_factory.mktemp("runs")
@@ -33,8 +27,8 @@ def evaluated(cf_model, tmp_path_factory):
     for seed in (0, 1):
         run = root / f"cf-{seed}"
         args = ["--variant", "cf-intervene", "--cf-model", cf_model, "--seed", seed]
-        assert invoke("sac", "--out", run, *args, *TRAIN).exit_code == 0
-        r = invoke("eval", run, *EVAL)
+        assert invoke("cftrain", "sac", "--out", run, *args, *TRAIN).exit_code == 0
+        r = invoke("cftrain", "eval", run, *EVAL)
         assert r.exit_code == 0, r.output
         runs.append(run)
     return runs
@@ -53,7 +47,7 @@ def test_scores_hold_every_metric_for_the_protocols(evaluated):
 
 @pytest.mark.slow
 def test_report_aggregates_seeds(evaluated, tmp_path):
-    r = invoke("report", *evaluated, "--out", tmp_path)
+    r = invoke("cftrain", "report", *evaluated, "--out", tmp_path)
     assert r.exit_code == 0, r.output
     table = json.loads((tmp_path / "report.json").read_text())
     row = table["cf-intervene"]["P0"]
@@ -70,7 +64,16 @@ def test_report_aggregates_seeds(evaluated, tmp_path):
 
 def test_pretrained_actor_reference_row(tmp_path):
     r = invoke(
-        "eval", "--actor", "pretrained", "--protocols", "P0", "--episodes", 1, "--out", tmp_path
+        "cftrain",
+        "eval",
+        "--actor",
+        "pretrained",
+        "--protocols",
+        "P0",
+        "--episodes",
+        1,
+        "--out",
+        tmp_path,
     )
     assert r.exit_code == 0, r.output
     scores = json.loads((tmp_path / "scores.json").read_text())["protocols"]["P0"]
@@ -79,18 +82,18 @@ def test_pretrained_actor_reference_row(tmp_path):
 
 def test_eval_bad_input(tmp_path):
     assert len(PROTOCOLS) == 12
-    assert invoke("eval", tmp_path).exit_code == 2
-    assert invoke("eval", "--actor", "pretrained", "--protocols", "P13").exit_code == 2
-    assert invoke("eval").exit_code == 2
-    assert invoke("report", tmp_path).exit_code == 2
+    assert invoke("cftrain", "eval", tmp_path).exit_code == 2
+    assert invoke("cftrain", "eval", "--actor", "pretrained", "--protocols", "P13").exit_code == 2
+    assert invoke("cftrain", "eval").exit_code == 2
+    assert invoke("cftrain", "report", tmp_path).exit_code == 2
 
 
 @pytest.mark.slow
 def test_episode_mode_runs_probe_a_twin_of_every_evaluation_episode(cf_model, tmp_path):
     run = tmp_path / "episode"
     args = ["--variant", "cf-intervene", "--cf-model", cf_model, "--rep-mode", "probe-privileged"]
-    assert invoke("sac", "--out", run, *args, *TRAIN).exit_code == 0
-    r = invoke("eval", run, *EVAL)
+    assert invoke("cftrain", "sac", "--out", run, *args, *TRAIN).exit_code == 0
+    r = invoke("cftrain", "eval", run, *EVAL)
     assert r.exit_code == 0, r.output
     scores = json.loads((run / "eval/step-000000040/scores.json").read_text())
     assert scores["label"] == "cf-intervene probe-privileged (privileged)"
@@ -113,13 +116,13 @@ def test_an_earlier_evaluation_is_kept_and_an_unwritable_output_refused_before_a
     from tests.cli import one_line_error
 
     args = ["eval", "--actor", "pretrained", "--protocols", "P0", "--episodes", 1]
-    assert invoke(*args, "--out", tmp_path).exit_code == 0
+    assert invoke("cftrain", *args, "--out", tmp_path).exit_code == 0
     before = (tmp_path / "scores.json").read_text()
-    assert "--force" in one_line_error(invoke(*args, "--out", tmp_path))
+    assert "--force" in one_line_error(invoke("cftrain", *args, "--out", tmp_path))
     assert (tmp_path / "scores.json").read_text() == before
     (tmp_path / "file").write_text("x")
-    assert "is a file" in one_line_error(invoke(*args, "--out", tmp_path / "file"))
-    assert invoke(*args, "--out", tmp_path, "--force").exit_code == 0
+    assert "is a file" in one_line_error(invoke("cftrain", *args, "--out", tmp_path / "file"))
+    assert invoke("cftrain", *args, "--out", tmp_path, "--force").exit_code == 0
 
 
 class _Stop(KeyboardInterrupt):
@@ -166,15 +169,15 @@ def test_an_interrupted_evaluation_keeps_finished_protocols_and_resumes_exactly(
     from tests.cli import one_line_error
 
     args = ["eval", "--actor", "pretrained", "--protocols", "P0,P5", "--seed", 4, "--out", out]
-    assert "--resume" in one_line_error(invoke(*args, "--episodes", 1))
-    assert "other settings" in one_line_error(invoke(*args, "--episodes", 2, "--resume"))
-    r = invoke(*args, "--episodes", 1, "--resume")
+    assert "--resume" in one_line_error(invoke("cftrain", *args, "--episodes", 1))
+    assert "other settings" in one_line_error(invoke("cftrain", *args, "--episodes", 2, "--resume"))
+    r = invoke("cftrain", *args, "--episodes", 1, "--resume")
     assert r.exit_code == 0, r.output
     resumed = json.loads((out / "scores.json").read_text())
     assert resumed["protocols"] == whole  # bit for bit what an uninterrupted run gives
     assert not (out / "scores.json.partial").exists()
     # a finished evaluation resumed again is returned as it is
-    assert invoke(*args, "--episodes", 1, "--resume").exit_code == 0
+    assert invoke("cftrain", *args, "--episodes", 1, "--resume").exit_code == 0
     assert json.loads((out / "scores.json").read_text()) == resumed
 
 

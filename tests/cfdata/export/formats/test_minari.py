@@ -2,19 +2,22 @@
 
 import numpy as np
 
-from cfdata.cli import app
 from cfdata.data.layout import LAYOUT
 from cfdata.format.reader import open_recording
-from tests import cli
-
-
-def invoke(*args):
-    return cli.invoke(app, *args)
+from tests.cli import invoke
 
 
 def test_minari_opens_the_export_with_its_spaces(cf_file, tmp_path, monkeypatch):
     r = invoke(
-        "export", cf_file, "--format", "minari", "--out", tmp_path, "--dataset-id", "cf/t-v0"
+        "cfdata",
+        "export",
+        cf_file,
+        "--format",
+        "minari",
+        "--out",
+        tmp_path,
+        "--dataset-id",
+        "cf/t-v0",
     )
     assert r.exit_code == 0, r.output
     monkeypatch.setenv("MINARI_DATASETS_PATH", str(tmp_path))

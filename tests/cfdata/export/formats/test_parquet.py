@@ -7,16 +7,10 @@ import duckdb
 import numpy as np
 import pyarrow.parquet as pq
 
-from cfdata.cli import app
 from cfdata.data.layout import LAYOUT
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import open_recording
-from tests import cli
-from tests.cli import one_line_error
-
-
-def invoke(*args):
-    return cli.invoke(app, *args)
+from tests.cli import invoke, one_line_error
 
 
 def test_steps_hold_every_observation_action_and_the_physical_values(cf_file, parquet):
@@ -83,10 +77,10 @@ def test_a_killed_recording_exports_its_complete_episodes_when_asked(cf_file, tm
     complete = list(open_recording(partial).episodes())
     assert 0 < len(complete) < len(list(open_recording(cf_file).episodes()))
     assert "--allow-incomplete" in one_line_error(
-        invoke("export", partial, "--out", tmp_path / "e")
+        invoke("cfdata", "export", partial, "--out", tmp_path / "e")
     )
     assert not (tmp_path / "e").exists()
-    r = invoke("export", partial, "--out", tmp_path / "e", "--allow-incomplete")
+    r = invoke("cfdata", "export", partial, "--out", tmp_path / "e", "--allow-incomplete")
     assert r.exit_code == 0 and "incomplete" in r.output
     steps = pq.read_table(tmp_path / "e/steps.parquet")
     assert steps.num_rows == sum(len(e) + 1 for e in complete)
@@ -94,7 +88,7 @@ def test_a_killed_recording_exports_its_complete_episodes_when_asked(cf_file, tm
 
 def test_the_card_states_the_files_metadata(cf_file, parquet):
     rec = open_recording(cf_file)
-    r = invoke("info", "--card", cf_file)
+    r = invoke("cfdata", "info", "--card", cf_file)
     assert r.exit_code == 0, r.output
     text = r.output
     s = rec.summary()
@@ -115,7 +109,7 @@ def test_statistics_of_every_value_in_the_export_and_from_info(cf_file, parquet)
     obs = np.concatenate([e.observations for e in episodes]).astype(np.float64)
     actions = np.concatenate([e.actions for e in episodes])
     written = json.loads((parquet / "stats.json").read_text())
-    r = invoke("info", cf_file, "--stats", "--json")
+    r = invoke("cfdata", "info", cf_file, "--stats", "--json")
     assert r.exit_code == 0, r.output
     shown = json.loads(r.output)
     assert shown == written
@@ -125,7 +119,10 @@ def test_statistics_of_every_value_in_the_export_and_from_info(cf_file, parquet)
     np.testing.assert_allclose(o["mean"], obs.mean(axis=0))
     np.testing.assert_allclose(a["q50"], np.quantile(actions, 0.5, axis=0))
     assert o["count"] == [len(obs)] and a["count"] == [len(actions)]
-    assert "observation robot.time_left_for_task" in invoke("info", cf_file, "--stats").output
+    assert (
+        "observation robot.time_left_for_task"
+        in invoke("cfdata", "info", cf_file, "--stats").output
+    )
 
 
 def test_steps_mean_transitions_everywhere_and_observations_are_named_as_such(cf_file, tmp_path):
@@ -136,6 +133,6 @@ def test_steps_mean_transitions_everywhere_and_observations_are_named_as_such(cf
     s = open_recording(cf_file).summary()
     report = validate(open_recording(cf_file))
     assert report.checked["observations"] == s["steps"] + s["episodes"]
-    r = invoke("export", cf_file, "--out", tmp_path / "e")
+    r = invoke("cfdata", "export", cf_file, "--out", tmp_path / "e")
     assert f"{s['steps']} steps ({s['steps'] + s['episodes']} observation rows)" in r.output
     assert pq.read_table(tmp_path / "e/steps.parquet").num_rows == s["steps"] + s["episodes"]
