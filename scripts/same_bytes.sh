@@ -25,7 +25,7 @@ make_all() {  # CODE OUT: every recording made with the code in CODE, into OUT
   "${tool[@]}" record --mode plain --intervene none --count 3 --episode-steps 40 --seed 7 \
     --out "$out/plain.mcap" "${t[@]}"
   "${tool[@]}" record --mode plain --intervene none --count 1 --episode-steps 200 --seed 9 \
-    --out "$out/plain-long.mcap" "${t[@]}"  # episodes long enough for the stencil
+    --out "$out/plain-long.mcap" "${t[@]}"  # long episodes: runs of hundreds of messages
   "${tool[@]}" record --task picking --count 4 --seed 8 --workers 2 --out "$out/pick.mcap" "${t[@]}"
   "${tool[@]}" export "$out/cf-sampled.mcap" --out "$out/export"
   "${tool[@]}" recover "$out/plain.mcap" --out "$out/recovered.mcap"

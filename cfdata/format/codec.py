@@ -6,9 +6,11 @@ Both directions live here so that the writer and the reader cannot drift apart.
 from __future__ import annotations
 
 import json
+from collections.abc import Callable, Sequence
 from dataclasses import fields
 
 import numpy as np
+from google.protobuf.message import Message
 
 from cfdata.data.interventions import Intervention, InterventionEvent
 from cfdata.data.records import Episode, Role, TripletLink
@@ -137,3 +139,31 @@ def episode_from_block(data: bytes) -> tuple[Episode, list[TripletLink]]:
         interventions=tuple(event_from_proto(m) for m in block.interventions),
     )
     return ep, [link_from_proto(t) for t in block.triplets]
+
+
+def serialise_rows(
+    make: Callable[[], Message],
+    setter: Callable[[Message], Callable[[Sequence], None]],
+    columns: Sequence[np.ndarray],
+) -> list[bytes]:
+    """Messages of one type that differ only in their numbers: one message from ``make()``,
+    filled by ``setter(msg)(row)`` for each row of ``columns`` (one (N,) array per number, the
+    setter setting every number) and serialised by protobuf each time -> the N messages' bytes.
+
+    Example:
+        >>> from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
+        >>> def setter(msg):
+        ...     def set_row(row):
+        ...         msg.x, msg.y, msg.z = row
+        ...     return set_row
+        >>> rows = serialise_rows(Vector3, setter, [np.array([1.0, 0.0])] * 3)
+        >>> [Vector3.FromString(b).x for b in rows]
+        [1.0, 0.0]
+    """
+    msg = make()
+    set_row = setter(msg)
+    out = []
+    for row in zip(*(np.asarray(c).tolist() for c in columns), strict=True):
+        set_row(row)
+        out.append(msg.SerializeToString())
+    return out

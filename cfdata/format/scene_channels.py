@@ -14,8 +14,8 @@ needs to show the robot, the block and the goal from the file alone, in physical
 - ``/scene`` (``foxglove.SceneUpdate``): the block and the goal as cubes in their ``/tf``
   frames, once per episode and again when a size changes (``/tf`` moves them).
 
-The per-step messages of an episode are serialised at once (:class:`cfdata.format.stencil.Stencil`:
-the library's own bytes for a template, the numbers written by numpy), not built one by one.
+The per-step messages of an episode are one message per channel, refilled and serialised for
+each step (:func:`cfdata.format.codec.serialise_rows`).
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from cfdata.data.layout import JOINT_NAMES, LAYOUT, ROOT_FRAME
 from cfdata.data.urdf import BLOCK_LINK, GOAL_LINK, Kinematics, scene_urdf
 from cfdata.format import schema
-from cfdata.format.stencil import Stencil
+from cfdata.format.codec import serialise_rows
 
 _NS = 1_000_000_000
 #: ROS 2's ``std_msgs/msg/String``: the schema Rerun's importer and ROS tools read a
@@ -130,10 +130,6 @@ class SceneChannels:
         self.urdf = urdf
         self.kinematics = Kinematics(urdf) if urdf else None
         self._described = False
-        #: the per-step messages, serialised a whole episode at a time (:mod:`.stencil`)
-        self._tf: Stencil | None = None
-        kinds = ["varint"] * 2 + ["double"] * 2 * len(JOINT_NAMES)
-        self._js = Stencil(_joint_states, _joints_setter, kinds)
 
     def episode(self, raw: np.ndarray, t_ns: np.ndarray) -> None:
         """The scene of one episode: observations ``raw`` (N+1, D) in physical units, log times
@@ -166,13 +162,9 @@ class SceneChannels:
             q = raw[:, LAYOUT.slice("robot.joint_positions")]
             turns = self.kinematics.actuated_rotations(q)  # (N+1, 9, 4)
             columns += list(turns.reshape(len(raw), -1).T)
-        if self._tf is None:
-            self._tf = Stencil(
-                self._transforms,
-                _transforms_setter,
-                ["varint"] * 2 + ["double"] * (len(columns) - 2),
-            )
-        self._add_run(schema.TOPIC_TF, times, self._tf.encode(columns))
+        self._add_run(
+            schema.TOPIC_TF, times, serialise_rows(self._transforms, _transforms_setter, columns)
+        )
 
     def _transforms(self) -> FrameTransforms:
         """A step's /tf message before its numbers: the block's and the goal's frames, then one
@@ -189,7 +181,9 @@ class SceneChannels:
         q = raw[:, LAYOUT.slice("robot.joint_positions")]
         dq = raw[:, LAYOUT.slice("robot.joint_velocities")]
         columns = [*_stamps(times), *q.T, *dq.T]
-        self._add_run(schema.TOPIC_JOINTS, times, self._js.encode(columns))
+        self._add_run(
+            schema.TOPIC_JOINTS, times, serialise_rows(_joint_states, _joints_setter, columns)
+        )
 
     def _cubes(self, raw: np.ndarray, times: list[int]) -> None:
         """The block and the goal as cubes in their own ``/tf`` frames (so a viewer moves them

@@ -18,6 +18,7 @@ from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 from google.protobuf.message import Message
+from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import build_file_descriptor_set
 
 from cfdata.base.atomic import partial_path
@@ -26,9 +27,7 @@ from cfdata.data.records import Episode, TripletLink
 from cfdata.format import codec, schema
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.header import RecordingHeader
-from cfdata.format.mcap_writer import LibraryWriter, McapWriter
 from cfdata.format.scene_channels import STRING_SCHEMA, SceneChannels
-from cfdata.format.stencil import Stencil, fast_writer
 
 _NS = 1_000_000_000
 _CHUNK_SIZE = 1 << 20
@@ -81,8 +80,12 @@ class RecordingWriter:
             raise OutputError(f"cannot write {self.partial}: {exc.strerror}") from None
         self._denorm = denormaliser
         # zstd chunks, every index, the summary; DataEnd holds the whole data section's CRC
-        writer = McapWriter if fast_writer() else LibraryWriter  # the same bytes either way
-        self._w = writer(self._stream, chunk_size=_CHUNK_SIZE)
+        self._w = Writer(
+            self._stream,
+            chunk_size=_CHUNK_SIZE,
+            compression=CompressionType.ZSTD,
+            enable_data_crcs=True,
+        )
         self._w.start(profile=schema.PROFILE, library="cfdata")
         self._channels: dict[str, int] = {}
         for topic, cls in schema.TOPIC_MESSAGES.items():
@@ -101,8 +104,6 @@ class RecordingWriter:
         self._clock_ns = header.start_time_ns or 0
         self.counts = {"episodes": 0, "triplets": 0, "steps": 0, "interventions": 0}
         self._closed = False
-        #: the steps after an episode's first, by (observation, action) width (see .stencil)
-        self._steps: dict[tuple[int, int], Stencil] = {}
 
     def _register(self, topic: str, cls: type) -> None:
         fds = build_file_descriptor_set(cls)
@@ -129,9 +130,11 @@ class RecordingWriter:
 
     def _add_run(self, topic: str, t_ns: list[int], data: list[bytes], seq: int = 0) -> None:
         """Messages ``data`` at log times ``t_ns``, their sequence numbers from ``seq`` on."""
-        self._w.add_messages(
-            self._channels[topic], t_ns, data, sequences=np.arange(seq, seq + len(data))
-        )
+        channel = self._channels[topic]
+        for k, (t, message) in enumerate(zip(t_ns, data, strict=True)):
+            self._w.add_message(
+                channel, log_time=int(t), data=message, publish_time=int(t), sequence=seq + k
+            )
 
     def write_episode(self, ep: Episode, links: list[TripletLink] = ()) -> None:
         """Write one finished episode (and the triplets it completes), then flush it to disk."""
@@ -175,11 +178,10 @@ class RecordingWriter:
         n = len(ep)
         columns = [np.full(n, ep.episode), np.arange(1, n + 1), ep.times[1:], ep.rewards]
         columns += [ep.fractional_success, *ep.observations[1:].T, *ep.actions.T]
-        dims = ep.observations.shape[1], ep.actions.shape[1]
-        if dims not in self._steps:
-            kinds = ["varint", "varint", "double", "double", "double"] + ["float"] * sum(dims)
-            self._steps[dims] = Stencil(schema.StepMsg, _step_setter(dims[0]), kinds)
-        self._add_run(schema.TOPIC_STEP, times[1:], self._steps[dims].encode(columns), 1)
+        steps = codec.serialise_rows(
+            schema.StepMsg, _step_setter(ep.observations.shape[1]), columns
+        )
+        self._add_run(schema.TOPIC_STEP, times[1:], steps, 1)
 
     def close(self, complete: bool = True, rename: bool = True) -> Path:
         """Finish the file. ``complete=False`` leaves the indexed file under its partial name;

@@ -129,7 +129,8 @@ def test_caches_follow_xdg_cache_home_and_fetch_from_the_command_line_refuses_a_
 
     dest = f"file://{tmp_path}/bucket"
     record(RecordConfig(out=tmp_path / "stage/one.mcap", upload=dest, **{**RUN, "workers": 1}))
-    assert cli.run_subprocess("cfdata", "fetch", f"{dest}/one.mcap", "--out", tmp_path / "mine").exit_code == 0
+    fetched = cli.run_subprocess("cfdata", "fetch", f"{dest}/one.mcap", "--out", tmp_path / "mine")
+    assert fetched.exit_code == 0
     _flip_one_byte(tmp_path / "bucket/one.mcap")  # the source changed, same size
     line = cli.one_line_error(
         cli.run_subprocess("cfdata", "fetch", f"{dest}/one.mcap", "--out", tmp_path / "mine")

@@ -60,8 +60,8 @@ def test_the_denormaliser_maps_normalised_values_onto_the_bounds():
 
 def test_every_step_message_holds_its_steps_values(tmp_path):
     """/cfdata/step as a generic reader decodes it, for episode 0, an episode without steps, a
-    short one (the library message by message) and a long one (a stencil): index, time,
-    observation, the action that led there, reward, success."""
+    short one and a long one: index, time, observation, the action that led there, reward,
+    success."""
     from mcap.reader import make_reader
     from mcap_protobuf.decoder import DecoderFactory
 
