@@ -2,7 +2,12 @@
 
 import pytest
 
-from cfdata.base.errors import ConfigError, CorruptRecordingError, OutputError
+from cfdata.base.errors import (
+    ConfigError,
+    CorruptRecordingError,
+    OutputError,
+    RecordingNotFoundError,
+)
 from cfdata.cli import app
 from cfdata.datasets.manifest import manifest_path
 from cfdata.datasets.sources import open_dataset
@@ -157,6 +162,6 @@ def test_a_manifest_naming_a_path_outside_its_folder_is_refused_and_a_refused_fe
             shard_files(manifest)
     assert not list((tmp_path / "deep").rglob("*"))  # no file and no output folder made
     assert (tmp_path / "x.mcap").read_bytes() == b"outside"
-    with pytest.raises(ConfigError, match="is not there"):
+    with pytest.raises(RecordingNotFoundError, match="is not there"):
         fetch(f"file://{tmp_path}/bucket/missing.mcap", tmp_path / "new")
     assert not (tmp_path / "new").exists()
