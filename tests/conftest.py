@@ -10,28 +10,43 @@ from pathlib import Path
 import pytest
 
 from cfdata.recording.config import NO_INTERVENTION, Mode
-from tests.helpers import fit_model, make
+from tests.helpers import fit_model, make, once
 
 
 @pytest.fixture(scope="session")
-def rec_dir(tmp_path_factory) -> Path:
-    return tmp_path_factory.mktemp("recordings")
+def shared_dir(tmp_path_factory) -> Path:
+    """A folder of this run that every xdist worker shares (the run's own temporary folder;
+    the session's without xdist): what the session fixtures make, made once (``once``)."""
+    base = tmp_path_factory.getbasetemp()
+    root = base.parent if os.environ.get("PYTEST_XDIST_WORKER") else base
+    (root / "shared").mkdir(exist_ok=True)
+    return root / "shared"
+
+
+@pytest.fixture(scope="session")
+def rec_dir(shared_dir) -> Path:
+    (shared_dir / "recordings").mkdir(exist_ok=True)
+    return shared_dir / "recordings"
+
+
+def _recording(rec_dir: Path, name: str, **kw) -> Path:
+    return once(rec_dir / f"{name}.mcap", lambda: make(rec_dir, name, **kw))
 
 
 @pytest.fixture(scope="session")
 def cf_file(rec_dir) -> Path:
-    return make(rec_dir, "cf")
+    return _recording(rec_dir, "cf")
 
 
 @pytest.fixture(scope="session")
 def paper_file(rec_dir) -> Path:
-    return make(rec_dir, "paper", mode=Mode.PAPER, paper_epoch=2)
+    return _recording(rec_dir, "paper", mode=Mode.PAPER, paper_epoch=2)
 
 
 @pytest.fixture(scope="session")
 def plain_file(rec_dir) -> Path:
     """Two plain episodes from CausalWorld's default start (no intervention at reset)."""
-    return make(
+    return _recording(
         rec_dir,
         "plain",
         mode=Mode.PLAIN,
@@ -45,23 +60,25 @@ def plain_file(rec_dir) -> Path:
 @pytest.fixture(scope="session")
 def fit_file(rec_dir) -> Path:
     """12 counterfactual pushing triplets, T = 6: enough to split and fit on."""
-    return make(rec_dir, "fit", count=12, horizon=6, seed=3)
+    return _recording(rec_dir, "fit", count=12, horizon=6, seed=3)
 
 
 @pytest.fixture(scope="session")
 def picking_file(rec_dir) -> Path:
-    return make(rec_dir, "picking", count=4, horizon=6, task="picking")
+    return _recording(rec_dir, "picking", count=4, horizon=6, task="picking")
 
 
 @pytest.fixture(scope="session")
-def cf_model(fit_file, tmp_path_factory) -> Path:
+def cf_model(fit_file, shared_dir) -> Path:
     """A pushing CF model folder."""
-    return fit_model([fit_file], tmp_path_factory.mktemp("cf-model") / "pushing")
+    out = shared_dir / "cf-model-pushing"
+    return once(out, lambda: fit_model([fit_file], out))
 
 
 @pytest.fixture(scope="session")
-def picking_cf_model(picking_file, tmp_path_factory) -> Path:
-    return fit_model([picking_file], tmp_path_factory.mktemp("cf-model") / "picking")
+def picking_cf_model(picking_file, shared_dir) -> Path:
+    out = shared_dir / "cf-model-picking"
+    return once(out, lambda: fit_model([picking_file], out))
 
 
 @pytest.fixture(scope="session", autouse=True)

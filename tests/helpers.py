@@ -3,7 +3,8 @@ raw file contents, and headers damaged on purpose."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import fcntl
+from collections.abc import Callable, Mapping
 from dataclasses import replace
 from pathlib import Path
 
@@ -95,6 +96,21 @@ TINY = dict(count=3, horizon=8, seed=7)
 def make(tmp: Path, name: str, **kw) -> Path:
     cfg = RecordConfig(out=tmp / f"{name}.mcap", **{**TINY, **kw})
     return record(cfg)[0]
+
+
+def once(path: Path, build: Callable[[], object]) -> Path:
+    """``path``, made by ``build()`` unless an earlier call made it: once a run however many
+    xdist workers ask (under a file lock in ``.once/`` beside it; its marker is written only
+    when ``build`` returned, so a half-made ``path`` is never used)."""
+    marks = path.parent / ".once"
+    marks.mkdir(parents=True, exist_ok=True)
+    with open(marks / f"{path.name}.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        done = marks / f"{path.name}.done"
+        if not done.exists():
+            build()
+            done.touch()
+    return path
 
 
 def fit_model(files: list[Path], out: Path) -> Path:
