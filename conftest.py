@@ -1,4 +1,4 @@
-"""The test run's set-up, and the names the packages' doctests use.
+"""The test run's set-up.
 
 The run: on every core by default where pytest-xdist is loaded (``-n auto --dist worksteal``;
 ``-n N`` or ``-p no:xdist`` choose otherwise), with ``HOME`` and ``XDG_CACHE_HOME`` in pytest's
@@ -6,9 +6,7 @@ temporary folder, one for the run that all its workers share (so the C++ loops o
 :mod:`cfmodels.native` are built once a run, never into the user's cache, the other workers
 waiting up to 30 minutes for that build; pip keeps the user's download cache).
 
-The doctests' names, each made only for a doctest that names it: ``tmp`` (a fresh folder),
-``cf_file`` (a tiny real counterfactual recording) and ``model_dir`` (a CF model fitted on a
-small one for one epoch)."""
+The packages' doctests make what they use in their own lines (a reader can paste them)."""
 
 from __future__ import annotations
 
@@ -57,38 +55,3 @@ def pytest_configure(config: pytest.Config) -> None:
 def pytest_configure_node(node) -> None:  # noqa: ANN001 (xdist's WorkerController)
     """Each xdist worker gets the controller's home folder."""
     node.workerinput[HOME_KEY] = str(node.config.stash[_home])
-
-
-@pytest.fixture(scope="session")
-def doctest_cf_file(tmp_path_factory) -> Path:
-    from cfdata.recording.config import RecordConfig
-    from cfdata.recording.recorder import record
-
-    out = tmp_path_factory.mktemp("doctest-recordings") / "cf.mcap"
-    return record(RecordConfig(count=3, horizon=8, seed=7, out=out))[0]
-
-
-@pytest.fixture(scope="session")
-def doctest_model_dir(tmp_path_factory) -> Path:
-    from cfdata.recording.config import RecordConfig
-    from cfdata.recording.recorder import record
-    from cfmodels.config import preset
-    from cfmodels.fitting import fit
-
-    folder = tmp_path_factory.mktemp("doctest-model")
-    (data,) = record(RecordConfig(count=12, horizon=6, seed=3, out=folder / "fit.mcap"))
-    cfg = preset("default", epochs=1, batch_size=4, val_fraction=0.25, holdout="none")
-    return fit([data], cfg, folder / "model").out
-
-
-@pytest.fixture(autouse=True)
-def _doctest_names(request, tmp_path) -> None:
-    if not isinstance(request.node, pytest.DoctestItem):
-        return
-    namespace = request.getfixturevalue("doctest_namespace")
-    text = request.node.dtest.docstring or ""
-    namespace["tmp"] = tmp_path
-    if "cf_file" in text:
-        namespace["cf_file"] = request.getfixturevalue("doctest_cf_file")
-    if "model_dir" in text:
-        namespace["model_dir"] = request.getfixturevalue("doctest_model_dir")

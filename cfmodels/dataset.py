@@ -137,6 +137,8 @@ def ab_groups(ab: np.ndarray) -> np.ndarray:
     in order of first appearance.
 
     Example:
+        >>> import numpy as np
+        >>> from cfmodels.dataset import ab_groups
         >>> ab_groups(np.array([[[1.0]], [[2.0]], [[1.0]]], np.float32)).tolist()
         [0, 1, 0]
     """

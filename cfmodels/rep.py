@@ -22,6 +22,16 @@ class CausalRepresentation:
     """A fitted CF model's encoder: AB window(s) -> U, flattened to (K*H,) per window.
 
     Example:
+        >>> import pathlib, tempfile
+        >>> import numpy as np
+        >>> from cfdata import RecordConfig, record
+        >>> from cfmodels.config import preset
+        >>> from cfmodels.fitting import fit
+        >>> from cfmodels.rep import CausalRepresentation
+        >>> tmp = pathlib.Path(tempfile.mkdtemp())
+        >>> (data,) = record(RecordConfig(count=12, horizon=6, seed=3, out=tmp / "fit.mcap"))
+        >>> cfg = preset("default", epochs=1, batch_size=4, val_fraction=0.25, holdout="none")
+        >>> model_dir = fit([data], cfg, tmp / "model").out
         >>> rep = CausalRepresentation.load(model_dir)
         >>> rep.infer(np.zeros((rep.horizon, 56), np.float32)).shape  # (K*H,): K = 1, H = 64
         (64,)

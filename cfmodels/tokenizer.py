@@ -40,6 +40,8 @@ class Tokenizer(nn.Module):
     Values copied into several tokens (the robot block when K > 1) are averaged on the way back.
 
     Example:
+        >>> import torch
+        >>> from cfmodels.tokenizer import Tokenizer
         >>> tok = Tokenizer()
         >>> tok(torch.zeros(4, 30, 56)).shape
         torch.Size([4, 30, 1, 56])

@@ -247,8 +247,7 @@ def test_no_function_is_over_55_lines_outside_data_templates():
 
 
 def test_every_example_in_a_docstring_is_a_doctest():
-    """An ``Example:`` block shows ``>>>`` lines, so that ``--doctest-modules`` runs it (the
-    names it uses come from the root conftest.py: ``tmp``, ``cf_file``, ``model_dir``)."""
+    """An ``Example:`` block shows ``>>>`` lines, so that ``--doctest-modules`` runs it."""
     plain = []
     for name, path in _modules():
         tree = ast.parse(path.read_text())
@@ -258,3 +257,39 @@ def test_every_example_in_a_docstring_is_a_doctest():
                 if "Example:" in doc and ">>>" not in doc.split("Example:", 1)[1]:
                     plain.append(f"{name}.{getattr(node, 'name', '')}")
     assert not plain, plain
+
+
+def _undefined(source: str) -> set[str]:
+    """The names a piece of code reads that it neither assigns nor imports (builtins aside)."""
+    import builtins
+
+    defined, used = set(dir(builtins)), set()
+    for n in ast.walk(ast.parse(source)):
+        if isinstance(n, ast.Name):
+            (defined if isinstance(n.ctx, ast.Store | ast.Del) else used).add(n.id)
+        elif isinstance(n, ast.Import | ast.ImportFrom):
+            defined |= {(a.asname or a.name).split(".")[0] for a in n.names}
+        elif isinstance(n, ast.FunctionDef | ast.ClassDef):
+            defined.add(n.name)
+        elif isinstance(n, ast.arg):
+            defined.add(n.arg)
+        elif isinstance(n, ast.ExceptHandler) and n.name:
+            defined.add(n.name)
+    return used - defined
+
+
+def test_every_doctest_makes_what_it_uses():
+    """A reader can paste an example as it is: it imports or makes every name it reads (the
+    module's own names too), with no fixture from a conftest."""
+    import doctest
+
+    parser = doctest.DocTestParser()
+    short = []
+    for name, path in _modules():
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef):
+                doc = ast.get_docstring(node) or ""
+                source = "\n".join(e.source for e in parser.get_examples(doc))
+                if missing := _undefined(source):
+                    short.append(f"{name}.{getattr(node, 'name', '')}: {sorted(missing)}")
+    assert not short, short

@@ -8,6 +8,8 @@ that with the archive's) before anything is allocated. Object arrays are never l
 pickle). A file that is not what it claims raises :class:`ArrayFileError` (a ``ValueError``).
 
 Example:
+    >>> import numpy as np
+    >>> from cfdata.base.arrays import load_npy, load_npz
     >>> import pathlib, tempfile
     >>> tmp = pathlib.Path(tempfile.mkdtemp())
     >>> np.save(tmp / "a.npy", np.arange(3.0))

@@ -3,6 +3,8 @@ then replaces it in one rename (a reader never sees half a file; a process that 
 leaves the old one; nothing is fsynced, so a power cut may not).
 
 Example:
+    >>> from pathlib import Path
+    >>> from cfdata.base.atomic import PARTIAL_SUFFIX, PARTIAL_TAG, fresh, replacing, swap_folder
     >>> import tempfile
     >>> out = Path(tempfile.mkdtemp()) / "u.npy"
     >>> with replacing(out, PARTIAL_SUFFIX) as tmp:

@@ -3,6 +3,7 @@ pyproject.toml that installs it. cfdata's own needs are here; ``cfmodels`` and `
 add theirs with :func:`register` when their command line starts.
 
 Example:
+    >>> from cfdata.base.install import install_hint
     >>> install_hint("mcap")
     "pip install 'mcap'"
     >>> install_hint("rerun")

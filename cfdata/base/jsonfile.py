@@ -4,6 +4,7 @@
 ``jq``, most languages' parsers) refuse.
 
 Example:
+    >>> from cfdata.base.jsonfile import dumps
     >>> dumps({"a": float("nan"), "b": [1.0, float("inf")]})
     '{"a": null, "b": [1.0, null]}'
 """

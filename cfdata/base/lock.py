@@ -9,6 +9,9 @@ one leaves an unlocked file, which the next writer takes). A writer that locked 
 removed meanwhile sees that its inode is no longer the path's, and locks the path afresh.
 
 Example:
+    >>> import pathlib, tempfile
+    >>> tmp = pathlib.Path(tempfile.mkdtemp())
+    >>> from cfdata.base.lock import output_lock
     >>> out = tmp / "x.mcap"
     >>> with output_lock(out):
     ...     _ = out.write_bytes(b"data")  # the only writer of x.mcap* meanwhile

@@ -4,6 +4,7 @@ A command-line tool reads them (:func:`cfdata.shell.config_command`), so the hel
 defaults of a command cannot drift from its config dataclass.
 
 Example:
+    >>> from cfdata.base.options import option
     >>> from dataclasses import dataclass, fields
     >>> @dataclass(frozen=True)
     ... class RecordConfig:

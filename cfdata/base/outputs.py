@@ -2,6 +2,10 @@
 thrown away at its end because its output cannot be written.
 
 Example:
+    >>> import pathlib, tempfile
+    >>> tmp = pathlib.Path(tempfile.mkdtemp())
+    >>> from cfdata.base.errors import OutputError
+    >>> from cfdata.base.outputs import check_file, check_folder
     >>> check_file(tmp / "viz.rrd", force=False, suffix=".rrd")  # a new file: fine
     >>> check_folder(tmp / "runs/eval/step-000050000")  # a folder that can be made: fine
     >>> try:

@@ -55,6 +55,8 @@ class Intervention:
     """A do-intervention ``do(target = value)``.
 
     Example:
+        >>> from cfdata.data.interventions import Intervention
+        >>> from cfdata.data.targets import Target
         >>> iv = Intervention(Target.BLOCK_MASS, 0.03)
         >>> iv.value, iv.scope.value, iv.space.value
         ((0.03,), 'start', 'A')
@@ -174,6 +176,8 @@ def latch_groups(items: list[Intervention]) -> list[list[int]]:
     the recorded world is then the one the items give one by one, bit for bit (tested).
 
     Example:
+        >>> from cfdata.data.interventions import Intervention, latch_groups
+        >>> from cfdata.data.targets import Target
         >>> mass, friction, goal = (
         ...     Intervention(Target.BLOCK_MASS, (0.05,)),
         ...     Intervention(Target.FLOOR_FRICTION, (0.5,)),

@@ -73,6 +73,7 @@ class ObservationLayout:
     """The flat observation as an ordered list of blocks.
 
     Example:
+        >>> from cfdata.data.layout import LAYOUT
         >>> LAYOUT.dim
         56
         >>> LAYOUT.slice("tool_block.cartesian_position")

@@ -7,6 +7,7 @@ Episode ``i`` and triplet ``i`` count across the recordings (the shards of a man
 order). ``recordings`` holds the :class:`~cfdata.format.reader.Recording` of each file.
 
 Example:
+    >>> from cfdata.datasets.dataset import Dataset
     >>> ds = Dataset([])
     >>> len(ds), ds.num_episodes, ds.num_triplets
     (0, 0, 0)

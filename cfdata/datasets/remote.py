@@ -9,6 +9,11 @@ the final name; the manifest follows from the driver. ``cfdata fetch URI`` (and
 folder, where every reader opens them. Credentials are pyarrow's (environment, config files).
 
 Example:
+    >>> import pathlib, tempfile
+    >>> from cfdata import RecordConfig, record
+    >>> tmp = pathlib.Path(tempfile.mkdtemp())
+    >>> (cf_file,) = record(RecordConfig(count=3, horizon=8, seed=7, out=tmp / "cf.mcap"))
+    >>> from cfdata.datasets.remote import fetch, upload
     >>> bucket = f"file://{tmp}/bucket"  # s3://bucket/... takes the same path
     >>> uri = upload(cf_file, bucket)  # what `cfdata record --upload` does with each shard
     >>> local = fetch(uri, tmp / "fetched")  # what open_dataset(uri) does first

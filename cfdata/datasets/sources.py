@@ -2,6 +2,11 @@
 place for every command and :func:`open_dataset`.
 
 Example:
+    >>> import pathlib, tempfile
+    >>> from cfdata import RecordConfig, record
+    >>> tmp = pathlib.Path(tempfile.mkdtemp())
+    >>> (cf_file,) = record(RecordConfig(count=3, horizon=8, seed=7, out=tmp / "cf.mcap"))
+    >>> from cfdata import open_dataset
     >>> ds = open_dataset(cf_file)  # a manifest gives every shard, in item order
     >>> len(ds), ds.triplet(0).ab.shape
     (3, (8, 56))

@@ -41,6 +41,8 @@ class BoundedReader:
     wherever they would take the file.
 
     Example:
+        >>> from cfdata.base.errors import CorruptRecordingError
+        >>> from cfdata.format.bounded import BoundedReader
         >>> import io
         >>> r = BoundedReader(io.BytesIO(b"0123456789"), "x.mcap")
         >>> r.read(4), r.size

@@ -151,6 +151,8 @@ def serialise_rows(
     setter setting every number) and serialised by protobuf each time -> the N messages' bytes.
 
     Example:
+        >>> import numpy as np
+        >>> from cfdata.format.codec import serialise_rows
         >>> from foxglove_schemas_protobuf.Vector3_pb2 import Vector3
         >>> def setter(msg):
         ...     def set_row(row):

@@ -7,6 +7,7 @@ Fields an older schema-2 writer did not write are ``None`` and stay absent when 
 keys this version does not know are kept in :attr:`RecordingHeader.extra`.
 
 Example:
+    >>> from cfdata.format.header import RecordingHeader
     >>> h = RecordingHeader(task="pushing", mode="plain", config={"seed": 0},
     ...     observation_layout={"dim": 2}, observation_low=(0.0, 0.0),
     ...     observation_high=(1.0, 1.0), observation_normalised=(True, False),

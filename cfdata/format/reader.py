@@ -97,6 +97,11 @@ class Recording:
     """One cfdata MCAP file.
 
     Example:
+        >>> import pathlib, tempfile
+        >>> from cfdata import RecordConfig, record
+        >>> tmp = pathlib.Path(tempfile.mkdtemp())
+        >>> (cf_file,) = record(RecordConfig(count=3, horizon=8, seed=7, out=tmp / "cf.mcap"))
+        >>> from cfdata.format.reader import open_recording
         >>> rec = open_recording(cf_file)
         >>> t = next(rec.triplets())
         >>> t.ab.shape, t.c.shape, t.d.shape  # (T, D), (D,), (T - 1, D)

@@ -52,8 +52,13 @@ class RecordingWriter:
     """Writes episodes and triplets of one recording.
 
     Example:
+        >>> import pathlib, tempfile
+        >>> from cfdata import RecordConfig, record
+        >>> tmp = pathlib.Path(tempfile.mkdtemp())
+        >>> (cf_file,) = record(RecordConfig(count=3, horizon=8, seed=7, out=tmp / "cf.mcap"))
         >>> from cfdata.format.denormalise import Denormaliser
         >>> from cfdata.format.reader import open_recording
+        >>> from cfdata.format.writer import RecordingWriter
         >>> src = open_recording(cf_file)
         >>> with RecordingWriter(tmp / "copy.mcap", src.header,
         ...                      Denormaliser.from_header(src.header)) as w:

@@ -7,6 +7,7 @@ Observations are counted per observation (an episode of N transitions has N + 1)
 transition; both as the recording stores them (observations as the agent saw them).
 
 Example:
+    >>> from cfdata.reports.stats import field_stats
     >>> import numpy as np
     >>> s = field_stats(np.array([[0.0, 1.0], [2.0, 3.0]]))
     >>> s["mean"], s["min"], s["count"]

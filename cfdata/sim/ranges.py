@@ -6,6 +6,7 @@ into the recording's (or the run's) config, and every latched value is read back
 simulator (:meth:`cfdata.sim.env.CausalWorldEnv.latch` refuses a value the simulator did not apply).
 
 Example:
+    >>> from cfdata.sim.ranges import ConfounderRange
     >>> r = ConfounderRange.parse("block_mass=0.015:0.4")
     >>> r.target.value, r.low, r.high, r.normalise(0.2075)
     ('block_mass', 0.015, 0.4, 0.0)

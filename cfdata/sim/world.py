@@ -5,6 +5,8 @@ twin and the evaluation pipeline alike.
 0.22+ removed; aliasing it to ``gym.Env`` before the import is the only change needed.
 
 Example:
+    >>> from cfdata.data.targets import Space
+    >>> from cfdata.sim.world import WorldSpec
     >>> spec = WorldSpec("pushing")
     >>> world = spec.build(space=Space.AB, seed=0)
     >>> type(world).__name__, spec.task_params()["task_generator_id"]

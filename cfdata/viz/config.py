@@ -16,6 +16,7 @@ def parse_indices(text: str | None) -> tuple[int, ...] | None:
     """``"0,3,7"`` or ``"2-5"`` -> positions; None or empty -> None.
 
     Example:
+        >>> from cfdata.viz.config import parse_indices
         >>> parse_indices("0,3-5")
         (0, 3, 4, 5)
     """

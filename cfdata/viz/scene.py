@@ -90,6 +90,7 @@ def place(lengths: list[int]) -> tuple[list[int], np.ndarray]:
     Returns the first step of each window and the gap steps (where plots are cleared).
 
     Example:
+        >>> from cfdata.viz.scene import place
         >>> place([3, 2])
         ([0, 4], array([3, 6]))
     """
@@ -215,6 +216,9 @@ def series_groups(dims: np.ndarray) -> list[tuple[str, np.ndarray]]:
     """``(variable, indices)`` of every variable with at least one of ``dims`` (D,) bool set.
 
     Example:
+        >>> import numpy as np
+        >>> from cfdata.data.layout import LAYOUT
+        >>> from cfdata.viz.scene import series_groups
         >>> dims = np.zeros(LAYOUT.dim, bool); dims[[33, 34]] = True
         >>> series_groups(dims)
         [('tool_block.cartesian_position', array([33, 34]))]
@@ -232,6 +236,7 @@ def series_path(variable: str, track: str) -> str:
     """Entity path of one variable's time series.
 
     Example:
+        >>> from cfdata.viz.scene import series_path
         >>> series_path("tool_block.cartesian_position", "truth")
         '/plots/tool_block/cartesian_position/truth'
     """
@@ -263,6 +268,7 @@ def key_text(tracks: list[tuple[str, tuple]]) -> str:
     """The key of the plots and scenes: each (name, colour) as ``- **name**: colour``.
 
     Example:
+        >>> from cfdata.viz.scene import ERROR, TRUTH, key_text
         >>> print(key_text([("truth", TRUTH), ("error: z", ERROR)]))
         Colours (hover a line for its dimension):
         - **truth**: green

@@ -25,6 +25,8 @@ seed effect is large. ``t95`` is the t-interval over seed means: it speaks of th
 Many contrasts: :func:`holm` adjusts their p-values (Holm's step-down, family-wise 5%).
 
 Example:
+    >>> import numpy as np
+    >>> from cftrain.analysis.stats import holm, two_way_interval
     >>> a = np.array([[0.9, 0.8, 0.7], [0.6, 0.9, 0.8]])
     >>> lo, hi = two_way_interval(a)
     >>> bool(lo <= a.mean() <= hi)

@@ -24,6 +24,7 @@ authority over the motors, so a null result for it says nothing about the value 
 could have used.
 
 Example:
+    >>> from cftrain.common.manipulation import Controller
     >>> import numpy as np
     >>> c = Controller(kp=np.full(9, 10.0), kv=np.zeros(9), kd=np.zeros(9), cap=0.36,
     ...                low=np.full(9, -1.0), high=np.full(9, 1.0),

@@ -12,6 +12,9 @@ own, so a resumed evaluation gives the same numbers as an uninterrupted one.
   refused) or ``force`` (start over).
 
 Example:
+    >>> import pathlib, tempfile
+    >>> tmp = pathlib.Path(tempfile.mkdtemp())
+    >>> from cftrain.evaluation.protocol_log import ProtocolLog
     >>> log = ProtocolLog.open(tmp / "scores.json", {"seed": 0}, resume=False, force=False)
     >>> for name in ("P0", "P1"):
     ...     if name not in log.done:

@@ -174,6 +174,7 @@ def dumps(data: dict, prefix: str = "") -> str:
     holds), e.g. for a script that writes its grid.
 
     Example:
+        >>> from cftrain.sweeps.config import dumps
         >>> print(dumps({"out": "runs/s", "seeds": [0, 1], "arms": {"none": {"steps": 5}}}))
         out = "runs/s"
         seeds = [0, 1]

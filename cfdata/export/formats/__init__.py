@@ -15,6 +15,7 @@ each format has all three. A format's own heavy imports stay inside its function
 formats imports none of them.
 
 Example:
+    >>> from cfdata.export.formats import load, names
     >>> names()
     ['minari', 'parquet']
     >>> load("parquet").NEEDS

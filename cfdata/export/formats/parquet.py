@@ -22,6 +22,11 @@ polars, pandas, Spark).
 Rows are keyed by ``(recording, episode, step)``; ``recording`` is the file name.
 
 Example:
+    >>> import pathlib, tempfile
+    >>> from cfdata import RecordConfig, record
+    >>> tmp = pathlib.Path(tempfile.mkdtemp())
+    >>> (cf_file,) = record(RecordConfig(count=3, horizon=8, seed=7, out=tmp / "cf.mcap"))
+    >>> from cfdata.export.formats.parquet import export
     >>> r = export([cf_file], tmp / "export")
     >>> r.triplets, sorted(p.name for p in (tmp / "export").glob("*.parquet"))
     (3, ['interventions.parquet', 'steps.parquet', 'triplets.parquet'])
