@@ -120,7 +120,7 @@ class Trainer:
             loss, terms = self.objective(self.model, *(a[idx] for a in self.train))
             if not torch.isfinite(loss):
                 raise FitError(
-                    f"the loss became {float(loss)} in epoch {self.epoch + 1}, batch {i}; the "
+                    f"the loss became {loss.item()} in epoch {self.epoch + 1}, batch {i}; the "
                     "last finished epoch is kept: try a lower --lr"
                 )
             loss.backward()

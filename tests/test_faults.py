@@ -98,6 +98,7 @@ def test_a_second_writer_of_the_same_output_is_refused(tmp_path):
     finally:
         holder.kill()
         holder.wait()
+        holder.stdout.close()
     with output_lock(out):  # released when its holder died
         pass
     assert not (tmp_path / "z.mcap.lock").exists()

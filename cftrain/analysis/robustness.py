@@ -258,7 +258,8 @@ def plot_curves(runs: list[Path], out: Path) -> None:
     ax.set_xlabel("environment steps")
     ax.set_ylabel("fractional success (training episodes)")
     ax.set_ylim(0, 1)
-    ax.legend(fontsize=8)
+    if ax.get_legend_handles_labels()[0]:  # arms without a curve draw nothing
+        ax.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(out, dpi=100)
     plt.close(fig)

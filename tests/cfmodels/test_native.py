@@ -221,6 +221,7 @@ def test_a_build_lock_held_past_the_timeout_falls_back_in_one_line(broken, monke
     finally:
         holder.kill()
         holder.wait()
+        holder.stdout.close()
     assert 0.5 <= waited < 30
     (line,) = _lines(capsys.readouterr().err)
     assert f"pid {holder.pid}" in line and "over 0.5 s" in line and native.TIMEOUT_ENV in line
