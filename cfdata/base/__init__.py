@@ -2,5 +2,6 @@
 
 Errors, config-option parsing, files written whole (:mod:`~cfdata.base.atomic`), output locks,
 output-folder checks, the cache folder, the table of install hints and output silencing. It
-imports only the standard library and platformdirs; never another cfdata layer.
+imports only the standard library, numpy (``arrays.py``) and platformdirs; never another cfdata
+layer.
 """

@@ -15,6 +15,7 @@ Example:
     >>> out = tmp / "x.mcap"
     >>> with output_lock(out):
     ...     _ = out.write_bytes(b"data")  # the only writer of x.mcap* meanwhile
+    ...
     >>> sorted(p.name for p in tmp.iterdir())  # its holder removed the lock file
     ['x.mcap']
 """

@@ -9,6 +9,7 @@ Example:
     >>> @dataclass(frozen=True)
     ... class RecordConfig:
     ...     count: int = option(10, "triplets, or episodes in plain mode")
+    ...
     >>> RecordConfig().count, fields(RecordConfig)[0].metadata["help"]
     (10, 'triplets, or episodes in plain mode')
 """

@@ -15,7 +15,7 @@ from cfdata.export import formats
 class ExportConfig:
     """``cfdata export``: recordings in one of the formats of :mod:`cfdata.export.formats`."""
 
-    format: str = option("parquet", f"the format: {' or '.join(formats.names())}")
+    format: str = option("parquet", "the format", choices=tuple(formats.names()))
     out: Path = option(Path("export"), "output folder")
     dataset_id: str = option(
         "", "minari: the dataset id, e.g. causalcf/pushing/cf-v0 (default: from the task and mode)"
@@ -26,12 +26,12 @@ class ExportConfig:
     )
 
     def validate(self) -> ExportConfig:
+        formats.load(self.format)  # one line naming the formats if it is none of them
         if self.dataset_id and not re.fullmatch(r"([\w.-]+/){0,2}[\w.-]+-v\d+", self.dataset_id):
             raise ConfigError(
                 f"--dataset-id {self.dataset_id!r}: give (namespace/)(env/)name-vN, e.g. "
                 "causalcf/pushing/cf-v0"
             )
-        formats.load(self.format)  # one line naming the formats if it is none of them
         own = {f: formats.load(f).OPTIONS for f in formats.names()}
         for name in sorted(set().union(*own.values()) - set(own[self.format])):
             if getattr(self, name) != getattr(ExportConfig, name):

@@ -158,6 +158,7 @@ def serialise_rows(
         ...     def set_row(row):
         ...         msg.x, msg.y, msg.z = row
         ...     return set_row
+        ...
         >>> rows = serialise_rows(Vector3, setter, [np.array([1.0, 0.0])] * 3)
         >>> [Vector3.FromString(b).x for b in rows]
         [1.0, 0.0]

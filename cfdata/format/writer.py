@@ -64,6 +64,7 @@ class RecordingWriter:
         ...                      Denormaliser.from_header(src.header)) as w:
         ...     for ep in src.episodes():
         ...         w.write_episode(ep)
+        ...
         >>> w.counts["episodes"], open_recording(tmp / "copy.mcap").complete
         (6, True)
     """

@@ -93,7 +93,7 @@ def markdown(table: dict) -> str:
 
 def write_report(table: dict, out: Path) -> None:
     """``report.json``, ``report.md`` and ``report.png`` in the folder ``out`` (made if needed;
-    a file there, or a folder that cannot be written, is one ConfigError)."""
+    a file there, or a folder that cannot be written, is one OutputError)."""
     check_folder(out)
     write_text(out / "report.json", json.dumps(table, indent=2))  # each whole or not at all
     write_text(out / "report.md", markdown(table))

@@ -19,6 +19,7 @@ Example:
     >>> for name in ("P0", "P1"):
     ...     if name not in log.done:
     ...         log.save(name, {"full_integrated": {"mean": 0.5}})
+    ...
     >>> sorted(log.finish({"label": "pretrained"}, ["P0", "P1"])["protocols"])
     ['P0', 'P1']
 """

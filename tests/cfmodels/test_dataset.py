@@ -45,13 +45,13 @@ def test_split_is_disjoint_seeded_and_holds_out_the_heaviest(fit_file):
         dataset.split(data, 0, 0.25, "block_size", 0.25)
 
 
-def test_paper_windows_never_straddle_the_split(rec_dir):
+def test_paper_windows_never_straddle_the_split(tmp_path):
     """Paper mode repeats one AB window per block of one mass: the split keeps each window's
     copies on one side."""
     from cfdata.recording.config import Mode
     from tests.helpers import make
 
-    path = make(rec_dir, "paper-split", mode=Mode.PAPER, count=8, horizon=5, paper_epoch=4)
+    path = make(tmp_path, "paper-split", mode=Mode.PAPER, count=8, horizon=5, paper_epoch=4)
     data = dataset.load([path])
     groups = dataset.ab_groups(data.ab)
     assert len(set(groups.tolist())) == 2  # two blocks of four identical windows

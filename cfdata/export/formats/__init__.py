@@ -11,8 +11,9 @@ A format module holds, besides its writer:
 
 Adding a format is one module here, its tests (``tests/cfdata/export/formats/test_NAME.py``)
 and its page (``docs/export/NAME.md``); ``tests/cfdata/export/test_formats.py`` checks that
-each format has all three. A format's own heavy imports stay inside its functions: listing the
-formats imports none of them.
+each format has all three. Listing the formats imports none of them; checking a config's options
+imports every format module, so a format's optional packages (its ``NEEDS`` beyond the base
+install) are imported inside its functions only.
 
 Example:
     >>> from cfdata.export.formats import load, names

@@ -34,8 +34,7 @@ def test_every_format_has_its_writer_its_tests_and_its_page(name):
 def test_the_cli_offers_every_format_and_refuses_any_other(cf_file, tmp_path):
     r = cli.invoke(app, "export", "--help")
     assert all(name in r.output for name in formats.names())
-    error = one_line_error(
-        cli.invoke(app, "export", cf_file, "--format", "hdf5", "--out", tmp_path)
-    )
+    refused = cli.run_subprocess("cfdata", "export", cf_file, "--format", "hdf5", "--out", tmp_path)
+    error = one_line_error(refused)  # the real entry point: a usage error is one line too
     assert "hdf5" in error and all(name in error for name in formats.names())
     assert not any(tmp_path.iterdir())
