@@ -27,7 +27,7 @@ from cfdata.recording.config import RecordConfig  # noqa: E402
 from cfdata.recording.recorder import record  # noqa: E402
 from cfmodels.config import preset  # noqa: E402
 from cfmodels.fitting import fit  # noqa: E402
-from cftrain.common.config import RepMode, SACConfig, TrainConfig, Variant  # noqa: E402
+from cftrain.common.config import SACConfig, TrainConfig, Variant  # noqa: E402
 from cftrain.common.envs import make_env  # noqa: E402
 from cftrain.training.representation import load_representation  # noqa: E402
 from cftrain.training.sac import new_sac  # noqa: E402
@@ -79,7 +79,7 @@ def main() -> None:
     env_plain, _ = make_env(plain)
     env_rep, _ = make_env(with_rep, rep)
     env_speeds = [(env_speed(env_plain), env_speed(env_rep)) for _ in range(2)]
-    env_episode, _ = make_env(replace(with_rep, rep_mode=RepMode.PROBE_PRIVILEGED), rep)
+    env_episode, _ = make_env(replace(with_rep, rep_mode="probe-privileged"), rep)
     env_plain.reset(seed=0)
     env_episode.reset(seed=0)
     t_plain = best_of(env_plain.reset, 20)

@@ -789,7 +789,8 @@ def test_the_oracle_is_shown_what_pybullet_holds(tmp_path):
 
     from cfdata.sim.world import evaluation_module
     from cftrain.common.config import EvalConfig
-    from cftrain.evaluation.evaluate import _true_confounders, pipeline_kwargs
+    from cftrain.common.probing import true_confounders
+    from cftrain.evaluation.evaluate import pipeline_kwargs
 
     cfg = EvalConfig(actor="pretrained", protocols=("P1",), episodes=1)
     env = evaluation_module().EvaluationPipeline(**pipeline_kwargs(cfg, "P1")).evaluation_env
@@ -811,7 +812,7 @@ def test_the_oracle_is_shown_what_pybullet_holds(tmp_path):
         }
         assert held == {"block_mass": (0.07,), "floor_friction": (0.9,)}
         assert block.get_variable_state("mass") != 0.07  # CausalWorld's copy: P1's draw
-        assert _true_confounders(env, ["block_mass", "floor_friction"]) == held
+        assert true_confounders(env, ["block_mass", "floor_friction"]) == held
     finally:
         env.close()
 

@@ -3,7 +3,7 @@ agent, in causalcf-iter's recordings and in evaluation alike.
 
 The agent reads the observation with the representation appended, exactly as it was trained:
 nothing (variants without a representation), the constant U (``--rep-mode constant``), or U
-inferred per episode (``--rep-mode episode``) from a probe of the episode's start by the
+inferred per episode (``--rep-mode probe-privileged``) from a probe of the episode's start by the
 pretrained actor (privileged: the probe rewinds the simulator to the episode's start).
 """
 

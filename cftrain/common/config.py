@@ -5,11 +5,16 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, fields
 from enum import StrEnum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cfdata.base.errors import ConfigError
 from cfdata.base.options import DEVICES, option
 from cfdata.data.tasks import TASK_NAMES, task_spec
 from cfdata.sim.ranges import ConfounderRange, parse_ranges, ranges_option
+from cftrain.common import representations
+
+if TYPE_CHECKING:
+    from cftrain.common.representations.base import Representation
 
 
 class Variant(StrEnum):
@@ -36,43 +41,10 @@ class Variant(StrEnum):
     def new_goal_every_reset(self) -> bool:
         return self is not Variant.NO_INTERVENE
 
-
-class RepMode(StrEnum):
-    """What the agent appends to its observation (:mod:`cftrain.common.episode_reps`).
-
-    With a CF model (cf-intervene, causalcf-iter, transfer): ``constant``, the paper's single
-    vector; ``online``, U inferred from the agent's own first T observations of the episode;
-    ``shuffled``, the online U of another episode (a control); ``probe-privileged``, U from a
-    probing rollout of the pretrained actor from the episode's start, after which the simulator
-    is rewound (PRIVILEGED: a deployed agent cannot rewind the world). Without one (intervene,
-    no-intervene): ``none``, or ``oracle``, the true confounder values (PRIVILEGED: the upper
-    bound).
-    """
-
-    NONE = "none"
-    CONSTANT = "constant"
-    ONLINE = "online"
-    SHUFFLED = "shuffled"
-    ORACLE = "oracle"
-    PROBE_PRIVILEGED = "probe-privileged"
-
     @property
-    def needs_cf_model(self) -> bool:
-        return self in (
-            RepMode.CONSTANT,
-            RepMode.ONLINE,
-            RepMode.SHUFFLED,
-            RepMode.PROBE_PRIVILEGED,
-        )
-
-    @property
-    def privileged(self) -> bool:
-        return self in (RepMode.ORACLE, RepMode.PROBE_PRIVILEGED)
-
-    @classmethod
-    def of(cls, value: str) -> RepMode:
-        """A run config's mode (``episode``: the older name of ``probe-privileged``)."""
-        return cls.PROBE_PRIVILEGED if value == "episode" else cls(value)
+    def default_rep_mode(self) -> str:
+        """The representation arm a run of this variant has unless ``--rep-mode`` says."""
+        return "constant" if self.uses_representation else "none"
 
 
 @dataclass(frozen=True)
@@ -130,16 +102,13 @@ class TrainConfig:
     cf_model: Path | None = option(
         None, "a `cfmodels fit` folder (cf-intervene, causalcf-iter, transfer)"
     )
-    rep_mode: RepMode | None = option(
+    rep_mode: str | None = option(
         None,
-        "with a CF model: constant (the paper's, the default), online (U from the agent's own "
-        "first T observations), shuffled (another episode's online U), probe-privileged "
-        "(PRIVILEGED: a probe of each episode's start, then the simulator is rewound; at "
-        "evaluation a twin is handed the protocol's true interventions); without: none (the "
-        "default) or oracle (PRIVILEGED: the true confounder values)",
-        parse=lambda v: None if v == "default" else RepMode.of(v),
+        "what the agent appends to its observation (cftrain.common.representations): "
+        + representations.help_text(),
+        parse=lambda v: None if v == "default" else representations.canonical(v),
         text="default",
-        choices=("default", *(m.value for m in RepMode)),
+        choices=("default", *representations.names()),
     )
     confounder_range: tuple[ConfounderRange, ...] = ranges_option(
         "confounders drawn per training episode from this range, e.g. block_mass=0.015:0.4 "
@@ -170,23 +139,30 @@ class TrainConfig:
 
     def __post_init__(self) -> None:
         if self.rep_mode is None:
-            mode = RepMode.CONSTANT if self.variant.uses_representation else RepMode.NONE
-            object.__setattr__(self, "rep_mode", mode)
+            object.__setattr__(self, "rep_mode", self.variant.default_rep_mode)
+
+    @property
+    def arm(self) -> Representation:
+        """The representation arm of ``rep_mode`` (:mod:`cftrain.common.representations`)."""
+        return representations.get(self.rep_mode)
 
     def validate(self) -> TrainConfig:
         task_spec(self.task)
-        if self.variant.uses_representation != self.rep_mode.needs_cf_model:
-            kind = "needs" if self.rep_mode.needs_cf_model else "takes no"
+        arm = self.arm
+        if self.variant.uses_representation != arm.needs_cf_model:
+            kind = "needs" if arm.needs_cf_model else "takes no"
             raise ConfigError(
-                f"--rep-mode {self.rep_mode.value} {kind} a CF model; it goes with "
+                f"--rep-mode {arm.name} {kind} a CF model; it goes with "
                 + (
                     "cf-intervene, causalcf-iter or transfer"
-                    if self.rep_mode.needs_cf_model
+                    if arm.needs_cf_model
                     else "intervene or no-intervene"
                 )
             )
-        if self.rep_mode is RepMode.ORACLE and not self.confounder_range:
-            raise ConfigError("--rep-mode oracle needs confounders that vary: --confounder-range")
+        if arm.needs_confounder_range and not self.confounder_range:
+            raise ConfigError(
+                f"--rep-mode {arm.name} needs confounders that vary: --confounder-range"
+            )
         ranged = {r.target for r in self.confounder_range}
         if any(r.target not in ranged for r in self.heldout_corner):
             raise ConfigError("--heldout-corner names a confounder without --confounder-range")
@@ -231,7 +207,7 @@ class TrainConfig:
             **{k: v for k, v in data.items() if k in known and k not in _PARSED},
             sac=SACConfig(**sac),
             variant=Variant(data["variant"]),
-            rep_mode=RepMode.of(data["rep_mode"]) if data.get("rep_mode") else None,
+            rep_mode=representations.canonical(data["rep_mode"]) if data.get("rep_mode") else None,
             cf_model=Path(data["cf_model"]) if data.get("cf_model") else None,
             confounder_range=parse_ranges(data.get("confounder_range", [])),
             heldout_corner=parse_ranges(data.get("heldout_corner", [])),

@@ -10,35 +10,10 @@ import numpy as np
 from cfdata.data.interventions import Space
 from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.env import CausalWorldEnv
-from cftrain.common import episode_reps
-from cftrain.common.config import RepMode, TrainConfig
+from cftrain.common.config import TrainConfig
 from cftrain.common.replayable import Replayable
 from cftrain.common.sb3 import Monitor
-from cftrain.common.wrappers import (
-    AppendRepresentation,
-    EpisodeRepresentation,
-    LatchedConfounders,
-    NewGoalEveryReset,
-    RepresentationObservation,
-    ResidualAction,
-)
-
-
-def episode_rep(
-    cfg: TrainConfig, rep=None, seed: int = 0, pool: np.ndarray | None = None
-) -> episode_reps.EpisodeRep | None:
-    """The :mod:`cftrain.common.episode_reps` object of ``cfg.rep_mode`` (None for ``none``, and for
-    the modes handled by their own wrappers: ``constant``, ``probe-privileged``). ``shuffled``
-    needs its run's ``pool`` (:mod:`cftrain.common.shuffle_pool`)."""
-    if cfg.rep_mode is RepMode.ORACLE:
-        return episode_reps.OracleRep(cfg.confounder_range)
-    if cfg.rep_mode is RepMode.SHUFFLED:
-        if pool is None:
-            raise ValueError("the shuffled mode needs its run's shuffle pool")
-        return episode_reps.ShuffledRep(pool, rep.horizon, seed)
-    if cfg.rep_mode is RepMode.ONLINE:
-        return episode_reps.OnlineRep(rep.infer, rep.horizon, rep.dim)
-    return None
+from cftrain.common.wrappers import LatchedConfounders, NewGoalEveryReset, ResidualAction
 
 
 def make_env(
@@ -55,7 +30,7 @@ def make_env(
     and the representation wrapper (or None).
 
     ``rep``: a :class:`cfmodels.CausalRepresentation`; ``monitor``: the CSV file, appended to
-    when ``append``; ``pool``: the shuffled mode's pool.
+    when ``append``; ``pool``: the arm's pool (the shuffled control's).
     """
     env: gym.Env = CausalWorldEnv(
         cfg.task, space=Space.A, seed=cfg.seed, ranges=cfg.confounder_range
@@ -80,16 +55,8 @@ def make_env(
 
 
 def _with_representation(env: gym.Env, cfg: TrainConfig, rep, pool):
-    if cfg.rep_mode is RepMode.NONE:
-        return env, None
-    if cfg.rep_mode is RepMode.CONSTANT:
-        wrapper = RepresentationObservation(env, rep.constant)
-    elif cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
-        probe = PretrainedActor(cfg.task)
-        wrapper = EpisodeRepresentation(env, rep.infer, rep.horizon, probe, rep.constant)
-    else:
-        wrapper = AppendRepresentation(env, episode_rep(cfg, rep, cfg.seed, pool))
-    return wrapper, wrapper
+    wrapper = cfg.arm.wrap(env, cfg, rep, pool)
+    return (env, None) if wrapper is None else (wrapper, wrapper)
 
 
-__all__ = ["episode_rep", "make_env"]
+__all__ = ["make_env"]

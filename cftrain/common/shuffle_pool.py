@@ -13,13 +13,16 @@ the pretrained actor (what a residual agent does before it learns), encoded by t
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cfdata.base.arrays import load_npy
 from cfdata.base.errors import ConfigError
 from cfdata.recording.modes import item_seed
-from cftrain.common.config import TrainConfig
+
+if TYPE_CHECKING:  # the config imports the arms, and the shuffled arm this module
+    from cftrain.common.config import TrainConfig
 
 FILE = "shuffle_pool.npy"
 #: Episodes in a pool.

@@ -129,10 +129,13 @@ def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
     cfg = cfg.validate()
     train_cfg, path = checkpoint_of(cfg)
     names = {r.target for r in train_cfg.confounder_range}
-    oracle = train_cfg.rep_mode.value == "oracle"
+    reads_truth = train_cfg.arm.needs_confounder_range
     for p in cfg.protocols:
-        if oracle and {r.target for r in p.ranges} != names:
-            raise ConfigError(f"protocol {p.name} varies other confounders than the oracle's")
+        if reads_truth and {r.target for r in p.ranges} != names:
+            raise ConfigError(
+                f"protocol {p.name} varies other confounders than the {train_cfg.rep_mode} "
+                "agent's run"
+            )
     meta = {"label": label_of(train_cfg), "seed": cfg.seed, "run": str(cfg.run), "step": path.name}
     steps = cfg.steps or train_cfg.episode_steps
     identity = {
@@ -154,7 +157,7 @@ def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
                 continue
             agent, _ = run_agent(train_cfg, path, cfg.seed)
             result = evaluate_protocol(agent, protocol, seeds, train_cfg.task, progress, steps)
-            if oracle:  # values beyond the training ranges were shown clipped to them
+            if reads_truth:  # values beyond the training ranges were shown clipped to them
                 result["oracle_clipped"] = beyond(protocol, train_cfg.confounder_range)
             log.save(protocol.name, result)
         log.finish(meta, [p.name for p in cfg.protocols])

@@ -2,7 +2,9 @@
 
 The agent is evaluated as an :class:`cftrain.common.agent.AgentPolicy` with the representation that
 was active in the evaluated checkpoint (``rep.npy`` beside ``sac.zip``), or, for
-``--rep-mode episode`` runs, with U from a probed twin of every evaluation episode (privileged).
+``--rep-mode probe-privileged`` runs, with U from a probed twin of every evaluation episode
+(privileged): each representation arm starts its episodes as
+:mod:`cftrain.common.representations` says.
 """
 
 from __future__ import annotations
@@ -25,7 +27,6 @@ from cftrain.common.config import (
     METRICS,
     PROTOCOLS,
     EvalConfig,
-    RepMode,
     TrainConfig,
 )
 
@@ -109,88 +110,53 @@ def run_of(checkpoint: Path) -> Path:
 
 def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: bool = False):
     """The agent of a run checkpoint exactly as it trained, and the CF model active at that
-    checkpoint (or None): its representation mode and its residual over the pretrained actor."""
-    from cfdata.sim.actors import PretrainedActor
-    from cftrain.common.envs import episode_rep
+    checkpoint (or None): its representation arm and its residual over the pretrained actor."""
+    from cfdata.sim.actors import PretrainedActor  # torch, kept off the CLI's start-up
 
+    arm = cfg.arm
     rep = None
-    if cfg.rep_mode.needs_cf_model:
-        from cfmodels.rep import CausalRepresentation
+    if arm.needs_cf_model:
+        from cfmodels.rep import CausalRepresentation  # torch, kept off the CLI's start-up
 
         cf_dir = checkpoint / "cf" if (checkpoint / "cf").is_dir() else Path(cfg.cf_model)
         rep = CausalRepresentation.load(cf_dir)
     residual = Residual(PretrainedActor(cfg.task), cfg.residual_alpha) if cfg.residual else None
-    if cfg.rep_mode in (RepMode.NONE, RepMode.CONSTANT, RepMode.PROBE_PRIVILEGED):
-        constant = rep.constant if rep is not None else None
-        if cfg.rep_mode is RepMode.CONSTANT and (checkpoint / "rep.npy").is_file():
-            from cfmodels.checkpoint import load_array
+    constant = rep.constant if rep is not None else None
+    if (checkpoint / "rep.npy").is_file():  # the vector active at the checkpoint
+        from cfmodels.checkpoint import load_array  # torch, kept off the CLI's start-up
 
-            constant = load_array(checkpoint / "rep.npy").astype(np.float32)
-        width = 0 if constant is None else len(constant)
-        agent = AgentPolicy(_agent(checkpoint, width, trust_pickle), constant, residual=residual)
-    else:
-        pool = None
-        if cfg.rep_mode is RepMode.SHUFFLED:
-            from cftrain.common import shuffle_pool
-
-            pool = shuffle_pool.load(run_of(checkpoint) / shuffle_pool.FILE, rep.dim)
-        per_episode = episode_rep(cfg, rep, seed, pool)
-        model = _agent(checkpoint, per_episode.width, trust_pickle)
-        agent = AgentPolicy(model, episode_rep=per_episode, residual=residual)
+        constant = load_array(checkpoint / "rep.npy").astype(np.float32)
+    pool = arm.pool(run_of(checkpoint), cfg, rep)
+    parts = arm.agent_parts(cfg, rep, seed, pool, constant)
+    model = _agent(checkpoint, parts.width, trust_pickle)
+    agent = AgentPolicy(model, parts.constant, episode_rep=parts.episode_rep, residual=residual)
     return agent, rep
-
-
-def _true_confounders(env, names: list[str]) -> dict[str, tuple[float, ...]]:
-    """PRIVILEGED: the evaluation world's own mass and friction, for an oracle agent: what
-    pybullet holds (CausalWorld's stored copy may differ from it)."""
-    from cfdata.data.interventions import Target
-    from cfdata.sim.env import present_value
-
-    return {n: present_value(env, Target(n)) for n in names}
 
 
 def run_protocol(
     train_cfg: TrainConfig, checkpoint: Path, cfg: EvalConfig, protocol: str, progress=None
 ) -> dict:
     """One protocol through CausalWorld's pipeline with a fresh agent of a run checkpoint (so that
-    no state crosses protocols); every episode starts with what the agent's mode sees at a start.
-    Returns the protocol's scores (with the twin's start deviation for a privileged probe)."""
+    no state crosses protocols); every episode starts with what the agent's arm sees at a start
+    (:meth:`~cftrain.common.representations.base.Representation.pipeline`). Returns the
+    protocol's scores (with the twin's start deviation for a privileged probe)."""
     agent, rep = run_agent(train_cfg, checkpoint, cfg.seed, cfg.trust_pickle)
-    if train_cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
-        from cftrain.evaluation.probing import EpisodeProbe, probing_pipeline
-
-        probe = EpisodeProbe(cfg.task, cfg.seed, rep.infer, rep.horizon)
-
-        def make(**kwargs):
-            return probing_pipeline(probe, lambda u: setattr(agent, "rep", u), **kwargs)
-
-        scores = evaluate_protocol(agent, cfg, protocol, make, progress)
-        return {**scores, "probe_start_deviation": probe.deviation}
-    if agent.episode_rep is None:
+    pipeline = train_cfg.arm.pipeline(agent, rep, train_cfg, cfg.task, cfg.seed)
+    if pipeline is None:
         return evaluate_protocol(agent, cfg, protocol, progress=progress)
-    from cftrain.evaluation.probing import episode_pipeline
-
-    names = [r.target.value for r in train_cfg.confounder_range]
-
-    def on_start(obs, env) -> None:
-        info = {"confounders": _true_confounders(env, names)} if names else {}
-        agent.begin(obs, info)
-
-    return evaluate_protocol(
-        agent, cfg, protocol, lambda **kw: episode_pipeline(on_start, **kw), progress
-    )
+    scores = evaluate_protocol(agent, cfg, protocol, pipeline.make, progress)
+    return {**scores, **pipeline.extras()}
 
 
 def label_of(cfg: TrainConfig) -> str:
-    """``variant``, with the representation mode when there is one, and ``(privileged)``."""
+    """``variant``, with the representation arm unless it is the variant's default, and
+    ``(privileged)``."""
     label = cfg.variant.value
-    if cfg.rep_mode is not RepMode.NONE and not (
-        cfg.rep_mode is RepMode.CONSTANT and cfg.variant.uses_representation
-    ):
-        label += f" {cfg.rep_mode.value}"
+    if cfg.rep_mode != cfg.variant.default_rep_mode:
+        label += f" {cfg.rep_mode}"
     if cfg.residual:
         label += " residual"
-    return label + (" (privileged)" if cfg.rep_mode.privileged else "")
+    return label + (" (privileged)" if cfg.arm.privileged else "")
 
 
 @dataclass(frozen=True)

@@ -17,8 +17,8 @@ import numpy as np
 import cfdata
 import cfmodels
 from cfdata.base import jsonfile
-from cftrain.common.agent import AgentPolicy, EpisodeEncoder, Residual
-from cftrain.common.config import RepMode, TrainConfig
+from cftrain.common.agent import AgentPolicy, Residual
+from cftrain.common.config import TrainConfig
 from cftrain.common.runfolder import RunFolder
 
 STATE_FILE = "iteration.json"
@@ -96,25 +96,22 @@ class Refit:
         jsonfile.write(self.run.iterations / "history.json", state.history)
 
     def _record(self, model, rep, k: int) -> Path:
-        """``iter_triplets`` triplets with the agent acting as it trains: with the constant U,
-        or (episode mode) with U inferred from a probe of each episode's start."""
+        """``iter_triplets`` triplets with the agent acting as it trains: with its arm's vector
+        (the constant U, per-episode vectors), or with U from a probe of each episode's start."""
         cfg = self.cfg
-        from cfdata.sim.actors import PretrainedActor
-        from cftrain.common.envs import episode_rep
+        from cfdata.sim.actors import PretrainedActor  # torch, kept off the CLI's start-up
 
-        episodes = None
-        if cfg.rep_mode is RepMode.PROBE_PRIVILEGED:
-            episodes = EpisodeEncoder(rep.infer, rep.horizon, PretrainedActor(cfg.task))
-        pool = None
-        if cfg.rep_mode is RepMode.SHUFFLED:
-            from cftrain.common import shuffle_pool
-
-            pool = shuffle_pool.load(self.run.root / shuffle_pool.FILE, rep.dim)
-        per_episode = episode_rep(cfg, rep, cfg.seed * 1000 + k, pool)
+        arm = cfg.arm
+        pool = arm.pool(self.run.root, cfg, rep)
+        parts = arm.agent_parts(cfg, rep, cfg.seed * 1000 + k, pool, self.state.rep)
         residual = Residual(PretrainedActor(cfg.task), cfg.residual_alpha) if cfg.residual else None
-        fixed = cfg.rep_mode in (RepMode.CONSTANT, RepMode.PROBE_PRIVILEGED)
-        constant = self.state.rep if fixed else None
-        agent = AgentPolicy(model, constant, episodes, episode_rep=per_episode, residual=residual)
+        agent = AgentPolicy(
+            model,
+            parts.constant,
+            arm.recording_encoder(cfg, rep),
+            episode_rep=parts.episode_rep,
+            residual=residual,
+        )
         path = self.run.iterations / f"iter-{k:03d}.mcap"
         rec = cfdata.RecordConfig(
             task=cfg.task,

@@ -13,7 +13,7 @@ from cfdata.base.outputs import check_output_folder
 from cfdata.sim.sb3file import load_agent, load_replay
 from cfmodels.fitting import device_for
 from cftrain.common import replayable
-from cftrain.common.config import RepMode, TrainConfig, Variant
+from cftrain.common.config import TrainConfig, Variant
 from cftrain.common.envs import make_env
 from cftrain.common.runfolder import RunFolder
 from cftrain.common.sb3 import SAC, CallbackList, Logger, configure_logger
@@ -92,11 +92,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     run.prepare(cfg.to_json(), resume, force)
     if latest is not None:
         run.truncate_monitor(latest[0])
-    pool = None
-    if cfg.rep_mode is RepMode.SHUFFLED:  # fixed when the run starts, saved with it
-        from cftrain.common import shuffle_pool
-
-        pool = shuffle_pool.load_or_build(run.root, cfg, rep)
+    pool = cfg.arm.pool(run.root, cfg, rep, build=True)  # fixed when the run starts, kept
     env, wrapper = make_env(cfg, rep, run.monitor, append=latest is not None, pool=pool)
     if wrapper is not None and state.rep is not None and hasattr(wrapper, "set_representation"):
         wrapper.set_representation(state.rep)

@@ -9,7 +9,7 @@ from cfdata.base.errors import ConfigError
 from cfdata.data.layout import LAYOUT
 from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.ranges import parse_ranges
-from cftrain.common.config import EvalConfig, RepMode, TrainConfig, Variant
+from cftrain.common.config import EvalConfig, TrainConfig, Variant
 from cftrain.common.envs import make_env
 from cftrain.common.wrappers import ResidualAction
 from cftrain.evaluation.output import run_eval as evaluate
@@ -40,10 +40,10 @@ def test_the_residual_agent_starts_at_the_pretrained_actors_actions():
 @pytest.mark.parametrize(
     "variant,mode,width",
     [
-        (Variant.CF_INTERVENE, RepMode.ONLINE, 65),
-        (Variant.CF_INTERVENE, RepMode.SHUFFLED, 65),
-        (Variant.INTERVENE, RepMode.ORACLE, 2),
-        (Variant.INTERVENE, RepMode.NONE, 0),
+        (Variant.CF_INTERVENE, "online", 65),
+        (Variant.CF_INTERVENE, "shuffled", 65),
+        (Variant.INTERVENE, "oracle", 2),
+        (Variant.INTERVENE, "none", 0),
     ],
 )
 def test_every_mode_trains_and_evaluates_as_it_trained(variant, mode, width, cf_model, tmp_path):
@@ -52,13 +52,13 @@ def test_every_mode_trains_and_evaluates_as_it_trained(variant, mode, width, cf_
     run = tmp_path / "run"
     train(cfg, run)
     saved = json.loads((run / "config.json").read_text())
-    assert saved["rep_mode"] == mode.value and saved["confounder_range"] == [str(r) for r in WIDE]
+    assert saved["rep_mode"] == mode and saved["confounder_range"] == [str(r) for r in WIDE]
     assert TrainConfig.from_json(saved) == cfg
-    assert (run / "shuffle_pool.npy").is_file() == (mode is RepMode.SHUFFLED)
+    assert (run / "shuffle_pool.npy").is_file() == (mode == "shuffled")
     result = evaluate(EvalConfig(run=run, protocols=("P0",), episodes=1))
     scores = json.loads((result.out / "scores.json").read_text())
     assert 0.0 <= scores["protocols"]["P0"]["full_integrated"]["mean"] <= 1.0
-    assert ("(privileged)" in scores["label"]) == mode.privileged
+    assert ("(privileged)" in scores["label"]) == cfg.arm.privileged
     from cftrain.common.sb3 import SAC
 
     model = SAC.load(run / "checkpoints/step-000000150/sac.zip")
@@ -68,9 +68,9 @@ def test_every_mode_trains_and_evaluates_as_it_trained(variant, mode, width, cf_
 @pytest.mark.parametrize(
     "kw,message",
     [
-        (dict(variant=Variant.INTERVENE, rep_mode=RepMode.ORACLE), "needs confounders that vary"),
-        (dict(variant=Variant.INTERVENE, rep_mode=RepMode.ONLINE), "needs a CF model"),
-        (dict(variant=Variant.CF_INTERVENE, rep_mode=RepMode.ORACLE, cf_model="m"), "takes no"),
+        (dict(variant=Variant.INTERVENE, rep_mode="oracle"), "needs confounders that vary"),
+        (dict(variant=Variant.INTERVENE, rep_mode="online"), "needs a CF model"),
+        (dict(variant=Variant.CF_INTERVENE, rep_mode="oracle", cf_model="m"), "takes no"),
         (dict(heldout_corner=WIDE[:1]), "without --confounder-range"),
         (dict(residual_alpha=0.0), "--residual-alpha"),
         (dict(episode_steps=0), "--episode-steps"),

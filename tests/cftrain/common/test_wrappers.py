@@ -2,16 +2,20 @@ import numpy as np
 import pytest
 
 from cfdata.base.errors import ConfigError
+from cfdata.data.interventions import current_value
 from cfdata.data.layout import LAYOUT
 from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.ranges import parse_ranges
 from cftrain.common.wrappers import (
     EpisodeRepresentation,
+    LatchedConfounders,
     NewGoalEveryReset,
     RepresentationObservation,
 )
 
 GOAL = LAYOUT.slice("goal_block.cartesian_position")
+WIDE = parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")
 
 
 def test_representation_is_appended_exactly():
@@ -61,4 +65,30 @@ def test_episode_representation_probes_then_restarts_from_the_same_start():
     assert np.array_equal(obs[LAYOUT.dim :], window[-1, :3])
     assert not np.array_equal(window[0], window[-1])  # the probe moved the robot
     assert env.unwrapped.step_index == 0 and env.probe_steps == horizon - 1
+    env.close()
+
+
+def test_latched_confounders_are_seeded_and_read_back_from_the_simulator():
+    env = LatchedConfounders(NewGoalEveryReset(CausalWorldEnv(seed=0, ranges=WIDE)), WIDE)
+    draws = []
+    for seed in (4, 4, 5):
+        _, info = env.reset(seed=seed)
+        state = env.unwrapped.state_variables()
+        for r in WIDE:
+            assert info["confounders"][r.target.value] == current_value(r.target, state)
+            assert r.contains(info["confounders"][r.target.value][0])
+        draws.append(info["confounders"])
+    assert draws[0] == draws[1] != draws[2]
+    env.close()
+
+
+def test_a_held_out_corner_is_never_drawn():
+    corner = parse_ranges("block_mass=0.1:0.4,floor_friction=0.5:1.2")
+
+    def excluded(values):
+        return all(r.contains(values[r.target.value][0]) for r in corner)
+
+    env = LatchedConfounders(CausalWorldEnv(seed=1, ranges=WIDE), WIDE, excluded)
+    for seed in range(20):
+        assert not excluded(env.reset(seed=seed)[1]["confounders"])
     env.close()

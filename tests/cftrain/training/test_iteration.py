@@ -13,7 +13,7 @@ from cfdata.sim.env import CausalWorldEnv
 from cfdata.sim.rollout import window
 from cfmodels.rep import CausalRepresentation
 from cftrain.common.agent import AgentPolicy, EpisodeEncoder
-from cftrain.common.config import RepMode, Variant
+from cftrain.common.config import Variant
 from cftrain.training.sac import train
 from tests.helpers import tiny
 
@@ -31,7 +31,7 @@ def _history(run):
 
 def test_an_episode_mode_agent_records_with_the_u_of_each_episode(cf_model, tmp_path):
     run = tmp_path / "run"
-    train(tiny(Variant.CF_INTERVENE, cf_model, rep_mode=RepMode.PROBE_PRIVILEGED), run)
+    train(tiny(Variant.CF_INTERVENE, cf_model, rep_mode="probe-privileged"), run)
     rep = CausalRepresentation.load(cf_model)
     model = SAC.load(run / "checkpoints/step-000000150/sac.zip", device="cpu")
     probe = PretrainedActor("pushing")

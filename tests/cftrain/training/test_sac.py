@@ -6,7 +6,7 @@ import pytest
 from stable_baselines3 import SAC
 
 from cfdata.base.errors import ConfigError
-from cftrain.common.config import RepMode, Variant
+from cftrain.common.config import Variant
 from cftrain.common.runfolder import RunFolder
 from cftrain.training.curve import read_monitor
 from cftrain.training.sac import train
@@ -27,7 +27,7 @@ def test_plain_variants_train_and_checkpoint(variant, tmp_path):
     assert (tmp_path / "run/curve.png").read_bytes()[:4] == b"\x89PNG"
 
 
-@pytest.mark.parametrize("mode", [RepMode.CONSTANT, RepMode.PROBE_PRIVILEGED])
+@pytest.mark.parametrize("mode", ["constant", "probe-privileged"])
 def test_cf_intervene_reads_the_representation(mode, cf_model, tmp_path):
     train(tiny(Variant.CF_INTERVENE, cf_model, rep_mode=mode), tmp_path / "run")
     folder = tmp_path / "run/checkpoints/step-000000150"
@@ -36,7 +36,7 @@ def test_cf_intervene_reads_the_representation(mode, cf_model, tmp_path):
     assert model.observation_space.shape == (56 + len(rep),)
     buffer_obs = model.replay_buffer.observations if model.replay_buffer else None
     assert buffer_obs is None or buffer_obs.shape[-1] == 56 + len(rep)
-    if mode is RepMode.CONSTANT:
+    if mode == "constant":
         assert np.array_equal(rep, np.load(cf_model / "causal_rep.npy"))
 
 

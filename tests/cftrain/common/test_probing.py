@@ -6,7 +6,7 @@ from cfdata.data.interventions import Space
 from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.rollout import window
 from cfdata.sim.world import WorldSpec, benchmark
-from cftrain.evaluation.probing import EpisodeProbe, keeping_protocol
+from cftrain.common.probing import EpisodeProbe, keeping_protocol
 
 GOAL = {"goal_block": {"cylindrical_position": np.array([0.08, 1.0, 0.0325])}}
 

@@ -1,4 +1,5 @@
-"""Per-episode representations inside CausalWorld's evaluation pipeline (``--rep-mode episode``).
+"""Per-episode representations inside CausalWorld's evaluation pipeline (``--rep-mode
+probe-privileged``, and the arms that begin each episode: online, shuffled, oracle).
 
 The pipeline gives no hook to probe and restart inside its episodes, so the probe runs in a twin
 CausalWorld: every protocol is wrapped so that the interventions it hands the pipeline at an
@@ -12,8 +13,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from cfdata.data.interventions import Space
+from cfdata.data.interventions import Space, Target
 from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.env import present_value
 from cfdata.sim.world import WorldSpec, evaluation_module
 from cftrain.common.agent import EpisodeEncoder
 
@@ -98,3 +100,9 @@ def probing_pipeline(probe: EpisodeProbe, on_start, **kwargs):
     return episode_pipeline(
         lambda obs, env: on_start(probe.infer(obs, env.protocol.last)), **kwargs
     )
+
+
+def true_confounders(env, names: list[str]) -> dict[str, tuple[float, ...]]:
+    """PRIVILEGED: the evaluation world's own mass and friction, for an oracle agent: what
+    pybullet holds (CausalWorld's stored copy may differ from it)."""
+    return {n: present_value(env, Target(n)) for n in names}
