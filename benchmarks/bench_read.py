@@ -21,7 +21,7 @@ from common import best_of  # noqa: E402
 
 from cfdata.format import schema  # noqa: E402
 from cfdata.format.reader import open_recording  # noqa: E402
-from cfdata.recording.config import NO_INTERVENTION, Mode, RecordConfig  # noqa: E402
+from cfdata.recording.config import NO_INTERVENTION, RecordConfig  # noqa: E402
 from cfdata.recording.recorder import record  # noqa: E402
 
 
@@ -34,7 +34,7 @@ def main() -> None:
     n = 4 if args.quick else 24
     path = record(
         RecordConfig(
-            mode=Mode.PLAIN,
+            mode="plain",
             count=n,
             confounders=(),
             intervene=NO_INTERVENTION,  # every episode from the default start

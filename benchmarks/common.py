@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.data.interventions import Target
-from cfdata.recording.config import Mode, RecordConfig
+from cfdata.recording.config import RecordConfig
 from cfdata.sim.env import CausalWorldEnv
 from cfdata.sim.policy import Policy
 
@@ -61,7 +61,7 @@ def plain_config(episodes: int, out: Path) -> RecordConfig:
     # The goal is named although it is plain mode's default: the timed work stays what
     # :func:`bare_plain` does (a goal latched at every reset, on both sides) whatever the default.
     return RecordConfig(
-        mode=Mode.PLAIN, count=episodes, out=out, confounders=(), intervene=Target.GOAL_POSE
+        mode="plain", count=episodes, out=out, confounders=(), intervene=Target.GOAL_POSE
     )
 
 

@@ -39,7 +39,7 @@ def record(
 
     with shell.guard("finished episodes are kept in the .partial file(s)"):
         config = config.validate()
-        with shell.counter(f"recording {config.mode.value}", config.count) as advance:
+        with shell.counter(f"recording {config.mode}", config.count) as advance:
             paths = run(config, progress=advance, force=force)
         notice = identical_notice(config, paths)
     if notice is not None:

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from cfdata.recording.config import NO_INTERVENTION, Mode
+from cfdata.recording.config import NO_INTERVENTION
 from tests.helpers import fit_model, make, once
 
 
@@ -40,7 +40,7 @@ def cf_file(rec_dir) -> Path:
 
 @pytest.fixture(scope="session")
 def paper_file(rec_dir) -> Path:
-    return _recording(rec_dir, "paper", mode=Mode.PAPER, paper_epoch=2)
+    return _recording(rec_dir, "paper", mode="paper", paper_epoch=2)
 
 
 @pytest.fixture(scope="session")
@@ -49,7 +49,7 @@ def plain_file(rec_dir) -> Path:
     return _recording(
         rec_dir,
         "plain",
-        mode=Mode.PLAIN,
+        mode="plain",
         count=2,
         episode_steps=25,
         confounders=(),

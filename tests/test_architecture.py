@@ -59,7 +59,7 @@ def test_the_import_contracts_hold():
 VIOLATIONS = {
     "cftrain -> cfmodels -> cfdata, never upwards": ("cfdata/base/errors.py", "import cftrain"),
     "cfdata's layers point down: cli, shell, recording | export | viz, sim | reports, datasets, "
-    "format, data, base": ("cfdata/sim/rollout.py", "import cfdata.recording.modes"),
+    "format, data, base": ("cfdata/sim/rollout.py", "import cfdata.recording.items"),
     "cftrain's layers point down: cli, sweeps, analysis, training | evaluation, common": (
         "cftrain/evaluation/protocols.py",
         "import cftrain.training.curve",
@@ -71,7 +71,7 @@ VIOLATIONS = {
     "the base install (data, format, datasets, reports, Parquet export, shell, base) imports no "
     "simulator": ("cfdata/reports/card.py", "import pybullet"),
     "cfmodels imports no simulator, SB3 or Ray": ("cfmodels/config.py", "import stable_baselines3"),
-    "torch never in cfdata": ("cfdata/recording/modes.py", "import torch"),
+    "torch never in cfdata": ("cfdata/recording/items.py", "import torch"),
     "typer only in the command-line modules": ("cfdata/sim/env.py", "import typer"),
     "rerun only in the viz modules": ("cftrain/training/sac.py", "import rerun"),
     "ray only in the Ray modules": ("cftrain/sweeps/sweep.py", "import ray"),

@@ -5,21 +5,17 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from enum import StrEnum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from cfdata.base.errors import ConfigError
 from cfdata.base.options import option
 from cfdata.data.targets import Space, Target, parse_targets
 from cfdata.data.tasks import TASK_NAMES, task_spec
+from cfdata.recording import modes
 from cfdata.sim.ranges import ConfounderRange, ranges_option
 
-
-class Mode(StrEnum):
-    """``counterfactual``: CoPhy triplets done right. ``paper``: the reference code's data
-    generation. ``plain``: ordinary full episodes, a new goal at every reset by default."""
-
-    COUNTERFACTUAL = "counterfactual"
-    PAPER = "paper"
-    PLAIN = "plain"
+if TYPE_CHECKING:
+    from cfdata.recording.modes.base import RecordingMode
 
 
 class Factual(StrEnum):
@@ -31,8 +27,16 @@ class Factual(StrEnum):
     SAMPLED_ALL = "sampled-all"
     CANONICAL = "canonical"
 
+    @property
+    def start_targets(self) -> tuple[Target, ...]:
+        """What is drawn anew at A's start (besides the latched confounders)."""
+        return {
+            Factual.CANONICAL: (),
+            Factual.SAMPLED: (Target.GOAL_POSE,),
+            Factual.SAMPLED_ALL: (Target.GOAL_POSE, Target.BLOCK_POSE),
+        }[self]
 
-DEFAULT_CONFOUNDERS = (Target.BLOCK_MASS, Target.FLOOR_FRICTION)
+
 #: One 10 s episode at skip_frame 3.
 EPISODE_STEPS = 834
 
@@ -70,7 +74,11 @@ class RecordConfig:
     """Everything that determines a recording. The same config records the same data."""
 
     task: str = option("pushing", "the task", choices=TASK_NAMES)
-    mode: Mode = option(Mode.COUNTERFACTUAL, "counterfactual, paper or plain")
+    mode: str = option(
+        "counterfactual",
+        "the recording mode (cfdata.recording.modes): " + modes.help_text(),
+        choices=tuple(modes.names()),
+    )
     count: int = option(10, "triplets, or episodes in plain mode")
     horizon: int = option(30, "T: observations in AB (A first); D holds the T-1 that follow C")
     actor: str = option("pretrained", "pretrained, random or an SB3 .zip")
@@ -127,16 +135,22 @@ class RecordConfig:
     )
 
     def __post_init__(self) -> None:
+        mode = self.recording_mode
         if self.confounders is None:
-            default = DEFAULT_CONFOUNDERS if self.mode is Mode.COUNTERFACTUAL else ()
-            object.__setattr__(self, "confounders", default)
+            object.__setattr__(self, "confounders", mode.default_confounders)
         if self.intervene is None:
             object.__setattr__(self, "intervene", DEFAULT_INTERVENTION)
-        elif self.intervene == NO_INTERVENTION and self.mode is not Mode.PLAIN:
+        elif self.intervene == NO_INTERVENTION and mode.needs_do_intervention:
+            without = ", ".join(n for n in modes.names() if not modes.get(n).needs_do_intervention)
             raise ConfigError(
-                f"--intervene none: a {self.mode.value} triplet needs a do-intervention "
-                "(goal_pose by default); no intervention is for plain mode"
+                f"--intervene none: a {mode.name} triplet needs a do-intervention "
+                f"(goal_pose by default); no intervention is for {without} mode"
             )
+
+    @property
+    def recording_mode(self) -> RecordingMode:
+        """The mode of ``mode`` (:mod:`cfdata.recording.modes`)."""
+        return modes.get(self.mode)
 
     @property
     def do_target(self) -> Target | None:
@@ -171,22 +185,9 @@ class RecordConfig:
                 )
         if self.start_time is not None and not 0 <= self.start_time < 4e9:
             raise ConfigError(f"--start-time must be a Unix time in seconds, got {self.start_time}")
-        if self.mode is not Mode.PAPER and self.intervene in self.confounders:
-            plain = "; in plain mode add --intervene none" if self.mode is Mode.PLAIN else ""
-            raise ConfigError(
-                f"{self.intervene} cannot be both a confounder and the do-intervention{plain}"
-            )
         if Space.RANGE in (self.space, self.intervene_space):
             raise ConfigError("give explicit ranges with --confounder-range, not --space range")
-        unlatched = [str(r) for r in self.confounder_range if r.target not in self.confounders]
-        if unlatched and self.mode is not Mode.PAPER:
-            raise ConfigError(
-                f"a range for a confounder that is not latched: {', '.join(unlatched)}"
-            )
-        if self.mode is Mode.PAPER and any(
-            r.target is not Target.BLOCK_MASS for r in self.confounder_range
-        ):
-            raise ConfigError("paper mode latches block_mass only; a range can name only it")
+        self.recording_mode.check(self)
         if self.out.suffix != ".mcap":
             raise ConfigError(f"--out must end in .mcap, got {self.out}")
         return self

@@ -19,7 +19,7 @@ from cfdata.base.errors import CfdataError, ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.datasets.manifest import manifest_path, write_manifest
 from cfdata.format.writer import partial_path
-from cfdata.recording.config import Mode, RecordConfig
+from cfdata.recording.config import RecordConfig
 from cfdata.recording.shard import record_shard, shard_items, shard_paths
 from cfdata.sim.policy import Policy
 
@@ -108,7 +108,11 @@ def identical_notice(cfg: RecordConfig, paths: list[Path]) -> str | None:
     """One line to show when every episode of the plain recording ``cfg`` wrote into ``paths``
     is the same (``cfdata record`` prints it on stderr); None otherwise, for the other modes
     (whose episodes always differ) and for shards not on this machine."""
-    if cfg.mode is not Mode.PLAIN or cfg.count < 2 or not all(p.is_file() for p in paths):
+    if (
+        cfg.recording_mode.counts != "episodes"
+        or cfg.count < 2
+        or not all(p.is_file() for p in paths)
+    ):
         return None
     n = identical_episodes(paths)
     if n == 0:

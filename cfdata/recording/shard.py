@@ -20,7 +20,7 @@ from cfdata.format.denormalise import Denormaliser
 from cfdata.format.header import RecordingHeader
 from cfdata.format.writer import RecordingWriter
 from cfdata.recording.config import RecordConfig
-from cfdata.recording.modes import ItemGenerator
+from cfdata.recording.items import ItemGenerator
 from cfdata.reports.card import descriptive_header
 from cfdata.sim.actors import load_actor
 from cfdata.sim.env import CausalWorldEnv
@@ -57,7 +57,7 @@ def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> RecordingHeade
     spaces = {s.value: env.space_dict(s) for s in (Space.A, Space.B)}
     return RecordingHeader(
         task=cfg.task,
-        mode=cfg.mode.value,
+        mode=cfg.mode,
         config=cfg.to_json(),
         shard=shard,
         shards=cfg.workers,

@@ -16,7 +16,7 @@ from cfdata.format import schema
 from cfdata.format.bounded import indexed_messages, open_bounded
 from cfdata.format.integrity import check_file
 from cfdata.format.reader import Recording, open_recording
-from cfdata.recording.config import Mode
+from cfdata.recording import modes
 
 #: Pushing couples block and goal size and re-centres both at z = h/2.
 _SIZE_VARIABLES = (
@@ -92,7 +92,7 @@ def _check_triplets(rec: Recording, report: Report) -> None:
             continue
         if len(t.d) != len(t.ab) - 1:
             report.problems.append(f"triplet {t.index}: |D| = {len(t.d)} but |AB| = {len(t.ab)}")
-        if rec.mode == Mode.COUNTERFACTUAL.value:
+        if rec.mode in modes.names() and modes.get(rec.mode).same_start:
             free = _free_dims(t.intervention.intervention.target)
             diff = np.abs(t.ab[0] - t.c)[~free].max()
             if diff > 0:

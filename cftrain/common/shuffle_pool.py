@@ -19,7 +19,7 @@ import numpy as np
 
 from cfdata.base.arrays import load_npy
 from cfdata.base.errors import ConfigError
-from cfdata.recording.modes import item_seed
+from cfdata.recording.seeds import item_seed
 
 if TYPE_CHECKING:  # the config imports the arms, and the shuffled arm this module
     from cftrain.common.config import TrainConfig

@@ -19,7 +19,7 @@ import numpy as np
 from cfdata.base.errors import ConfigError
 from cfdata.data.interventions import Space
 from cfdata.recording.config import EPISODE_STEPS
-from cfdata.recording.modes import item_seed
+from cfdata.recording.seeds import item_seed
 from cfdata.sim.env import CausalWorldEnv
 from cfdata.sim.policy import Policy
 from cfdata.sim.ranges import ConfounderRange

@@ -18,7 +18,7 @@ from cfdata.base import jsonfile
 from cfdata.base.errors import CfdataError, ConfigError
 from cfdata.data.layout import LAYOUT
 from cfdata.recording.config import EPISODE_STEPS
-from cfdata.recording.modes import item_seed
+from cfdata.recording.seeds import item_seed
 from cfdata.sim.policy import Policy
 from cfdata.sim.world import WorldSpec, benchmark, evaluation_module
 from cftrain.common.agent import AgentPolicy, Residual

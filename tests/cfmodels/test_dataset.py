@@ -48,10 +48,9 @@ def test_split_is_disjoint_seeded_and_holds_out_the_heaviest(fit_file):
 def test_paper_windows_never_straddle_the_split(tmp_path):
     """Paper mode repeats one AB window per block of one mass: the split keeps each window's
     copies on one side."""
-    from cfdata.recording.config import Mode
     from tests.helpers import make
 
-    path = make(tmp_path, "paper-split", mode=Mode.PAPER, count=8, horizon=5, paper_epoch=4)
+    path = make(tmp_path, "paper-split", mode="paper", count=8, horizon=5, paper_epoch=4)
     data = dataset.load([path])
     groups = dataset.ab_groups(data.ab)
     assert len(set(groups.tolist())) == 2  # two blocks of four identical windows

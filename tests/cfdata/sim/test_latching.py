@@ -6,17 +6,17 @@ import pytest
 from mcap.reader import make_reader
 
 from cfdata.data.interventions import Target
-from cfdata.recording.config import Factual, Mode, RecordConfig, parse_confounders
+from cfdata.recording.config import Factual, RecordConfig, parse_confounders
 from cfdata.recording.recorder import record
 from cfdata.sim.env import CausalWorldEnv
 
 MODES = {
-    "counterfactual-sampled": {"mode": Mode.COUNTERFACTUAL, "factual": Factual.SAMPLED},
-    "counterfactual-sampled-all": {"mode": Mode.COUNTERFACTUAL, "factual": Factual.SAMPLED_ALL},
-    "counterfactual-canonical": {"mode": Mode.COUNTERFACTUAL, "factual": Factual.CANONICAL},
-    "paper": {"mode": Mode.PAPER},
+    "counterfactual-sampled": {"mode": "counterfactual", "factual": Factual.SAMPLED},
+    "counterfactual-sampled-all": {"mode": "counterfactual", "factual": Factual.SAMPLED_ALL},
+    "counterfactual-canonical": {"mode": "counterfactual", "factual": Factual.CANONICAL},
+    "paper": {"mode": "paper"},
     "plain": {
-        "mode": Mode.PLAIN,
+        "mode": "plain",
         "confounders": parse_confounders("block_mass,floor_friction"),
         "intervene": Target.GOAL_POSE,
         "episode_steps": 20,

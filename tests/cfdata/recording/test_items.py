@@ -6,7 +6,8 @@ import pytest
 from cfdata.base.errors import InterventionError
 from cfdata.data.interventions import Space, Target, bounds, current_value
 from cfdata.recording.config import Factual, RecordConfig
-from cfdata.recording.modes import ItemGenerator, item_seed
+from cfdata.recording.items import ItemGenerator
+from cfdata.recording.seeds import item_seed
 from cfdata.sim.actors import RandomActor
 from cfdata.sim.env import CausalWorldEnv
 
@@ -63,6 +64,6 @@ def test_refused_interventions_are_redrawn_until_the_limit(env):
         raise InterventionError("refused")
 
     with pytest.raises(InterventionError, match="no feasible goal_pose in 3 draws"):
-        gen._retry(refuse, "goal_pose")
+        gen.retry(refuse, "goal_pose")
     assert len(calls) == 3
-    assert gen._retry(lambda: "ok", "goal_pose") == "ok"
+    assert gen.retry(lambda: "ok", "goal_pose") == "ok"

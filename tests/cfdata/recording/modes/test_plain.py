@@ -15,9 +15,10 @@ from cfdata.data.interventions import Space, Target, bounds
 from cfdata.data.layout import LAYOUT
 from cfdata.data.records import Episode
 from cfdata.format.reader import open_recording
-from cfdata.recording.config import NO_INTERVENTION, Mode, RecordConfig
+from cfdata.recording.config import NO_INTERVENTION, RecordConfig
 from cfdata.sim.env import CausalWorldEnv
 from tests.cli import invoke, one_line_error
+from tests.helpers import make
 
 GOAL = LAYOUT.slice("goal_block.cartesian_position")
 NOTICE = "cfdata: all 3 episodes are identical"
@@ -102,10 +103,33 @@ def test_intervene_none_records_the_default_start_every_time_and_says_so(tmp_pat
 
 
 def test_the_config_keeps_none_and_defaults_to_a_goal(tmp_path):
-    cfg = RecordConfig(mode=Mode.PLAIN)
+    cfg = RecordConfig(mode="plain")
     assert cfg.intervene is Target.GOAL_POSE and cfg.to_json()["intervene"] == "goal_pose"
-    none = RecordConfig(mode=Mode.PLAIN, intervene=NO_INTERVENTION)
+    none = RecordConfig(mode="plain", intervene=NO_INTERVENTION)
     assert none.do_target is None and none.to_json()["intervene"] is None
     assert replace(none, seed=3).do_target is None  # replace() runs __post_init__ again
     args = ("record", "--mode", "plain", "--confounders", "goal_pose", "--out", tmp_path / "x")
     assert "both a confounder and the do-intervention" in one_line_error(invoke(app, *args))
+
+
+def test_plain_mode_has_episodes_and_no_triplets(plain_file):
+    rec = open_recording(plain_file)
+    eps = list(rec.episodes())
+    assert [len(e) for e in eps] == [25, 25] and not list(rec.triplets())
+    assert all(e.role == "plain" for e in eps)
+
+
+def test_plain_mode_new_goal_every_episode(tmp_path):
+    rec = open_recording(
+        make(
+            tmp_path,
+            "goals",
+            mode="plain",
+            count=2,
+            episode_steps=3,
+            confounders=(),
+            intervene=Target.GOAL_POSE,
+        )
+    )
+    goals = [e.interventions[0].value_after for e in rec.episodes()]
+    assert goals[0] != goals[1]

@@ -1,0 +1,109 @@
+"""One recording's items: each item index turns into finished episodes and triplet links, by the
+recording mode's own code (:mod:`cfdata.recording.modes`), with the helpers here.
+
+An item (a triplet, or a plain episode) is generated from its own seed, derived from the run seed
+and the item index only, so the data does not depend on how items are split across workers.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from cfdata.base.errors import InterventionError
+from cfdata.data.interventions import Intervention, Scope, Target
+from cfdata.data.records import Episode, Role
+from cfdata.recording import modes
+from cfdata.recording.modes.base import ItemResult
+from cfdata.recording.seeds import item_seed
+from cfdata.sim.actors import RandomActor
+from cfdata.sim.env import CausalWorldEnv
+from cfdata.sim.policy import Policy
+from cfdata.sim.rollout import Rollout
+
+if TYPE_CHECKING:  # the config names the modes, and the modes build with this module
+    from cfdata.recording.config import RecordConfig
+
+
+class ItemGenerator:
+    """Generates the items (triplets or plain episodes) of one recording in one process."""
+
+    def __init__(self, cfg: RecordConfig, env: CausalWorldEnv, actor: Policy) -> None:
+        self.cfg = cfg
+        self.env = env
+        self.actor = actor
+
+    def item(self, index: int) -> ItemResult:
+        seed = item_seed(self.cfg.seed, index)
+        self.env.rng = np.random.default_rng(seed)
+        if isinstance(self.actor, RandomActor):
+            self.actor.rng = np.random.default_rng(item_seed(self.cfg.seed, index, 1))
+        return modes.get(self.cfg.mode).item(self, index, seed)
+
+    # -- what the modes build with ------------------------------------------------------------
+    def confounders(self) -> list[Intervention]:
+        return [self.env.sample(t, self.cfg.space) for t in self.cfg.confounders]
+
+    def retry(self, attempt, what: str):
+        """``attempt()`` until CausalWorld accepts it (each try draws anew), at most
+        ``cfg.max_attempts`` times."""
+        for _ in range(self.cfg.max_attempts):
+            try:
+                return attempt()
+            except InterventionError:
+                continue
+        raise InterventionError(f"no feasible {what} in {self.cfg.max_attempts} draws")
+
+    def sampled_reset(self, fixed: list[Intervention], targets: list[Target]) -> np.ndarray:
+        """Reset with ``fixed`` latched plus fresh samples of ``targets``, resampling refusals."""
+
+        def attempt() -> np.ndarray:
+            drawn = [self.env.sample(t, self.cfg.intervene_space) for t in targets]
+            return self.env.reset(options={"interventions": [*fixed, *drawn]})[0]
+
+        return self.retry(attempt, ", ".join(targets))
+
+    def latch_sampled(self, target: Target) -> np.ndarray:
+        return self.retry(
+            lambda: self.env.latch(self.env.sample(target, self.cfg.intervene_space)), target
+        )
+
+    def intervene_sampled(self, target: Target, step: int) -> np.ndarray:
+        space = self.cfg.intervene_space
+        return self.retry(
+            lambda: self.env.intervene(self.env.sample(target, space, scope=Scope.STEP, step=step)),
+            target,
+        )
+
+    def episode(
+        self,
+        index: int,
+        role: Role,
+        seed: int,
+        r: Rollout,
+        triplet: int,
+        confounders: dict,
+        initial: dict,
+    ) -> Episode:
+        return Episode(
+            episode=index,
+            role=role,
+            seed=seed,
+            task=self.cfg.task,
+            actor=self.actor.name,
+            observations=r.observations,
+            actions=r.actions,
+            rewards=r.rewards,
+            fractional_success=r.fractional_success,
+            times=np.arange(len(r.observations)) * self.env.dt,
+            triplet=triplet,
+            confounders=confounders,
+            world_params=self.env.world_params(),
+            task_params=self.env.task_params(),
+            initial_state=initial,
+            interventions=tuple(self.env.events),
+        )
+
+    def confounder_values(self, ivs: list[Intervention]) -> dict[str, tuple[float, ...]]:
+        return {iv.target.value: iv.value for iv in ivs}

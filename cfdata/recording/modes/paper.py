@@ -1,0 +1,60 @@
+"""``paper``: the reference code's data generation, one episode per triplet with a mid-episode
+do-intervention."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from cfdata.base.errors import ConfigError
+from cfdata.data.records import Role, TripletLink
+from cfdata.data.targets import Target
+from cfdata.recording.modes.base import ItemResult, RecordingMode
+from cfdata.recording.seeds import item_seed
+from cfdata.sim.rollout import rollout
+
+
+class Paper(RecordingMode):
+    name = "paper"
+    summary = "the reference code's data generation (a goal do-intervention mid-episode)"
+
+    def check(self, cfg) -> None:
+        """Block mass is the only thing latched (per epoch); a range can name only it."""
+        if any(r.target is not Target.BLOCK_MASS for r in cfg.confounder_range):
+            raise ConfigError("paper mode latches block_mass only; a range can name only it")
+
+    def item(self, gen, index: int, seed: int) -> ItemResult:
+        """The reference: AB = steps 1..T from the default start, a goal do-intervention at step T
+        mid-episode gives C, D = the next T-1 steps. Block mass is latched once per epoch (the
+        reference meant to; its per-epoch intervention was undone by the next reset)."""
+        cfg = gen.cfg
+        env = gen.env
+        epoch_rng = np.random.default_rng(item_seed(cfg.seed, index // cfg.paper_epoch, 2))
+        env.rng, item_rng = epoch_rng, env.rng
+        mass = env.sample(Target.BLOCK_MASS, cfg.space)  # its range, when one is given
+        env.rng = item_rng
+        obs0, _ = env.reset(options={"interventions": [mass]})
+        initial = env.state_variables()
+        first = rollout(env, gen.actor, obs0, cfg.horizon)
+        t = len(first.actions)
+        obs_c = gen.intervene_sampled(cfg.intervene, t)
+        do_event = len(env.events) - 1
+        second = rollout(env, gen.actor, obs_c, cfg.horizon - 1, start=False)
+        values = gen.confounder_values([mass])
+        ep = gen.episode(index, Role.FACTUAL, seed, first.extend(second), index, values, initial)
+        link = TripletLink(
+            index=index,
+            seed=seed,
+            factual_episode=index,
+            ab_start=1,
+            ab_length=t,
+            counterfactual_episode=index,
+            c_index=t,
+            d_length=len(second.actions),
+            intervention_target=cfg.intervene.value,
+            confounders=values,
+            intervention_event=do_event,
+        )
+        return ItemResult([ep], [link])
+
+
+MODE = Paper()
