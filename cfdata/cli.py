@@ -1,6 +1,9 @@
 """``cfdata``: record, inspect, validate, recover and export counterfactual CausalWorld
 recordings."""
 
+# Each command imports the code that does its work when it runs, so that the command line
+# (``--help``, completion, a usage error) starts without it.
+
 from __future__ import annotations
 
 import json

@@ -79,6 +79,7 @@ class TripletArrays:
 
 
 def _decode(path: Path, key: str) -> pa.Table:
+    # mcap, lz4: imported where used, not at start-up
     from cfdata.format.reader import open_recording
 
     rec = open_recording(path)

@@ -1,5 +1,8 @@
 """``cfmodels``: fit the counterfactual model, evaluate it, export the causal representation."""
 
+# Each command imports the code that does its work when it runs, so that the command line
+# (``--help``, completion, a usage error) starts without it.
+
 from __future__ import annotations
 
 import json

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields, replace
 from enum import StrEnum
 
@@ -81,7 +82,6 @@ class FitConfig:
             raise ConfigError("val fraction must be in (0, 1) and holdout fraction in [0, 1)")
         if self.lr <= 0:
             raise ConfigError(f"learning rate must be positive, got {self.lr}")
-        import math
 
         weights = (self.loss.reconstruct_b, self.loss.contrastive)
         if not all(math.isfinite(w) and w >= 0 for w in weights):

@@ -7,7 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cfmodels import predict, probes
+from cfdata.base.errors import ConfigError
+from cfmodels import checkpoint, dataset, predict, probes
 from cfmodels.config import FitConfig
 from cfmodels.dataset import Split, TripletSet
 from cfmodels.metrics import prediction_metrics
@@ -138,8 +139,6 @@ def evaluate_files(
 ) -> dict:
     """``cfmodels eval``: :func:`evaluate` of the model in ``model_dir`` on every triplet of
     ``files``, with the counts of triplets and files."""
-    from cfdata.base.errors import ConfigError
-    from cfmodels import checkpoint, dataset
 
     if seed < 0:
         raise ConfigError(f"--seed must be 0 or more, got {seed}")

@@ -24,6 +24,7 @@ from cfmodels.evaluate import fit_metrics, flat_u
 from cfmodels.model import CFModel
 from cfmodels.normaliser import Normaliser
 from cfmodels.objectives import Objective
+from cfmodels.plot import plot_history
 from cfmodels.tblog import TB_DIR, EpochLog
 
 #: ``progress(batches_done, running_terms)`` after every batch.
@@ -302,7 +303,6 @@ def _fit(data, cfg, out, resume, progress, on_start, start=None, tb=None) -> Fit
 def write_outputs(out: Path, metrics: dict, constant_u: np.ndarray) -> None:
     """The fit's own files beside the model: ``metrics.json`` (strict JSON: a NaN is
     ``null``), ``causal_rep.npy`` (mean U over the training triplets, (K*H,)), ``curves.png``."""
-    from cfmodels.plot import plot_history
 
     jsonfile.write(out / "metrics.json", metrics)
     checkpoint.save_rep(out, constant_u)

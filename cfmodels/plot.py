@@ -11,9 +11,11 @@ from cfdata.data.layout import LAYOUT
 
 def plot_history(history: list[dict], path: Path) -> None:
     """One panel per objective term, training and validation per epoch, log scale."""
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib.pyplot as plt
 
     terms = list(history[0]["train"]) if history else ["loss"]
@@ -43,9 +45,11 @@ def plot_trajectories(
 ) -> None:
     """Top view of the block's path per triplet: AB (grey), true C->D (green), predicted
     (orange), and the goal. Inputs (N, T, D) in physical units; the first ``panels`` triplets."""
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib.pyplot as plt
 
     pos = LAYOUT.slice("tool_block.cartesian_position")

@@ -14,7 +14,8 @@ import numpy as np
 
 from cfdata.base.atomic import replacing_fresh
 from cfdata.base.outputs import check_file
-from cfmodels import checkpoint, predict
+from cfmodels import checkpoint, dataset, predict
+from cfmodels.checkpoint import check_horizon, check_layout
 from cfmodels.errors import CheckpointError
 
 
@@ -89,8 +90,6 @@ def export_representations(
     (``recording``, ``triplet``, ``u`` as a fixed-size list of K*H float32).
 
     ``on_start(N)`` once the triplets are read, then ``progress(n)`` as they are encoded."""
-    from cfmodels import dataset
-    from cfmodels.checkpoint import check_horizon, check_layout
 
     out = Path(out)
     if out.suffix not in (".npy", ".parquet"):
@@ -111,6 +110,7 @@ def export_representations(
 def _write_u(u: np.ndarray, data, suffix: str, tmp: Path) -> None:
     """U (N, d) as Parquet (recording, triplet, u) or as a .npy array."""
     if suffix == ".parquet":
+        # pyarrow: imported where used, not at start-up
         import pyarrow as pa
         import pyarrow.parquet as pq
 

@@ -11,6 +11,7 @@ from cfdata import shell
 @contextlib.contextmanager
 def fit_progress() -> Iterator[tuple[Callable[[int, dict], None], Callable[[int], None]]]:
     """``(progress(n, running_terms), on_start(total_batches))`` driving one progress bar."""
+    # rich: imported where used, not at start-up
     from rich.progress import TextColumn
 
     with shell.progress_bar(TextColumn("{task.fields[losses]}")) as bar:

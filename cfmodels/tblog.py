@@ -19,6 +19,7 @@ class EpochLog:
     def __init__(self, folder: Path | None) -> None:
         self.writer = None
         if folder is not None:
+            # torch, tensorboard: imported where used, not at start-up
             from torch.utils.tensorboard import SummaryWriter
 
             self.writer = SummaryWriter(str(folder))

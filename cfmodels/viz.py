@@ -23,6 +23,7 @@ from cfdata.format.reader import open_complete
 from cfdata.viz import blueprint, rrd, scene
 from cfmodels import checkpoint, predict
 from cfmodels.errors import DatasetError
+from cfmodels.plot import plot_trajectories
 from cfmodels.viz_config import VizConfig
 
 _BLOCK_POS = LAYOUT.slice("tool_block.cartesian_position")
@@ -146,8 +147,6 @@ def viz(cfg: VizConfig) -> VizResult:
     with rrd.rrd_stream(out, rid, layout, force) as (rr, rec):
         _log(rr, rec, p, tracks, starts, gaps, dt)
     if png is not None:
-        from cfmodels.plot import plot_trajectories
-
         n = len(starts)
         truth, prediction, factual = (t.raw.reshape(n, -1, LAYOUT.dim) for t in tracks)
         plot_trajectories(truth, prediction, factual, p.indices, png)

@@ -147,3 +147,45 @@ def test_every_dotted_name_in_a_docstring_resolves():
         for doc in _docstrings(path.read_text()):
             bad |= {f"{module}: {name}" for name in _dotted_names(doc) if not _resolves(name)}
     assert not bad, "docstrings name what does not exist:\n" + "\n".join(sorted(bad))
+
+
+#: What a ``cli.py`` says once of the imports inside its commands.
+CLI_NOTE = "Each command imports the code that does its work when it runs"
+
+
+def _local_imports_without_a_reason() -> list[str]:
+    """``file:line`` of each import inside a function that says nothing of why it is there: a
+    comment on its line, on the line above, or above the imports it follows directly. A command
+    line module says it once for all its commands (:data:`CLI_NOTE`)."""
+    missing = []
+    for package in PACKAGES:
+        for path in sorted((ROOT / package).rglob("*.py")):
+            text = path.read_text()
+            if path.name == "cli.py" and CLI_NOTE in " ".join(text.split()):
+                continue
+            lines = text.splitlines()
+            tree = ast.parse("\n".join(lines))
+            ends: dict[int, ast.stmt] = {}
+            local = []
+            for fn in ast.walk(tree):
+                if isinstance(fn, ast.FunctionDef | ast.AsyncFunctionDef):
+                    for node in ast.walk(fn):
+                        if isinstance(node, ast.Import | ast.ImportFrom):
+                            local.append(node)
+                            ends[node.end_lineno] = node
+            for node in local:
+                first = node
+                while first.lineno - 1 in ends:  # the block of imports it belongs to
+                    first = ends[first.lineno - 1]
+                said = "#" in lines[node.lineno - 1] or "#" in lines[first.lineno - 1]
+                above = lines[first.lineno - 2].strip() if first.lineno > 1 else ""
+                if not (said or above.startswith("#")):
+                    missing.append(f"{path.relative_to(ROOT).as_posix()}:{node.lineno}")
+    return missing
+
+
+def test_every_import_inside_a_function_says_why():
+    """An import belongs at the top of its module unless start-up time (or a package that can
+    only be imported later) keeps it in the function; then a comment says which."""
+    missing = _local_imports_without_a_reason()
+    assert not missing, f"function-local imports without a reason: {missing}"

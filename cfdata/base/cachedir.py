@@ -9,6 +9,7 @@ from pathlib import Path
 def cache_root() -> Path:
     """``$XDG_CACHE_HOME/causalcf`` (``~/.cache/causalcf`` when it is unset), or the platform's
     own cache folder elsewhere."""
+    # platformdirs: imported where used, not at start-up
     import platformdirs
 
     return platformdirs.user_cache_path("causalcf")

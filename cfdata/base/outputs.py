@@ -23,6 +23,7 @@ from collections.abc import Iterator
 from contextvars import ContextVar
 from pathlib import Path
 
+from cfdata.base import jsonfile
 from cfdata.base.errors import OutputError
 
 #: The folders :func:`make_folder` made inside the innermost :func:`tidy_on_refusal`.
@@ -141,7 +142,6 @@ def _files(folder: Path) -> set[str]:
 def mark_written(folder: Path, tool: str) -> None:
     """Record in ``folder`` every file in it as written by ``tool`` (before it is renamed into
     place), so that a later ``--force`` knows what it may replace."""
-    from cfdata.base import jsonfile
 
     jsonfile.write(Path(folder) / MARKER, {"tool": tool, "files": sorted(_files(Path(folder)))})
 
@@ -150,7 +150,6 @@ def check_replaceable(folder: Path, force: bool) -> None:
     """``folder`` may be written: it does not exist, or ``force`` is given and it holds exactly
     what the toolkit wrote there (its :data:`MARKER` lists every file). A folder without the
     marker, or with anything else in it, is never replaced."""
-    from cfdata.base import jsonfile
 
     folder = Path(folder)
     if not folder.exists():

@@ -10,6 +10,7 @@ shard's entry gives its items, its SHA-256 and its size (:func:`shard_problems`,
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 
@@ -32,7 +33,6 @@ def is_manifest(path: Path) -> bool:
 
 def sha256_file(path: Path) -> str:
     """Hex SHA-256 of a file's content (read in 1 MiB blocks)."""
-    import hashlib
 
     digest = hashlib.sha256()
     with open(path, "rb") as f:

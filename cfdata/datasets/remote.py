@@ -30,6 +30,7 @@ import os
 from pathlib import Path
 
 from cfdata.base.atomic import PARTIAL_SUFFIX, replacing_fresh, write_text
+from cfdata.base.cachedir import cache_root
 from cfdata.base.errors import (
     ConfigError,
     CorruptRecordingError,
@@ -51,6 +52,7 @@ def is_uri(text: str | Path) -> bool:
 
 def _fs(uri: str):
     """``(filesystem, path)`` of ``uri``; anything pyarrow cannot open is a ConfigError."""
+    # pyarrow, numpy: imported where used, not at start-up
     import pyarrow.fs
 
     try:
@@ -66,6 +68,7 @@ def join(uri: str, name: str) -> str:
 def check_destination(uri: str, names: list[str], force: bool) -> None:
     """The folder ``uri`` can be written (a probe file is written and removed) and holds none of
     ``names`` unless ``force``."""
+    # pyarrow, numpy: imported where used, not at start-up
     import pyarrow.fs
 
     fs, root = _fs(uri)
@@ -85,6 +88,7 @@ def check_destination(uri: str, names: list[str], force: bool) -> None:
 
 def upload(local: Path, uri: str) -> str:
     """Copy ``local`` into the folder ``uri`` (as ``.partial``, then moved); its URI."""
+    # pyarrow, numpy: imported where used, not at start-up
     import pyarrow
     import pyarrow.fs
 
@@ -116,6 +120,7 @@ def fetch(uri: str, folder: Path | None = None) -> Path:
     hash is not the manifest's is refused. Every file is checked before any is written, each
     is copied under a fresh temporary name and renamed, and the manifest comes last, once
     every shard is in place; a refused fetch removes the files and folders it made."""
+    # pyarrow, numpy: imported where used, not at start-up
     import pyarrow
     import pyarrow.fs
 
@@ -153,6 +158,7 @@ def _folders_to_make(folder: Path) -> list[Path]:
 
 
 def _fetch_all(fs, uri: str, path: str, folder: Path, cached: bool) -> Path:
+    # pyarrow, numpy: imported where used, not at start-up
     import pyarrow
 
     parent, name = path.rsplit("/", 1) if "/" in path else ("", path)
@@ -206,6 +212,7 @@ def _plan(fs, src: str, dst: Path, sha: str | None, record, cached: bool, base: 
     """``(source, entry)``: the source's size and mtime, and ``dst``'s :data:`FETCHED` entry
     when ``dst`` already holds the source's content (``None``: to fetch). A differing ``dst``
     outside the cache is refused."""
+    # pyarrow, numpy: imported where used, not at start-up
     import pyarrow.fs
 
     info = fs.get_file_info(src)
@@ -231,6 +238,7 @@ def _plan(fs, src: str, dst: Path, sha: str | None, record, cached: bool, base: 
 def _copy(fs, src: str, dst: Path, sha: str | None, base: str, written: list, source) -> dict:
     """Copy ``src`` to ``dst`` under a fresh temporary name, its hash checked; its
     :data:`FETCHED` entry. ``dst`` joins ``written`` when it did not exist before."""
+    # pyarrow, numpy: imported where used, not at start-up
     import pyarrow.fs
 
     new = not dst.exists()
@@ -281,7 +289,6 @@ def _read_fetched(folder: Path) -> dict:
 
 
 def _cache(uri: str) -> Path:
-    from cfdata.base.cachedir import cache_root
 
     root = Path(os.environ.get("CFDATA_CACHE") or cache_root() / "remote")
     return root / hashlib.sha1(uri.encode()).hexdigest()[:16]

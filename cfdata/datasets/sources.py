@@ -66,6 +66,7 @@ def expand_sources(patterns: list[str | Path]) -> dict[Path, Path | None]:
 def open_dataset(path: Path | str | list):
     """One :class:`cfdata.datasets.dataset.Dataset` over what ``path`` names (a file, glob, folder,
     manifest or URI, or a list of them; see :func:`expand`)."""
+    # mcap, numpy: imported where used, not at start-up
     from cfdata.datasets.dataset import Dataset
     from cfdata.format.reader import open_recording
 

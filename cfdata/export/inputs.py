@@ -7,6 +7,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from cfdata.base.errors import ConfigError
+from cfdata.datasets.sources import expand
 from cfdata.format.reader import Recording, open_recording
 
 #: The prefix of a column that holds a true confounder: for evaluation only.
@@ -22,7 +23,6 @@ NORMALISATION = (
 def open_all(files: list[Path], allow_incomplete: bool) -> tuple[list[Recording], list[str]]:
     """The recordings of ``files`` and the names of those whose writer did not finish (refused
     unless ``allow_incomplete``)."""
-    from cfdata.datasets.sources import expand
 
     recordings = [open_recording(f) for f in expand(files)]
     missing = [r.path.name for r in recordings if not r.complete]

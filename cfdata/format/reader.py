@@ -21,6 +21,7 @@ from mcap.reader import make_reader
 from mcap.records import Attachment, Metadata
 
 from cfdata.base.errors import (
+    ConfigError,
     CorruptRecordingError,
     ItemNotFoundError,
     RecordingNotFoundError,
@@ -254,8 +255,6 @@ def open_complete(path: str | Path, allow_incomplete: bool = False) -> Recording
     ``allow_incomplete`` (then its complete episodes are read)."""
     rec = open_recording(path)
     if not rec.complete and not allow_incomplete:
-        from cfdata.base.errors import ConfigError
-
         raise ConfigError(
             f"{rec.path} is incomplete (its writer did not finish): recover it with "
             "`cfdata recover`, or pass --allow-incomplete to read its complete episodes"

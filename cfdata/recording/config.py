@@ -11,6 +11,7 @@ from cfdata.base.errors import ConfigError
 from cfdata.base.options import option
 from cfdata.data.targets import Space, Target, parse_targets
 from cfdata.data.tasks import TASK_NAMES, task_spec
+from cfdata.datasets.remote import SCHEMES, is_uri
 from cfdata.recording import modes
 from cfdata.sim.ranges import ConfounderRange, ranges_option
 
@@ -76,7 +77,7 @@ class RecordConfig:
     task: str = option("pushing", "the task", choices=TASK_NAMES)
     mode: str = option(
         "counterfactual",
-        "the recording mode (cfdata.recording.modes): " + modes.help_text(),
+        "the recording mode: " + modes.help_text(),
         choices=tuple(modes.names()),
     )
     count: int = option(10, "triplets, or episodes in plain mode")
@@ -176,13 +177,8 @@ class RecordConfig:
             )
         if self.seed < 0:
             raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
-        if self.upload is not None:
-            from cfdata.datasets.remote import SCHEMES, is_uri
-
-            if not is_uri(self.upload):
-                raise ConfigError(
-                    f"--upload takes a URI ({', '.join(SCHEMES)}), got {self.upload!r}"
-                )
+        if self.upload is not None and not is_uri(self.upload):
+            raise ConfigError(f"--upload takes a URI ({', '.join(SCHEMES)}), got {self.upload!r}")
         if self.start_time is not None and not 0 <= self.start_time < 4e9:
             raise ConfigError(f"--start-time must be a Unix time in seconds, got {self.start_time}")
         if Space.RANGE in (self.space, self.intervene_space):

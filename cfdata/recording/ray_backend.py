@@ -12,6 +12,7 @@ Ray instance in this process, ``auto`` joins the running cluster, ``HOST:PORT`` 
 
 from __future__ import annotations
 
+import logging
 import os
 import socket
 import time
@@ -29,8 +30,8 @@ MAX_RETRIES = 3
 def connect(address: str) -> None:
     """Join (or start, for ``local``) a Ray cluster; one line if it cannot be reached."""
     os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")
-    import logging
 
+    # ray, google: imported where used, not at start-up
     import ray
 
     if ray.is_initialized():
@@ -71,6 +72,7 @@ def write_shard(cfg: RecordConfig, k: int, progress: Callable[[int], None]) -> s
     """Record shard ``k`` where this worker runs; what fails there (a destination this node
     cannot write: on a cluster the path must be one every node reaches) is one line naming the
     node."""
+    # mcap, google: imported where used, not at start-up
     from cfdata.recording.shard import record_shard, shard_paths
 
     node = socket.gethostname()
@@ -107,6 +109,7 @@ class Batched:
 
 
 def _shard_task():
+    # ray, google: imported where used, not at start-up
     import ray
 
     @ray.remote(num_cpus=1, max_retries=MAX_RETRIES, retry_exceptions=False)
@@ -123,6 +126,7 @@ def _shard_task():
 def progress_counter():
     """A Ray actor the shards report their items to (``add.remote(n)``, ``value.remote()``),
     from which the driver's progress bar moves."""
+    # ray, google: imported where used, not at start-up
     import ray
 
     @ray.remote(num_cpus=0)
@@ -144,8 +148,10 @@ def progress_counter():
 
 def record_on_ray(cfg: RecordConfig, progress: Callable[[int], None]) -> list[Path]:
     """Record every shard of ``cfg`` as a Ray task; ``progress(n)`` as items finish."""
+    # ray, google: imported where used, not at start-up
     import ray
 
+    # mcap, google: imported where used, not at start-up
     from cfdata.recording.shard import shard_paths
 
     connect(cfg.ray)

@@ -18,8 +18,11 @@ from pathlib import Path
 from cfdata.base.errors import CfdataError, ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.datasets.manifest import manifest_path, write_manifest
+from cfdata.datasets.remote import check_destination, upload
+from cfdata.format.reader import open_recording
 from cfdata.format.writer import partial_path
 from cfdata.recording.config import RecordConfig
+from cfdata.recording.ray_backend import record_on_ray
 from cfdata.recording.shard import record_shard, shard_items, shard_paths
 from cfdata.sim.policy import Policy
 
@@ -57,8 +60,6 @@ def check_outputs(cfg: RecordConfig, force: bool) -> None:
     if not os.access(parent, os.W_OK):
         raise ConfigError(f"cannot write to {parent}")
     if cfg.upload is not None:
-        from cfdata.datasets.remote import check_destination
-
         check_destination(cfg.upload, [p.name for p in outputs], force)
 
 
@@ -90,7 +91,6 @@ def identical_episodes(paths: list[Path]) -> int:
     """How many episodes ``paths`` hold when there are two or more and all of them have the
     same observations bit for bit; 0 otherwise (read back one file at a time, stopping at the
     first that differs)."""
-    from cfdata.format.reader import open_recording
 
     first = None
     count = 0
@@ -128,8 +128,6 @@ def identical_notice(cfg: RecordConfig, paths: list[Path]) -> str | None:
 
 def _record(cfg: RecordConfig, actor: Policy | None, progress: Callable[[int], None]) -> list[Path]:
     if cfg.ray is not None:
-        from cfdata.recording.ray_backend import record_on_ray
-
         paths = record_on_ray(cfg, progress)
     elif cfg.workers == 1:
         return [record_shard(cfg, 0, progress, actor)]
@@ -139,8 +137,6 @@ def _record(cfg: RecordConfig, actor: Policy | None, progress: Callable[[int], N
         items = [shard_items(cfg.count, cfg.workers, k) for k in range(cfg.workers)]
         manifest = write_manifest(cfg.out, paths, items, cfg.to_json())
         if cfg.upload is not None:
-            from cfdata.datasets.remote import upload
-
             upload(manifest, cfg.upload)
     return paths
 

@@ -15,6 +15,7 @@ from pathlib import Path
 from cfdata.data.interventions import Space
 from cfdata.data.layout import LAYOUT
 from cfdata.data.urdf import trifinger_urdf
+from cfdata.datasets.remote import upload
 from cfdata.format.codec import to_json
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.header import RecordingHeader
@@ -88,6 +89,7 @@ def record_shard(
     """Record shard ``shard`` of ``cfg`` into its file; ``progress(1)`` after every item.
 
     ``actor`` replaces the one ``cfg.actor`` names (an agent being trained, in-process)."""
+    # threadpoolctl: imported where used, not at start-up
     from threadpoolctl import threadpool_limits
 
     with threadpool_limits(1, user_api="blas"):  # one core per worker: no BLAS threads
@@ -115,7 +117,5 @@ def _record_shard(
             progress(1)
     env.close()
     if cfg.upload is not None:  # from the worker that wrote it, once it is complete
-        from cfdata.datasets.remote import upload
-
         upload(path, cfg.upload)
     return path

@@ -9,9 +9,11 @@ from pathlib import Path
 import numpy as np
 from mcap.reader import make_reader
 
-from cfdata.base.errors import InterventionError
+from cfdata.base.errors import ConfigError, InterventionError, RecordingError
 from cfdata.data.interventions import Target, current_value
 from cfdata.data.layout import LAYOUT
+from cfdata.datasets.manifest import shard_problems
+from cfdata.datasets.sources import expand_sources
 from cfdata.format import schema
 from cfdata.format.bounded import indexed_messages, open_bounded
 from cfdata.format.integrity import check_file
@@ -167,6 +169,7 @@ def validate(rec: Recording, resimulate: int = 0, progress=None) -> Report:
         except Exception as exc:  # a chunk that parses but does not decode
             report.problems.append(f"step messages unreadable ({type(exc).__name__})")
     if resimulate > 0:
+        # gymnasium, numpy: imported where used, not at start-up
         from cfdata.sim.env import CausalWorldEnv
         from cfdata.sim.ranges import ranges_of
         from cfdata.sim.replay import max_deviation
@@ -198,10 +201,7 @@ def validate_files(
     against the size and SHA-256 the manifest gives (first, so that a shard that differs is
     reported even when it cannot be read)."""
     if resimulate < 0:
-        from cfdata.base.errors import ConfigError
-
         raise ConfigError(f"--resimulate must be 0 or more, got {resimulate}")
-    from cfdata.datasets.sources import expand_sources
 
     reports = []
     for f, manifest in expand_sources(files).items():
@@ -212,8 +212,6 @@ def validate_files(
 
 
 def _validate_file(path: Path, manifest: Path | None, resimulate: int, progress) -> Report:
-    from cfdata.base.errors import RecordingError
-    from cfdata.datasets.manifest import shard_problems
 
     differs = [f"manifest: {p}" for p in shard_problems(manifest, path)] if manifest else []
     try:

@@ -11,6 +11,7 @@ import json
 from typing import Any
 
 from cfdata.data.layout import ACTIONS, LAYOUT, N_JOINTS, WORLD_FRAME
+from cfdata.data.tasks import SKIP_FRAME, task_spec
 from cfdata.format.header import RecordingHeader
 from cfdata.format.reader import Recording
 
@@ -35,7 +36,6 @@ CITATION = """\
 
 def descriptive_header(task: str) -> dict[str, Any]:
     """The header fields a card reads (written into every new recording), by field name."""
-    from cfdata.data.tasks import SKIP_FRAME, task_spec
 
     return {
         "observation_units": LAYOUT.units(),

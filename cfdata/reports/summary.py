@@ -2,20 +2,23 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
+from cfdata.datasets.sources import expand
 from cfdata.format.reader import open_recording
+from cfdata.reports.stats import dataset_stats
 
 
 def summaries(files: list[Path]) -> list[dict]:
     """One :meth:`Recording.summary` per file (a manifest: one per shard)."""
-    from cfdata.datasets.sources import expand
 
     return [open_recording(f).summary() for f in expand(files)]
 
 
 def summary_table(rows: list[dict]) -> None:
     """Print ``rows`` as a table on stdout (160 columns when stdout is not a terminal)."""
+    # rich: imported where used, not at start-up
     from rich.console import Console
     from rich.table import Table
 
@@ -34,10 +37,6 @@ def summary_table(rows: list[dict]) -> None:
 def print_stats(files: list[Path], as_json: bool) -> None:
     """``cfdata info --stats``: :func:`cfdata.reports.stats.dataset_stats` of ``files`` as JSON or a
     table."""
-    import json
-
-    from cfdata.datasets.sources import expand
-    from cfdata.reports.stats import dataset_stats
 
     result = dataset_stats([open_recording(f) for f in expand(files)])
     if as_json:
@@ -48,6 +47,7 @@ def print_stats(files: list[Path], as_json: bool) -> None:
 
 def stats_table(stats: dict) -> None:
     """Print :func:`cfdata.reports.stats.dataset_stats` as one table of every value on stdout."""
+    # rich: imported where used, not at start-up
     from rich.console import Console
     from rich.table import Table
 

@@ -322,6 +322,7 @@ def pybullet_value(world, target: ivs.Target) -> tuple[float, ...]:
     in the CausalWorld environment ``world`` (or a gym wrapper of it, such as the evaluation
     pipeline's), in every physics client it keeps, not CausalWorld's stored copy (its state
     variables report the block mass it stored). Clients that disagree raise."""
+    # pybullet: imported where used, not at start-up
     import pybullet
     from causal_world.configs.world_constants import WorldConstants
 

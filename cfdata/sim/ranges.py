@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 from cfdata.base.errors import ConfigError
+from cfdata.base.options import option
 from cfdata.data.targets import Target
 
 if TYPE_CHECKING:
@@ -98,7 +99,6 @@ def parse_ranges(texts: Iterable[str] | str | None) -> tuple[ConfounderRange, ..
 
 def ranges_option(help: str):
     """A config field of confounder ranges: repeatable on the command line, none by default."""
-    from cfdata.base.options import option
 
     return option((), help, parse=parse_ranges, multiple=True)
 

@@ -28,6 +28,7 @@ import numpy as np
 from cfdata.base.arrays import load_npz
 from cfdata.base.errors import ConfigError
 from cfdata.base.silence import no_warnings_from
+from cfdata.sim.world import import_gym_quietly
 
 _NUMBER = re.compile(r"-?inf|-?nan|[-+]?\d*\.?\d+(?:[eE][-+]?\d+)?")
 
@@ -65,15 +66,16 @@ def _box(entry: dict) -> gym.spaces.Box:
 
 
 def _sb3():
-    from cfdata.sim.world import import_gym_quietly
 
     import_gym_quietly()  # SB3 probes for gym, whose import prints a banner
+    # torch, stable_baselines3: imported where used, not at start-up
     import stable_baselines3
 
     return stable_baselines3
 
 
 def _schedule(value: float):
+    # torch, stable_baselines3: imported where used, not at start-up
     from stable_baselines3.common.utils import ConstantSchedule, FloatSchedule
 
     return FloatSchedule(ConstantSchedule(float(value)))

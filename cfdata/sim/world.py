@@ -27,6 +27,8 @@ from dataclasses import dataclass
 from types import ModuleType
 from typing import Any
 
+import numpy as np
+
 from cfdata.base.errors import MissingDependencyError
 from cfdata.base.install import install_hint
 from cfdata.base.silence import quiet_fds
@@ -51,7 +53,7 @@ def causal_world() -> ModuleType:
     try:
         with warnings.catch_warnings(), quiet_fds(1, 2):
             warnings.simplefilter("ignore")
-            import gym
+            import gym  # the old gym CausalWorld needs, only with CausalWorld
 
             if not hasattr(gym, "GoalEnv"):
                 gym.GoalEnv = gym.Env
@@ -74,6 +76,7 @@ def evaluation_module() -> ModuleType:
 def benchmark(task: str) -> dict:
     """CausalWorld's benchmark of ``task``: its evaluation protocols P0-P11."""
     causal_world()
+    # causal_world: importable only once causal_world() has set gym up
     from causal_world.benchmark import PICKING_BENCHMARK, PUSHING_BENCHMARK
 
     task_spec(task)
@@ -86,6 +89,7 @@ def import_gym_quietly() -> None:
         return
     with warnings.catch_warnings(), quiet_fds(1, 2), contextlib.suppress(ImportError):
         warnings.simplefilter("ignore")
+        # gym, numpy: imported where used, not at start-up
         import gym  # noqa: F401
 
 
@@ -99,8 +103,6 @@ class WorldSpec:
 
     def task_params(self) -> dict[str, Any]:
         """``generate_task`` arguments (also the evaluation pipeline's ``task_params``)."""
-        import numpy as np
-
         return {
             "task_generator_id": self.task,
             "dense_reward_weights": np.array(task_spec(self.task).dense_reward_weights),

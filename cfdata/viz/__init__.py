@@ -16,6 +16,7 @@ RERUN_VERSION = "0.41"
 def require_rerun():
     """Import rerun, or raise a one-line MissingDependencyError saying what to install."""
     try:
+        # rerun, pyarrow: imported where used, not at start-up
         import rerun
     except ImportError:
         raise MissingDependencyError(

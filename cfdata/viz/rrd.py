@@ -54,6 +54,7 @@ def rrd_stream(out: Path, recording_id: str, blueprint_fn, force: bool = False) 
     ``blueprint_fn(rrb)``. The file is written as ``out.partial`` and renamed when complete, so
     an interrupted export never leaves a half-written ``out`` (an existing one is kept)."""
     rr = require_rerun()
+    # rerun, pyarrow: imported where used, not at start-up
     import rerun.blueprint as rrb
 
     out = Path(out)

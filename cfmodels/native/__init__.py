@@ -148,6 +148,7 @@ def _build_unless_failed(source: Path, folder: Path) -> ModuleType | None:
 
 def _build(name: str, source: Path, folder: Path, built: bool) -> ModuleType:
     """Build (where not ``built`` yet) and load the extension ``name`` in ``folder``."""
+    # torch: imported where used, not at start-up
     from torch.utils import cpp_extension
 
     if not built and compiler() is None:
@@ -275,6 +276,7 @@ def _ninja_on_path() -> None:
     """Put the ``ninja`` package's binary on PATH when no ninja is there (a venv not activated)."""
     if shutil.which("ninja") is None:
         try:
+            # ninja: imported where used, not at start-up
             import ninja
         except ImportError:
             return

@@ -27,6 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cfdata.data.interventions import Intervention, Space, Target
+from cftrain.analysis.voi import cross_validated, knob_voi, shuffled_cells
 from cftrain.common.knobs import HoldStill
 from cftrain.common.manipulation import TOLERANCE
 from cftrain.evaluation.protocols import ConfounderProtocol
@@ -55,6 +56,7 @@ class KickWorld:
     distance: float = DISTANCE
 
     def __post_init__(self) -> None:
+        # gymnasium, numpy: imported where used, not at start-up
         from cfdata.sim.env import CausalWorldEnv
         from cftrain.common.wrappers import LatchedConfounders
 
@@ -85,6 +87,7 @@ class KickWorld:
     def kick(self, speed: float, direction: float) -> float:
         """Set the block's velocity to ``speed`` along ``direction`` in every physics client;
         returns the speed pybullet then holds (m/s)."""
+        # pybullet: imported where used, not at start-up
         import pybullet
 
         if not 0 <= speed <= self.speed_bound():
@@ -170,7 +173,6 @@ def control_voi(
     over ``shuffles`` shuffles, and how many say "has value"), the physical best speed of each cell
     (``sqrt(2 mu g D)`` at its episodes' mean friction, read back from pybullet) and the mean
     slide per speed."""
-    from cftrain.analysis.voi import cross_validated, knob_voi, shuffled_cells
 
     scores = np.array([[c["scores"][kick_key(v)] for v in speeds] for c in cells])  # (C, K, E)
     changed = np.array([[c["changed"][kick_key(v)] for v in speeds] for c in cells])

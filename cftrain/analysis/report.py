@@ -97,9 +97,11 @@ def write_report(table: dict, out: Path) -> None:
     check_folder(out)
     write_text(out / "report.json", json.dumps(table, indent=2))  # each whole or not at all
     write_text(out / "report.md", markdown(table))
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib.pyplot as plt
 
     protocols = _protocols(table)

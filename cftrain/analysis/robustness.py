@@ -19,6 +19,7 @@ from cfdata.base import jsonfile
 from cfdata.base.atomic import write_text
 from cfdata.base.errors import ConfigError
 from cftrain.analysis.stats import MIN_EPISODES_FOR_STARS, difference, holm, summary
+from cftrain.training.curve import WINDOW, read_monitor
 
 _RUN = re.compile(r"^(?P<arm>.+)-s(?P<seed>\d+)$")
 #: The do-nothing floor's arm name (the score of holding still): shown, never contrasted.
@@ -235,12 +236,12 @@ def markdown(result: dict) -> str:
 def plot_curves(runs: list[Path], out: Path) -> None:
     """Mean training curve per arm (fractional success over 100 episodes), seeds averaged on a
     common step grid."""
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib.pyplot as plt
-
-    from cftrain.training.curve import WINDOW, read_monitor
 
     by_arm: dict[str, list] = defaultdict(list)
     for run in runs:

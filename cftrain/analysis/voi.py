@@ -34,7 +34,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.ranges import ConfounderRange
+from cftrain.common.knobs import HoldStill, KnobActor
+from cftrain.common.manipulation import INERT, TorqueWatch
 from cftrain.evaluation.protocols import ConfounderProtocol
 
 #: The bar a knob's VoI must clear to count as value.
@@ -212,7 +215,6 @@ def changed_summary(values: list[float], changed: np.ndarray | None) -> dict:
 def verdict(has_value: bool, changed_fraction: float | None) -> str | None:
     """ "inert" (changed fraction below :data:`cftrain.common.manipulation.INERT`: nothing it could
     find was tested), else "has value" or "no value"; None when the check was not run."""
-    from cftrain.common.manipulation import INERT
 
     if changed_fraction is None:
         return None
@@ -255,8 +257,6 @@ def knob_voi(
 def cell_actors(task: str, knobs: dict[str, list[float]], reference: bool = True) -> dict:
     """name -> policy of every knob value of one cell (value 1 is the pretrained actor, run
     once as ``pretrained``), plus the floor ``hold`` and the actor when ``reference``."""
-    from cfdata.sim.actors import PretrainedActor
-    from cftrain.common.knobs import HoldStill, KnobActor
 
     base = PretrainedActor(task)
     actors: dict = {"hold": HoldStill(), "pretrained": base} if reference else {}
@@ -283,8 +283,7 @@ def score_cell(
     full-integrated fractional success over ``horizon`` steps (E,); for every knob value, each
     episode's changed fraction against the actor on its own states (``changed``,
     :class:`cftrain.common.manipulation.TorqueWatch`); the confounders."""
-    from cftrain.common.knobs import KnobActor
-    from cftrain.common.manipulation import TorqueWatch
+    # gymnasium, numpy: imported where used, not at start-up
     from cftrain.evaluation.confounder_eval import EpisodeWorld, run_episode
 
     world = EpisodeWorld(protocol, task)

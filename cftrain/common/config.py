@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, fields
 from enum import StrEnum
 from pathlib import Path
@@ -63,7 +64,6 @@ class SACConfig:
     gradient_steps: int = option(1, "gradient steps per update")
 
     def validate(self) -> SACConfig:
-        import math
 
         checks = {
             "--gamma must be in (0, 1]": 0 < self.gamma <= 1,
@@ -104,8 +104,7 @@ class TrainConfig:
     )
     rep_mode: str | None = option(
         None,
-        "what the agent appends to its observation (cftrain.common.representations): "
-        + representations.help_text(),
+        representations.help_text(),
         parse=lambda v: None if v == "default" else representations.canonical(v),
         text="default",
         choices=("default", *representations.names()),

@@ -35,6 +35,7 @@ import numpy as np
 
 from cfdata.data.layout import LAYOUT
 from cfdata.sim.policy import Policy
+from cftrain.common.manipulation import controller
 
 _Q = LAYOUT.slice("robot.joint_positions")
 #: Steps of an episode that the strike knobs act on (a pushing actor reaches the block at steps
@@ -71,8 +72,6 @@ class KnobActor:
         if self.kind in EFFORT and not 0 < self.value <= 1:
             raise ValueError(f"an effort cap is in (0, 1], got {self.value}")
         if self.kind in EFFORT and self.control is None:
-            from cftrain.common.manipulation import controller
-
             self.control = controller()
         self.name = f"{self.kind}={self.value:g}"
 

@@ -22,6 +22,7 @@ from cftrain.common.agent import EpisodeEncoder
 
 def _base():
     evaluation = evaluation_module()
+    # causal_world: importable only once causal_world() has set gym up
     from causal_world.evaluation.protocols.protocol import ProtocolBase
 
     return evaluation.EvaluationPipeline, ProtocolBase

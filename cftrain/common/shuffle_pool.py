@@ -12,14 +12,18 @@ the pretrained actor (what a residual agent does before it learns), encoded by t
 
 from __future__ import annotations
 
+import io
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 
 from cfdata.base.arrays import load_npy
+from cfdata.base.atomic import write_bytes
 from cfdata.base.errors import ConfigError
+from cfdata.data.interventions import Space
 from cfdata.recording.seeds import item_seed
+from cfdata.sim.actors import PretrainedActor
 
 if TYPE_CHECKING:  # the config imports the arms, and the shuffled arm this module
     from cftrain.common.config import TrainConfig
@@ -31,8 +35,7 @@ SIZE = 64
 
 def build(cfg: TrainConfig, rep, size: int = SIZE) -> np.ndarray:
     """(size, R) float32: the online U of ``size`` training-distribution episodes."""
-    from cfdata.data.interventions import Space
-    from cfdata.sim.actors import PretrainedActor
+    # gymnasium, numpy: imported where used, not at start-up
     from cfdata.sim.env import CausalWorldEnv
     from cfdata.sim.rollout import window
     from cftrain.common.wrappers import LatchedConfounders, NewGoalEveryReset
@@ -67,13 +70,11 @@ def load(path: Path, width: int) -> np.ndarray:
 
 def load_or_build(root: Path, cfg: TrainConfig, rep) -> np.ndarray:
     """The pool of the run folder ``root``: read when it is there, else built and saved."""
-    from cfdata.base.atomic import write_bytes
 
     path = Path(root) / FILE
     if path.is_file():
         return load(path, rep.dim)
     pool = build(cfg, rep)
-    import io
 
     buffer = io.BytesIO()
     np.save(buffer, pool, allow_pickle=False)

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.base.errors import ConfigError
+from cfdata.base.lock import output_lock
 from cfdata.data.interventions import Space
 from cfdata.recording.config import EPISODE_STEPS
 from cfdata.recording.seeds import item_seed
@@ -25,6 +26,8 @@ from cfdata.sim.policy import Policy
 from cfdata.sim.ranges import ConfounderRange
 from cfdata.sim.rollout import rollout
 from cftrain.common.wrappers import LatchedConfounders, NewGoalEveryReset
+from cftrain.evaluation.evaluate import checkpoint_of, label_of, run_agent
+from cftrain.evaluation.protocol_log import ProtocolLog
 from cftrain.evaluation.protocols import ConfounderEvalConfig, ConfounderProtocol
 
 
@@ -122,9 +125,6 @@ def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
     no state crosses protocols) on ``cfg.protocols``, kept protocol by protocol
     (:mod:`cftrain.evaluation.protocol_log`); writes ``confounder_scores.json``. An oracle agent
     needs every ranged confounder of its run."""
-    from cfdata.base.lock import output_lock
-    from cftrain.evaluation.evaluate import checkpoint_of, label_of, run_agent
-    from cftrain.evaluation.protocol_log import ProtocolLog
 
     cfg = cfg.validate()
     train_cfg, path = checkpoint_of(cfg)

@@ -19,7 +19,9 @@ from cfdata.base.errors import CfdataError, ConfigError
 from cfdata.data.layout import LAYOUT
 from cfdata.recording.config import EPISODE_STEPS
 from cfdata.recording.seeds import item_seed
+from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.policy import Policy
+from cfdata.sim.sb3file import load_agent
 from cfdata.sim.world import WorldSpec, benchmark, evaluation_module
 from cftrain.common.agent import AgentPolicy, Residual
 from cftrain.common.config import (
@@ -29,6 +31,8 @@ from cftrain.common.config import (
     EvalConfig,
     TrainConfig,
 )
+from cftrain.common.runfolder import RunFolder
+from cftrain.evaluation.ray_eval import run_protocols
 
 __all__ = ["DEFAULT_EPISODES", "METRICS", "PROTOCOLS", "EvalConfig", "evaluate", "evaluate_policy"]
 
@@ -91,7 +95,6 @@ def evaluate_policy(policy: Policy, cfg: EvalConfig) -> dict:
 
 
 def _agent(checkpoint: Path, width: int, trust_pickle: bool = False):
-    from cfdata.sim.sb3file import load_agent
 
     # nothing unpickled unless trust_pickle
     model = load_agent(checkpoint / "sac.zip", trust_pickle=trust_pickle, device="cpu")
@@ -111,8 +114,6 @@ def run_of(checkpoint: Path) -> Path:
 def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: bool = False):
     """The agent of a run checkpoint exactly as it trained, and the CF model active at that
     checkpoint (or None): its representation arm and its residual over the pretrained actor."""
-    from cfdata.sim.actors import PretrainedActor  # torch, kept off the CLI's start-up
-
     arm = cfg.arm
     rep = None
     if arm.needs_cf_model:
@@ -173,8 +174,6 @@ class Subject:
     def protocol(self, cfg: EvalConfig, name: str, progress=None) -> dict:
         """The scores of protocol ``name`` (a fresh agent for each protocol)."""
         if self.run_config is None:
-            from cfdata.sim.actors import PretrainedActor
-
             return evaluate_protocol(PretrainedActor(cfg.task), cfg, name, progress=progress)
         return run_protocol(self.run_config, self.checkpoint, cfg, name, progress)
 
@@ -240,8 +239,6 @@ def evaluate(
         return subject.protocol(cfg, name, progress)
 
     if cfg.ray is not None:
-        from cftrain.evaluation.ray_eval import run_protocols
-
         each = (lambda n: progress(n * cfg.episodes)) if progress else None
         run_protocols(one, todo, cfg.ray, keep, each)
     else:
@@ -258,7 +255,6 @@ def evaluate(
 def checkpoint_of(cfg) -> tuple[TrainConfig, Path]:
     """A run's config and the folder of the checkpoint ``cfg.checkpoint`` (the latest when
     None) of ``cfg.run``."""
-    from cftrain.common.runfolder import RunFolder
 
     folder = RunFolder(cfg.run)
     if not folder.config.is_file():

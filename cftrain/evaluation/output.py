@@ -32,9 +32,11 @@ def run_eval(cfg: EvalConfig, progress=None) -> EvalResult:
 
 def plot_scores(scores: dict, label: str, out: Path) -> None:
     """``scores.png``: full-integrated fractional success per protocol."""
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib.pyplot as plt
 
     names = list(scores)

@@ -20,6 +20,7 @@ def run_protocols(
     progress: Callable[[int], None] | None = None,
 ) -> None:
     """``save(name, one(name))`` for every protocol, each ``one(name)`` a Ray task."""
+    # ray, google: imported where used, not at start-up
     import ray
 
     connect(address)

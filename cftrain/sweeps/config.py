@@ -35,6 +35,7 @@ Relative paths (``out``, ``cf_model``) are taken from the current folder, as on 
 
 from __future__ import annotations
 
+import json
 import re
 import tomllib
 from dataclasses import dataclass, fields, replace
@@ -181,7 +182,6 @@ def dumps(data: dict, prefix: str = "") -> str:
         [arms.none]
         steps = 5
     """
-    import json
 
     lines = [f"{k} = {json.dumps(v)}" for k, v in data.items() if not isinstance(v, dict)]
     for key, value in data.items():

@@ -23,6 +23,7 @@ from pathlib import Path
 from cfdata.base import jsonfile
 from cfdata.base.errors import CfdataError
 from cfdata.base.lock import output_lock
+from cftrain.analysis import report, robustness
 from cftrain.common.runfolder import fixed_fields
 from cftrain.sweeps.config import SweepConfig
 from cftrain.sweeps.trial import is_finished, run_trial
@@ -57,6 +58,7 @@ def sweep(
         if progress is not None and len(todo) < len(cfg.trials):
             progress(len(cfg.trials) - len(todo))
         if todo and ray is not None:
+            # gymnasium, ray: imported where used, not at start-up
             from cftrain.sweeps.ray_tune import run_on_tune
 
             run_on_tune(cfg, todo, ray, progress)
@@ -117,7 +119,6 @@ def _contrast(data) -> str:
 
 def _report(cfg: SweepConfig) -> Path | None:
     """``OUT/report`` over the finished trials' evaluations (None: the sweep evaluates none)."""
-    from cftrain.analysis import report, robustness
 
     if cfg.eval is None and cfg.eval_confounders is None:
         return None

@@ -27,6 +27,7 @@ def is_finished(cfg: SweepConfig, trial: Trial) -> bool:
 
 def run_trial(cfg: SweepConfig, trial: Trial) -> dict:
     """Train (or resume) one trial, then evaluate its last checkpoint; returns its summary."""
+    # gymnasium: imported where used, not at start-up
     from cftrain.evaluation.confounder_eval import evaluate_run
     from cftrain.evaluation.output import run_eval
     from cftrain.training.sac import train

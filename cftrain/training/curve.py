@@ -23,9 +23,11 @@ def read_monitor(path: Path) -> tuple[np.ndarray, np.ndarray]:
 
 
 def plot_curve(monitor: Path, out: Path, title: str = "") -> None:
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib
 
     matplotlib.use("Agg")
+    # matplotlib, PIL: imported where used, not at start-up
     import matplotlib.pyplot as plt
 
     steps, success = read_monitor(monitor)

@@ -17,6 +17,7 @@ import numpy as np
 import cfdata
 import cfmodels
 from cfdata.base import jsonfile
+from cfdata.sim.actors import PretrainedActor
 from cftrain.common.agent import AgentPolicy, Residual
 from cftrain.common.config import TrainConfig
 from cftrain.common.runfolder import RunFolder
@@ -99,8 +100,6 @@ class Refit:
         """``iter_triplets`` triplets with the agent acting as it trains: with its arm's vector
         (the constant U, per-episode vectors), or with U from a probe of each episode's start."""
         cfg = self.cfg
-        from cfdata.sim.actors import PretrainedActor  # torch, kept off the CLI's start-up
-
         arm = cfg.arm
         pool = arm.pool(self.run.root, cfg, rep)
         parts = arm.agent_parts(cfg, rep, cfg.seed * 1000 + k, pool, self.state.rep)

@@ -14,6 +14,7 @@ from cftrain.training.callbacks import Progress
 @contextlib.contextmanager
 def train_progress(cfg: TrainConfig) -> Iterator[Progress]:
     """``progress(steps_done, recent_success)`` driving one bar over ``cfg.steps``."""
+    # rich: imported where used, not at start-up
     from rich.progress import TextColumn
 
     with shell.progress_bar(TextColumn("{task.fields[info]}")) as bar:

@@ -12,6 +12,7 @@ def load_representation(cfg: TrainConfig):
     """The CF model's :class:`~cfmodels.rep.CausalRepresentation` for the variant, checked:
     ``transfer`` needs a model fitted on another task, the other variants one fitted on this
     task; ``causal_rep.npy`` must have the model's width."""
+    # torch: imported where used, not at start-up
     from cfmodels.rep import CausalRepresentation
 
     rep = CausalRepresentation.load(Path(cfg.cf_model))

@@ -11,6 +11,7 @@ from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_output_folder
 from cfdata.sim.sb3file import load_agent, load_replay
+from cfmodels.checkpoint import load_array
 from cfmodels.fitting import device_for
 from cftrain.common import replayable
 from cftrain.common.config import TrainConfig, Variant
@@ -170,11 +171,11 @@ def set_env(model: SAC, env) -> None:
 def _resumed(latest: tuple[int, Path], state: IterationState, rep):
     """The iteration state and representation of the checkpoint a run resumes from."""
     folder = latest[1]
-    from cfmodels.checkpoint import load_array
 
     saved_rep = load_array(folder / "rep.npy") if state.rep is not None else None
     state = IterationState.load(folder, saved_rep)  # rep width checked by the wrapper
     if state.cf_dir is not None:
+        # torch: imported where used, not at start-up
         from cfmodels.rep import CausalRepresentation
 
         rep = CausalRepresentation.load(state.cf_dir)

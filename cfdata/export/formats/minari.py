@@ -27,6 +27,7 @@ from cfdata.base.atomic import PARTIAL_TAG, fresh, swap_folder
 from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_replaceable, mark_written
+from cfdata.base.version import version
 from cfdata.data.layout import ACTION_HIGH, ACTION_LOW, ACTIONS, LAYOUT, N_JOINTS
 from cfdata.data.records import Episode, Role
 from cfdata.export.inputs import NORMALISATION, PRIVILEGED, open_all
@@ -53,6 +54,7 @@ def _datasets_path(path: Path):
 
 def buffer(ep: Episode, episode_id: int, confounders: list[str]):
     """A Minari EpisodeBuffer of one recorded episode."""
+    # gymnasium, minari: imported where used, not at start-up
     from minari.data_collector import EpisodeBuffer
 
     rows = len(ep) + 1
@@ -88,8 +90,6 @@ AUTHOR = "cfdata (the causalcf toolkit)"
 
 def permalink() -> str:
     """The code that wrote a dataset: the toolkit's version and the exporting module."""
-    from cfdata.base.version import version
-
     return f"causalcf {version()}: cfdata.export.formats.minari"
 
 
@@ -97,8 +97,10 @@ def _described_env(task: str, observation_space, action_space):
     """A gymnasium environment that only names its spec and spaces: Minari records the spec
     (``causalcf/Pushing-v0``, :mod:`cfdata.sim.gym_envs`) without the exporter building the
     simulator, and ``recover_environment()`` builds it where it is installed."""
+    # gymnasium, numpy: imported where used, not at start-up
     import gymnasium as gym
 
+    # gymnasium, numpy: imported where used, not at start-up
     from cfdata.sim.gym_envs import env_spec
 
     class Described(gym.Env):
@@ -112,6 +114,7 @@ def _described_env(task: str, observation_space, action_space):
 
 
 def spaces(action_dim: int):
+    # gymnasium, numpy: imported where used, not at start-up
     import gymnasium as gym
 
     observation = gym.spaces.Box(-np.inf, np.inf, (LAYOUT.dim,), np.float32)
@@ -149,6 +152,7 @@ def export_minari(
 
 def _create(partial: Path, dataset_id: str, recordings, episodes, confounders) -> None:
     """The Minari dataset ``dataset_id`` under the datasets path ``partial``, marked as written."""
+    # gymnasium, minari: imported where used, not at start-up
     import minari
 
     observation_space, action_space = spaces(recordings[0].header.action_dim or N_JOINTS)

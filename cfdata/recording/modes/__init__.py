@@ -52,5 +52,8 @@ def get(name: str) -> RecordingMode:
 
 
 def help_text() -> str:
-    """``--mode``'s help: each mode with its summary."""
-    return "; ".join(f"{n}: {get(n).summary}" for n in names())
+    """``--mode``'s help: the modes by name (read without importing any of them)."""
+    return (
+        f"{', '.join(names())} (each a module of cfdata.recording.modes, described in "
+        "docs/recording.md)"
+    )

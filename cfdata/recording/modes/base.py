@@ -26,14 +26,13 @@ class ItemResult:
 class RecordingMode:
     """One mode. Subclasses set the class attributes and write :meth:`item`.
 
-    ``name``: the ``--mode``; ``summary``: its clause in ``--help``; ``default_confounders``:
+    ``name``: the ``--mode``; ``default_confounders``:
     what ``--confounders default`` latches; ``needs_do_intervention``: ``--intervene none`` is
     refused; ``same_start``: A and C start from one latched state, so ``cfdata validate`` checks
     that they differ only where the do-intervention acts; ``counts``: what ``--count`` counts.
     """
 
     name: ClassVar[str]
-    summary: ClassVar[str]
     default_confounders: ClassVar[tuple[Target, ...]] = ()
     needs_do_intervention: ClassVar[bool] = True
     same_start: ClassVar[bool] = False

@@ -7,16 +7,17 @@ from __future__ import annotations
 from cfdata.data.records import Role, TripletLink
 from cfdata.data.targets import Target
 from cfdata.recording.modes.base import ItemResult, RecordingMode
-from cfdata.sim.rollout import rollout
 
 
 class Counterfactual(RecordingMode):
     name = "counterfactual"
-    summary = "CoPhy triplets done right: A, then C from A's latched start with a do-intervention"
     default_confounders = (Target.BLOCK_MASS, Target.FLOOR_FRICTION)
     same_start = True
 
     def item(self, gen, index: int, seed: int) -> ItemResult:
+        # gymnasium (the simulator's adapter): imported where used, not at start-up
+        from cfdata.sim.rollout import rollout
+
         cfg = gen.cfg
         env = gen.env
         conf = gen.confounders()

@@ -10,12 +10,10 @@ from cfdata.data.records import Role, TripletLink
 from cfdata.data.targets import Target
 from cfdata.recording.modes.base import ItemResult, RecordingMode
 from cfdata.recording.seeds import item_seed
-from cfdata.sim.rollout import rollout
 
 
 class Paper(RecordingMode):
     name = "paper"
-    summary = "the reference code's data generation (a goal do-intervention mid-episode)"
 
     def check(self, cfg) -> None:
         """Block mass is the only thing latched (per epoch); a range can name only it."""
@@ -26,6 +24,9 @@ class Paper(RecordingMode):
         """The reference: AB = steps 1..T from the default start, a goal do-intervention at step T
         mid-episode gives C, D = the next T-1 steps. Block mass is latched once per epoch (the
         reference meant to; its per-epoch intervention was undone by the next reset)."""
+        # gymnasium (the simulator's adapter): imported where used, not at start-up
+        from cfdata.sim.rollout import rollout
+
         cfg = gen.cfg
         env = gen.env
         epoch_rng = np.random.default_rng(item_seed(cfg.seed, index // cfg.paper_epoch, 2))

@@ -5,17 +5,18 @@ from __future__ import annotations
 
 from cfdata.data.records import Role
 from cfdata.recording.modes.base import ItemResult, RecordingMode
-from cfdata.sim.rollout import rollout
 
 
 class Plain(RecordingMode):
     name = "plain"
-    summary = "ordinary full episodes, a new goal at every reset by default"
     needs_do_intervention = False
     counts = "episodes"
     both_hint = "; in plain mode add --intervene none"
 
     def item(self, gen, index: int, seed: int) -> ItemResult:
+        # gymnasium (the simulator's adapter): imported where used, not at start-up
+        from cfdata.sim.rollout import rollout
+
         """An ordinary episode from a start drawn with the item's generator: the confounders
         (``--space``) and, unless ``--intervene none``, the do-intervention (a new goal by
         default, from ``--intervene-space``) latched at reset, as the paper's training resets."""

@@ -59,10 +59,9 @@ def get(name: str) -> Representation:
 
 
 def help_text() -> str:
-    """``--rep-mode``'s help: each arm with its summary, those with a CF model first."""
-    arms = [get(n) for n in names()]
-
-    def clause(with_model: bool) -> str:
-        return ", ".join(f"{a.name} ({a.summary})" for a in arms if a.needs_cf_model == with_model)
-
-    return f"with a CF model: {clause(True)}; without: {clause(False)}"
+    """``--rep-mode``'s help: the arms by name (read without importing any of them)."""
+    return (
+        f"what the agent appends to its observation: {', '.join(names())} (each a module of "
+        "cftrain.common.representations with its page in docs/representations/, which says "
+        "whether it is PRIVILEGED); default: constant with a CF model, none without"
+    )

@@ -53,14 +53,13 @@ class Pipeline:
 class Representation:
     """One arm. Subclasses set the class attributes and override what differs.
 
-    ``name``: the ``--rep-mode``; ``summary``: its clause in ``--help``; ``needs_cf_model``: it
+    ``name``: the ``--rep-mode``; ``needs_cf_model``: it
     goes with cf-intervene, causalcf-iter and transfer (else with intervene, no-intervene);
     ``privileged``: it knows what a deployed agent cannot (its labels say so);
     ``needs_confounder_range``: it reads the true values of the run's ranged confounders.
     """
 
     name: ClassVar[str]
-    summary: ClassVar[str]
     needs_cf_model: ClassVar[bool] = True
     privileged: ClassVar[bool] = False
     needs_confounder_range: ClassVar[bool] = False

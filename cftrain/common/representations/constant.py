@@ -8,7 +8,6 @@ from cftrain.common.representations.base import FixedVector
 
 class Constant(FixedVector):
     name = "constant"
-    summary = "the paper's single vector; the default with a CF model"
 
     def wrap(self, env, cfg, rep, pool):
         from cftrain.common.wrappers import RepresentationObservation  # gymnasium, off start-up

@@ -7,7 +7,6 @@ from cftrain.common.representations.base import AgentParts, FixedVector
 
 class NoRepresentation(FixedVector):
     name = "none"
-    summary = "the observation alone; the default without one"
     needs_cf_model = False
 
     def wrap(self, env, cfg, rep, pool):

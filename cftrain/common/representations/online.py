@@ -47,7 +47,6 @@ class OnlineRep:
 
 class Online(Representation):
     name = "online"
-    summary = "U from the agent's own first T observations"
 
     def episode_rep(self, cfg, rep, seed, pool) -> OnlineRep:
         return OnlineRep(rep.infer, rep.horizon, rep.dim)

@@ -43,7 +43,6 @@ class OracleRep:
 
 class Oracle(Representation):
     name = "oracle"
-    summary = "PRIVILEGED: the true confounder values"
     needs_cf_model = False
     privileged = True
     needs_confounder_range = True

@@ -10,14 +10,10 @@ from cftrain.common.representations.base import FixedVector, Pipeline
 
 class ProbePrivileged(FixedVector):
     name = "probe-privileged"
-    summary = (
-        "PRIVILEGED: a probe of each episode's start, then the simulator is rewound; at "
-        "evaluation a twin is handed the protocol's true interventions"
-    )
     privileged = True
 
     def wrap(self, env, cfg, rep, pool):
-        # gymnasium and the pretrained actor's torch, kept off start-up
+        # gymnasium, cfdata.sim: imported where used, not at start-up
         from cfdata.sim.actors import PretrainedActor
         from cftrain.common.wrappers import EpisodeRepresentation
 
@@ -25,7 +21,8 @@ class ProbePrivileged(FixedVector):
         return EpisodeRepresentation(env, rep.infer, rep.horizon, probe, rep.constant)
 
     def recording_encoder(self, cfg, rep):
-        from cfdata.sim.actors import PretrainedActor  # torch, kept off start-up
+        # cfdata.sim: imported where used, not at start-up
+        from cfdata.sim.actors import PretrainedActor
         from cftrain.common.agent import EpisodeEncoder
 
         return EpisodeEncoder(rep.infer, rep.horizon, PretrainedActor(cfg.task))

@@ -48,7 +48,6 @@ class ShuffledRep:
 
 class Shuffled(Representation):
     name = "shuffled"
-    summary = "another episode's online U"
 
     def episode_rep(self, cfg, rep, seed, pool) -> ShuffledRep:
         if pool is None:

@@ -25,7 +25,7 @@ def test_the_modes_are_the_modules_of_the_package():
 @pytest.mark.parametrize("name", modes.names())
 def test_every_mode_has_its_class_its_tests_and_its_row(name):
     mode = modes.get(name)
-    assert isinstance(mode, RecordingMode) and mode.name == name and mode.summary
+    assert isinstance(mode, RecordingMode) and mode.name == name
     assert type(mode).item is not RecordingMode.item  # it makes items of its own
     assert (ROOT / f"tests/cfdata/recording/modes/test_{name}.py").is_file()
     assert f"| `{name}`" in (ROOT / "docs/recording.md").read_text()

@@ -26,13 +26,13 @@ def test_the_arms_are_the_modules_of_the_package():
 @pytest.mark.parametrize("name", representations.names())
 def test_every_arm_has_its_class_its_tests_and_its_page(name):
     arm = representations.get(name)
-    assert isinstance(arm, Representation) and arm.name == name and arm.summary
+    assert isinstance(arm, Representation) and arm.name == name
     stem = name.replace("-", "_")
     assert (ROOT / f"tests/cftrain/common/representations/test_{stem}.py").is_file()
     page = ROOT / f"docs/representations/{name}.md"
     assert page.is_file(), f"docs/representations/{name}.md: every arm has its page"
     assert f"representations/{name}.md" in (ROOT / "docs/training.md").read_text()
-    assert ("PRIVILEGED" in arm.summary) == arm.privileged
+    assert ("PRIVILEGED" in page.read_text()) == arm.privileged
 
 
 @pytest.mark.parametrize("name", representations.names())
