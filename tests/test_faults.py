@@ -71,7 +71,7 @@ def test_an_unrecovered_partial_is_never_overwritten(cf_file, tmp_path):
     out = tmp_path / "y.mcap"
     partial = _partial_copy(cf_file, tmp_path / "y.mcap.partial")
     before = partial.read_bytes()
-    with pytest.raises(ConfigError, match="cfdata recover"):
+    with pytest.raises(OutputError, match="cfdata recover"):
         record(RecordConfig(out=out, **TINY))
     assert partial.read_bytes() == before
     record(RecordConfig(out=out, **TINY), force=True)

@@ -15,7 +15,7 @@ import json
 from pathlib import Path
 
 from cfdata.base import jsonfile
-from cfdata.base.errors import ConfigError
+from cfdata.base.errors import CorruptRecordingError, RecordingNotFoundError
 
 MANIFEST_VERSION = 1
 SUFFIX = ".manifest.json"
@@ -68,7 +68,7 @@ def shard_name(name, manifest) -> str:
     """A shard's file name as a manifest gives it: a plain name beside the manifest, never a path
     (``../x.mcap`` or ``/etc/x`` would read or write outside its folder)."""
     if not isinstance(name, str) or not name or Path(name).name != name or name in (".", ".."):
-        raise ConfigError(f"{manifest}: names the shard {name!r}, not a file beside it")
+        raise CorruptRecordingError(f"{manifest}: names the shard {name!r}, not a file beside it")
     return name
 
 
@@ -80,7 +80,7 @@ def _entries(path: Path) -> list[dict]:
         for s in entries:
             shard_name(s["file"], path)
     except (OSError, ValueError, KeyError, TypeError):
-        raise ConfigError(f"{path}: not a readable cfdata manifest") from None
+        raise CorruptRecordingError(f"{path}: not a readable cfdata manifest") from None
     return entries
 
 
@@ -90,7 +90,7 @@ def shard_files(path: Path) -> list[Path]:
     files = [path.parent / s["file"] for s in _entries(path)]
     missing = [f.name for f in files if not f.is_file()]
     if missing:
-        raise ConfigError(f"{path} names missing shards: {', '.join(missing)}")
+        raise RecordingNotFoundError(f"{path} names missing shards: {', '.join(missing)}")
     return files
 
 

@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import replace
 from pathlib import Path
 
-from cfdata.base.errors import CfdataError, ConfigError
+from cfdata.base.errors import CfdataError, ConfigError, OutputError
 from cfdata.base.lock import output_lock
 from cfdata.datasets.manifest import manifest_path, write_manifest
 from cfdata.datasets.remote import check_destination, upload
@@ -43,12 +43,12 @@ def check_outputs(cfg: RecordConfig, force: bool) -> None:
     for p in outputs:
         for path in (p, partial_path(p)):
             if path.is_dir():  # os.replace would fail on it at the very end
-                raise ConfigError(f"{path} is a folder, not a file: choose another --out")
+                raise OutputError(f"{path} is a folder, not a file: choose another --out")
         if p.exists() and not force:
-            raise ConfigError(f"{p} already exists (use --force to overwrite)")
+            raise OutputError(f"{p} already exists (use --force to overwrite)")
         partial = partial_path(p)
         if p.suffix == ".mcap" and partial.exists() and not force:
-            raise ConfigError(
+            raise OutputError(
                 f"{partial} holds an unrecovered recording: run `cfdata recover {partial}` "
                 "first, or pass --force to discard it"
             )
@@ -56,9 +56,9 @@ def check_outputs(cfg: RecordConfig, force: bool) -> None:
     try:
         parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
-        raise ConfigError(f"cannot create {parent}: {exc.strerror}") from None
+        raise OutputError(f"cannot create {parent}: {exc.strerror}") from None
     if not os.access(parent, os.W_OK):
-        raise ConfigError(f"cannot write to {parent}")
+        raise OutputError(f"cannot write to {parent}")
     if cfg.upload is not None:
         check_destination(cfg.upload, [p.name for p in outputs], force)
 

@@ -32,7 +32,7 @@ from pathlib import Path
 
 from cfdata.base import jsonfile
 from cfdata.base.atomic import partial_path
-from cfdata.base.errors import ConfigError
+from cfdata.base.errors import ConfigError, OutputError
 from cfdata.base.outputs import check_folder
 
 
@@ -70,7 +70,7 @@ class ProtocolLog:
                 log.complete = log._same(_read(log.final), log.final)
                 return log
             if not force:
-                raise ConfigError(f"{log.final} exists; pass --force to replace it")
+                raise OutputError(f"{log.final} exists; pass --force to replace it")
         if log.partial.exists():
             if force:
                 shutil.rmtree(log.partial)

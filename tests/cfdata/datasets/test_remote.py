@@ -3,7 +3,6 @@
 import pytest
 
 from cfdata.base.errors import (
-    ConfigError,
     CorruptRecordingError,
     OutputError,
     RecordingNotFoundError,
@@ -156,9 +155,9 @@ def test_a_manifest_naming_a_path_outside_its_folder_is_refused_and_a_refused_fe
     manifest = tmp_path / "bucket/evil.manifest.json"
     for name in ("../x.mcap", str(tmp_path / "x.mcap")):
         manifest.write_text(json.dumps({"shards": [{"file": name, "first_item": 0}]}))
-        with pytest.raises(ConfigError, match="not a file beside it"):
+        with pytest.raises(CorruptRecordingError, match="not a file beside it"):
             fetch(f"file://{manifest}", tmp_path / "deep/dst")
-        with pytest.raises(ConfigError, match="not a file beside it"):
+        with pytest.raises(CorruptRecordingError, match="not a file beside it"):
             shard_files(manifest)
     assert not list((tmp_path / "deep").rglob("*"))  # no file and no output folder made
     assert (tmp_path / "x.mcap").read_bytes() == b"outside"
