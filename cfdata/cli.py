@@ -161,13 +161,18 @@ def export(files: Files, config: ExportConfig) -> None:
 def view(file: Annotated[Path, typer.Argument(help="a recording")], config: ViewConfig) -> None:
     """Write a Rerun recording of FILE: factual and counterfactual windows side by side."""
     from cfdata.viz.rrd import open_viewer
+    from cfdata.viz.serve import check_ports, serve
     from cfdata.viz.view import view as run
 
     with shell.guard():
+        if config.serve:  # before the work: a port in use is said at once
+            check_ports(config.bind, config.port, config.grpc_port)
         r = run(replace(config, file=file))
         typer.echo(f"{r.out}: {r.windows} windows, {r.steps} steps; open it with: rerun {r.out}")
         if config.spawn:
             open_viewer(r.out)
+        if config.serve:
+            serve(r.out, config.bind, config.port, config.grpc_port)
 
 
 def main() -> None:

@@ -127,9 +127,12 @@ def viz(
 ) -> None:
     """Write a Rerun recording of the model's counterfactual predictions against the truth."""
     from cfdata.viz.rrd import open_viewer
+    from cfdata.viz.serve import check_ports, serve
     from cfmodels.viz import viz as run
 
     with shell.guard():
+        if config.serve:  # before the work: a port in use is said at once
+            check_ports(config.bind, config.port, config.grpc_port)
         r = run(replace(config, file=file, out=config.out or Path("viz.rrd")))
         typer.echo(
             f"{r.out}: {r.triplets} triplets, mean per-step MSE {r.mean_error_z:.4g} ({r.units})"
@@ -138,6 +141,8 @@ def viz(
         )
         if config.spawn:
             open_viewer(r.out)
+        if config.serve:
+            serve(r.out, config.bind, config.port, config.grpc_port)
 
 
 @app.command()

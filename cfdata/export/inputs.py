@@ -32,3 +32,8 @@ def open_all(files: list[Path], allow_incomplete: bool) -> tuple[list[Recording]
             "`cfdata recover`, or pass --allow-incomplete to export its complete episodes"
         )
     return recordings, missing
+
+
+def torn_note(missing: list[str]) -> str:
+    """What a format's summary line adds when recordings were incomplete ("" when none)."""
+    return f" ({', '.join(missing)} incomplete: complete episodes only)" if missing else ""

@@ -54,6 +54,19 @@ class ViewConfig:
     limit: int = option(20, "without --triplets: how many to show")
     seed: int | None = option(None, "without --triplets: draw --limit at random with this seed")
     spawn: bool = option(False, "open the Rerun viewer on the file")
+    serve: bool = option(
+        False,
+        "host the file in Rerun's web viewer and print the URL to open; serves until Ctrl-C",
+    )
+    bind: str = option(
+        "127.0.0.1",
+        "with --serve: the address to listen on (another than loopback: anyone who can reach "
+        "it can read the data)",
+    )
+    port: int | None = option(None, "with --serve: the web page's port (default: a free one)")
+    grpc_port: int | None = option(
+        None, "with --serve: the port the data streams from (default: a free one)"
+    )
     force: bool = option(False, "overwrite the outputs")
     allow_incomplete: bool = option(
         False, "read a recording whose writer did not finish (its complete episodes)"
@@ -66,6 +79,13 @@ class ViewConfig:
             raise ConfigError(f"--limit must be at least 1, got {self.limit}")
         if self.seed is not None and self.seed < 0:
             raise ConfigError(f"--seed must be 0 or more, got {self.seed}")
+        if self.serve and self.spawn:
+            raise ConfigError("--serve and --spawn: choose one viewer")
+        served = {"--bind": self.bind != "127.0.0.1", "--port": self.port is not None}
+        served["--grpc-port"] = self.grpc_port is not None
+        given = [name for name, set_ in served.items() if set_]
+        if given and not self.serve:
+            raise ConfigError(f"{given[0]} goes with --serve")
         return self
 
     @property

@@ -57,7 +57,7 @@ from cfdata.data.layout import (
     WORLD_FRAME,
 )
 from cfdata.data.records import Episode
-from cfdata.export.inputs import NORMALISATION, PRIVILEGED, open_all
+from cfdata.export.inputs import NORMALISATION, PRIVILEGED, open_all, torn_note
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import Recording
 from cfdata.reports.card import card
@@ -344,7 +344,7 @@ def _concat(parts: list[pa.Table]) -> pa.Table:
 def write(files: list[Path], cfg) -> str:
     """``cfdata export --format parquet`` (an :class:`~cfdata.export.config.ExportConfig`)."""
     r = export(files, cfg.out, cfg.force, cfg.allow_incomplete)
-    torn = f" ({', '.join(r.missing)} incomplete: complete episodes only)" if r.missing else ""
+    torn = torn_note(r.missing)
     return (
         f"{r.out}: {r.episodes} episodes, {r.steps} steps ({r.observations} observation rows),"
         f" {r.triplets} triplets{torn}"
