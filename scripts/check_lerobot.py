@@ -2,6 +2,8 @@
 
 ``reference REC OUT.npz`` (this project's venv): every episode of the recording through
 ``cfdata.open_dataset``, as the export's frames should hold it.
+``rerun RRD REF.npz`` (this project's venv): what Rerun's own LeRobot importer made of the
+export (``rerun DIR --save RRD``), read back with ``rerun.chunk.RrdReader``.
 ``read DIR REF.npz PARQUET_DIR`` (the LeRobot venv): ``LeRobotDataset(repo_id, root=DIR)``, a
 ``torch.utils.data.DataLoader`` over it, the frames and episode boundaries against the reference;
 Hugging Face ``datasets`` on the LeRobot data files and on the Parquet export's steps. Prints
@@ -12,6 +14,7 @@ from __future__ import annotations
 
 import sys
 from importlib import metadata
+from pathlib import Path
 
 import numpy as np
 
@@ -28,6 +31,45 @@ def reference(recording: str, out: str) -> None:
         lengths=np.array([len(e) for e in episodes]),
     )
     print(f"reference: {len(episodes)} episodes of {recording} through cfdata.open_dataset")
+
+
+def rerun_import(rrd: str, ref_file: str) -> None:
+    import rerun
+    from rerun.chunk import RrdReader
+
+    ref = np.load(ref_file)
+    reader = RrdReader(rrd)
+    entries = sorted(reader.recordings(), key=lambda e: int(e.recording_id.split("_")[-1]))
+    print(f"versions: rerun-sdk {rerun.__version__}")
+    _check(
+        len(entries) == len(ref["lengths"]),
+        f"Rerun's LeRobot importer: {len(entries)} recordings, one per episode",
+    )
+    obs, actions = [], []
+    for entry in entries:
+        store = reader.stream(store=entry).collect()
+        for entity, out in (("/observation.state", obs), ("/action", actions)):
+            df = store.reader(index="frame_index", contents=entity).to_pandas()
+            out.append(np.stack(df[f"{entity}:Scalars:scalars"].to_numpy()).astype(np.float32))
+    lengths = [len(o) for o in obs]
+    _check(lengths == ref["lengths"].tolist(), f"frames per episode: {lengths}")
+    _check(np.array_equal(np.concatenate(obs), ref["obs"]), "observation.state equal the source's")
+    _check(np.array_equal(np.concatenate(actions), ref["actions"]), "actions equal the source's")
+
+
+def doctor(report: str) -> None:
+    """lerobot-doctor's JSON report as lines: each check's verdict, and what it warned of."""
+    import json
+
+    r = json.loads(Path(report).read_text())
+    for check in r["checks"]:
+        print(f"{check['severity']:5} {check['name']}")
+        for m in check["messages"]:
+            if m["severity"] != "PASS":
+                print(f"        {m['severity']}: {m['message'][:160]}")
+    summary = r["summary"]
+    print(f"lerobot-doctor: {summary['PASS']} pass, {summary['WARN']} warn, {summary['FAIL']} fail")
+    _check(summary["FAIL"] == 0, "lerobot-doctor finds no error")
 
 
 def _check(ok: bool, what: str) -> None:
@@ -81,4 +123,5 @@ def read(root: str, ref_file: str, parquet: str) -> None:
 
 
 if __name__ == "__main__":
-    {"reference": reference, "read": read}[sys.argv[1]](*sys.argv[2:])
+    commands = {"reference": reference, "read": read, "rerun": rerun_import, "doctor": doctor}
+    commands[sys.argv[1]](*sys.argv[2:])

@@ -20,11 +20,14 @@ if [[ ! -x $VENV/bin/lerobot-doctor ]] || ! "$VENV/bin/python" -c "import torchv
   "${pip[@]}" torch==2.13.0 torchvision==0.28.0 lerobot-dataset==0.4.4 lerobot-doctor==0.2.0
 fi
 {
-  "$PY" -m cfdata record --count 4 --horizon 10 --seed 3 --out "$WORK/cf.mcap" >/dev/null
+  "$PY" -m cfdata record --count 4 --horizon 100 --seed 3 --out "$WORK/cf.mcap" >/dev/null
   "$PY" -m cfdata export "$WORK/cf.mcap" --format lerobot --out "$WORK/lerobot"
   "$PY" -m cfdata export "$WORK/cf.mcap" --out "$WORK/parquet"
   "$PY" scripts/check_lerobot.py reference "$WORK/cf.mcap" "$WORK/reference.npz"
   "$VENV/bin/python" scripts/check_lerobot.py read "$WORK/lerobot" "$WORK/reference.npz" "$WORK/parquet"
+  "$(dirname "$PY")/rerun" "$WORK/lerobot" --save "$WORK/lerobot.rrd" 2>&1 | grep -i "warn" || true
+  "$PY" scripts/check_lerobot.py rerun "$WORK/lerobot.rrd" "$WORK/reference.npz"
   echo "lerobot-doctor $("$VENV/bin/lerobot-doctor" --version | awk '{print $2}'):"
-  "$VENV/bin/lerobot-doctor" check "$WORK/lerobot" --ci --fail-on fail
-} 2>&1 | sed "s|$WORK|WORK|g" | tee "${1:-/dev/null}"
+  "$VENV/bin/lerobot-doctor" check "$WORK/lerobot" --ci --fail-on fail >"$WORK/doctor.json"
+  "$PY" scripts/check_lerobot.py doctor "$WORK/doctor.json"
+} 2>&1 | sed -e "s|$WORK|WORK|g" -e "s/\x1b\[[0-9;]*m//g" | grep -v "Generating train split" | tee "${1:-/dev/null}"
