@@ -18,7 +18,7 @@ install) are imported inside its functions only.
 Example:
     >>> from cfdata.export.formats import load, names
     >>> names()
-    ['minari', 'parquet']
+    ['lerobot', 'minari', 'parquet']
     >>> load("parquet").NEEDS
     ('pyarrow',)
 """
