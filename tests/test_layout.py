@@ -189,3 +189,27 @@ def test_every_import_inside_a_function_says_why():
     only be imported later) keeps it in the function; then a comment says which."""
     missing = _local_imports_without_a_reason()
     assert not missing, f"function-local imports without a reason: {missing}"
+
+
+#: A local import's reason that names the packages it keeps off start-up.
+KEPT_OFF = re.compile(r"#\s*(.+?): imported where used, not at start-up")
+
+
+def test_a_package_kept_off_start_up_is_not_imported_at_the_top_anyway():
+    """A reason that names a package the module imports at its top already is not a reason."""
+    wrong = []
+    for package in PACKAGES:
+        for path in sorted((ROOT / package).rglob("*.py")):
+            text = path.read_text()
+            top = set()
+            for node in ast.parse(text).body:
+                if isinstance(node, ast.Import):
+                    top |= {a.name.split(".")[0] for a in node.names}
+                elif isinstance(node, ast.ImportFrom) and node.module and not node.level:
+                    top.add(node.module.split(".")[0])
+            for n, line in enumerate(text.splitlines(), 1):
+                m = KEPT_OFF.search(line)
+                named = {p.strip().split(" ")[0] for p in m.group(1).split(",")} if m else set()
+                if named & top:
+                    wrong.append(f"{path.relative_to(ROOT)}:{n} {sorted(named & top)}")
+    assert not wrong, f"reasons naming what the module imports at its top: {wrong}"

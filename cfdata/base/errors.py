@@ -40,3 +40,8 @@ class ConfigError(CfdataError):
 class OutputError(CfdataError):
     """An output that cannot be written: it exists (without ``--force``), it is another's, its
     folder is not writable or is locked by another writer, or a write failed."""
+
+
+class ViewerError(CfdataError):
+    """The Rerun viewer ``--serve`` runs did not start, or stopped while serving (its last
+    message says why)."""

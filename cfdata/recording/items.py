@@ -7,23 +7,19 @@ and the item index only, so the data does not depend on how items are split acro
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
-
 import numpy as np
 
 from cfdata.base.errors import InterventionError
 from cfdata.data.interventions import Intervention, Scope, Target
 from cfdata.data.records import Episode, Role
 from cfdata.recording import modes
+from cfdata.recording.config import RecordConfig
 from cfdata.recording.modes.base import ItemResult
 from cfdata.recording.seeds import item_seed
 from cfdata.sim.actors import RandomActor
 from cfdata.sim.env import CausalWorldEnv
 from cfdata.sim.policy import Policy
 from cfdata.sim.rollout import Rollout
-
-if TYPE_CHECKING:  # the config names the modes, and the modes build with this module
-    from cfdata.recording.config import RecordConfig
 
 
 class ItemGenerator:

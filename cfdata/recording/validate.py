@@ -169,7 +169,7 @@ def validate(rec: Recording, resimulate: int = 0, progress=None) -> Report:
         except Exception as exc:  # a chunk that parses but does not decode
             report.problems.append(f"step messages unreadable ({type(exc).__name__})")
     if resimulate > 0:
-        # gymnasium, numpy: imported where used, not at start-up
+        # gymnasium: imported where used, not at start-up
         from cfdata.sim.env import CausalWorldEnv
         from cfdata.sim.ranges import ranges_of
         from cfdata.sim.replay import max_deviation

@@ -70,7 +70,7 @@ class SB3Actor:
     runs code from the file."""
 
     def __init__(self, path: str | Path, trust_pickle: bool = False) -> None:
-        # gymnasium, numpy: imported where used, not at start-up
+        # gymnasium: imported where used, not at start-up
         from cfdata.sim.sb3file import algorithm_of, load_agent
 
         path = Path(path)

@@ -89,7 +89,7 @@ def import_gym_quietly() -> None:
         return
     with warnings.catch_warnings(), quiet_fds(1, 2), contextlib.suppress(ImportError):
         warnings.simplefilter("ignore")
-        # gym, numpy: imported where used, not at start-up
+        # gym: imported where used, not at start-up
         import gym  # noqa: F401
 
 

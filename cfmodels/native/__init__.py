@@ -148,7 +148,7 @@ def _build_unless_failed(source: Path, folder: Path) -> ModuleType | None:
 
 def _build(name: str, source: Path, folder: Path, built: bool) -> ModuleType:
     """Build (where not ``built`` yet) and load the extension ``name`` in ``folder``."""
-    # torch: imported where used, not at start-up
+    # torch's extension builder (setuptools, the compiler's tooling): loaded only to build
     from torch.utils import cpp_extension
 
     if not built and compiler() is None:

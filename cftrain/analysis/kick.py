@@ -56,7 +56,7 @@ class KickWorld:
     distance: float = DISTANCE
 
     def __post_init__(self) -> None:
-        # gymnasium, numpy: imported where used, not at start-up
+        # gymnasium: imported where used, not at start-up
         from cfdata.sim.env import CausalWorldEnv
         from cftrain.common.wrappers import LatchedConfounders
 

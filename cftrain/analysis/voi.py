@@ -283,7 +283,7 @@ def score_cell(
     full-integrated fractional success over ``horizon`` steps (E,); for every knob value, each
     episode's changed fraction against the actor on its own states (``changed``,
     :class:`cftrain.common.manipulation.TorqueWatch`); the confounders."""
-    # gymnasium, numpy: imported where used, not at start-up
+    # gymnasium: imported where used, not at start-up
     from cftrain.evaluation.confounder_eval import EpisodeWorld, run_episode
 
     world = EpisodeWorld(protocol, task)

@@ -132,7 +132,7 @@ class Controller:
 def controller() -> Controller:
     """The controller of CausalWorld's TriFinger, read from a robot built once per process (the
     same for pushing and picking)."""
-    # gymnasium, numpy: imported where used, not at start-up
+    # gymnasium: imported where used, not at start-up
     from cfdata.sim.env import CausalWorldEnv
 
     env = CausalWorldEnv("pushing", seed=0)
@@ -196,7 +196,7 @@ class RandomResidual:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        # gymnasium, numpy: imported where used, not at start-up
+        # gymnasium: imported where used, not at start-up
         from cftrain.common.agent import Residual
 
         self.residual = Residual(self.base, self.alpha)

@@ -25,7 +25,9 @@ from cfdata.data.interventions import Space
 from cfdata.recording.seeds import item_seed
 from cfdata.sim.actors import PretrainedActor
 
-if TYPE_CHECKING:  # the config imports the arms, and the shuffled arm this module
+# for type checking only: the config imports the arms and the shuffled arm imports this module,
+# so importing the config here would close a circle in the import graph
+if TYPE_CHECKING:
     from cftrain.common.config import TrainConfig
 
 FILE = "shuffle_pool.npy"
@@ -35,7 +37,7 @@ SIZE = 64
 
 def build(cfg: TrainConfig, rep, size: int = SIZE) -> np.ndarray:
     """(size, R) float32: the online U of ``size`` training-distribution episodes."""
-    # gymnasium, numpy: imported where used, not at start-up
+    # gymnasium: imported where used, not at start-up
     from cfdata.sim.env import CausalWorldEnv
     from cfdata.sim.rollout import window
     from cftrain.common.wrappers import LatchedConfounders, NewGoalEveryReset

@@ -13,6 +13,7 @@ from cfdata.base.outputs import check_output_folder
 from cfdata.sim.sb3file import load_agent, load_replay
 from cfmodels.checkpoint import load_array
 from cfmodels.fitting import device_for
+from cfmodels.rep import CausalRepresentation
 from cftrain.common import replayable
 from cftrain.common.config import TrainConfig, Variant
 from cftrain.common.envs import make_env
@@ -175,8 +176,5 @@ def _resumed(latest: tuple[int, Path], state: IterationState, rep):
     saved_rep = load_array(folder / "rep.npy") if state.rep is not None else None
     state = IterationState.load(folder, saved_rep)  # rep width checked by the wrapper
     if state.cf_dir is not None:
-        # torch: imported where used, not at start-up
-        from cfmodels.rep import CausalRepresentation
-
         rep = CausalRepresentation.load(state.cf_dir)
     return state, rep

@@ -4,13 +4,15 @@ with pyarrow alone, so that ``LeRobotDataset(repo_id, root=OUT)`` and LeRobot's 
 ``OUT/`` holds:
 
 - ``data/chunk-000/file-NNN.parquet``: one row (a LeRobot *frame*) per action of every recorded
-  episode: ``observation.state`` (D,) is the observation the action was taken at (CausalWorld's
-  normalisation to [-1, 1], named value by value from the observation layout), ``action`` (9,)
-  the joint targets, ``next.reward`` the reward it earned, ``next.done`` true on an episode's
-  last frame; ``timestamp`` (s) from the recording's dt, ``frame_index``, ``episode_index``,
-  ``index`` (over the dataset) and ``task_index``. An episode of N actions is N frames: its last
-  observation, reached by its last action, is not a frame (a frame pairs an observation with the
-  action taken at it); the Parquet export keeps it.
+  episode: ``observation.state`` (D,) is the observation the action was taken at, as recorded
+  (CausalWorld's normalisation to [-1, 1] for the values it normalises; the card in README.md
+  gives each value's unit and normalisation), named value by value from the observation
+  layout; ``action`` (9,) the joint targets, ``next.reward`` the reward it earned,
+  ``next.done`` true on an episode's last frame; ``timestamp`` (s) from the recording's dt,
+  ``frame_index``, ``episode_index``, ``index`` (over the dataset) and ``task_index``. An
+  episode of N actions is N frames: its last observation, reached by its last action, is not a
+  frame (a frame pairs an observation with the action taken at it); the Parquet export keeps
+  it.
 - ``meta/info.json``: the codebase version, fps (1 / dt, not an integer: 83.33 at CausalWorld's
   skip_frame 3), the features with dtype, shape and names, the path templates, the split.
 - ``meta/episodes/chunk-000/file-000.parquet``: one row per episode: its length, its task, where

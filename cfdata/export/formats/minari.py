@@ -97,10 +97,10 @@ def _described_env(task: str, observation_space, action_space):
     """A gymnasium environment that only names its spec and spaces: Minari records the spec
     (``causalcf/Pushing-v0``, :mod:`cfdata.sim.gym_envs`) without the exporter building the
     simulator, and ``recover_environment()`` builds it where it is installed."""
-    # gymnasium, numpy: imported where used, not at start-up
+    # gymnasium: imported where used, not at start-up
     import gymnasium as gym
 
-    # gymnasium, numpy: imported where used, not at start-up
+    # gymnasium: imported where used, not at start-up
     from cfdata.sim.gym_envs import env_spec
 
     class Described(gym.Env):
@@ -114,7 +114,7 @@ def _described_env(task: str, observation_space, action_space):
 
 
 def spaces(action_dim: int):
-    # gymnasium, numpy: imported where used, not at start-up
+    # gymnasium: imported where used, not at start-up
     import gymnasium as gym
 
     observation = gym.spaces.Box(-np.inf, np.inf, (LAYOUT.dim,), np.float32)

@@ -21,6 +21,7 @@ Example:
 
 from __future__ import annotations
 
+import functools
 import importlib
 import pkgutil
 from typing import TYPE_CHECKING
@@ -33,10 +34,16 @@ if TYPE_CHECKING:
 _SKIP = {"base"}
 
 
-def names() -> list[str]:
+@functools.cache
+def _names() -> tuple[str, ...]:
     """Every mode, by name (the modules of this package), sorted."""
     found = (m.name for m in pkgutil.iter_modules(__path__))
-    return sorted(n for n in found if not n.startswith("_") and n not in _SKIP)
+    return tuple(sorted(n for n in found if not n.startswith("_") and n not in _SKIP))
+
+
+def names() -> list[str]:
+    """Every mode, by name, sorted (the package read once a process)."""
+    return list(_names())
 
 
 def check_name(name: str) -> str:

@@ -14,12 +14,12 @@ class Plain(RecordingMode):
     both_hint = "; in plain mode add --intervene none"
 
     def item(self, gen, index: int, seed: int) -> ItemResult:
-        # gymnasium (the simulator's adapter): imported where used, not at start-up
-        from cfdata.sim.rollout import rollout
-
         """An ordinary episode from a start drawn with the item's generator: the confounders
         (``--space``) and, unless ``--intervene none``, the do-intervention (a new goal by
         default, from ``--intervene-space``) latched at reset, as the paper's training resets."""
+        # gymnasium (the simulator's adapter): imported where used, not at start-up
+        from cfdata.sim.rollout import rollout
+
         cfg = gen.cfg
         env = gen.env
         conf = gen.confounders()

@@ -23,6 +23,7 @@ Example:
 
 from __future__ import annotations
 
+import functools
 import importlib
 import pkgutil
 from typing import TYPE_CHECKING
@@ -37,10 +38,18 @@ ALIASES = {"episode": "probe-privileged"}
 _SKIP = {"base"}
 
 
-def names() -> list[str]:
+@functools.cache
+def _names() -> tuple[str, ...]:
     """Every arm, by name, sorted (its module's name with ``-`` for ``_``)."""
     found = (m.name for m in pkgutil.iter_modules(__path__))
-    return sorted(n.replace("_", "-") for n in found if not n.startswith("_") and n not in _SKIP)
+    return tuple(
+        sorted(n.replace("_", "-") for n in found if not n.startswith("_") and n not in _SKIP)
+    )
+
+
+def names() -> list[str]:
+    """Every arm, by name, sorted (the package read once a process)."""
+    return list(_names())
 
 
 def canonical(name: str) -> str:

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import os
 import re
+import selectors
 import signal
 import socket
 import subprocess
@@ -48,6 +49,9 @@ def test_serve_options_go_with_serve_and_a_taken_port_is_one_line(cf_file, tmp_p
 def test_another_address_than_loopback_is_warned_of(cf_file, tmp_path, capsys):
     rrd = tmp_path / "v.rrd"
     rrd.write_bytes(b"")  # never opened: the taken port is refused first
+    with pytest.raises(ConfigError, match="--bind nosuchhost"):
+        serve.check_ports("nosuchhost", None, None)
+    assert serve.url(serve.host_of("::1"), 1, 2).startswith("http://[::1]:1/")
     with socket.socket() as taken:
         taken.bind(("0.0.0.0", 0))
         taken.listen()
@@ -57,16 +61,22 @@ def test_another_address_than_loopback_is_warned_of(cf_file, tmp_path, capsys):
 
 
 def _url_of(proc: subprocess.Popen, timeout: float = 180.0) -> str:
-    """The line the command prints with the URL, read as it comes."""
+    """The line the command prints with the URL, read as it comes (at most ``timeout`` s)."""
     deadline = time.monotonic() + timeout
     seen = []
-    while time.monotonic() < deadline:
-        line = proc.stdout.readline()
-        if not line and proc.poll() is not None:
-            break
-        seen.append(line)
-        if line.startswith("http://"):
-            return line.strip()
+    with selectors.DefaultSelector() as sel:
+        sel.register(proc.stdout, selectors.EVENT_READ)
+        while time.monotonic() < deadline:
+            if not sel.select(timeout=1.0):
+                if proc.poll() is not None:
+                    break
+                continue
+            line = proc.stdout.readline()
+            if not line:
+                break
+            seen.append(line)
+            if line.startswith("http://"):
+                return line.strip()
     proc.kill()
     raise AssertionError(f"no URL printed: {''.join(seen)} {proc.stderr.read()}")
 
@@ -77,9 +87,9 @@ OFF_MACHINE = re.compile(r"\((https?://(?!127\.0\.0\.1)[^)]+)\)$")
 
 
 def _own_errors(errors: list[str]) -> list[str]:
-    """The page's errors but the failed requests to hosts off this machine (and the fetch
-    errors they raise, one for each at most)."""
-    away = [e for e in errors if OFF_MACHINE.search(e) and "ERR_NAME_NOT_RESOLVED" in e]
+    """The page's errors but the failed requests to hosts off this machine (unresolved, refused,
+    timed out: ``net::ERR_...``) and the fetch errors they raise, one for each at most."""
+    away = [e for e in errors if OFF_MACHINE.search(e) and "net::ERR_" in e]
     fetch = [e for e in errors if e.startswith("TypeError: Failed to fetch")]
     rest = [e for e in errors if e not in away and e not in fetch]
     return rest + fetch[len(away) :]

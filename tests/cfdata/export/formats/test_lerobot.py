@@ -1,5 +1,6 @@
-"""`cfdata export --format lerobot`: LeRobot's v3.0 layout, field by field as LeRobot documents it
-(so that it cannot drift), and every frame against the recording it came from. LeRobot's own
+"""`cfdata export --format lerobot`: LeRobot's v3.0 layout, field by field as LeRobot 0.4.4 reads
+it (the fields copied here from its loader: a change of ours that drops one fails), and every
+frame against the recording it came from. LeRobot's own
 loader and lerobot-doctor read it in scripts/check_lerobot.sh (a venv of their own)."""
 
 import json
@@ -146,3 +147,22 @@ def test_force_replaces_only_an_earlier_export(cf_file, tmp_path):
     (out / "notes.txt").write_text("mine")
     assert invoke(app, *args, "--force").exit_code == 2  # something not ours is in it
     assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_data_files_hold_whole_episodes_in_order_and_each_episode_names_its_file(
+    cf_file, tmp_path, monkeypatch
+):
+    from cfdata.export.formats import lerobot
+
+    monkeypatch.setattr(lerobot, "FRAMES_PER_FILE", 10)  # 7 frames an episode: one per file
+    r = lerobot.export([cf_file], tmp_path / "lr")
+    episodes = pq.read_table(tmp_path / "lr/meta/episodes/chunk-000/file-000.parquet").to_pylist()
+    files = sorted((tmp_path / "lr/data/chunk-000").glob("file-*.parquet"))
+    assert len(files) == len(episodes) == r.episodes > 1
+    index = []
+    for k, row in enumerate(episodes):
+        assert (row["data/chunk_index"], row["data/file_index"]) == (0, k)
+        data = pq.read_table(files[k])
+        assert data["episode_index"].to_pylist() == [row["episode_index"]] * row["length"]
+        index += data["index"].to_pylist()
+    assert index == list(range(r.frames))  # the files in order are the dataset in order
