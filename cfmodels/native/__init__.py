@@ -153,6 +153,7 @@ def _build(name: str, source: Path, folder: Path, built: bool) -> ModuleType:
 
     if not built and compiler() is None:
         raise RuntimeError(f"no C++ compiler: {_cxx()!r} is not on PATH (install one or set CXX)")
+    folder = folder.resolve()  # a linked cache builds at its own path, the same from run to run
     copy = folder / source.name  # the build refers to this path, the same for every checkout
     text = source.read_bytes()
     if not copy.exists() or copy.read_bytes() != text:
