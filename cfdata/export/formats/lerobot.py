@@ -111,11 +111,11 @@ def features(action_dim: int) -> dict:
     }
 
 
-def task_of(task: str, ep: Episode, paper: bool) -> str:
+def task_of(task: str, ep: Episode, whole: bool) -> str:
     """The episode's task string: the CausalWorld task and what the episode is."""
     if ep.role is Role.PLAIN:
         return f"{task}: plain episode"
-    if paper:
+    if whole:  # the episode is its own counterpart (paper mode): AB, C and D in one
         return f"{task}: factual (AB) and counterfactual (C, D) of triplet {ep.triplet}"
     part = "counterfactual (C)" if ep.role is Role.COUNTERFACTUAL else "factual (AB)"
     return f"{task}: {part} of triplet {ep.triplet}"
@@ -135,7 +135,7 @@ class _Frames:
 
     def add(self, rec: Recording, ep: Episode, confounders: list[str], counterpart: int) -> None:
         n = len(ep)
-        task = task_of(rec.task, ep, rec.mode == "paper")
+        task = task_of(rec.task, ep, counterpart == len(self.episodes))
         index = self.tasks.setdefault(task, len(self.tasks))
         self.obs.append(np.asarray(ep.observations[:n], np.float32))
         self.actions.append(np.asarray(ep.actions, np.float32))
@@ -176,9 +176,12 @@ def _counterparts(recordings: list[Recording], episodes: list[list[Episode]]) ->
     return out
 
 
-def _collect(recordings: list[Recording], confounders: list[str]) -> _Frames:
+def _collect(recordings: list[Recording]) -> _Frames:
+    """Every episode with an action, each recording read once; every episode's row has a
+    column for each confounder any episode names."""
     frames = _Frames([], [], [], [], [], {})
     episodes = [[e for e in r.episodes() if len(e) > 0] for r in recordings]
+    confounders = sorted({c for eps in episodes for ep in eps for c in ep.confounders})
     for rec, eps, others in zip(
         recordings, episodes, _counterparts(recordings, episodes), strict=True
     ):
@@ -311,16 +314,11 @@ def _tasks_table(tasks: dict[str, int]) -> pa.Table:
 
 
 def _fps(recordings: list[Recording]) -> float:
-    """1 / dt of the recordings (the same for all of them, or refused)."""
-    dts = set()
-    for rec in recordings:
-        for ep in rec.episodes():
-            if len(ep.times) > 1:
-                dts.add(round(float(ep.times[1] - ep.times[0]), 9))
-                break
+    """1 / dt of the recordings (their headers' dt, the same for all of them, or refused)."""
+    dts = sorted({r.header.dt for r in recordings})
     if len(dts) != 1:
-        raise ConfigError(f"the recordings' time steps differ ({sorted(dts)}); export them apart")
-    return 1.0 / dts.pop()
+        raise ConfigError(f"the recordings' time steps differ ({dts}); export them apart")
+    return 1.0 / dts[0]
 
 
 def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: bool = False):
@@ -330,9 +328,8 @@ def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: 
     out = Path(out)
     check_replaceable(out, force)
     recordings, missing = open_all(files, allow_incomplete)
-    confounders = sorted({c for r in recordings for ep in r.episodes() for c in ep.confounders})
-    frames = _collect(recordings, confounders)
     fps = _fps(recordings)
+    frames = _collect(recordings)
     columns = _columns(frames)
     action_dim = columns["action"].shape[1]
     with output_lock(out):

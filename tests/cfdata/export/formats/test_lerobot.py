@@ -166,3 +166,21 @@ def test_data_files_hold_whole_episodes_in_order_and_each_episode_names_its_file
         assert data["episode_index"].to_pylist() == [row["episode_index"]] * row["length"]
         index += data["index"].to_pylist()
     assert index == list(range(r.frames))  # the files in order are the dataset in order
+
+
+def test_a_paper_episode_is_its_own_counterpart_and_a_plain_one_has_none(
+    paper_file, plain_file, tmp_path
+):
+    for source, name in ((paper_file, "paper"), (plain_file, "plain")):
+        assert (
+            invoke(app, "export", source, "--format", "lerobot", "--out", tmp_path / name).exit_code
+            == 0
+        )
+    meta = "meta/episodes/chunk-000/file-000.parquet"
+    for row in pq.read_table(tmp_path / "paper" / meta).to_pylist():
+        assert row["cfdata/counterpart"] == row["episode_index"]
+        assert row["tasks"] == [
+            f"pushing: factual (AB) and counterfactual (C, D) of triplet {row['cfdata/triplet']}"
+        ]
+    for row in pq.read_table(tmp_path / "plain" / meta).to_pylist():
+        assert row["cfdata/counterpart"] == -1 and row["tasks"] == ["pushing: plain episode"]
