@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.base import jsonfile
+from cftrain.common.knobs import is_actor
 from cftrain.evaluation.confounder_eval import episode_seeds
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -77,7 +78,7 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
         part["changed"] = {
             f"{kind}={v:g}": changed_fractions(KnobActor(base, kind, v), base, states)
             for v in s.knobs[kind]
-            if v != 1.0
+            if not is_actor(kind, v)
         }
         part["changed_on"] = ON
         jsonfile.write(path, part)

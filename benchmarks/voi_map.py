@@ -32,23 +32,29 @@ import numpy as np
 from cfdata.base import jsonfile
 from cfdata.base.atomic import write_text
 from cftrain.analysis.voi import Grid, actor_key, knob_voi
+from cftrain.common.knobs import is_actor
 from cftrain.evaluation.confounder_eval import episode_seeds
 
 
 @dataclass(frozen=True)
 class Setting:
-    """A task's grid, its horizon in steps and its knobs (name -> values)."""
+    """A grid, its horizon in steps, its knobs (name -> values), the CausalWorld task it runs
+    (None: the setting's own name) and its paired episodes per cell (``--episodes`` overrides)."""
 
     grid: Grid
     horizon: int
     knobs: dict
+    task: str | None = None
+    episodes: int = 20
 
 
 #: Pushing: the training ranges (mass 0.015-0.4 kg, friction 0.3-1.2), 300 steps (the push is
 #: over by then). Picking: the masses where its success falls from about 0.9 to 0.1, the whole
 #: 834-step episode (it must lift). The kick: friction columns of 0.06-0.25 (below the regime
 #: where blocks tip), one mass bin (a slide does not depend on mass), 150 steps (the block is at
-#: rest by step 71 at the latest: v / (mu g) at 0.5 m/s and friction 0.06).
+#: rest by step 71 at the latest: v / (mu g) at 0.5 m/s and friction 0.06). ``picking-mass``:
+#: picking over five mass bins of 0.05-0.13 kg (where its success falls; it does not depend on
+#: the floor's friction, one column), 40 paired episodes a cell, with the effort cap.
 SETTINGS = {
     "pushing": Setting(
         Grid((0.015, 0.1, 0.25, 0.4), (0.3, 0.6, 0.9, 1.2)),
@@ -59,12 +65,21 @@ SETTINGS = {
             "scale": [0.8, 0.9, 1.0, 1.1, 1.2],
             "effort": [0.25, 0.5, 0.75, 1.0],
             "effort_strike": [0.25, 0.5, 0.75, 1.0],
+            "approach": [0.25, 0.5, 0.75, 1.0],
+            "delay": [0.0, 5.0, 10.0, 20.0],
         },
     ),
     "picking": Setting(
         Grid((0.015, 0.05, 0.09, 0.13), (0.3, 0.6, 0.9, 1.2)),
         834,
         {"gain": [0.5, 1.0, 1.5, 2.0, 3.0], "scale": [0.8, 0.9, 1.0, 1.1, 1.2]},
+    ),
+    "picking-mass": Setting(
+        Grid((0.05, 0.066, 0.082, 0.098, 0.114, 0.13), (0.3, 1.2)),
+        834,
+        {"effort": [0.25, 0.5, 0.75, 1.0]},
+        task="picking",
+        episodes=40,
     ),
     "kick": Setting(
         Grid((0.05, 0.1), (0.06, 0.1, 0.16, 0.25)),
@@ -79,7 +94,18 @@ def setting(task: str, quick: bool) -> Setting:
     s = SETTINGS[task]
     if not quick:
         return s
-    return Setting(s.grid, 40 if task != CONTROL else 60, {k: v[:2] for k, v in s.knobs.items()})
+    knobs = {k: v[:2] for k, v in s.knobs.items()}
+    return Setting(s.grid, 40 if task != CONTROL else 60, knobs, s.task, 4)
+
+
+def world_task(name: str) -> str:
+    """The CausalWorld task a setting runs."""
+    return SETTINGS[name].task or name
+
+
+def episodes(name: str, given: int | None, quick: bool) -> int:
+    """Paired episodes per cell of a setting: ``given`` (``--episodes``) or the setting's own."""
+    return given or setting(name, quick).episodes
 
 
 def parts(task: str, knobs: list[str] | None) -> list[str]:
@@ -97,15 +123,16 @@ def _part_job(task: str, index: int, part: str, args: dict, path: str) -> str:
 
     s = setting(task, args["quick"])
     protocol = s.grid.protocols()[index]
-    seeds = episode_seeds(args["seed"], index, args["episodes"])
+    seeds = episode_seeds(args["seed"], index, episodes(task, args["episodes"], args["quick"]))
     t0 = time.perf_counter()
+    world = world_task(task)
     with threadpool_limits(1):
         if task == CONTROL:
             out = score_kick_cell(protocol, seeds, s.knobs[CONTROL], s.horizon)
         elif part == "reference":
-            out = score_cell(task, protocol, seeds, {}, s.horizon)
+            out = score_cell(world, protocol, seeds, {}, s.horizon)
         else:
-            out = score_cell(task, protocol, seeds, {part: s.knobs[part]}, s.horizon, False)
+            out = score_cell(world, protocol, seeds, {part: s.knobs[part]}, s.horizon, False)
     out.update(cell=protocol.name, horizon=s.horizon, changed_on="own states")
     out["seconds"] = time.perf_counter() - t0
     Path(path).parent.mkdir(parents=True, exist_ok=True)
@@ -149,19 +176,24 @@ def _read_parts(out: Path, task: str, args: argparse.Namespace) -> tuple[list, d
             found[part] = [jsonfile.read(p) for p in paths]
     for part, cells in found.items():
         for index, c in enumerate(cells):
-            if c["seeds"] != episode_seeds(args.seed, index, args.episodes):
+            if c["seeds"] != episode_seeds(
+                args.seed, index, episodes(task, args.episodes, args.quick)
+            ):
                 raise SystemExit(f"{out}: {task}/{part} of other settings; use another --out")
     return found.pop("reference", None), found
 
 
 def _changed(cells: list[dict], kind: str, values: list[float]) -> np.ndarray | None:
-    """(C, K, E) changed fractions of one knob's parts (NaN for value 1, the actor)."""
+    """(C, K, E) changed fractions of one knob's parts (NaN for the value that is the actor)."""
     if any("changed" not in c for c in cells):
         return None
     e = len(cells[0]["seeds"])
     nan = [float("nan")] * e
     return np.array(
-        [[nan if v == 1.0 else c["changed"][actor_key(kind, v)] for v in values] for c in cells]
+        [
+            [nan if is_actor(kind, v) else c["changed"][actor_key(kind, v)] for v in values]
+            for c in cells
+        ]
     )
 
 
@@ -188,7 +220,7 @@ def analyse(task: str, out: Path, args: argparse.Namespace) -> dict | None:
         values = s.knobs[kind]
         scores = np.array(
             [
-                [(r if v == 1.0 else c)["scores"][actor_key(kind, v)] for v in values]
+                [(r if is_actor(kind, v) else c)["scores"][actor_key(kind, v)] for v in values]
                 for r, c in zip(reference, cells, strict=True)
             ]
         )  # (C, K, E)
@@ -326,7 +358,12 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--tasks", nargs="+", default=list(SETTINGS), choices=list(SETTINGS))
     ap.add_argument("--knobs", nargs="+", default=None, help="run only these knobs' parts")
-    ap.add_argument("--episodes", type=int, default=20, help="paired episodes per cell")
+    ap.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help="paired episodes per cell (default: 20; 40 for picking-mass)",
+    )
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", type=Path, default=None, help="default runs/voi (--quick: -quick)")
@@ -335,8 +372,6 @@ def main() -> None:
     ap.add_argument("--analyse-only", action="store_true", help="run nothing; write the map")
     ap.add_argument("--export", type=Path, default=None, help="also write the map into a folder")
     args = ap.parse_args()
-    if args.quick:
-        args.episodes = 4
     out = args.out or Path("runs/voi-quick" if args.quick else "runs/voi")
     if args.import_episodes:
         import_episodes(args.import_episodes, out, args)

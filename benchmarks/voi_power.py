@@ -25,6 +25,7 @@ import numpy as np
 from cfdata.base import jsonfile
 from cftrain.analysis.kick import kick_key
 from cftrain.analysis.voi import actor_key, detection_rate, residuals
+from cftrain.common.knobs import is_actor
 
 sys.path.insert(0, str(Path(__file__).parent))
 from voi_map import CONTROL, SETTINGS  # noqa: E402
@@ -45,7 +46,9 @@ def tables(folder: Path) -> dict:
             elif all(kind in cells[n] for n in names):
                 rows = [
                     [
-                        cells[n]["reference" if v == 1.0 else kind]["scores"][actor_key(kind, v)]
+                        cells[n]["reference" if is_actor(kind, v) else kind]["scores"][
+                            actor_key(kind, v)
+                        ]
                         for v in values
                     ]
                     for n in names

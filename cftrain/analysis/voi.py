@@ -36,7 +36,7 @@ import numpy as np
 
 from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.ranges import ConfounderRange
-from cftrain.common.knobs import HoldStill, KnobActor
+from cftrain.common.knobs import HoldStill, KnobActor, is_actor
 from cftrain.common.manipulation import INERT, TorqueWatch
 from cftrain.evaluation.protocols import ConfounderProtocol
 
@@ -255,20 +255,21 @@ def knob_voi(
 
 
 def cell_actors(task: str, knobs: dict[str, list[float]], reference: bool = True) -> dict:
-    """name -> policy of every knob value of one cell (value 1 is the pretrained actor, run
-    once as ``pretrained``), plus the floor ``hold`` and the actor when ``reference``."""
+    """name -> policy of every knob value of one cell (the value that is the pretrained actor,
+    :func:`cftrain.common.knobs.identity`, runs once as ``pretrained``), plus the floor
+    ``hold`` and the actor when ``reference``."""
 
     base = PretrainedActor(task)
     actors: dict = {"hold": HoldStill(), "pretrained": base} if reference else {}
     for kind, values in knobs.items():
         for v in values:
-            if v != 1.0:
+            if not is_actor(kind, v):
                 actors[f"{kind}={v:g}"] = KnobActor(base, kind, v)
     return actors
 
 
 def actor_key(kind: str, value: float) -> str:
-    return "pretrained" if value == 1.0 else f"{kind}={value:g}"
+    return "pretrained" if is_actor(kind, value) else f"{kind}={value:g}"
 
 
 def score_cell(

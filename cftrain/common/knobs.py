@@ -14,15 +14,21 @@ current joint positions ``q`` (normalised the same way) into another action:
   ``q + clip(target - q, +-e delta_sat)``; the velocity term keeps the cap at ``e`` times the
   torque whatever the joint's speed). The gains and the cap are CausalWorld's own
   (:class:`cftrain.common.manipulation.Controller`);
-- ``effort_strike e``: the effort cap on the first :data:`STRIKE_STEPS` steps only.
+- ``effort_strike e``: the effort cap on the first :data:`STRIKE_STEPS` steps only;
+- ``approach e``: the effort cap until the first contact (the block has moved
+  :data:`CONTACT_M` from where it stood at the episode's first step), the actor's own action
+  after: the speed the fingers reach the block with;
+- ``delay d``: the robot held still (:class:`HoldStill`) for the first ``d`` steps, the actor
+  after: a timing offset (the episode's horizon stays the same).
 
 The pretrained actor commands targets at the edge of their range (most of its action components
 are at +-1, joint errors of 1.5-2 rad against a saturation error of 0.036 rad), so ``gain``,
 ``strike`` and ``scale`` mostly move targets that stay far away and leave the applied torque as
 it was (:mod:`cftrain.common.manipulation` measures it); ``effort`` acts below the clip.
 
-Value 1 of every knob is the pretrained actor itself (for ``effort``: the cap at the full torque
-equals the actor's torque on each step's first sub-step, and is not applied).
+Value 1 of every knob but ``delay`` is the pretrained actor itself (for ``effort``: the cap at
+the full torque equals the actor's torque on each step's first sub-step, and is not applied);
+``delay 0`` is the actor (:func:`identity`).
 :class:`HoldStill` commands the current joint positions: the score of doing nothing (the floor
 every table carries).
 """
@@ -30,6 +36,7 @@ every table carries).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 
@@ -38,12 +45,42 @@ from cfdata.sim.policy import Policy
 from cftrain.common.manipulation import controller
 
 _Q = LAYOUT.slice("robot.joint_positions")
+_BLOCK = LAYOUT.slice("tool_block.cartesian_position")
 #: Steps of an episode that the strike knobs act on (a pushing actor reaches the block at steps
 #: 4-12).
 STRIKE_STEPS = 30
-KINDS = ("gain", "strike", "scale", "effort", "effort_strike")
+#: The ``approach`` knob's contact: the block has moved this far (m) from its first position.
+CONTACT_M = 0.002
+KINDS = ("gain", "strike", "scale", "effort", "effort_strike", "approach", "delay")
 #: Knobs that act through the effort cap (they need the controller's constants).
-EFFORT = ("effort", "effort_strike")
+EFFORT = ("effort", "effort_strike", "approach")
+
+
+def identity(kind: str) -> float:
+    """The value at which knob ``kind`` is the pretrained actor itself (0 for ``delay``, else 1)."""
+    return 0.0 if kind == "delay" else 1.0
+
+
+def is_actor(kind: str, value: float) -> bool:
+    """Whether ``kind`` at ``value`` is the unadjusted actor."""
+    return value == identity(kind)
+
+
+@lru_cache(maxsize=1)
+def block_scale() -> np.ndarray:
+    """(3,) metres per normalised unit of the block's position: half the range of CausalWorld's
+    bounds for ``tool_block_cartesian_position``, read from a stage built once per process."""
+    # gymnasium: imported where used, not at start-up
+    from cfdata.sim.env import CausalWorldEnv
+
+    env = CausalWorldEnv("pushing", seed=0)
+    try:
+        bounds = env._cw._stage._stage_observations
+        key = "tool_block_cartesian_position"
+        low = np.asarray(bounds._lower_bounds[key], np.float64)
+        return (np.asarray(bounds._upper_bounds[key], np.float64) - low) / 2.0
+    finally:
+        env.close()
 
 
 def effort_capped(action: np.ndarray, obs: np.ndarray, e: float, control) -> np.ndarray:
@@ -65,23 +102,36 @@ class KnobActor:
     value: float
     t: int = 0
     control: object = field(default=None, repr=False)
+    start: np.ndarray | None = field(default=None, repr=False)  # the block's first position
+    touched: bool = False  # approach: the block has moved (the knob acts no more)
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"unknown knob {self.kind!r}; known: {', '.join(KINDS)}")
         if self.kind in EFFORT and not 0 < self.value <= 1:
             raise ValueError(f"an effort cap is in (0, 1], got {self.value}")
+        if self.kind == "delay" and (self.value < 0 or self.value != int(self.value)):
+            raise ValueError(f"a delay is a whole number of steps >= 0, got {self.value}")
         if self.kind in EFFORT and self.control is None:
             self.control = controller()
         self.name = f"{self.kind}={self.value:g}"
 
     @property
     def acting(self) -> bool:
-        """Whether the knob acted on the last step (a strike acts on its first steps only)."""
-        return not self.kind.endswith("strike") or self.t <= STRIKE_STEPS
+        """Whether the knob acted on the last step (a strike on its first steps only, a delay on
+        its held steps, the approach cap until contact)."""
+        if self.kind.endswith("strike"):
+            return self.t <= STRIKE_STEPS
+        if self.kind == "delay":
+            return self.t <= self.value
+        if self.kind == "approach":
+            return not self.touched
+        return True
 
     def begin(self, obs: np.ndarray, info: dict) -> None:
         self.t = 0
+        self.start = None
+        self.touched = False
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """obs (D,) -> action (9,) float32."""
@@ -91,10 +141,23 @@ class KnobActor:
             return np.clip(self.value * a, -1.0, 1.0).astype(np.float32)
         if self.kind.endswith("strike") and self.t > STRIKE_STEPS:
             return a
+        if self.kind == "delay":
+            return HoldStill().act(obs) if self.t <= self.value else a
+        if self.kind == "approach" and self._contact(obs):
+            return a
         if self.kind in EFFORT:
             return a if self.value == 1.0 else effort_capped(a, obs, self.value, self.control)
         q = obs[_Q]
         return np.clip(q + self.value * (a - q), -1.0, 1.0).astype(np.float32)
+
+    def _contact(self, obs: np.ndarray) -> bool:
+        """Whether the block has moved :data:`CONTACT_M` from its first position (latched)."""
+        if not self.touched:
+            pos = np.asarray(obs[_BLOCK], np.float64) * block_scale()
+            if self.start is None:
+                self.start = pos
+            self.touched = bool(np.linalg.norm(pos - self.start) > CONTACT_M)
+        return self.touched
 
 
 class HoldStill:
