@@ -10,8 +10,10 @@ steps from the episode's start). Each part gets ``changed`` (value -> per-episod
 ``changed_on``; a part that has them is skipped, so a killed run resumes. The actor's scores on
 these rollouts are checked against the part's reference scores (the same episodes, so the same
 numbers; an imported reference holds them rounded to 4 decimals). The same states give the
-changed fraction of the residual agent's form, ``clip(actor + 0.3 r, -1, 1)``, with r uniform
-(``agents.json``).
+changed fraction of each residual form (``cftrain.common.agent.Residual``) with a random agent,
+r uniform in [-1, 1]^9 at the form's default alpha (``agents.json``): ``target``,
+``clip(actor + 0.3 r, -1, 1)``, and ``torque``, ``alpha r`` (alpha 3) times the cap added to the
+torque the controller asks for.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.base import jsonfile
+from cftrain.common.config import RESIDUAL_ALPHA, RESIDUAL_FORMS
 from cftrain.common.knobs import is_actor
 from cftrain.evaluation.confounder_eval import episode_seeds
 
@@ -63,7 +66,8 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
     protocol = s.grid.protocols()[index]
     todo = [k for k in s.knobs if "changed" not in _read(part_path(folder, task, protocol.name, k))]
     agents = part_path(folder, task, protocol.name, "agents")
-    if not todo and agents.is_file():
+    have = _read(agents).get("changed") or {}
+    if not todo and len(have) == len(RESIDUAL_FORMS):
         return []
     seeds = episode_seeds(args.seed, index, args.episodes)
     states, scores = actor_states(task, protocol, seeds, s.horizon)
@@ -82,9 +86,12 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
         }
         part["changed_on"] = ON
         jsonfile.write(path, part)
-    if not agents.is_file():  # the residual agent's form, with a random agent
-        random = RandomResidual(base, 0.3, seed=index)
-        changed = {random.name: changed_fractions(random, base, states)}
+    earlier = _read(agents).get("changed") or {}
+    randoms = [
+        RandomResidual(base, RESIDUAL_ALPHA[form], seed=index, form=form) for form in RESIDUAL_FORMS
+    ]
+    if any(r.name not in earlier for r in randoms):  # each residual form, with a random agent
+        changed = {r.name: earlier.get(r.name) or changed_fractions(r, base, states) for r in randoms}
         jsonfile.write(agents, {"changed": changed, "changed_on": ON, "seeds": seeds})
         todo.append("agents")
     return todo

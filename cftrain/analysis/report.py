@@ -12,6 +12,7 @@ import numpy as np
 from cfdata.base.atomic import write_text
 from cfdata.base.errors import ConfigError
 from cfdata.base.outputs import check_folder
+from cftrain.common.manipulation import INERT
 
 
 def find_scores(path: Path) -> Path:
@@ -56,20 +57,36 @@ def _is_scores(obj) -> bool:
 
 
 def aggregate(runs: list[dict], metric: str = "full_integrated") -> dict:
-    """label -> protocol -> {"mean", "std", "seeds"} of the per-run means of ``metric``."""
+    """label -> protocol -> {"mean", "std", "seeds"} of the per-run means of ``metric``, and
+    ``changed_fraction``, the median over runs of the agents' changed fractions
+    (:mod:`cftrain.common.manipulation`), where the scores hold them."""
     if metric not in ("full_integrated", "last", "last_integrated"):
         raise ConfigError(f"unknown metric {metric!r}; use full_integrated, last, last_integrated")
     values: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
+    changed: dict[str, dict[str, list[float]]] = defaultdict(lambda: defaultdict(list))
     for run in runs:
         for protocol, scores in run["protocols"].items():
             values[run["label"]][protocol].append(scores[metric]["mean"])
-    return {
-        label: {
-            p: {"mean": float(np.mean(v)), "std": float(np.std(v)), "seeds": len(v)}
-            for p, v in sorted(protocols.items(), key=lambda kv: int(kv[0][1:]))
-        }
-        for label, protocols in values.items()
-    }
+            if isinstance(scores.get("changed_fraction"), int | float):
+                changed[run["label"]][protocol].append(scores["changed_fraction"])
+    out: dict = {}
+    for label, protocols in values.items():
+        out[label] = {}
+        for p, v in sorted(protocols.items(), key=lambda kv: int(kv[0][1:])):
+            cell = {"mean": float(np.mean(v)), "std": float(np.std(v)), "seeds": len(v)}
+            if changed[label][p]:
+                cell["changed_fraction"] = float(np.median(changed[label][p]))
+            out[label][p] = cell
+    return out
+
+
+def _changed(row: dict) -> str:
+    """A row's changed fraction: the median over its protocols, "inert" below 0.25."""
+    found = [c["changed_fraction"] for c in row.values() if "changed_fraction" in c]
+    if not found:
+        return "-"
+    median = float(np.median(found))
+    return f"{median:.2f}" + (" (inert)" if median < INERT else "")
 
 
 def _protocols(table: dict) -> list[str]:
@@ -79,15 +96,15 @@ def _protocols(table: dict) -> list[str]:
 def markdown(table: dict) -> str:
     protocols = _protocols(table)
     lines = [
-        "| run | seeds | " + " | ".join(protocols) + " |",
-        "|---|---|" + "---|" * len(protocols),
+        "| run | seeds | changed | " + " | ".join(protocols) + " |",
+        "|---|---|---|" + "---|" * len(protocols),
     ]
     for label, row in table.items():
         seeds = max(c["seeds"] for c in row.values())
         cells = [
             f"{row[p]['mean']:.2f} +- {row[p]['std']:.2f}" if p in row else "" for p in protocols
         ]
-        lines.append(f"| {label} | {seeds} | " + " | ".join(cells) + " |")
+        lines.append(f"| {label} | {seeds} | {_changed(row)} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

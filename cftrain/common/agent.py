@@ -10,13 +10,15 @@ pretrained actor (privileged: the probe rewinds the simulator to the episode's s
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from cfdata.sim.policy import Policy, Step
 from cfdata.sim.rollout import window
+from cftrain.common.config import RESIDUAL_FORMS
 from cftrain.common.episode_reps import EpisodeRep
+from cftrain.common.manipulation import controller
 
 #: ``encoder(window (T, D)) -> U (R,)``.
 Encoder = Callable[[np.ndarray], np.ndarray]
@@ -36,15 +38,44 @@ class EpisodeEncoder:
         return np.asarray(self.encoder(ab), dtype=np.float32)
 
 
+#: The torque form holds the base actor's joint error to this many saturation errors.
+TORQUE_MARGIN = 2.0
+
+
 @dataclass(frozen=True)
 class Residual:
-    """The residual warm start: ``clip(base(o) + alpha * agent(o, z), -1, 1)``."""
+    """The residual warm start over ``base``, in one of two forms:
+
+    - ``target``: ``clip(base(o) + alpha r, -1, 1)``, the joint targets moved. The pretrained
+      actors command targets far beyond the controller's saturation error, so this moves almost
+      no torque (``benchmarks/manipulation_check.py``: about 1% of joint-steps at alpha 0.3).
+    - ``torque``: r acts on the torque, before the controller's clip: the base's joint error
+      held to :data:`TORQUE_MARGIN` saturation errors, then ``alpha r`` saturation errors added
+      (:meth:`cftrain.common.manipulation.Controller.capped`), so the controller asks
+      ``clip(tau_base, +-2 cap) + alpha r cap`` of the motors, clipped to the cap. Where the
+      actor saturates, r in [-1, 1] at alpha 3 spans the whole range of torque; at r = 0 the
+      torque is the actor's on the step's first sub-step, and on its others while no joint moves
+      by more than a saturation error (0.036 rad) within the step.
+
+    ``control`` is CausalWorld's controller (read once per process when not given)."""
 
     base: Policy
     alpha: float
+    form: str = "target"
+    control: object = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.form not in RESIDUAL_FORMS:
+            raise ValueError(f"unknown residual form {self.form!r}; known: {RESIDUAL_FORMS}")
+        if self.form == "torque" and self.control is None:
+            object.__setattr__(self, "control", controller())
 
     def combine(self, obs: np.ndarray, action: np.ndarray) -> np.ndarray:
-        return np.clip(self.base.act(obs) + self.alpha * action, -1.0, 1.0).astype(np.float32)
+        """obs (D,), the agent's action r (9,) -> the action sent (9,) float32."""
+        a = self.base.act(obs)
+        if self.form == "torque":
+            return self.control.capped(a, obs, TORQUE_MARGIN, self.alpha * np.asarray(action))
+        return np.clip(a + self.alpha * action, -1.0, 1.0).astype(np.float32)
 
 
 class AgentPolicy:

@@ -87,6 +87,11 @@ class SACConfig:
 
 
 #: Fields :meth:`TrainConfig.from_json` rebuilds from their JSON form.
+#: How a residual agent's action r in [-1, 1]^9 acts on the base actor's (``--residual-form``,
+#: :class:`cftrain.common.agent.Residual`), each form's default alpha and its largest.
+RESIDUAL_FORMS = ("torque", "target")
+RESIDUAL_ALPHA = {"torque": 3.0, "target": 0.3}
+RESIDUAL_ALPHA_MAX = {"torque": 4.0, "target": 2.0}
 _PARSED = ("sac", "variant", "rep_mode", "cf_model", "confounder_range", "heldout_corner")
 
 
@@ -122,7 +127,17 @@ class TrainConfig:
         "warm start: the agent is a residual over the pretrained actor, "
         "a = clip(pretrained(o) + alpha * sac(o, z)), its mean starting at zero",
     )
-    residual_alpha: float = option(0.3, "alpha, the scale of the residual")
+    residual_alpha: float = option(
+        None,
+        "alpha, the scale of the residual (default: 3 for --residual-form torque, 0.3 for target)",
+    )
+    residual_form: str = option(
+        "torque",
+        "how the residual acts: torque (on the torque the controller asks, before its clip: the "
+        "form with authority) or target (clip(pretrained(o) + alpha r): moves joint targets the "
+        "saturated controller mostly ignores)",
+        choices=RESIDUAL_FORMS,
+    )
     episode_steps: int = option(834, "steps per training episode (834: CausalWorld's 10 s)")
     iter_start: int = option(1_500_000, "causalcf-iter: steps before the first refit")
     iter_every: int = option(500_000, "causalcf-iter: steps between refits")
@@ -139,6 +154,8 @@ class TrainConfig:
     def __post_init__(self) -> None:
         if self.rep_mode is None:
             object.__setattr__(self, "rep_mode", self.variant.default_rep_mode)
+        if self.residual_alpha is None and self.residual_form in RESIDUAL_ALPHA:
+            object.__setattr__(self, "residual_alpha", RESIDUAL_ALPHA[self.residual_form])
 
     @property
     def arm(self) -> Representation:
@@ -165,8 +182,14 @@ class TrainConfig:
         ranged = {r.target for r in self.confounder_range}
         if any(r.target not in ranged for r in self.heldout_corner):
             raise ConfigError("--heldout-corner names a confounder without --confounder-range")
-        if not 0 < self.residual_alpha <= 2 or not 1 <= self.episode_steps <= 834:
-            raise ConfigError("need 0 < --residual-alpha <= 2 and 1 <= --episode-steps <= 834")
+        if self.residual_form not in RESIDUAL_FORMS:
+            raise ConfigError(f"--residual-form is one of {', '.join(RESIDUAL_FORMS)}")
+        most = RESIDUAL_ALPHA_MAX[self.residual_form]
+        if not 0 < self.residual_alpha <= most or not 1 <= self.episode_steps <= 834:
+            raise ConfigError(
+                f"need 0 < --residual-alpha <= {most:g} (--residual-form {self.residual_form}) "
+                "and 1 <= --episode-steps <= 834"
+            )
         if self.seed < 0 or self.threads < 1:
             raise ConfigError("--seed must be 0 or more and --threads at least 1")
         self.sac.validate()
@@ -197,8 +220,10 @@ class TrainConfig:
     @classmethod
     def from_json(cls, data: dict) -> TrainConfig:
         """The config a run folder's ``config.json`` holds (older runs: the defaults of the
-        fields they lack; a ``rep_mode`` of None: the variant's default)."""
+        fields they lack, but the residual form ``target``, the only one before the form was
+        stored; a ``rep_mode`` of None: the variant's default)."""
         data = dict(data)
+        data.setdefault("residual_form", "target")
         sac = dict(data.pop("sac"))
         sac["net_arch"] = tuple(sac["net_arch"])
         known = {f.name for f in fields(cls)}

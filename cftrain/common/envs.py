@@ -43,7 +43,7 @@ def make_env(
         env = LatchedConfounders(env, cfg.confounder_range, cfg.excluded)
     env, rep_wrapper = _with_representation(env, cfg, rep, pool)
     if cfg.residual:
-        env = ResidualAction(env, PretrainedActor(cfg.task), cfg.residual_alpha)
+        env = ResidualAction(env, PretrainedActor(cfg.task), cfg.residual_alpha, cfg.residual_form)
     if monitor is not None:
         env = Monitor(
             env,

@@ -86,10 +86,7 @@ def block_scale() -> np.ndarray:
 def effort_capped(action: np.ndarray, obs: np.ndarray, e: float, control) -> np.ndarray:
     """``action`` (9,) with its joint error capped to ``e`` times the saturation error, the
     velocity feedback allowed for (see the module's docstring); normalised, float32."""
-    q, qdot = control.state(obs)
-    shift = control.kv * qdot / control.kp
-    err = np.clip(control.target(action) - q - shift, -e * control.delta_sat, e * control.delta_sat)
-    return np.clip(control.normalise(q + shift + err), -1.0, 1.0).astype(np.float32)
+    return control.capped(action, obs, e)
 
 
 @dataclass

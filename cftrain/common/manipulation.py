@@ -113,6 +113,21 @@ class Controller:
         """Joint targets in rad -> normalised actions (the inverse of :meth:`target`)."""
         return 2.0 * (np.asarray(target, np.float64) - self.low) / (self.high - self.low) - 1.0
 
+    def capped(
+        self, action: np.ndarray, obs: np.ndarray, e: float, extra: np.ndarray | float = 0.0
+    ) -> np.ndarray:
+        """``action`` (..., 9) with its joint error held to ``e`` saturation errors, then
+        ``extra`` (..., 9) saturation errors added: on the step's first sub-step the controller
+        asks ``clip(kp (target - q) - kv qdot, +-e cap) + extra cap`` of the motors (before its
+        own clip). The velocity feedback is allowed for (the error is taken from
+        ``q + kv qdot / kp``), so ``e`` and ``extra`` are shares of the cap whatever the joint's
+        speed. Normalised, clipped to [-1, 1] (the joint range), float32."""
+        q, qdot = self.state(obs)
+        shift = self.kv * qdot / self.kp
+        d = self.delta_sat
+        err = np.clip(self.target(action) - q - shift, -e * d, e * d) + np.asarray(extra) * d
+        return np.clip(self.normalise(q + shift + err), -1.0, 1.0).astype(np.float32)
+
     def torque(self, action: np.ndarray, q: np.ndarray, qdot: np.ndarray) -> np.ndarray:
         """The torque pybullet receives (..., 9) for ``action`` at joint state ``q``, ``qdot``
         (the first sub-step of the step)."""
@@ -188,20 +203,22 @@ class TorqueWatch:
 
 @dataclass
 class RandomResidual:
-    """The residual agent's form with a random agent: ``clip(base(o) + alpha r, -1, 1)``, r
-    uniform in [-1, 1]^9 from its own seeded generator (:class:`cftrain.common.agent.Residual`)."""
+    """A residual agent (:class:`cftrain.common.agent.Residual`, of ``form``) with a random
+    agent: r uniform in [-1, 1]^9 from its own seeded generator."""
 
     base: Policy
     alpha: float = 0.3
     seed: int = 0
+    form: str = "target"
 
     def __post_init__(self) -> None:
         # gymnasium: imported where used, not at start-up
         from cftrain.common.agent import Residual
 
-        self.residual = Residual(self.base, self.alpha)
+        self.residual = Residual(self.base, self.alpha, self.form)
         self.rng = np.random.default_rng(self.seed)
-        self.name = f"random-residual={self.alpha:g}"
+        suffix = "" if self.form == "target" else f" ({self.form})"
+        self.name = f"random-residual={self.alpha:g}{suffix}"
 
     @property
     def reference(self) -> Policy:

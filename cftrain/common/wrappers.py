@@ -65,18 +65,21 @@ class LatchedConfounders(gym.Wrapper):
 
 
 class ResidualAction(gym.Wrapper):
-    """A residual policy over a base actor: the agent's action r in [-1, 1]^9 becomes
-    ``clip(base(o) + alpha * r, -1, 1)``, with ``o`` the observation's first ``LAYOUT.dim``
+    """A residual policy over a base actor: the agent's action r in [-1, 1]^9 becomes the
+    action :class:`cftrain.common.agent.Residual` of ``form`` sends (``torque``: r moves the
+    torque the controller asks for by ``alpha r`` times the cap; ``target``:
+    ``clip(base(o) + alpha * r, -1, 1)``), with ``o`` the observation's first ``LAYOUT.dim``
     values (the raw observation, whatever representation an inner wrapper appended).
 
-    With r = 0 the episode is exactly the base actor's: the warm start that lets SAC learn
-    within a CPU budget (the agent's mean action starts at zero,
+    With r = 0 the episode is the base actor's (exactly, in the ``target`` form; in the
+    ``torque`` form its torque on each step's first sub-step): the warm start that lets SAC
+    learn within a CPU budget (the agent's mean action starts at zero,
     :func:`cftrain.training.sac.new_sac`).
     """
 
-    def __init__(self, env: gym.Env, base: Policy, alpha: float) -> None:
+    def __init__(self, env: gym.Env, base: Policy, alpha: float, form: str = "target") -> None:
         super().__init__(env)
-        self.residual = Residual(base, float(alpha))
+        self.residual = Residual(base, float(alpha), form)
         self._obs: np.ndarray | None = None
 
     def reset(self, **kwargs):

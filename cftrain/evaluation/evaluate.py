@@ -31,6 +31,7 @@ from cftrain.common.config import (
     EvalConfig,
     TrainConfig,
 )
+from cftrain.common.manipulation import check, controller
 from cftrain.common.runfolder import RunFolder
 from cftrain.evaluation.ray_eval import run_protocols
 
@@ -58,23 +59,40 @@ def protocol_seed(seed: int, protocol: str) -> int:
 
 
 def evaluate_protocol(
-    policy: Policy, cfg: EvalConfig, protocol: str, make_pipeline=None, progress=None
+    policy: Policy,
+    cfg: EvalConfig,
+    protocol: str,
+    make_pipeline=None,
+    progress=None,
+    reference: Policy | None = None,
 ) -> dict:
     """Run ``policy`` (obs (56,) -> action (9,)) through a pipeline of one protocol
     (``make_pipeline(**kwargs)``, CausalWorld's own by default); returns
     ``{metric: {"mean", "std"}}`` for the three fractional-success metrics and the number of
-    episodes. ``progress(1)`` after each episode (every 834 steps of the pipeline's)."""
+    episodes. ``progress(1)`` after each episode (every 834 steps of the pipeline's). With a
+    ``reference`` (the unadjusted actor), also the manipulation check
+    (:mod:`cftrain.common.manipulation`): ``changed_fraction``, the median over episodes of the
+    share of joint-steps whose torque differs from the reference's on the same state, and
+    ``inert``."""
     make_pipeline = make_pipeline or evaluation_module().EvaluationPipeline
     pipeline = make_pipeline(**pipeline_kwargs(cfg, protocol))
     np.random.seed(protocol_seed(cfg.seed, protocol))  # the protocols sample from global numpy
     act = policy.act
     steps = [0]
+    control = controller() if reference is not None else None
+    changed: list[list[float]] = []
 
     def step(obs):
         steps[0] += 1
         if progress and steps[0] % EPISODE_STEPS == 0 and steps[0] // EPISODE_STEPS <= cfg.episodes:
             progress(1)
-        return act(np.asarray(obs, np.float32))
+        obs = np.asarray(obs, np.float32)
+        action = act(obs)
+        if control is not None:
+            if (steps[0] - 1) % EPISODE_STEPS == 0:
+                changed.append([])
+            changed[-1].append(float(control.changed(obs, action, reference.act(obs)).mean()))
+        return action
 
     raw = pipeline.evaluate_policy(step, fraction=cfg.episodes / DEFAULT_EPISODES)
     unreported = cfg.episodes - min(cfg.episodes, steps[0] // EPISODE_STEPS)
@@ -86,6 +104,9 @@ def evaluate_protocol(
         for m, short in METRICS.items()
     }
     out["episodes"] = cfg.episodes
+    if control is not None:
+        out.update(check([float(np.mean(e)) for e in changed[: cfg.episodes]]))
+        out.pop("changed_per_episode")
     return out
 
 
@@ -121,7 +142,11 @@ def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: b
 
         cf_dir = checkpoint / "cf" if (checkpoint / "cf").is_dir() else Path(cfg.cf_model)
         rep = CausalRepresentation.load(cf_dir)
-    residual = Residual(PretrainedActor(cfg.task), cfg.residual_alpha) if cfg.residual else None
+    residual = (
+        Residual(PretrainedActor(cfg.task), cfg.residual_alpha, cfg.residual_form)
+        if cfg.residual
+        else None
+    )
     constant = rep.constant if rep is not None else None
     if (checkpoint / "rep.npy").is_file():  # the vector active at the checkpoint
         from cfmodels.checkpoint import load_array  # torch, kept off the CLI's start-up
@@ -140,12 +165,15 @@ def run_protocol(
     """One protocol through CausalWorld's pipeline with a fresh agent of a run checkpoint (so that
     no state crosses protocols); every episode starts with what the agent's arm sees at a start
     (:meth:`~cftrain.common.representations.base.Representation.pipeline`). Returns the
-    protocol's scores (with the twin's start deviation for a privileged probe)."""
+    protocol's scores (with the twin's start deviation for a privileged probe) and the agent's
+    changed fraction against the pretrained actor (a residual agent's base; the task's actor for
+    the others) on the agent's own states."""
     agent, rep = run_agent(train_cfg, checkpoint, cfg.seed, cfg.trust_pickle)
+    reference = agent.reference or PretrainedActor(train_cfg.task)
     pipeline = train_cfg.arm.pipeline(agent, rep, train_cfg, cfg.task, cfg.seed)
     if pipeline is None:
-        return evaluate_protocol(agent, cfg, protocol, progress=progress)
-    scores = evaluate_protocol(agent, cfg, protocol, pipeline.make, progress)
+        return evaluate_protocol(agent, cfg, protocol, progress=progress, reference=reference)
+    scores = evaluate_protocol(agent, cfg, protocol, pipeline.make, progress, reference)
     return {**scores, **pipeline.extras()}
 
 
@@ -156,7 +184,7 @@ def label_of(cfg: TrainConfig) -> str:
     if cfg.rep_mode != cfg.variant.default_rep_mode:
         label += f" {cfg.rep_mode}"
     if cfg.residual:
-        label += " residual"
+        label += " residual" if cfg.residual_form == "target" else " torque-residual"
     return label + (" (privileged)" if cfg.arm.privileged else "")
 
 

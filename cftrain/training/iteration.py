@@ -103,7 +103,11 @@ class Refit:
         arm = cfg.arm
         pool = arm.pool(self.run.root, cfg, rep)
         parts = arm.agent_parts(cfg, rep, cfg.seed * 1000 + k, pool, self.state.rep)
-        residual = Residual(PretrainedActor(cfg.task), cfg.residual_alpha) if cfg.residual else None
+        residual = (
+            Residual(PretrainedActor(cfg.task), cfg.residual_alpha, cfg.residual_form)
+            if cfg.residual
+            else None
+        )
         agent = AgentPolicy(
             model,
             parts.constant,

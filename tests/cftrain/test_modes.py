@@ -11,6 +11,7 @@ from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.ranges import parse_ranges
 from cftrain.common.config import EvalConfig, TrainConfig, Variant
 from cftrain.common.envs import make_env
+from cftrain.common.manipulation import Controller
 from cftrain.common.wrappers import ResidualAction
 from cftrain.evaluation.output import run_eval as evaluate
 from cftrain.training.sac import new_sac, train
@@ -19,21 +20,40 @@ from tests.helpers import tiny
 WIDE = parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")
 
 
-def test_the_residual_agent_starts_at_the_pretrained_actors_actions():
-    cfg = tiny(Variant.INTERVENE, residual=True, confounder_range=WIDE).validate()
+@pytest.mark.parametrize("form", ["target", "torque"])
+def test_the_residual_agent_starts_at_the_pretrained_actors_actions(form):
+    """At r = 0 the target form sends the actor's action; the torque form the action whose
+    torque on the step's first sub-step is the actor's."""
+    cfg = tiny(Variant.INTERVENE, residual=True, confounder_range=WIDE, residual_form=form)
+    cfg = cfg.validate()
+    assert cfg.residual_alpha == {"target": 0.3, "torque": 3.0}[form]
     env, _ = make_env(cfg)
     model = new_sac(cfg, env, "cpu")
     residual = env
     while not isinstance(residual, ResidualAction):
         residual = residual.env
     actor = PretrainedActor("pushing")
+    control = Controller.of(env.unwrapped._cw._robot)
     obs, _ = env.reset(seed=0)
     for _ in range(5):
         r = model.predict(obs, deterministic=True)[0]
         assert np.all(r == 0.0)
-        np.testing.assert_array_equal(residual.combine(obs, r), actor.act(obs[: LAYOUT.dim]))
+        raw = obs[: LAYOUT.dim]
+        sent, own = residual.combine(obs, r), actor.act(raw)
+        if form == "target":
+            np.testing.assert_array_equal(sent, own)
+        else:
+            assert not control.changed(raw, sent, own).any()
         obs, *_ = env.step(r)
     env.close()
+
+
+def test_a_run_written_before_the_residual_form_was_stored_is_read_as_the_target_form():
+    cfg = tiny(Variant.INTERVENE, residual=True, residual_form="target").validate()
+    old = cfg.to_json()
+    del old["residual_form"]
+    assert TrainConfig.from_json(old) == cfg
+    assert TrainConfig.from_json(tiny(Variant.INTERVENE).to_json()).residual_form == "torque"
 
 
 @pytest.mark.slow
@@ -58,6 +78,8 @@ def test_every_mode_trains_and_evaluates_as_it_trained(variant, mode, width, cf_
     result = evaluate(EvalConfig(run=run, protocols=("P0",), episodes=1))
     scores = json.loads((result.out / "scores.json").read_text())
     assert 0.0 <= scores["protocols"]["P0"]["full_integrated"]["mean"] <= 1.0
+    assert 0.0 <= scores["protocols"]["P0"]["changed_fraction"] <= 1.0
+    assert scores["label"].split(" (")[0].endswith("torque-residual")
     assert ("(privileged)" in scores["label"]) == cfg.arm.privileged
     from cftrain.common.sb3 import SAC
 
@@ -73,6 +95,8 @@ def test_every_mode_trains_and_evaluates_as_it_trained(variant, mode, width, cf_
         (dict(variant=Variant.CF_INTERVENE, rep_mode="oracle", cf_model="m"), "takes no"),
         (dict(heldout_corner=WIDE[:1]), "without --confounder-range"),
         (dict(residual_alpha=0.0), "--residual-alpha"),
+        (dict(residual_alpha=3.0, residual_form="target"), "--residual-alpha <= 2"),
+        (dict(residual_alpha=5.0), "--residual-alpha <= 4"),
         (dict(episode_steps=0), "--episode-steps"),
     ],
 )

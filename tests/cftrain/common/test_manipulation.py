@@ -127,3 +127,41 @@ def test_the_residual_agent_is_checked_against_its_base_actor(env):
     assert reference_of(random) is far
     (fraction,) = changed_fractions(random, far, [states], Controller.of(env._cw._robot))
     assert fraction < INERT
+
+
+def test_capped_asks_the_base_torque_held_to_its_margin_plus_the_extra(env):
+    """On live states the controller's torque of ``capped(a, obs, e, x)`` is the base's
+    proportional torque clipped to ``e`` caps, plus ``x`` caps, then the controller's clips."""
+    c = Controller.of(env._cw._robot)
+    far, states = _states(env, _FarTargets)
+    rng = np.random.default_rng(0)
+    for obs in states[1:]:
+        a, x = far.act(obs), rng.uniform(-1, 1, 9)
+        sent = c.capped(a, obs, 2.0, x)
+        q, qdot = c.state(obs)
+        base = c.kp * (c.target(a) - q) - c.kv * qdot
+        want = np.clip(np.clip(base, -2 * c.cap, 2 * c.cap) + x * c.cap, -c.cap, c.cap)
+        want = np.clip(want - c.kd * qdot, -c.cap, c.cap)
+        inside = np.abs(sent) < 1  # not clipped to the joint range
+        np.testing.assert_allclose(c.torque(sent, q, qdot)[inside], want[inside], atol=1e-5)
+
+
+def test_the_torque_residual_has_the_authority_the_target_residual_lacks(env):
+    """Random residuals over the saturating actor: the target form (alpha 0.3) is inert; the
+    torque form (alpha 3) changes the torque where r < -1/3 (the base's 2 caps plus 3 r caps fall
+    below 1 cap), a third of joint-steps; at r = 0 it changes none."""
+    from cftrain.common.agent import Residual
+    from cftrain.common.manipulation import RandomResidual
+
+    c = Controller.of(env._cw._robot)
+    far, states = _states(env, _FarTargets)
+    fractions = {
+        form: changed_fractions(RandomResidual(far, alpha, 0, form), far, [states], c)[0]
+        for form, alpha in (("target", 0.3), ("torque", 3.0))
+    }
+    assert fractions["target"] < INERT < fractions["torque"]
+    assert fractions["torque"] == pytest.approx(1 / 3, abs=0.08)
+    zero = Residual(far, 3.0, "torque", c)
+    assert not any(c.changed(o, zero.combine(o, np.zeros(9)), far.act(o)).any() for o in states)
+    with pytest.raises(ValueError, match="residual form"):
+        Residual(far, 0.3, "joints")

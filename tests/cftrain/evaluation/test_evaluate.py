@@ -2,6 +2,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from cftrain.evaluation.evaluate import PROTOCOLS
@@ -40,8 +41,13 @@ def test_scores_hold_every_metric_for_the_protocols(evaluated):
     assert scores["label"] == "cf-intervene"
     assert list(scores["protocols"]) == ["P0", "P4"]
     for s in scores["protocols"].values():
-        assert set(s) == {"full_integrated", "last", "last_integrated", "episodes"}
+        assert set(s) == {
+            *("full_integrated", "last", "last_integrated", "episodes"),
+            *("changed_fraction", "inert"),
+        }
         assert 0.0 <= s["full_integrated"]["mean"] <= 1.0
+        # a SAC agent of 40 steps against the pretrained actor: it acts otherwise
+        assert s["changed_fraction"] > 0.25 and not s["inert"]
     assert (evaluated[0] / "eval/step-000000040/scores.png").is_file()
 
 
@@ -58,7 +64,10 @@ def test_report_aggregates_seeds(evaluated, tmp_path):
     means = [v["full_integrated"]["mean"] for v in values]
     assert row["seeds"] == 2
     assert row["mean"] == pytest.approx(sum(means) / 2)
-    assert "| cf-intervene | 2 |" in (tmp_path / "report.md").read_text()
+    assert row["changed_fraction"] == pytest.approx(
+        np.median([v["changed_fraction"] for v in values])
+    )
+    assert "| cf-intervene | 2 | 0." in (tmp_path / "report.md").read_text()
     assert (tmp_path / "report.png").is_file()
 
 
