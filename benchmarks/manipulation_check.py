@@ -91,7 +91,9 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
         RandomResidual(base, RESIDUAL_ALPHA[form], seed=index, form=form) for form in RESIDUAL_FORMS
     ]
     if any(r.name not in earlier for r in randoms):  # each residual form, with a random agent
-        changed = {r.name: earlier.get(r.name) or changed_fractions(r, base, states) for r in randoms}
+        changed = {
+            r.name: earlier.get(r.name) or changed_fractions(r, base, states) for r in randoms
+        }
         jsonfile.write(agents, {"changed": changed, "changed_on": ON, "seeds": seeds})
         todo.append("agents")
     return todo

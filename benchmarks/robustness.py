@@ -8,8 +8,9 @@ can an agent that reads U adapt to confounders it cannot see?
 2. CF model: `cfmodels fit` (default preset); its U probes scored on a fresh recording (seed 22)
    that no design choice was tuned on.
 3. The value-of-information map (no learning), `benchmarks/voi_map.py` into OUT/voi.
-4. Arms x seeds: SAC as a residual over the pretrained actor, confounders latched per episode
-   from the ranges minus a held-out corner; arms none, online, shuffled, oracle (privileged).
+4. Arms x seeds: SAC as a residual over the pretrained actor (``--residual-form``, default
+   torque: the form that reaches the motors), confounders latched per episode from the ranges
+   minus a held-out corner; arms none, online, shuffled, oracle (privileged).
 5. Every final checkpoint on the confounder protocols (the same seeded episodes for every arm,
    as long as a training episode) and on P0-P11.
    Stages 4-5 are one `cftrain sweep OUT/sweep.toml` (written from these options; with
@@ -154,6 +155,7 @@ def sweep_spec(args, cf_model: Path) -> dict:
         "base": {
             "steps": args.steps,
             "residual": True,
+            "residual_form": args.residual_form,
             "episode_steps": args.episode_steps,
             "confounder_range": RANGES,
             "heldout_corner": [CORNER],
@@ -237,6 +239,12 @@ def main() -> None:
     ap.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2])
     ap.add_argument("--steps", type=int, default=50_000)
     ap.add_argument("--episode-steps", type=int, default=300)
+    ap.add_argument(
+        "--residual-form",
+        default="torque",
+        choices=["torque", "target"],
+        help="the residual's form (target: the earlier arms', which barely reach the motors)",
+    )
     ap.add_argument("--checkpoint-every", type=int, default=10_000)
     ap.add_argument("--episodes", type=int, default=20, help="per confounder protocol")
     ap.add_argument("--p-episodes", type=int, default=2, help="per protocol of P0-P11")

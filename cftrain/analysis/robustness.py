@@ -19,6 +19,7 @@ from cfdata.base import jsonfile
 from cfdata.base.atomic import write_text
 from cfdata.base.errors import ConfigError
 from cftrain.analysis.stats import MIN_EPISODES_FOR_STARS, difference, holm, summary
+from cftrain.common.manipulation import INERT
 from cftrain.training.curve import WINDOW, read_monitor
 
 _RUN = re.compile(r"^(?P<arm>.+)-s(?P<seed>\d+)$")
@@ -38,17 +39,25 @@ def _latest(run: Path, name: str) -> Path | None:
 
 def collect(runs: list[Path]) -> dict:
     """arm -> seed -> {"confounders": {protocol: scores (E,)}, "protocols": {P: mean},
-    "episodes": {"protocols": {P: episodes behind that mean}}}."""
+    "episodes": {"protocols": {P: episodes behind that mean}}, "changed": {protocol: the
+    agent's changed fraction on the confounder protocols, where measured}}."""
     table: dict = defaultdict(dict)
     for run in runs:
         m = _RUN.match(run.name)
         if m is None:
             raise ConfigError(f"{run}: run folders are named ARM-sSEED")
-        entry: dict = {"confounders": {}, "protocols": {}, "episodes": {"protocols": {}}}
+        entry: dict = {
+            "confounders": {},
+            "protocols": {},
+            "episodes": {"protocols": {}},
+            "changed": {},
+        }
         conf = _latest(run, "confounder_scores.json")
         if conf is not None:
             for name, p in jsonfile.read(conf)["protocols"].items():
                 entry["confounders"][name] = np.array([e["full_integrated"] for e in p["episodes"]])
+                if isinstance(p.get("changed_fraction"), int | float):
+                    entry["changed"][name] = float(p["changed_fraction"])
         scores = _latest(run, "scores.json")
         if scores is not None:
             for name, p in jsonfile.read(scores)["protocols"].items():
@@ -125,6 +134,18 @@ def analyse(table: dict, baseline: str = "none", primary: Contrast | None = None
         d["p_holm"] = p
         d["star"] = p < 0.05 and d["episodes"] >= MIN_EPISODES_FOR_STARS
     out["contrasts"] = len(family)
+    out["changed"] = changed_by_arm(table)
+    return out
+
+
+def changed_by_arm(table: dict) -> dict:
+    """arm -> the median over its seeds and confounder protocols of the agent's changed
+    fraction (:mod:`cftrain.common.manipulation`), for the arms whose evaluations hold it."""
+    out = {}
+    for arm, seeds in table.items():
+        found = [c for e in seeds.values() for c in e.get("changed", {}).values()]
+        if found:
+            out[arm] = float(np.median(found))
     return out
 
 
@@ -201,6 +222,19 @@ def markdown(result: dict) -> str:
             f"Primary contrast (declared before the run): `{primary['arm']}` minus "
             f"`{primary['baseline']}` on `{primary['protocol']}`.{missing} Every other "
             f"difference is Holm-adjusted over the {result['contrasts']} others.",
+            "",
+        ]
+    if result.get("changed"):
+        parts = [
+            f"`{arm}` {c:.3f}" + (" (**inert**)" if c < INERT else "")
+            for arm, c in sorted(result["changed"].items())
+        ]
+        lines += [
+            "Changed fraction (the manipulation check: the share of joint-steps whose applied "
+            "torque differs from the pretrained actor's on the same state by more than 1% of the "
+            "cap, median over seeds and confounder protocols; inert below 0.25): "
+            + ", ".join(parts)
+            + ".",
             "",
         ]
     for key, title in (("confounders", "Confounder protocols"), ("protocols", "P0-P11")):

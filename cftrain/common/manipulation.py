@@ -187,6 +187,19 @@ class TorqueWatch:
         if hasattr(self.reference, "begin"):
             self.reference.begin(obs, info)
 
+    @property
+    def episodes(self):
+        """A privileged probe agent's episode encoder, passed on (``run_episode`` asks)."""
+        return getattr(self.policy, "episodes", None)
+
+    def start_episode(self, first_obs: np.ndarray, step, restart) -> np.ndarray:
+        """An episode starts where the policy is told so by the rollout (a probe agent probes it
+        and restarts it): a new record unless :meth:`begin` just made one, passed on."""
+        if not self.records or self.records[-1]:
+            self.records.append([])
+        inner = getattr(self.policy, "start_episode", None)
+        return inner(first_obs, step, restart) if inner else first_obs
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         if not self.records:
             self.records.append([])
@@ -244,6 +257,10 @@ def changed_fractions(
         for o in obs:
             watch.act(o)
     return watch.fractions()
+
+
+#: What :func:`check` gives a table of scores, beside the per-episode figures.
+CHECK_KEYS = ("changed_fraction", "inert")
 
 
 def check(fractions: list[float]) -> dict:

@@ -21,10 +21,12 @@ from cfdata.base.lock import output_lock
 from cfdata.data.interventions import Space
 from cfdata.recording.config import EPISODE_STEPS
 from cfdata.recording.seeds import item_seed
+from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.env import CausalWorldEnv
 from cfdata.sim.policy import Policy
 from cfdata.sim.ranges import ConfounderRange
 from cfdata.sim.rollout import rollout
+from cftrain.common.manipulation import CHECK_KEYS, TorqueWatch, check
 from cftrain.common.wrappers import LatchedConfounders, NewGoalEveryReset
 from cftrain.evaluation.evaluate import checkpoint_of, label_of, run_agent
 from cftrain.evaluation.protocol_log import ProtocolLog
@@ -79,16 +81,26 @@ def evaluate_protocol(
     task: str,
     progress=None,
     steps: int = EPISODE_STEPS,
+    reference: Policy | None = None,
 ) -> dict:
-    """One protocol: its ranges and every episode's confounders and scores over ``steps``."""
+    """One protocol: its ranges and every episode's confounders and scores over ``steps``.
+    With a ``reference`` (the unadjusted actor), each episode's ``changed`` fraction and the
+    protocol's ``changed_fraction`` and ``inert`` (:mod:`cftrain.common.manipulation`, on the
+    agent's own states)."""
     world = EpisodeWorld(protocol, task)
+    watch = TorqueWatch(agent, reference) if reference is not None else None
     rows = []
     for s in seeds:
-        rows.append(run_episode(world, agent, s, steps))
+        rows.append(run_episode(world, watch or agent, s, steps))
+        if watch is not None:
+            rows[-1]["changed"] = round(watch.fractions()[-1], 4)
         if progress:
             progress(1)
     world.close()
-    return {**protocol.to_json(), "episodes": rows}
+    out = {**protocol.to_json(), "episodes": rows}
+    if watch is not None:
+        out.update({k: v for k, v in check(watch.fractions()).items() if k in CHECK_KEYS})
+    return out
 
 
 def evaluate_confounders(
@@ -156,7 +168,10 @@ def evaluate_run(cfg: ConfounderEvalConfig, progress=None) -> Path:
                     progress(len(seeds))
                 continue
             agent, _ = run_agent(train_cfg, path, cfg.seed)
-            result = evaluate_protocol(agent, protocol, seeds, train_cfg.task, progress, steps)
+            reference = agent.reference or PretrainedActor(train_cfg.task)
+            result = evaluate_protocol(
+                agent, protocol, seeds, train_cfg.task, progress, steps, reference
+            )
             if reads_truth:  # values beyond the training ranges were shown clipped to them
                 result["oracle_clipped"] = beyond(protocol, train_cfg.confounder_range)
             log.save(protocol.name, result)

@@ -31,7 +31,7 @@ from cftrain.common.config import (
     EvalConfig,
     TrainConfig,
 )
-from cftrain.common.manipulation import check, controller
+from cftrain.common.manipulation import CHECK_KEYS, check, controller
 from cftrain.common.runfolder import RunFolder
 from cftrain.evaluation.ray_eval import run_protocols
 
@@ -105,8 +105,8 @@ def evaluate_protocol(
     }
     out["episodes"] = cfg.episodes
     if control is not None:
-        out.update(check([float(np.mean(e)) for e in changed[: cfg.episodes]]))
-        out.pop("changed_per_episode")
+        fractions = [float(np.mean(e)) for e in changed[: cfg.episodes]]
+        out.update({k: v for k, v in check(fractions).items() if k in CHECK_KEYS})
     return out
 
 

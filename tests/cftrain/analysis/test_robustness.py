@@ -11,14 +11,15 @@ from cftrain.analysis.robustness import Contrast, analyse, collect, markdown, wr
 from cftrain.evaluation.protocols import ConfounderEvalConfig, ConfounderProtocol
 
 
-def _run(root, arm, seed, corner, p0, p_episodes=2):
+def _run(root, arm, seed, corner, p0, p_episodes=2, changed=None):
     run = root / f"{arm}-s{seed}"
     ev = run / "eval/step-000000010"
     ev.mkdir(parents=True)
     episodes = [{"full_integrated": v, "seed": k} for k, v in enumerate(corner)]
-    (ev / "confounder_scores.json").write_text(
-        json.dumps({"protocols": {"corner": {"ranges": [], "episodes": episodes}}})
-    )
+    protocol = {"ranges": [], "episodes": episodes}
+    if changed is not None:
+        protocol["changed_fraction"] = changed
+    (ev / "confounder_scores.json").write_text(json.dumps({"protocols": {"corner": protocol}}))
     protocols = {"P0": {"full_integrated": {"mean": p0, "std": 0.0}, "episodes": p_episodes}}
     (ev / "scores.json").write_text(json.dumps({"protocols": protocols}))
     return run
@@ -44,6 +45,16 @@ def test_an_arm_that_gains_on_every_paired_episode_shows_a_difference_excluding_
     write_report(runs, tmp_path / "report")
     assert (tmp_path / "report/robustness.md").read_text() == md
     assert json.loads((tmp_path / "report/robustness.json").read_text())["baseline"] == "none"
+
+
+def test_every_arm_reports_its_changed_fraction_and_an_inert_one_is_named(tmp_path):
+    runs = [_run(tmp_path, "none", s, [0.5, 0.6], 0.9, changed=c) for s, c in ((0, 0.1), (1, 0.2))]
+    runs.append(_run(tmp_path, "oracle", 0, [0.5, 0.6], 0.9, changed=0.8))
+    runs.append(_run(tmp_path, "old", 0, [0.5, 0.6], 0.9))  # evaluated before the check
+    result = analyse(collect(runs))
+    assert result["changed"] == pytest.approx({"none": 0.15, "oracle": 0.8})
+    md = markdown(result)
+    assert "`none` 0.150 (**inert**), `oracle` 0.800." in md
 
 
 def test_run_folders_must_be_named_by_arm_and_seed(tmp_path):

@@ -62,6 +62,11 @@ def test_eval_confounders_keeps_each_protocol_and_resumes(tmp_path):
     assert r.exit_code == 0, r.output
     whole = json.loads((tmp_path / "whole/confounder_scores.json").read_text())
     assert whole["identity"]["steps"] == 30  # the run's own episode length
+    for p in whole["protocols"].values():  # the manipulation check, against the actor
+        (episode,) = p["episodes"]
+        assert p["changed_fraction"] == pytest.approx(episode["changed"], abs=1e-4)
+        assert 0 <= episode["changed"] <= 1
+        assert p["inert"] == (episode["changed"] < 0.25)
 
     # an evaluation stopped after its first protocol: that protocol is kept (marked here, to
     # see that it is not run again), the rest runs on resume
