@@ -73,7 +73,9 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
     states, scores = actor_states(task, protocol, seeds, s.horizon)
     reference = _read(part_path(folder, task, protocol.name, "reference"))
     # an imported reference holds its scores to 4 decimals
-    if reference and not np.allclose(reference["scores"]["pretrained"], scores, atol=5e-5):
+    if "scores" in reference and not np.allclose(
+        reference["scores"]["pretrained"], scores, atol=5e-5
+    ):
         raise SystemExit(f"{task}/{protocol.name}: the actor's rollouts differ from the reference")
     base = PretrainedActor(task)
     for kind in todo:

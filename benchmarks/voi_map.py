@@ -54,7 +54,8 @@ class Setting:
 #: where blocks tip), one mass bin (a slide does not depend on mass), 150 steps (the block is at
 #: rest by step 71 at the latest: v / (mu g) at 0.5 m/s and friction 0.06). ``picking-mass``:
 #: picking over five mass bins of 0.05-0.13 kg (where its success falls; it does not depend on
-#: the floor's friction, one column), 40 paired episodes a cell, with the effort cap.
+#: the floor's friction, one column), 40 paired episodes a cell, with the effort cap and the
+#: fingertips' squeeze (newtons towards the block's centre, on top of the actor's).
 SETTINGS = {
     "pushing": Setting(
         Grid((0.015, 0.1, 0.25, 0.4), (0.3, 0.6, 0.9, 1.2)),
@@ -77,7 +78,7 @@ SETTINGS = {
     "picking-mass": Setting(
         Grid((0.05, 0.066, 0.082, 0.098, 0.114, 0.13), (0.3, 1.2)),
         834,
-        {"effort": [0.25, 0.5, 0.75, 1.0]},
+        {"effort": [0.25, 0.5, 0.75, 1.0], "squeeze": [0.0, 0.5, 1.0, 2.0]},
         task="picking",
         episodes=40,
     ),

@@ -291,6 +291,8 @@ def score_cell(
     actors = cell_actors(task, knobs, reference)
     for name, actor in actors.items():
         if isinstance(actor, KnobActor):
+            if actor.needs_robot:
+                actor.attach(world.env.unwrapped._cw._robot)
             actors[name] = TorqueWatch(actor, actor.base)
     out: dict = {name: [] for name in actors}
     confounders = []

@@ -19,7 +19,15 @@ current joint positions ``q`` (normalised the same way) into another action:
   :data:`CONTACT_M` from where it stood at the episode's first step), the actor's own action
   after: the speed the fingers reach the block with;
 - ``delay d``: the robot held still (:class:`HoldStill`) for the first ``d`` steps, the actor
-  after: a timing offset (the episode's horizon stays the same).
+  after: a timing offset (the episode's horizon stays the same);
+- ``squeeze s``: each fingertip within :data:`SQUEEZE_REACH` of the block's centre pushes
+  towards it with ``s`` newtons on top of what the actor asks: ``J_i^T (s n_i)`` added to the
+  torque (``J_i`` the tip's Jacobian, :mod:`cftrain.common.kinematics`; ``n_i`` the unit vector
+  from the tip to the block's centre, both from the observation), the actor's joint error held
+  to one saturation error (:data:`SQUEEZE_MARGIN`) so that the extra torque is not lost behind
+  a far target (:meth:`cftrain.common.manipulation.Controller.capped`). Where the actor
+  saturates a joint, only the part of the force against its torque reaches the motor. It needs
+  the episode's robot (:meth:`KnobActor.attach`).
 
 The pretrained actor commands targets at the edge of their range (most of its action components
 are at +-1, joint errors of 1.5-2 rad against a saturation error of 0.036 rad), so ``gain``,
@@ -28,7 +36,7 @@ it was (:mod:`cftrain.common.manipulation` measures it); ``effort`` acts below t
 
 Value 1 of every knob but ``delay`` is the pretrained actor itself (for ``effort``: the cap at
 the full torque equals the actor's torque on each step's first sub-step, and is not applied);
-``delay 0`` is the actor (:func:`identity`).
+``delay 0`` and ``squeeze 0`` are the actor (:func:`identity`).
 :class:`HoldStill` commands the current joint positions: the score of doing nothing (the floor
 every table carries).
 """
@@ -42,23 +50,35 @@ import numpy as np
 
 from cfdata.data.layout import LAYOUT
 from cfdata.sim.policy import Policy
+from cftrain.common.kinematics import Kinematics
 from cftrain.common.manipulation import controller
 
 _Q = LAYOUT.slice("robot.joint_positions")
 _BLOCK = LAYOUT.slice("tool_block.cartesian_position")
+_TIPS = LAYOUT.slice("robot.end_effector_positions")
 #: Steps of an episode that the strike knobs act on (a pushing actor reaches the block at steps
 #: 4-12).
 STRIKE_STEPS = 30
 #: The ``approach`` knob's contact: the block has moved this far (m) from its first position.
 CONTACT_M = 0.002
-KINDS = ("gain", "strike", "scale", "effort", "effort_strike", "approach", "delay")
-#: Knobs that act through the effort cap (they need the controller's constants).
+#: The ``squeeze`` knob pushes with the fingertips within this distance (m) of the block's centre.
+SQUEEZE_REACH = 0.08
+#: The ``squeeze`` knob holds the actor's joint error to this many saturation errors: one, so
+#: that a force of a fraction of the cap against a saturated joint lowers its torque at once.
+SQUEEZE_MARGIN = 1.0
+KINDS = ("gain", "strike", "scale", "effort", "effort_strike", "approach", "delay", "squeeze")
+#: Knobs that cap the effort (their value a share of the torque, in (0, 1]).
 EFFORT = ("effort", "effort_strike", "approach")
+#: Knobs that act through the controller's constants.
+CONTROLLED = (*EFFORT, "squeeze")
+#: Knobs whose value 0, not 1, is the actor.
+ZERO_IS_ACTOR = ("delay", "squeeze")
 
 
 def identity(kind: str) -> float:
-    """The value at which knob ``kind`` is the pretrained actor itself (0 for ``delay``, else 1)."""
-    return 0.0 if kind == "delay" else 1.0
+    """The value at which knob ``kind`` is the pretrained actor itself (0 for ``delay`` and
+    ``squeeze``, else 1)."""
+    return 0.0 if kind in ZERO_IS_ACTOR else 1.0
 
 
 def is_actor(kind: str, value: float) -> bool:
@@ -67,9 +87,9 @@ def is_actor(kind: str, value: float) -> bool:
 
 
 @lru_cache(maxsize=1)
-def block_scale() -> np.ndarray:
-    """(3,) metres per normalised unit of the block's position: half the range of CausalWorld's
-    bounds for ``tool_block_cartesian_position``, read from a stage built once per process."""
+def block_bounds() -> tuple[np.ndarray, np.ndarray]:
+    """(3,) low and high of CausalWorld's bounds for ``tool_block_cartesian_position`` (m),
+    read from a stage built once per process."""
     # gymnasium: imported where used, not at start-up
     from cfdata.sim.env import CausalWorldEnv
 
@@ -78,9 +98,21 @@ def block_scale() -> np.ndarray:
         bounds = env._cw._stage._stage_observations
         key = "tool_block_cartesian_position"
         low = np.asarray(bounds._lower_bounds[key], np.float64)
-        return (np.asarray(bounds._upper_bounds[key], np.float64) - low) / 2.0
+        return low, np.asarray(bounds._upper_bounds[key], np.float64)
     finally:
         env.close()
+
+
+def block_scale() -> np.ndarray:
+    """(3,) metres per normalised unit of the block's position."""
+    low, high = block_bounds()
+    return (high - low) / 2.0
+
+
+def block_position(obs: np.ndarray) -> np.ndarray:
+    """(3,) the block's centre in metres from an observation (D,)."""
+    low, _ = block_bounds()
+    return low + (np.asarray(obs[_BLOCK], np.float64) + 1.0) * block_scale()
 
 
 def effort_capped(action: np.ndarray, obs: np.ndarray, e: float, control) -> np.ndarray:
@@ -101,6 +133,8 @@ class KnobActor:
     control: object = field(default=None, repr=False)
     start: np.ndarray | None = field(default=None, repr=False)  # the block's first position
     touched: bool = False  # approach: the block has moved (the knob acts no more)
+    kinematics: Kinematics | None = field(default=None, repr=False)  # squeeze: the robot's
+    near: bool = False  # squeeze: a fingertip was within reach on the last step
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
@@ -109,7 +143,9 @@ class KnobActor:
             raise ValueError(f"an effort cap is in (0, 1], got {self.value}")
         if self.kind == "delay" and (self.value < 0 or self.value != int(self.value)):
             raise ValueError(f"a delay is a whole number of steps >= 0, got {self.value}")
-        if self.kind in EFFORT and self.control is None:
+        if self.kind == "squeeze" and self.value < 0:
+            raise ValueError(f"a squeeze is a force >= 0 N, got {self.value}")
+        if self.kind in CONTROLLED and self.control is None:
             self.control = controller()
         self.name = f"{self.kind}={self.value:g}"
 
@@ -123,7 +159,20 @@ class KnobActor:
             return self.t <= self.value
         if self.kind == "approach":
             return not self.touched
+        if self.kind == "squeeze":
+            return self.near
         return True
+
+    @property
+    def needs_robot(self) -> bool:
+        """Whether the knob needs the episode's robot (:meth:`attach`) to act."""
+        return self.kind == "squeeze" and not is_actor(self.kind, self.value)
+
+    def attach(self, robot) -> None:
+        """The episode's CausalWorld robot (``env._cw._robot``), whose Jacobians ``squeeze``
+        uses; other knobs need none."""
+        if self.kind == "squeeze":
+            self.kinematics = Kinematics.of(robot)
 
     def begin(self, obs: np.ndarray, info: dict) -> None:
         self.t = 0
@@ -142,10 +191,27 @@ class KnobActor:
             return HoldStill().act(obs) if self.t <= self.value else a
         if self.kind == "approach" and self._contact(obs):
             return a
+        if self.kind == "squeeze":
+            return a if self.value == 0.0 else self._squeeze(a, obs)
         if self.kind in EFFORT:
             return a if self.value == 1.0 else effort_capped(a, obs, self.value, self.control)
         q = obs[_Q]
         return np.clip(q + self.value * (a - q), -1.0, 1.0).astype(np.float32)
+
+    def _squeeze(self, a: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """The actor's action with ``J_i^T (s n_i)`` added to its torque for the tips in reach."""
+        if self.kinematics is None:
+            raise RuntimeError("squeeze needs the episode's robot: KnobActor.attach(robot)")
+        c = self.control
+        tips = self.kinematics.tips(obs[_TIPS])  # (3, 3)
+        to_block = block_position(obs) - tips
+        dist = np.linalg.norm(to_block, axis=1)
+        reach = dist < SQUEEZE_REACH
+        self.near = bool(reach.any())
+        force = self.value * to_block / np.maximum(dist, 1e-9)[:, None] * reach[:, None]
+        q, _ = c.state(obs)
+        tau = np.einsum("fkj,fk->j", self.kinematics.jacobians(q), force)  # (9,)
+        return c.capped(a, obs, SQUEEZE_MARGIN, tau / c.cap)
 
     def _contact(self, obs: np.ndarray) -> bool:
         """Whether the block has moved :data:`CONTACT_M` from its first position (latched)."""

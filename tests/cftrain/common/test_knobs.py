@@ -59,3 +59,77 @@ def test_each_knob_names_the_value_that_is_the_actor():
     assert is_actor("delay", 0.0) and not is_actor("delay", 1.0) and is_actor("approach", 1.0)
     with pytest.raises(ValueError, match="whole number"):
         KnobActor(None, "delay", 2.5)
+
+
+def test_a_squeeze_adds_the_fingertip_force_through_the_jacobians():
+    """On picking's first steps (the tips far from the block: nothing added), then with the
+    tips in reach: the torque sent is the actor's held to one saturation error plus J^T F, F
+    pointing from each tip in reach to the block's centre."""
+    from cftrain.common.kinematics import Kinematics
+    from cftrain.common.knobs import SQUEEZE_REACH, block_position
+    from cftrain.common.manipulation import Controller
+
+    env = CausalWorldEnv("picking", seed=0)
+    try:
+        base = PretrainedActor("picking")
+        knob = KnobActor(base, "squeeze", 0.5)
+        assert knob.needs_robot and not KnobActor(base, "squeeze", 0.0).needs_robot
+        with pytest.raises(RuntimeError, match="attach"):
+            knob.act(env.reset(seed=0)[0])
+        knob.attach(env._cw._robot)
+        kin, c = Kinematics.of(env._cw._robot), Controller.of(env._cw._robot)
+        obs, info = env.reset(seed=0)
+        knob.begin(obs, info)
+        seen_near = False
+        for _ in range(120):
+            a, sent = base.act(obs), knob.act(obs)
+            tips = kin.tips(obs[LAYOUT.slice("robot.end_effector_positions")])
+            to_block = block_position(obs) - tips
+            dist = np.linalg.norm(to_block, axis=1)
+            q, qdot = c.state(obs)
+            if not (dist < SQUEEZE_REACH).any():
+                assert not knob.acting
+                np.testing.assert_allclose(sent, c.capped(a, obs, 1.0), atol=1e-6)
+            else:
+                seen_near = True
+                assert knob.acting
+                force = 0.5 * to_block / dist[:, None] * (dist < SQUEEZE_REACH)[:, None]
+                tau = np.einsum("fkj,fk->j", kin.jacobians(q), force)
+                np.testing.assert_allclose(sent, c.capped(a, obs, 1.0, tau / c.cap), atol=1e-6)
+                assert np.abs(tau).max() > 0.01  # half a newton at a lever of centimetres
+            obs = env.step(sent)[0]
+        assert seen_near, "no fingertip came within reach of the block"
+    finally:
+        env.close()
+
+
+def test_the_jacobian_moves_the_tip_as_pybullet_does():
+    """A small joint step moves each fingertip by J dq (finite difference on the robot)."""
+    import pybullet
+
+    from cftrain.common.kinematics import Kinematics
+    from cftrain.common.manipulation import Controller
+
+    env = CausalWorldEnv("pushing", seed=0)
+    try:
+        obs, _ = env.reset(seed=1)
+        kin, c = Kinematics.of(env._cw._robot), Controller.of(env._cw._robot)
+        q, _ = c.state(obs)
+        dq = np.full(9, 1e-4)
+
+        def tips(at):
+            for j, x in zip(kin.joints, at, strict=True):
+                pybullet.resetJointState(kin.body, j, float(x), physicsClientId=kin.client)
+            return np.array(
+                [
+                    pybullet.getLinkState(
+                        kin.body, link, computeForwardKinematics=True, physicsClientId=kin.client
+                    )[0]
+                    for link in (5, 10, 15)
+                ]
+            )
+
+        moved = tips(q + dq) - tips(q)
+        np.testing.assert_allclose(moved, kin.jacobians(q) @ dq, atol=2e-7)
+    finally:
+        env.close()
