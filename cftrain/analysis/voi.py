@@ -13,7 +13,10 @@ so the figure is cross-validated: values chosen on half of each cell's episodes,
 other half, averaged over random halvings. Its 95% interval is a bootstrap over paired episodes:
 each replicate draws every cell's episodes with replacement (an episode's scores for every value
 together) and recomputes the figure, averaged over 20 halvings that keep each drawn episode on
-one side. (The earlier interval, one halving per replicate with each half resampled on its own,
+one side; the interval is the replicates' 2.5-97.5% spread about their median, placed on the
+figure (on 60 tables with a VoI of 0.06 planted on the effort knob's noise it covers the
+figures' mean 0.97 of the time and has its lower bound above 0 in 0.82, against 0.95 and 0.55
+for the plain percentiles; at a VoI of 0, above 0 in none). (The earlier interval, one halving per replicate with each half resampled on its own,
 ``interval="halves"``, carried one halving's randomness that the point figure averages away: on
 the map's own noise it was about twice as wide as the figure's spread.)
 
@@ -149,7 +152,11 @@ def cross_validated(
     interval: str = "episodes",
 ) -> dict:
     """The cross-validated VoI of ``scores`` (C, K, E) (the mean over ``splits`` halvings), its
-    bootstrap 95% interval and the in-sample figure (biased upwards). ``interval``:
+    bootstrap 95% interval and the in-sample figure (biased upwards). The interval is the
+    replicates' spread about their median placed on the point figure: a replicate draws each
+    cell's episodes with replacement, and its duplicates make the choice on one half noisier, so
+    the replicates sit below the figure (for a knob whose one value is best everywhere, the
+    percentile interval can miss the figure altogether). ``interval``:
     ``"episodes"`` (:func:`_episode_bootstrap`, 20 halvings per replicate) or ``"halves"`` (the
     earlier, too wide, :func:`_halves_bootstrap`)."""
     scores = np.asarray(scores, np.float64)
@@ -165,9 +172,10 @@ def cross_validated(
     else:
         raise ValueError(f"unknown interval {interval!r}: episodes or halves")
     means = scores.mean(axis=2)
+    lo, mid, hi = np.percentile(reps, [2.5, 50, 97.5])
     return {
         "voi": point,
-        "ci95": [float(np.percentile(reps, 2.5)), float(np.percentile(reps, 97.5))],
+        "ci95": [point - float(mid - lo), point + float(hi - mid)],
         "in_sample": float(_choose_and_score(means, means)),
     }
 
