@@ -16,9 +16,10 @@ together) and recomputes the figure, averaged over 20 halvings that keep each dr
 one side; the interval is the replicates' 2.5-97.5% spread about their median, placed on the
 figure (on 60 tables with a VoI of 0.06 planted on the effort knob's noise it covers the
 figures' mean 0.97 of the time and has its lower bound above 0 in 0.82, against 0.95 and 0.55
-for the plain percentiles; at a VoI of 0, above 0 in none). (The earlier interval, one halving per replicate with each half resampled on its own,
-``interval="halves"``, carried one halving's randomness that the point figure averages away: on
-the map's own noise it was about twice as wide as the figure's spread.)
+for the plain percentiles; at a VoI of 0, above 0 in none). (The earlier interval, one halving
+per replicate with each half resampled on its own, ``interval="halves"``, carried one halving's
+randomness that the point figure averages away: on the map's own noise it was about twice as
+wide as the figure's spread.)
 
 A setting **has value** (:data:`VALUE`) when its VoI is at least 0.04, the interval's lower bound
 is above 0 and the best value per cell (on all episodes) moves monotonically with mass or with
