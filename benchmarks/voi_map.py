@@ -15,7 +15,7 @@ holds every kick speed and the unkicked floor. ``benchmarks/manipulation_check.p
 changed fractions of parts imported from an earlier run (``--import-episodes``), on the
 pretrained actor's states. Writes ``OUT/voi.json`` and ``OUT/voi.md`` from every part there is
 (``--export DIR``: also into DIR, with every part in ``cells.json``, as ``docs/results/voi``
-holds them).
+holds them). ``--import-cells DIR/cells.json --analyse-only`` analyses an exported map again.
 """
 
 from __future__ import annotations
@@ -324,6 +324,19 @@ def import_episodes(path: Path, out: Path, args: argparse.Namespace) -> None:
                     )
 
 
+def import_cells(path: Path, out: Path) -> None:
+    """The parts of an exported ``cells.json`` (task -> cell -> part) into ``out``, for the
+    parts not there yet: an exported map analysed again (``--analyse-only``) with today's
+    statistics."""
+    for task, cells in jsonfile.read(path).items():
+        for cell, found in cells.items():
+            for part, data in found.items():
+                target = part_path(out, task, cell, part)
+                if not target.is_file():
+                    target.parent.mkdir(parents=True, exist_ok=True)
+                    jsonfile.write(target, data)
+
+
 def _rounded(x):
     if isinstance(x, dict):
         return {k: _rounded(v) for k, v in x.items()}
@@ -344,12 +357,13 @@ def export(out: Path, folder: Path, results: dict) -> None:
             data.pop("confounders", None)
         cells.setdefault(task, {}).setdefault(cell, {})[part] = _rounded(data)
     control = folder / "positive-kick"
-    control.mkdir(parents=True, exist_ok=True)
+    folder.mkdir(parents=True, exist_ok=True)
     jsonfile.write(folder / "voi.json", results)
     (folder / "voi.md").write_text(markdown(results))
     compact = lambda path, obj: write_text(path, jsonfile.dumps(obj))  # noqa: E731
     compact(folder / "cells.json", {t: c for t, c in cells.items() if t != CONTROL})
     if CONTROL in results:
+        control.mkdir(exist_ok=True)
         jsonfile.write(control / "voi.json", results[CONTROL])
         (control / "voi.md").write_text(markdown({CONTROL: results[CONTROL]}))
         compact(control / "cells.json", cells.get(CONTROL, {}))
@@ -370,12 +384,17 @@ def main() -> None:
     ap.add_argument("--out", type=Path, default=None, help="default runs/voi (--quick: -quick)")
     ap.add_argument("--quick", action="store_true", help="4 episodes, 40 steps, 2 values")
     ap.add_argument("--import-episodes", type=Path, default=None, help="an earlier episodes.json")
+    ap.add_argument(
+        "--import-cells", type=Path, default=None, help="an exported cells.json (its parts)"
+    )
     ap.add_argument("--analyse-only", action="store_true", help="run nothing; write the map")
     ap.add_argument("--export", type=Path, default=None, help="also write the map into a folder")
     args = ap.parse_args()
     out = args.out or Path("runs/voi-quick" if args.quick else "runs/voi")
     if args.import_episodes:
         import_episodes(args.import_episodes, out, args)
+    if args.import_cells:
+        import_cells(args.import_cells, out)
     if not args.analyse_only:
         run_parts(args, out)
     results = {t: r for t in SETTINGS if (r := analyse(t, out, args)) is not None}
