@@ -20,7 +20,8 @@ current joint positions ``q`` (normalised the same way) into another action:
   after: the speed the fingers reach the block with;
 - ``delay d``: the robot held still (:class:`HoldStill`) for the first ``d`` steps, the actor
   after: a timing offset (the episode's horizon stays the same);
-- ``squeeze s``: each fingertip within :data:`SQUEEZE_REACH` of the block's centre pushes
+- ``squeeze s``: while a fingertip is within :data:`SQUEEZE_REACH` of the block's centre
+  (the actor's own action otherwise), each tip in reach pushes
   towards it with ``s`` newtons on top of what the actor asks: ``J_i^T (s n_i)`` added to the
   torque (``J_i`` the tip's Jacobian, :mod:`cftrain.common.kinematics`; ``n_i`` the unit vector
   from the tip to the block's centre, both from the observation), the actor's joint error held
@@ -178,6 +179,7 @@ class KnobActor:
         self.t = 0
         self.start = None
         self.touched = False
+        self.near = False
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """obs (D,) -> action (9,) float32."""
@@ -208,6 +210,8 @@ class KnobActor:
         dist = np.linalg.norm(to_block, axis=1)
         reach = dist < SQUEEZE_REACH
         self.near = bool(reach.any())
+        if not self.near:  # nothing to add: the actor's own action, not capped
+            return a
         force = self.value * to_block / np.maximum(dist, 1e-9)[:, None] * reach[:, None]
         q, _ = c.state(obs)
         tau = np.einsum("fkj,fk->j", self.kinematics.jacobians(q), force)  # (9,)

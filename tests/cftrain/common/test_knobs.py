@@ -62,9 +62,9 @@ def test_each_knob_names_the_value_that_is_the_actor():
 
 
 def test_a_squeeze_adds_the_fingertip_force_through_the_jacobians():
-    """On picking's first steps (the tips far from the block: nothing added), then with the
-    tips in reach: the torque sent is the actor's held to one saturation error plus J^T F, F
-    pointing from each tip in reach to the block's centre."""
+    """On picking's first steps (the tips far from the block: the actor's own action), then
+    with tips in reach: the torque sent is the actor's held to one saturation error plus J^T F,
+    F pointing from each tip in reach to the block's centre."""
     from cftrain.common.kinematics import Kinematics
     from cftrain.common.knobs import SQUEEZE_REACH, block_position
     from cftrain.common.manipulation import Controller
@@ -89,7 +89,7 @@ def test_a_squeeze_adds_the_fingertip_force_through_the_jacobians():
             q, qdot = c.state(obs)
             if not (dist < SQUEEZE_REACH).any():
                 assert not knob.acting
-                np.testing.assert_allclose(sent, c.capped(a, obs, 1.0), atol=1e-6)
+                np.testing.assert_array_equal(sent, a)  # out of reach: the actor itself
             else:
                 seen_near = True
                 assert knob.acting
