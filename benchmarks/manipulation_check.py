@@ -56,7 +56,7 @@ def actor_states(task: str, protocol, seeds: list[int], horizon: int) -> tuple[l
 
 def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) -> list[str]:
     """Fill in every part of one cell folder that has no changed fractions."""
-    from voi_map import SETTINGS, part_path
+    from voi_map import SETTINGS, episodes, part_path, world_task
 
     from cfdata.sim.actors import PretrainedActor
     from cftrain.common.knobs import KnobActor
@@ -69,15 +69,15 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
     have = _read(agents).get("changed") or {}
     if not todo and len(have) == len(RESIDUAL_FORMS):
         return []
-    seeds = episode_seeds(args.seed, index, args.episodes)
-    states, scores = actor_states(task, protocol, seeds, s.horizon)
+    seeds = episode_seeds(args.seed, index, episodes(task, args.episodes, False))
+    states, scores = actor_states(world_task(task), protocol, seeds, s.horizon)
     reference = _read(part_path(folder, task, protocol.name, "reference"))
     # an imported reference holds its scores to 4 decimals
     if "scores" in reference and not np.allclose(
         reference["scores"]["pretrained"], scores, atol=5e-5
     ):
         raise SystemExit(f"{task}/{protocol.name}: the actor's rollouts differ from the reference")
-    base = PretrainedActor(task)
+    base = PretrainedActor(world_task(task))
     for kind in todo:
         path = part_path(folder, task, protocol.name, kind)
         part = _read(path)
@@ -110,7 +110,7 @@ def main() -> None:
 
     ap = argparse.ArgumentParser()
     ap.add_argument("--tasks", nargs="+", default=["pushing", "picking"])
-    ap.add_argument("--episodes", type=int, default=20)
+    ap.add_argument("--episodes", type=int, default=None, help="default: the map's own")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("runs/voi"))
     args = ap.parse_args()

@@ -86,12 +86,12 @@ class SACConfig:
         return self
 
 
-#: Fields :meth:`TrainConfig.from_json` rebuilds from their JSON form.
 #: How a residual agent's action r in [-1, 1]^9 acts on the base actor's (``--residual-form``,
 #: :class:`cftrain.common.agent.Residual`), each form's default alpha and its largest.
 RESIDUAL_FORMS = ("torque", "target")
 RESIDUAL_ALPHA = {"torque": 3.0, "target": 0.3}
 RESIDUAL_ALPHA_MAX = {"torque": 4.0, "target": 2.0}
+#: Fields :meth:`TrainConfig.from_json` rebuilds from their JSON form.
 _PARSED = ("sac", "variant", "rep_mode", "cf_model", "confounder_range", "heldout_corner")
 
 
@@ -124,10 +124,10 @@ class TrainConfig:
     )
     residual: bool = option(
         False,
-        "warm start: the agent is a residual over the pretrained actor, "
-        "a = clip(pretrained(o) + alpha * sac(o, z)), its mean starting at zero",
+        "warm start: the agent is a residual over the pretrained actor (--residual-form), "
+        "its mean starting at zero",
     )
-    residual_alpha: float = option(
+    residual_alpha: float | None = option(
         None,
         "alpha, the scale of the residual (default: 3 for --residual-form torque, 0.3 for target)",
     )

@@ -193,12 +193,18 @@ class TorqueWatch:
         return getattr(self.policy, "episodes", None)
 
     def start_episode(self, first_obs: np.ndarray, step, restart) -> np.ndarray:
-        """An episode starts where the policy is told so by the rollout (a probe agent probes it
-        and restarts it): a new record unless :meth:`begin` just made one, passed on."""
+        """An episode starts where the rollout tells the policy so: a probe agent's
+        ``start_episode`` (it probes the episode and restarts it) is passed on, with a new
+        record unless :meth:`begin` just made one; a policy without one is begun
+        (:meth:`begin`), so that a knob's step count starts again."""
+        inner = getattr(self.policy, "start_episode", None)
+        if inner is None:
+            if not self.records or self.records[-1]:
+                self.begin(first_obs, {})
+            return first_obs
         if not self.records or self.records[-1]:
             self.records.append([])
-        inner = getattr(self.policy, "start_episode", None)
-        return inner(first_obs, step, restart) if inner else first_obs
+        return inner(first_obs, step, restart)
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         if not self.records:

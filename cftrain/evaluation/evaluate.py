@@ -73,7 +73,8 @@ def evaluate_protocol(
     ``reference`` (the unadjusted actor), also the manipulation check
     (:mod:`cftrain.common.manipulation`): ``changed_fraction``, the median over episodes of the
     share of joint-steps whose torque differs from the reference's on the same state, and
-    ``inert``."""
+    ``inert``. The pipeline's episodes are told apart by their length (834 steps each: it
+    stops an episode only at the task's time limit), as ``progress`` counts them."""
     make_pipeline = make_pipeline or evaluation_module().EvaluationPipeline
     pipeline = make_pipeline(**pipeline_kwargs(cfg, protocol))
     np.random.seed(protocol_seed(cfg.seed, protocol))  # the protocols sample from global numpy

@@ -88,6 +88,7 @@ def _train_config(base: dict, arm: dict, seed: int, cpus: int, where: str) -> Tr
         _unknown(part.get("sac", {}), sac_known, f"{name}.sac")
     data = TrainConfig().to_json()
     data["rep_mode"] = None  # unless given, derived from the variant, as on the command line
+    data["residual_alpha"] = None  # unless given, the residual form's own
     for part in (base, arm):
         data.update({k: v for k, v in part.items() if k != "sac"})
         data["sac"] = {**data["sac"], **part.get("sac", {})}

@@ -201,11 +201,12 @@ def test_the_interval_is_as_wide_as_the_figure_s_spread_on_an_acting_knob_s_nois
 def test_the_interval_holds_the_figure_when_one_value_is_best_everywhere():
     """A knob whose first value wins every cell by far (the delay knob's map): the duplicated
     episodes of the bootstrap's replicates make the choice noisier and pull them below the
-    figure; the interval is placed on the figure, so it holds it."""
+    figure, so that their percentiles (-0.030 to -0.008 here) miss the figure (-0.004) and say
+    the knob's VoI is below 0; placed on the figure, the interval spans 0, as a knob without
+    value should."""
     rng = np.random.default_rng(3)
     episode = rng.uniform(0.2, 0.8, (9, 1, 20))
     scores = episode + np.array([0.0, -0.1, -0.12, -0.13])[None, :, None]
     scores = scores + rng.normal(0, 0.15, (9, 4, 20))
     r = cross_validated(scores, 0)
-    assert r["ci95"][0] <= r["voi"] <= r["ci95"][1]
-    assert r["ci95"][0] < 0 < r["ci95"][1] or r["ci95"][1] <= 0.02
+    assert r["ci95"][0] < 0 < r["ci95"][1] and r["ci95"][1] - r["ci95"][0] < 0.05

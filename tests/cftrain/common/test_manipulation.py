@@ -165,3 +165,16 @@ def test_the_torque_residual_has_the_authority_the_target_residual_lacks(env):
     assert not any(c.changed(o, zero.combine(o, np.zeros(9)), far.act(o)).any() for o in states)
     with pytest.raises(ValueError, match="residual form"):
         Residual(far, 0.3, "joints")
+
+
+def test_a_watched_knob_starts_again_with_every_rolled_out_episode(env):
+    """Through ``rollout`` (which tells an episodic policy where each episode starts) a watched
+    strike knob counts its steps from each episode's start and each episode gets its record."""
+    from cfdata.sim.rollout import rollout
+
+    far = _FarTargets(env.reset(seed=0)[0])
+    watch = TorqueWatch(KnobActor(far, "strike", 2.0), far, Controller.of(env._cw._robot))
+    for seed in (1, 2):
+        obs, _ = env.reset(seed=seed)
+        rollout(env, watch, obs, 40)
+    assert [len(r) for r in watch.records] == [30, 30]  # the strike's 30 steps, twice

@@ -172,6 +172,14 @@ def test_an_arm_without_rep_mode_gets_the_variants_default_as_on_the_command_lin
     assert trial.config.rep_mode == TrainConfig(variant=Variant.CF_INTERVENE).rep_mode
 
 
+@pytest.mark.parametrize("form,alpha", [("target", 0.3), ("torque", 3.0)])
+def test_an_arm_without_residual_alpha_gets_its_form_s_default(form, alpha):
+    data = spec(Path("s"))
+    data["arms"] = {"r": {"residual": True, "residual_form": form}}
+    (trial,) = parse(data).trials
+    assert trial.config.residual_alpha == alpha and trial.config.residual_form == form
+
+
 def test_the_tune_callback_pickles_without_the_drivers_progress_bar():
     """Tune pickles its run config; the CLI's bar (with its locks) must stay in the driver."""
     import threading
