@@ -9,9 +9,10 @@ by ``benchmarks/voi_map.py --export``). For every knob: its (cells, values, epis
 each cell's and value's mean (``cftrain.analysis.voi.residuals``), then
 ``cftrain.analysis.voi.detection_rate`` at true VoIs of 0, 0.06 and 0.1
 (``cftrain.analysis.voi.planted``: episodes resampled within cells, a bonus for one value per cell
-that moves with mass). ``--episodes`` larger than a table's resamples its episodes with replacement
-to that many (the power a larger map would have if its noise were the same). Prints one line per
-knob and episode count and writes ``OUT`` (JSON).
+that moves with mass), at each table's own episodes per cell. ``--episodes`` other than a
+table's resamples its episodes with replacement to that many (the power a larger map would have
+if its noise were the same). Prints one line per knob and episode count and writes ``OUT``
+(JSON).
 """
 
 from __future__ import annotations
@@ -62,7 +63,9 @@ def tables(folder: Path) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--results", type=Path, default=Path("docs/results/voi"))
-    ap.add_argument("--episodes", type=int, nargs="+", default=[20])
+    ap.add_argument(
+        "--episodes", type=int, nargs="+", default=None, help="default: each table's own"
+    )
     ap.add_argument("--simulations", type=int, default=100)
     ap.add_argument("--knobs", nargs="+", default=None, help="only these knobs")
     ap.add_argument("--out", type=Path, default=Path("runs/voi/power.json"))
@@ -73,7 +76,7 @@ def main() -> None:
         if args.knobs and kind not in args.knobs:
             continue
         noise = residuals(scores)
-        for e in args.episodes:
+        for e in args.episodes or [noise.shape[2]]:
             if e != noise.shape[2]:
                 idx = rng.integers(noise.shape[2], size=(noise.shape[0], 1, e))
                 noise_e = np.take_along_axis(noise, np.broadcast_to(idx, (*noise.shape[:2], e)), 2)
