@@ -55,7 +55,8 @@ class Setting:
 #: rest by step 71 at the latest: v / (mu g) at 0.5 m/s and friction 0.06). ``picking-mass``:
 #: picking over five mass bins of 0.05-0.13 kg (where its success falls; it does not depend on
 #: the floor's friction, one column), 40 paired episodes a cell, with the effort cap and the
-#: fingertips' squeeze (newtons towards the block's centre, on top of the actor's).
+#: fingertips' squeeze (newtons towards the block's centre, on top of the actor's) and the
+#: lift-rate cap (newtons per m/s of a tip's rise above 0.05 m/s while the block is lifted).
 SETTINGS = {
     "pushing": Setting(
         Grid((0.015, 0.1, 0.25, 0.4), (0.3, 0.6, 0.9, 1.2)),
@@ -78,7 +79,11 @@ SETTINGS = {
     "picking-mass": Setting(
         Grid((0.05, 0.066, 0.082, 0.098, 0.114, 0.13), (0.3, 1.2)),
         834,
-        {"effort": [0.25, 0.5, 0.75, 1.0], "squeeze": [0.0, 0.5, 1.0, 2.0]},
+        {
+            "effort": [0.25, 0.5, 0.75, 1.0],
+            "squeeze": [0.0, 0.5, 1.0, 2.0],
+            "lift": [0.0, 10.0, 40.0, 160.0],
+        },
         task="picking",
         episodes=40,
     ),

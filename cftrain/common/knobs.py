@@ -28,7 +28,12 @@ current joint positions ``q`` (normalised the same way) into another action:
   to one saturation error (:data:`SQUEEZE_MARGIN`) so that the extra torque is not lost behind
   a far target (:meth:`cftrain.common.manipulation.Controller.capped`). Where the actor
   saturates a joint, only the part of the force against its torque reaches the motor. It needs
-  the episode's robot (:meth:`KnobActor.attach`).
+  the episode's robot (:meth:`KnobActor.attach`);
+- ``lift k``: a lift-rate cap. While the block is lifted (:data:`LIFTED_M` above where it stood
+  at the episode's first step), each fingertip rising faster than :data:`LIFT_FREE` is held back
+  with ``k`` newtons per m/s of the excess (``J_i^T F_i``, ``F_i = -k (v_i - LIFT_FREE) z``, the
+  tip's speed ``v_i = J_i qdot``), through the same margin as the squeeze; the actor's own
+  action otherwise. It needs the episode's robot.
 
 The pretrained actor commands targets at the edge of their range (most of its action components
 are at +-1, joint errors of 1.5-2 rad against a saturation error of 0.036 rad), so ``gain``,
@@ -37,7 +42,7 @@ it was (:mod:`cftrain.common.manipulation` measures it); ``effort`` acts below t
 
 Value 1 of every knob but ``delay`` is the pretrained actor itself (for ``effort``: the cap at
 the full torque equals the actor's torque on each step's first sub-step, and is not applied);
-``delay 0`` and ``squeeze 0`` are the actor (:func:`identity`).
+``delay 0``, ``squeeze 0`` and ``lift 0`` are the actor (:func:`identity`).
 :class:`HoldStill` commands the current joint positions: the score of doing nothing (the floor
 every table carries).
 """
@@ -67,18 +72,27 @@ SQUEEZE_REACH = 0.08
 #: The ``squeeze`` knob holds the actor's joint error to this many saturation errors: one, so
 #: that a force of a fraction of the cap against a saturated joint lowers its torque at once.
 SQUEEZE_MARGIN = 1.0
-KINDS = ("gain", "strike", "scale", "effort", "effort_strike", "approach", "delay", "squeeze")
+#: The ``lift`` knob acts while the block is this far (m) above its first height.
+LIFTED_M = 0.01
+#: The ``lift`` knob lets the fingertips rise this fast (m/s) before it holds them back.
+LIFT_FREE = 0.05
+KINDS = (
+    *("gain", "strike", "scale", "effort", "effort_strike"),
+    *("approach", "delay", "squeeze", "lift"),
+)
 #: Knobs that cap the effort (their value a share of the torque, in (0, 1]).
 EFFORT = ("effort", "effort_strike", "approach")
 #: Knobs that act through the controller's constants.
-CONTROLLED = (*EFFORT, "squeeze")
+CONTROLLED = (*EFFORT, "squeeze", "lift")
+#: Knobs that need the episode's robot (its Jacobians).
+KINEMATIC = ("squeeze", "lift")
 #: Knobs whose value 0, not 1, is the actor.
-ZERO_IS_ACTOR = ("delay", "squeeze")
+ZERO_IS_ACTOR = ("delay", "squeeze", "lift")
 
 
 def identity(kind: str) -> float:
-    """The value at which knob ``kind`` is the pretrained actor itself (0 for ``delay`` and
-    ``squeeze``, else 1)."""
+    """The value at which knob ``kind`` is the pretrained actor itself (0 for ``delay``,
+    ``squeeze`` and ``lift``, else 1)."""
     return 0.0 if kind in ZERO_IS_ACTOR else 1.0
 
 
@@ -144,8 +158,8 @@ class KnobActor:
             raise ValueError(f"an effort cap is in (0, 1], got {self.value}")
         if self.kind == "delay" and (self.value < 0 or self.value != int(self.value)):
             raise ValueError(f"a delay is a whole number of steps >= 0, got {self.value}")
-        if self.kind == "squeeze" and self.value < 0:
-            raise ValueError(f"a squeeze is a force >= 0 N, got {self.value}")
+        if self.kind in KINEMATIC and self.value < 0:
+            raise ValueError(f"{self.kind} is >= 0 (N, or N per m/s), got {self.value}")
         if self.kind in CONTROLLED and self.control is None:
             self.control = controller()
         self.name = f"{self.kind}={self.value:g}"
@@ -160,19 +174,19 @@ class KnobActor:
             return self.t <= self.value
         if self.kind == "approach":
             return not self.touched
-        if self.kind == "squeeze":
+        if self.kind in KINEMATIC:
             return self.near
         return True
 
     @property
     def needs_robot(self) -> bool:
         """Whether the knob needs the episode's robot (:meth:`attach`) to act."""
-        return self.kind == "squeeze" and not is_actor(self.kind, self.value)
+        return self.kind in KINEMATIC and not is_actor(self.kind, self.value)
 
     def attach(self, robot) -> None:
         """The episode's CausalWorld robot (``env._cw._robot``), whose Jacobians ``squeeze``
-        uses; other knobs need none."""
-        if self.kind == "squeeze":
+        and ``lift`` use; other knobs need none."""
+        if self.kind in KINEMATIC:
             self.kinematics = Kinematics.of(robot)
 
     def begin(self, obs: np.ndarray, info: dict) -> None:
@@ -195,6 +209,8 @@ class KnobActor:
             return a
         if self.kind == "squeeze":
             return a if self.value == 0.0 else self._squeeze(a, obs)
+        if self.kind == "lift":
+            return a if self.value == 0.0 else self._lift(a, obs)
         if self.kind in EFFORT:
             return a if self.value == 1.0 else effort_capped(a, obs, self.value, self.control)
         q = obs[_Q]
@@ -215,6 +231,29 @@ class KnobActor:
         force = self.value * to_block / np.maximum(dist, 1e-9)[:, None] * reach[:, None]
         q, _ = c.state(obs)
         tau = np.einsum("fkj,fk->j", self.kinematics.jacobians(q), force)  # (9,)
+        return c.capped(a, obs, SQUEEZE_MARGIN, tau / c.cap)
+
+    def _lift(self, a: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """The actor's action with the tips' rise above :data:`LIFT_FREE` held back, while the
+        block is lifted."""
+        if self.kinematics is None:
+            raise RuntimeError("lift needs the episode's robot: KnobActor.attach(robot)")
+        c = self.control
+        height = block_position(obs)[2]
+        if self.start is None:
+            self.start = np.array([height])
+        self.near = False
+        if height - self.start[0] < LIFTED_M:
+            return a
+        q, qdot = c.state(obs)
+        jac = self.kinematics.jacobians(q)  # (3, 3, 9)
+        excess = np.maximum(jac[:, 2, :] @ qdot - LIFT_FREE, 0.0)  # (3,) m/s upward
+        if not excess.any():
+            return a
+        self.near = True
+        force = np.zeros((3, 3))
+        force[:, 2] = -self.value * excess
+        tau = np.einsum("fkj,fk->j", jac, force)  # (9,)
         return c.capped(a, obs, SQUEEZE_MARGIN, tau / c.cap)
 
     def _contact(self, obs: np.ndarray) -> bool:

@@ -133,3 +133,39 @@ def test_the_jacobian_moves_the_tip_as_pybullet_does():
         np.testing.assert_allclose(moved, kin.jacobians(q) @ dq, atol=2e-7)
     finally:
         env.close()
+
+
+def test_a_lift_cap_holds_back_tips_that_rise_too_fast_while_the_block_is_lifted():
+    """Picking with the lift cap: before the block is lifted the actor's own action; once it
+    is, each tip rising faster than LIFT_FREE gets a downward force of k per m/s of the excess
+    (J^T F through the margin), and the knob says it acts exactly then."""
+    from cftrain.common.kinematics import Kinematics
+    from cftrain.common.knobs import LIFT_FREE, LIFTED_M, block_position
+    from cftrain.common.manipulation import Controller
+
+    env = CausalWorldEnv("picking", seed=0)
+    try:
+        base = PretrainedActor("picking")
+        knob = KnobActor(base, "lift", 10.0)
+        knob.attach(env._cw._robot)
+        kin, c = Kinematics.of(env._cw._robot), Controller.of(env._cw._robot)
+        obs, info = env.reset(seed=0)
+        knob.begin(obs, info)
+        first, acted = block_position(obs)[2], 0
+        for _ in range(400):
+            a, sent = base.act(obs), knob.act(obs)
+            q, qdot = c.state(obs)
+            jac = kin.jacobians(q)
+            excess = np.maximum(jac[:, 2, :] @ qdot - LIFT_FREE, 0.0)
+            if block_position(obs)[2] - first < LIFTED_M or not excess.any():
+                assert not knob.acting
+                np.testing.assert_array_equal(sent, a)
+            else:
+                acted += 1
+                assert knob.acting
+                tau = jac[:, 2, :].T @ (-10.0 * excess)
+                np.testing.assert_allclose(sent, c.capped(a, obs, 1.0, tau / c.cap), atol=1e-6)
+            obs = env.step(sent)[0]
+        assert acted > 0, "the block was never lifted with a tip rising fast"
+    finally:
+        env.close()
