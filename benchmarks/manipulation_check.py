@@ -26,8 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.base import jsonfile
-from cftrain.common.config import RESIDUAL_ALPHA, RESIDUAL_FORMS
 from cftrain.common.knobs import is_actor
+from cftrain.common.residual_forms import RESIDUAL_ALPHA, RESIDUAL_FORMS
 from cftrain.evaluation.confounder_eval import episode_seeds
 
 sys.path.insert(0, str(Path(__file__).parent))
@@ -59,8 +59,9 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
     from voi_map import SETTINGS, episodes, part_path, world_task
 
     from cfdata.sim.actors import PretrainedActor
+    from cftrain.common.agent import RandomResidual
     from cftrain.common.knobs import KnobActor
-    from cftrain.common.manipulation import RandomResidual, changed_fractions
+    from cftrain.common.manipulation import changed_fractions
 
     s = SETTINGS[task]
     protocol = s.grid.protocols()[index]

@@ -206,6 +206,22 @@ def _difference_cell(d: dict) -> str:
     return text + (" *" if d.get("star") else "")
 
 
+def _changed_lines(changed: dict) -> list[str]:
+    """The arms' changed fractions, an inert one named (nothing when none was measured)."""
+    if not changed:
+        return []
+    parts = [
+        f"`{arm}` {c:.3f}" + (" (**inert**)" if c < INERT else "")
+        for arm, c in sorted(changed.items())
+    ]
+    return [
+        "Changed fraction (the manipulation check: the share of joint-steps whose applied torque "
+        "differs from the pretrained actor's on the same state by more than 1% of the cap, "
+        "median over seeds and confounder protocols; inert below 0.25): " + ", ".join(parts) + ".",
+        "",
+    ]
+
+
 def markdown(result: dict) -> str:
     """Two tables per kind of protocol: means [95% CI], and differences to the baseline (the
     primary contrast in bold; * : Holm-adjusted p < 0.05 on cells of at least 10 episodes)."""
@@ -224,19 +240,7 @@ def markdown(result: dict) -> str:
             f"difference is Holm-adjusted over the {result['contrasts']} others.",
             "",
         ]
-    if result.get("changed"):
-        parts = [
-            f"`{arm}` {c:.3f}" + (" (**inert**)" if c < INERT else "")
-            for arm, c in sorted(result["changed"].items())
-        ]
-        lines += [
-            "Changed fraction (the manipulation check: the share of joint-steps whose applied "
-            "torque differs from the pretrained actor's on the same state by more than 1% of the "
-            "cap, median over seeds and confounder protocols; inert below 0.25): "
-            + ", ".join(parts)
-            + ".",
-            "",
-        ]
+    lines += _changed_lines(result.get("changed") or {})
     for key, title in (("confounders", "Confounder protocols"), ("protocols", "P0-P11")):
         rows = result[key]
         if not rows:

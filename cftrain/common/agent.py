@@ -16,9 +16,9 @@ import numpy as np
 
 from cfdata.sim.policy import Policy, Step
 from cfdata.sim.rollout import window
-from cftrain.common.config import RESIDUAL_FORMS
 from cftrain.common.episode_reps import EpisodeRep
 from cftrain.common.manipulation import controller
+from cftrain.common.residual_forms import RESIDUAL_FORMS, TORQUE_MARGIN
 
 #: ``encoder(window (T, D)) -> U (R,)``.
 Encoder = Callable[[np.ndarray], np.ndarray]
@@ -36,10 +36,6 @@ class EpisodeEncoder:
     def __call__(self, first_obs: np.ndarray, step: Step) -> np.ndarray:
         ab = window(step, self.probe, first_obs, self.horizon)
         return np.asarray(self.encoder(ab), dtype=np.float32)
-
-
-#: The torque form holds the base actor's joint error to this many saturation errors.
-TORQUE_MARGIN = 2.0
 
 
 @dataclass(frozen=True)
@@ -76,6 +72,31 @@ class Residual:
         if self.form == "torque":
             return self.control.capped(a, obs, TORQUE_MARGIN, self.alpha * np.asarray(action))
         return np.clip(a + self.alpha * action, -1.0, 1.0).astype(np.float32)
+
+
+@dataclass
+class RandomResidual:
+    """A residual agent (:class:`Residual`, of ``form``) with a random agent: r uniform in
+    [-1, 1]^9 from its own seeded generator (what the manipulation check measures a form's
+    authority with)."""
+
+    base: Policy
+    alpha: float = 0.3
+    seed: int = 0
+    form: str = "target"
+
+    def __post_init__(self) -> None:
+        self.residual = Residual(self.base, self.alpha, self.form)
+        self.rng = np.random.default_rng(self.seed)
+        suffix = "" if self.form == "target" else f" ({self.form})"
+        self.name = f"random-residual={self.alpha:g}{suffix}"
+
+    @property
+    def reference(self) -> Policy:
+        return self.base
+
+    def act(self, obs: np.ndarray) -> np.ndarray:
+        return self.residual.combine(obs, self.rng.uniform(-1, 1, 9).astype(np.float32))
 
 
 class AgentPolicy:

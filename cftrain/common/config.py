@@ -13,6 +13,7 @@ from cfdata.base.options import DEVICES, option
 from cfdata.data.tasks import TASK_NAMES, task_spec
 from cfdata.sim.ranges import ConfounderRange, parse_ranges, ranges_option
 from cftrain.common import representations
+from cftrain.common.residual_forms import RESIDUAL_ALPHA, RESIDUAL_ALPHA_MAX, RESIDUAL_FORMS
 
 if TYPE_CHECKING:
     from cftrain.common.representations.base import Representation
@@ -86,11 +87,6 @@ class SACConfig:
         return self
 
 
-#: How a residual agent's action r in [-1, 1]^9 acts on the base actor's (``--residual-form``,
-#: :class:`cftrain.common.agent.Residual`), each form's default alpha and its largest.
-RESIDUAL_FORMS = ("torque", "target")
-RESIDUAL_ALPHA = {"torque": 3.0, "target": 0.3}
-RESIDUAL_ALPHA_MAX = {"torque": 4.0, "target": 2.0}
 #: Fields :meth:`TrainConfig.from_json` rebuilds from their JSON form.
 _PARSED = ("sac", "variant", "rep_mode", "cf_model", "confounder_range", "heldout_corner")
 

@@ -220,33 +220,6 @@ class TorqueWatch:
         return [float(np.mean(e)) if e else 0.0 for e in self.records]
 
 
-@dataclass
-class RandomResidual:
-    """A residual agent (:class:`cftrain.common.agent.Residual`, of ``form``) with a random
-    agent: r uniform in [-1, 1]^9 from its own seeded generator."""
-
-    base: Policy
-    alpha: float = 0.3
-    seed: int = 0
-    form: str = "target"
-
-    def __post_init__(self) -> None:
-        # gymnasium: imported where used, not at start-up
-        from cftrain.common.agent import Residual
-
-        self.residual = Residual(self.base, self.alpha, self.form)
-        self.rng = np.random.default_rng(self.seed)
-        suffix = "" if self.form == "target" else f" ({self.form})"
-        self.name = f"random-residual={self.alpha:g}{suffix}"
-
-    @property
-    def reference(self) -> Policy:
-        return self.base
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        return self.residual.combine(obs, self.rng.uniform(-1, 1, 9).astype(np.float32))
-
-
 def changed_fractions(
     policy: Policy,
     reference: Policy,

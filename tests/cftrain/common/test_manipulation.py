@@ -117,8 +117,8 @@ def test_the_check_is_the_median_over_episodes():
 
 def test_the_residual_agent_is_checked_against_its_base_actor(env):
     """A random residual of 0.3 over the saturating actor: the clip leaves it inert."""
-    from cftrain.common.agent import AgentPolicy, Residual
-    from cftrain.common.manipulation import RandomResidual, reference_of
+    from cftrain.common.agent import AgentPolicy, RandomResidual, Residual
+    from cftrain.common.manipulation import reference_of
 
     far, states = _states(env, _FarTargets)
     agent = AgentPolicy(None, residual=Residual(far, 0.3))
@@ -150,8 +150,7 @@ def test_the_torque_residual_has_the_authority_the_target_residual_lacks(env):
     """Random residuals over the saturating actor: the target form (alpha 0.3) is inert; the
     torque form (alpha 3) changes the torque where r < -1/3 (the base's 2 caps plus 3 r caps fall
     below 1 cap), a third of joint-steps; at r = 0 it changes none."""
-    from cftrain.common.agent import Residual
-    from cftrain.common.manipulation import RandomResidual
+    from cftrain.common.agent import RandomResidual, Residual
 
     c = Controller.of(env._cw._robot)
     far, states = _states(env, _FarTargets)
