@@ -40,9 +40,10 @@ are at +-1, joint errors of 1.5-2 rad against a saturation error of 0.036 rad), 
 ``strike`` and ``scale`` mostly move targets that stay far away and leave the applied torque as
 it was (:mod:`cftrain.common.manipulation` measures it); ``effort`` acts below the clip.
 
-Value 1 of every knob but ``delay`` is the pretrained actor itself (for ``effort``: the cap at
-the full torque equals the actor's torque on each step's first sub-step, and is not applied);
-``delay 0``, ``squeeze 0`` and ``lift 0`` are the actor (:func:`identity`).
+Value 1 of every knob but ``delay``, ``squeeze`` and ``lift`` is the pretrained actor itself
+(for ``effort``: the cap at the full torque equals the actor's torque on each step's first
+sub-step, and is not applied); ``delay 0``, ``squeeze 0`` and ``lift 0`` are the actor
+(:func:`identity`).
 :class:`HoldStill` commands the current joint positions: the score of doing nothing (the floor
 every table carries).
 """
@@ -148,8 +149,8 @@ class KnobActor:
     control: object = field(default=None, repr=False)
     start: np.ndarray | None = field(default=None, repr=False)  # the block's first position
     touched: bool = False  # approach: the block has moved (the knob acts no more)
-    kinematics: Kinematics | None = field(default=None, repr=False)  # squeeze: the robot's
-    near: bool = False  # squeeze: a fingertip was within reach on the last step
+    kinematics: Kinematics | None = field(default=None, repr=False)  # squeeze, lift: the robot's
+    near: bool = False  # squeeze, lift: the knob added a force on the last step
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
