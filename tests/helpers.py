@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 
 from cfdata.data.interventions import Intervention, InterventionEvent, Scope, Space, Target
+from cfdata.data.layout import LAYOUT
 from cfdata.data.records import Episode, Role, TripletLink
 from cfdata.recording.config import RecordConfig
 from cfdata.recording.recorder import record
@@ -69,6 +70,7 @@ class RawHeader:
         self.robot_urdf = self.metadata.get("robot_urdf")
         start = self.metadata.get("start_time_ns", "0")
         self.start_time_ns = int(start) if start.isdigit() else 0
+        self.layout = LAYOUT  # the scene's shapes: pushing's
 
     def to_metadata(self) -> dict[str, str]:
         return self.metadata

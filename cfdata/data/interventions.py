@@ -12,7 +12,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cfdata.base.errors import InterventionError
-from cfdata.data.targets import Scope, Space, Target, parse_targets
+from cfdata.data.targets import (
+    DEFAULT_OBJECT,
+    OBJECT_TARGETS,
+    Scope,
+    Space,
+    Target,
+    parse_targets,
+)
 
 __all__ = [
     "VALUE_WIDTH",
@@ -21,9 +28,11 @@ __all__ = [
     "Scope",
     "Space",
     "Target",
+    "OBJECT_TARGETS",
     "bounds",
     "check_in_space",
     "current_value",
+    "object_of",
     "parse_targets",
     "sample",
     "to_causal_world",
@@ -41,13 +50,10 @@ VALUE_WIDTH = {
     Target.FLOOR_FRICTION: 1,
     Target.STAGE_FRICTION: 1,
 }
-_OBJECT = {
-    Target.BLOCK_MASS: "tool_block",
-    Target.BLOCK_SIZE: "tool_block",
-    Target.BLOCK_POSE: "tool_block",
-    Target.GOAL_POSE: "goal_block",
-    Target.GOAL_SIZE: "goal_block",
-}
+#: Objects that stand for several: stacking2's goal tower, whose pose places both goal blocks
+#: (CausalWorld's task-level variable) -> the block its pose is read from and the factor of that
+#: block's height that gives the tower's.
+TOWERS = {"goal_tower": ("goal_block_1", 2.0)}
 
 
 @dataclass(frozen=True)
@@ -58,8 +64,10 @@ class Intervention:
         >>> from cfdata.data.interventions import Intervention
         >>> from cfdata.data.targets import Target
         >>> iv = Intervention(Target.BLOCK_MASS, 0.03)
-        >>> iv.value, iv.scope.value, iv.space.value
-        ((0.03,), 'start', 'A')
+        >>> iv.value, iv.scope.value, iv.space.value, iv.label
+        ((0.03,), 'start', 'A', 'block_mass')
+        >>> Intervention(Target.BLOCK_MASS, 0.03, obj="tool_block_2").label
+        'tool_block_2.block_mass'
     """
 
     target: Target
@@ -67,6 +75,20 @@ class Intervention:
     scope: Scope = Scope.START
     step: int = 0
     space: Space = Space.A
+    #: The CausalWorld object intervened on (its observation prefix, ``tool_block_2``); None:
+    #: the target's default object (``tool_block``, ``goal_block``), or none for a friction.
+    obj: str | None = None
+
+    @property
+    def object_name(self) -> str:
+        """The CausalWorld object this intervention changes (raises for a friction)."""
+        return object_of(self.target, self.obj)
+
+    @property
+    def label(self) -> str:
+        """The name the recording gives this intervention's value: the target, prefixed with
+        its object where one is named (``tool_block_2.block_mass``)."""
+        return self.target.value if self.obj is None else f"{self.obj}.{self.target.value}"
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "target", Target(self.target))
@@ -81,7 +103,16 @@ class Intervention:
             )
         if not np.all(np.isfinite(value)):
             raise InterventionError(f"{self.target} value {value} is not finite")
+        if self.obj is not None and self.target not in OBJECT_TARGETS:
+            raise InterventionError(f"{self.target} is not a target of one object")
         object.__setattr__(self, "value", value)
+
+
+def object_of(target: Target, obj: str | None = None) -> str:
+    """The CausalWorld object of an object target: ``obj``, or the target's default one."""
+    if target not in OBJECT_TARGETS:
+        raise InterventionError(f"{target} is not a target of one object")
+    return DEFAULT_OBJECT[target] if obj is None else obj
 
 
 @dataclass(frozen=True)
@@ -97,9 +128,10 @@ class InterventionEvent:
     observation: tuple[float, ...] | None = None
 
 
-def bounds(target: Target, space: dict) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper bound of ``target``'s value in a CausalWorld space dict."""
-    obj = _OBJECT.get(target)
+def bounds(target: Target, space: dict, obj: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bound of ``target``'s value (on object ``obj``, :func:`object_of`) in a
+    CausalWorld space dict."""
+    obj = object_of(target, obj) if target in OBJECT_TARGETS else None
     try:
         if target in (Target.FLOOR_FRICTION, Target.STAGE_FRICTION):
             lo, hi = np.asarray(space[target.value], float)
@@ -112,19 +144,22 @@ def bounds(target: Target, space: dict) -> tuple[np.ndarray, np.ndarray]:
             eul = np.asarray(space[obj]["euler_orientation"], float)
             lo = np.append(cyl[0], eul[0][2])
             hi = np.append(cyl[1], eul[1][2])
+        # CausalWorld gives some angle ranges high first (pick_and_place's goal): the same interval
+        lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
     except KeyError:
-        raise InterventionError(f"{target} cannot be intervened on in this task") from None
+        on = "" if obj is None else f" of {obj}"
+        raise InterventionError(f"{target}{on} cannot be intervened on in this task") from None
     return np.atleast_1d(lo), np.atleast_1d(hi)
 
 
 def check_in_space(iv: Intervention, space: dict) -> None:
     """Raise :class:`InterventionError` if ``iv.value`` lies outside ``space``."""
-    lo, hi = bounds(iv.target, space)
+    lo, hi = bounds(iv.target, space, iv.obj)
     value = np.asarray(iv.value)
     # Pose bounds for theta/yaw are [-pi, pi]; allow for float rounding at the edges.
     if np.any(value < lo - 1e-9) or np.any(value > hi + 1e-9):
         raise InterventionError(
-            f"{iv.target}={list(iv.value)} is outside space {iv.space.value} "
+            f"{iv.label}={list(iv.value)} is outside space {iv.space.value} "
             f"[{lo.tolist()}, {hi.tolist()}]"
         )
 
@@ -136,13 +171,15 @@ def sample(
     sp: Space = Space.A,
     scope: Scope = Scope.START,
     step: int = 0,
+    obj: str | None = None,
 ) -> Intervention:
-    """Draw a value uniformly from ``target``'s bounds with the project's own generator."""
-    lo, hi = bounds(target, space)
+    """Draw a value uniformly from ``target``'s bounds (on object ``obj``) with the project's
+    own generator."""
+    lo, hi = bounds(target, space, obj)
     value = rng.uniform(lo, hi)
     if target in (Target.BLOCK_SIZE, Target.GOAL_SIZE):
         value = np.full(3, value[0])  # cubes, as in CausalWorld's spaces
-    return Intervention(target, tuple(value), scope=scope, step=step, space=sp)
+    return Intervention(target, tuple(value), scope=scope, step=step, space=sp, obj=obj)
 
 
 def to_causal_world(iv: Intervention) -> list[dict]:
@@ -154,7 +191,12 @@ def to_causal_world(iv: Intervention) -> list[dict]:
     v = list(iv.value)
     if iv.target in (Target.FLOOR_FRICTION, Target.STAGE_FRICTION):
         return [{iv.target.value: v[0]}]
-    obj = _OBJECT[iv.target]
+    obj = iv.object_name
+    if obj in TOWERS:  # CausalWorld applies a tower's position or, without one, its orientation
+        return [
+            {obj: {"cylindrical_position": np.array(v[:3])}},
+            {obj: {"euler_orientation": np.array([0.0, 0.0, v[3]])}},
+        ]
     if iv.target is Target.BLOCK_MASS:
         return [{obj: {"mass": v[0]}}]
     if iv.target in (Target.BLOCK_SIZE, Target.GOAL_SIZE):
@@ -186,16 +228,13 @@ def latch_groups(items: list[Intervention]) -> list[list[int]]:
         >>> latch_groups([mass, friction, goal])
         [[1], [0, 2]]
     """
-    alone = [[i] for i, iv in enumerate(items) if iv.target not in _OBJECT]
+    single = [iv.target not in OBJECT_TARGETS or iv.object_name in TOWERS for iv in items]
+    alone = [[i] for i in range(len(items)) if single[i]]
     shared: list[list[int]] = []
     for i, iv in enumerate(items):
-        if iv.target in _OBJECT:
+        if not single[i]:
             group = next(
-                (
-                    g
-                    for g in shared
-                    if _OBJECT[iv.target] not in {_OBJECT[items[j].target] for j in g}
-                ),
+                (g for g in shared if iv.object_name not in {items[j].object_name for j in g}),
                 None,
             )
             if group is None:
@@ -217,12 +256,18 @@ def merged_calls(group: list[Intervention]) -> list[dict]:
     return [out]
 
 
-def current_value(target: Target, variables: dict) -> tuple[float, ...]:
-    """The present value of ``target`` read from ``get_current_state_variables()`` (or from
-    the stage's part of it, which holds every key read here)."""
+def current_value(target: Target, variables: dict, obj: str | None = None) -> tuple[float, ...]:
+    """The present value of ``target`` (on object ``obj``) read from
+    ``get_current_state_variables()`` (or from the stage's part of it, which holds every key
+    read here)."""
     if target in (Target.FLOOR_FRICTION, Target.STAGE_FRICTION):
         return (float(variables[target.value]),)
-    obj = variables[_OBJECT[target]]
+    name = object_of(target, obj)
+    if name in TOWERS:
+        block, factor = TOWERS[name]
+        r, theta, z, yaw = current_value(target, variables, block)
+        return (r, theta, z * factor, yaw)
+    obj = variables[name]
     if target is Target.BLOCK_MASS:
         return (float(obj["mass"]),)
     if target in (Target.BLOCK_SIZE, Target.GOAL_SIZE):

@@ -1,9 +1,11 @@
-"""The structured observation layout of CausalWorld pushing and picking, named once.
+"""The structured observation layout of CausalWorld, named once.
 
-A structured observation is ``robot`` (28 values) followed, per object, by the tool block (17)
-and then, per goal, the goal block (11). Pushing and picking have one object and one goal, so an
-observation has 56 values. Every other module finds a variable through :data:`LAYOUT` instead of
-hard-coding indices.
+A structured observation is ``robot`` (28 values) followed by the stage's blocks in CausalWorld's
+order: each tool block (17), each goal (11) and fixed obstacles (11). Pushing and picking have
+one tool block and one goal, so an observation has 56 values (:data:`LAYOUT`); the layout of
+every task is in :mod:`cfdata.data.task_layouts`. Every other module finds a variable through a
+layout instead of hard-coding indices. A block belongs to one object's token of the CF model
+(``owner``, 0 to K-1) or to every token (``owner`` None: the robot, fixed obstacles).
 """
 
 from __future__ import annotations
@@ -22,12 +24,33 @@ class Field:
     unit: str = ""
 
 
+#: What a block of the layout is: the robot, a movable rigid object, a goal (a visual object
+#: with no collision) or a fixed obstacle.
+KINDS = ("robot", "object", "goal", "obstacle")
+
+
 @dataclass(frozen=True)
 class Block:
-    """A group of fields that appears once (robot) or once per object or goal."""
+    """A group of fields that appears once (robot) or once per object or goal.
+
+    ``owner``: the object (0 to K-1) whose token of the CF model the block belongs to, or None
+    for a block every token carries (the robot, a fixed obstacle)."""
 
     prefix: str
     fields: tuple[Field, ...]
+    kind: str = "robot"
+    owner: int | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"block kind {self.kind!r} is not one of {KINDS}")
+
+    def named(self, prefix: str, owner: int | None = None) -> Block:
+        """The same fields under another prefix and owner (``tool_block_2``, object 1)."""
+        return Block(prefix, self.fields, self.kind, owner)
+
+    def field_names(self) -> tuple[str, ...]:
+        return tuple(f.name for f in self.fields)
 
     @property
     def width(self) -> int:
@@ -53,6 +76,8 @@ TOOL_BLOCK = Block(
         Field("linear_velocity", 3, "m/s, world frame"),
         Field("angular_velocity", 3, "rad/s, world frame"),
     ),
+    "object",
+    0,
 )
 GOAL_BLOCK = Block(
     "goal_block",
@@ -62,10 +87,9 @@ GOAL_BLOCK = Block(
         Field("cartesian_position", 3, "m, world frame"),
         Field("orientation", 4, "quaternion x y z w, world frame"),
     ),
+    "goal",
+    0,
 )
-
-#: Values CausalWorld leaves un-normalised (type ids): constant within a task.
-CONSTANT_FIELDS = ("tool_block.type", "goal_block.type")
 
 
 @dataclass(frozen=True)
@@ -81,6 +105,11 @@ class ObservationLayout:
     """
 
     blocks: tuple[Block, ...]
+
+    def __post_init__(self) -> None:
+        prefixes = [b.prefix for b in self.blocks]
+        if len(set(prefixes)) != len(prefixes):
+            raise ValueError(f"block prefixes repeat: {prefixes}")
 
     @cached_property
     def _slices(self) -> dict[str, slice]:
@@ -122,15 +151,60 @@ class ObservationLayout:
         """Variable (``"tool_block.orientation"``) -> its unit."""
         return {f"{b.prefix}.{f.name}": f.unit for b in self.blocks for f in b.fields}
 
+    @property
+    def objects(self) -> int:
+        """K: the number of object tokens (1 where no block has an owner: reaching)."""
+        owners = [b.owner for b in self.blocks if b.owner is not None]
+        return max(owners) + 1 if owners else 1
+
+    def of_kind(self, kind: str) -> tuple[Block, ...]:
+        """The blocks of one kind, in order (``"object"``: the movable objects)."""
+        return tuple(b for b in self.blocks if b.kind == kind)
+
+    def block(self, prefix: str) -> Block:
+        for b in self.blocks:
+            if b.prefix == prefix:
+                return b
+        raise KeyError(f"no block {prefix!r}; known: {[b.prefix for b in self.blocks]}")
+
+    def constant_fields(self) -> tuple[str, ...]:
+        """Values CausalWorld leaves un-normalised (each shape's type id): constant in a task."""
+        return tuple(f"{b.prefix}.type" for b in self.blocks if "type" in b.field_names())
+
     def to_json(self) -> dict:
+        """The layout as the format's layout record holds it: every variable's slice, the
+        width, and every block with its kind, owner and fields (name, width, unit), so that a
+        reader rebuilds the layout without the simulator (:meth:`from_json`)."""
         return {
             "variables": [[v, s.start, s.stop] for v, s in self._slices.items()],
             "dim": self.dim,
+            "blocks": [
+                [b.prefix, b.kind, b.owner, [[f.name, f.width, f.unit] for f in b.fields]]
+                for b in self.blocks
+            ],
         }
+
+    @classmethod
+    def from_json(cls, record: dict) -> ObservationLayout:
+        """The layout of :meth:`to_json`; a record without blocks (written before they were
+        stored: pushing and picking only) is :data:`LAYOUT` when its variables are LAYOUT's."""
+        if "blocks" not in record:
+            if record.get("variables") == LAYOUT.to_json()["variables"]:
+                return LAYOUT
+            raise ValueError("the layout record has no blocks and is not pushing's layout")
+        blocks = tuple(
+            Block(prefix, tuple(Field(*f) for f in fields), kind, owner)
+            for prefix, kind, owner, fields in record["blocks"]
+        )
+        out = cls(blocks)
+        if out.to_json() != record:
+            raise ValueError("the layout record's variables do not match its blocks")
+        return out
 
 
 #: Layout of pushing and picking (one tool block, one goal).
 LAYOUT = ObservationLayout((ROBOT, TOOL_BLOCK, GOAL_BLOCK))
+
 
 #: The world frame's name: the parent of every /tf transform and the URDF's root link.
 ROOT_FRAME = "world"

@@ -9,7 +9,7 @@ from cfdata.base.errors import InterventionError
 
 
 class Target(StrEnum):
-    """Variables that can be intervened on (pushing and picking)."""
+    """Variables that can be intervened on (a block's or goal's on one object)."""
 
     BLOCK_MASS = "block_mass"
     BLOCK_SIZE = "block_size"
@@ -18,6 +18,23 @@ class Target(StrEnum):
     GOAL_SIZE = "goal_size"
     FLOOR_FRICTION = "floor_friction"
     STAGE_FRICTION = "stage_friction"
+
+
+#: Each object target's default object: the one block or goal of pushing, picking and
+#: pick_and_place. In a task with several (stacking2's ``tool_block_1`` and ``tool_block_2``,
+#: reaching's ``goal_60``, ...) an intervention names its object
+#: (:attr:`cfdata.data.interventions.Intervention.obj`).
+DEFAULT_OBJECT = {
+    Target.BLOCK_MASS: "tool_block",
+    Target.BLOCK_SIZE: "tool_block",
+    Target.BLOCK_POSE: "tool_block",
+    Target.GOAL_POSE: "goal_block",
+    Target.GOAL_SIZE: "goal_block",
+}
+#: The targets of one object (a block or a goal), as opposed to the arena's frictions.
+OBJECT_TARGETS = frozenset(DEFAULT_OBJECT)
+#: The layout kind of each object target's object (:data:`cfdata.data.layout.KINDS`).
+OBJECT_KIND = {t: ("goal" if t.value.startswith("goal") else "object") for t in DEFAULT_OBJECT}
 
 
 class Scope(StrEnum):

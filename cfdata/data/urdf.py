@@ -14,6 +14,7 @@ Quaternions are x, y, z, w. Shapes: ``q`` (N, 9) radians in ``robot.joint_positi
 from __future__ import annotations
 
 import xml.etree.ElementTree as ET
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cache
 from importlib.resources import files
@@ -21,13 +22,12 @@ from importlib.resources import files
 import numpy as np
 
 from cfdata.data.layout import JOINT_NAMES, ROOT_FRAME, TIP_FRAMES
+from cfdata.data.shapes import Shape
 
 ROBOT_ROOT = "base_link"
 #: CausalWorld reports positions from the arena floor, 11 mm above pybullet's origin where the
 #: robot's base stands (``WorldConstants.FLOOR_HEIGHT``): base_link is at z = -0.011 m.
 FLOOR_HEIGHT = 0.011
-BLOCK_LINK = "tool_block"
-GOAL_LINK = "goal_block"
 #: ``package://`` root of the URDF's meshes (resolved through ``ROS_PACKAGE_PATH``).
 MESH_PACKAGE = "robot_properties_fingers"
 
@@ -175,14 +175,19 @@ class Kinematics:
         return np.stack([self.world_pose(t, q)[0] for t in TIP_FRAMES], axis=1)
 
 
-def scene_urdf(robot_urdf: str, block_size: np.ndarray, goal_size: np.ndarray) -> str:
-    """The robot's URDF with a ``world`` root and the block (red) and goal (translucent green)
-    as floating box links of the given sizes (3,) in metres."""
+def scene_urdf(robot_urdf: str, objects: Sequence[tuple[Shape, np.ndarray]]) -> str:
+    """The robot's URDF with a ``world`` root and every scene shape as a floating link of its
+    colour and of the given size (3,) in metres (a box, or a sphere of that diameter)."""
 
-    def box(name: str, size: np.ndarray, rgba: str) -> str:
-        dims = " ".join(f"{v:.6g}" for v in size)
+    def link(shape: Shape, size: np.ndarray) -> str:
+        if shape.geometry == "box":
+            geometry = f'<box size="{" ".join(f"{v:.6g}" for v in size)}"/>'
+        else:
+            geometry = f'<sphere radius="{size[0] / 2:.6g}"/>'
+        rgba = " ".join(f"{c:.6g}" for c in shape.color)
+        name = shape.name
         return (
-            f'  <link name="{name}"><visual><geometry><box size="{dims}"/></geometry>'
+            f'  <link name="{name}"><visual><geometry>{geometry}</geometry>'
             f'<material name="{name}"><color rgba="{rgba}"/></material></visual></link>\n'
             f'  <joint name="{ROOT_FRAME}_to_{name}" type="floating">'
             f'<parent link="{ROOT_FRAME}"/><child link="{name}"/></joint>\n'
@@ -193,8 +198,7 @@ def scene_urdf(robot_urdf: str, block_size: np.ndarray, goal_size: np.ndarray) -
         f'  <joint name="{ROOT_FRAME}_to_{ROBOT_ROOT}" type="fixed">'
         f'<parent link="{ROOT_FRAME}"/><child link="{ROBOT_ROOT}"/>'
         f'<origin xyz="0 0 {-FLOOR_HEIGHT}" rpy="0 0 0"/></joint>\n'
-        + box(BLOCK_LINK, block_size, "0.85 0.15 0.15 1")
-        + box(GOAL_LINK, goal_size, "0.2 0.8 0.2 0.4")
+        + "".join(link(shape, size) for shape, size in objects)
     )
     end = robot_urdf.rindex("</robot>")
     return robot_urdf[:end] + extra + robot_urdf[end:]

@@ -44,11 +44,19 @@ def event_to_proto(ev: InterventionEvent, episode: int, triplet: int):
         accepted=ev.accepted,
         requested=list(iv.value),
         observation=list(ev.observation or ()),
+        object=iv.obj or "",
     )
 
 
 def event_from_proto(m) -> InterventionEvent:
-    iv = Intervention(m.target, tuple(m.requested), scope=m.scope, step=m.step, space=m.space)
+    iv = Intervention(
+        m.target,
+        tuple(m.requested),
+        scope=m.scope,
+        step=m.step,
+        space=m.space,
+        obj=m.object or None,
+    )
     seen = tuple(m.observation) if len(m.observation) else None
     return InterventionEvent(
         iv, tuple(m.value_before), tuple(m.value_after), m.accepted, m.step, seen

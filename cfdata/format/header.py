@@ -24,9 +24,11 @@ import dataclasses
 import json
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any
 
 from cfdata.base.errors import CorruptRecordingError
+from cfdata.data.layout import ObservationLayout
 from cfdata.format.schema import SCHEMA_VERSION
 
 
@@ -132,6 +134,14 @@ class RecordingHeader:
     def dim(self) -> int:
         """D, the number of values per observation."""
         return int(self.observation_layout["dim"])
+
+    @cached_property
+    def layout(self) -> ObservationLayout:
+        """The observation layout, rebuilt from the layout record (no simulator needed)."""
+        try:
+            return ObservationLayout.from_json(self.observation_layout)
+        except (ValueError, TypeError, KeyError) as exc:
+            raise CorruptRecordingError(f"the header's observation layout: {exc}") from None
 
     def to_metadata(self) -> dict[str, str]:
         """The MCAP metadata map (absent fields left out, unknown keys kept)."""

@@ -27,6 +27,7 @@ from cfdata.base.errors import (
     RecordingNotFoundError,
     SchemaVersionError,
 )
+from cfdata.data.layout import ObservationLayout
 from cfdata.data.records import Episode, Triplet, TripletLink
 from cfdata.format import bounded, codec, schema
 from cfdata.format.bounded import BoundedReader, open_bounded
@@ -153,6 +154,11 @@ class Recording:
     @property
     def mode(self) -> str:
         return self.header.mode
+
+    @property
+    def layout(self) -> ObservationLayout:
+        """The observation layout this recording was written with (its layout record)."""
+        return self.header.layout
 
     @cached_property
     def _decoded(self) -> tuple[dict[int, Episode], list[TripletLink]]:

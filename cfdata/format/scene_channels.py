@@ -1,18 +1,19 @@
 """The scene channels of a recording: what a generic viewer (Foxglove, Rerun's MCAP importer)
-needs to show the robot, the block and the goal from the file alone, in physical units.
+needs to show the robot and every object, goal and obstacle of the task (its shapes,
+:mod:`cfdata.data.shapes`) from the file alone, in physical units.
 
 - ``/robot_description`` (``std_msgs/msg/String``, CDR; once): the scene URDF
   (:func:`cfdata.data.urdf.scene_urdf`): the TriFinger with its joint and link names, a ``world``
-  root, and the block and goal as box links of their recorded sizes. Its meshes are
+  root, and every shape as a box (or sphere) link of its recorded size. Its meshes are
   ``package://robot_properties_fingers/...``: a viewer finds them with the causal-world assets
   on ``ROS_PACKAGE_PATH``.
 - ``/tf`` (``foxglove.FrameTransforms``): per episode, the fixed joints once at its first step;
-  per step, ``world`` -> ``tool_block`` and ``goal_block`` and every actuated joint, parent link
-  to child link.
+  per step, ``world`` -> each shape (``tool_block``, ``goal_block``; stacking2's
+  ``tool_block_1`` ...) and every actuated joint, parent link to child link.
 - ``/joint_states`` (``foxglove.JointStates``): the 9 joint positions and velocities, by URDF
   joint name.
-- ``/scene`` (``foxglove.SceneUpdate``): the block and the goal as cubes in their ``/tf``
-  frames, once per episode and again when a size changes (``/tf`` moves them).
+- ``/scene`` (``foxglove.SceneUpdate``): every shape as a cube (a sphere for reaching's goals)
+  in its ``/tf`` frame, once per episode and again when a size changes (``/tf`` moves them).
 
 The per-step messages of an episode are one message per channel, refilled and serialised for
 each step (:func:`cfdata.format.codec.serialise_rows`).
@@ -29,8 +30,9 @@ from foxglove_schemas_protobuf.JointState_pb2 import JointState
 from foxglove_schemas_protobuf.JointStates_pb2 import JointStates
 from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 
-from cfdata.data.layout import JOINT_NAMES, LAYOUT, ROOT_FRAME
-from cfdata.data.urdf import BLOCK_LINK, GOAL_LINK, Kinematics, scene_urdf
+from cfdata.data.layout import JOINT_NAMES, LAYOUT, ROOT_FRAME, ObservationLayout
+from cfdata.data.shapes import Shape, shapes
+from cfdata.data.urdf import Kinematics, scene_urdf
 from cfdata.format import schema
 from cfdata.format.codec import serialise_rows
 
@@ -38,16 +40,6 @@ _NS = 1_000_000_000
 #: ROS 2's ``std_msgs/msg/String``: the schema Rerun's importer and ROS tools read a
 #: ``robot_description`` from.
 STRING_SCHEMA = ("std_msgs/msg/String", "ros2msg", b"string data")
-COLORS = {BLOCK_LINK: (0.85, 0.15, 0.15, 1.0), GOAL_LINK: (0.2, 0.8, 0.2, 0.4)}
-_POS = {
-    BLOCK_LINK: LAYOUT.slice("tool_block.cartesian_position"),
-    GOAL_LINK: LAYOUT.slice("goal_block.cartesian_position"),
-}
-_ROT = {
-    BLOCK_LINK: LAYOUT.slice("tool_block.orientation"),
-    GOAL_LINK: LAYOUT.slice("goal_block.orientation"),
-}
-_SIZE = {BLOCK_LINK: LAYOUT.slice("tool_block.size"), GOAL_LINK: LAYOUT.slice("goal_block.size")}
 
 
 def cdr_string(text: str) -> bytes:
@@ -65,12 +57,12 @@ def _stamps(times: list[int]) -> tuple[np.ndarray, np.ndarray]:
     return np.divmod(np.asarray(times, dtype=np.int64), _NS)
 
 
-def _transforms_setter(tf: FrameTransforms) -> Callable[[Sequence], None]:
-    """One step's numbers into /tf: the stamp (seconds, nanos) of every frame, the block's and
-    the goal's translation and rotation (7 each), each actuated joint's rotation (4 each)."""
+def _transforms_setter(tf: FrameTransforms, n_shapes: int) -> Callable[[Sequence], None]:
+    """One step's numbers into /tf: the stamp (seconds, nanos) of every frame, each shape's
+    translation and rotation (7 each), each actuated joint's rotation (4 each)."""
     stamps = [f.timestamp for f in tf.transforms]
-    poses = [(f.translation, f.rotation) for f in tf.transforms[:2]]
-    joints = [f.rotation for f in tf.transforms[2:]]
+    poses = [(f.translation, f.rotation) for f in tf.transforms[:n_shapes]]
+    joints = [f.rotation for f in tf.transforms[n_shapes:]]
 
     def set_row(row: Sequence) -> None:
         sec = row[0]
@@ -117,17 +109,24 @@ class SceneChannels:
     ``add_run(topic, t_ns, data)`` (a run of serialised messages, one per log time, their
     sequence numbers 0, 1, ...).
 
-    ``urdf``: the robot URDF (the recording header's ``robot_urdf``); without it only the block
-    and goal are written.
+    ``urdf``: the robot URDF (the recording header's ``robot_urdf``); without it only the shapes
+    are written. ``layout``: the recording's observation layout (its shapes).
     """
 
     def __init__(
-        self, add: Callable, add_raw: Callable, add_run: Callable, urdf: str | None
+        self,
+        add: Callable,
+        add_raw: Callable,
+        add_run: Callable,
+        urdf: str | None,
+        layout: ObservationLayout = LAYOUT,
     ) -> None:
         self._add = add
         self._add_raw = add_raw
         self._add_run = add_run
         self.urdf = urdf
+        self.layout = layout
+        self.shapes: tuple[Shape, ...] = shapes(layout)
         self.kinematics = Kinematics(urdf) if urdf else None
         self._described = False
 
@@ -135,8 +134,8 @@ class SceneChannels:
         """The scene of one episode: observations ``raw`` (N+1, D) in physical units, log times
         ``t_ns`` (N+1,)."""
         if not self._described and self.urdf:
-            sizes = raw[0, _SIZE[BLOCK_LINK]], raw[0, _SIZE[GOAL_LINK]]
-            described = scene_urdf(self.urdf, *sizes)
+            first = raw[:1]
+            described = scene_urdf(self.urdf, [(s, s.sizes(first)[0]) for s in self.shapes])
             self._add_raw(schema.TOPIC_ROBOT_DESCRIPTION, int(t_ns[0]), cdr_string(described))
             self._described = True
         times = t_ns.tolist()
@@ -156,48 +155,49 @@ class SceneChannels:
         self._add(schema.TOPIC_TF, t, tf)
 
     def _moving(self, raw: np.ndarray, times: list[int]) -> None:
-        columns = [*_stamps(times), *raw[:, _POS[BLOCK_LINK]].T, *raw[:, _ROT[BLOCK_LINK]].T]
-        columns += [*raw[:, _POS[GOAL_LINK]].T, *raw[:, _ROT[GOAL_LINK]].T]
+        columns = [*_stamps(times)]
+        for s in self.shapes:
+            columns += [*s.positions(raw).T, *s.rotations(raw).T]
         if self.kinematics is not None:
-            q = raw[:, LAYOUT.slice("robot.joint_positions")]
+            q = raw[:, self.layout.slice("robot.joint_positions")]
             turns = self.kinematics.actuated_rotations(q)  # (N+1, 9, 4)
             columns += list(turns.reshape(len(raw), -1).T)
-        self._add_run(
-            schema.TOPIC_TF, times, serialise_rows(self._transforms, _transforms_setter, columns)
-        )
+        n = len(self.shapes)
+        rows = serialise_rows(self._transforms, lambda tf: _transforms_setter(tf, n), columns)
+        self._add_run(schema.TOPIC_TF, times, rows)
 
     def _transforms(self) -> FrameTransforms:
-        """A step's /tf message before its numbers: the block's and the goal's frames, then one
-        per actuated joint (its translation is fixed: set here)."""
+        """A step's /tf message before its numbers: each shape's frame, then one per actuated
+        joint (its translation is fixed: set here)."""
         tf = FrameTransforms()
-        for k in (BLOCK_LINK, GOAL_LINK):
-            tf.transforms.add(parent_frame_id=ROOT_FRAME, child_frame_id=k)
+        for s in self.shapes:
+            tf.transforms.add(parent_frame_id=ROOT_FRAME, child_frame_id=s.name)
         for j in self.kinematics.actuated if self.kinematics is not None else ():
             frame = tf.transforms.add(parent_frame_id=j.parent, child_frame_id=j.child)
             frame.translation.x, frame.translation.y, frame.translation.z = j.xyz.tolist()
         return tf
 
     def _joints(self, raw: np.ndarray, times: list[int]) -> None:
-        q = raw[:, LAYOUT.slice("robot.joint_positions")]
-        dq = raw[:, LAYOUT.slice("robot.joint_velocities")]
+        q = raw[:, self.layout.slice("robot.joint_positions")]
+        dq = raw[:, self.layout.slice("robot.joint_velocities")]
         columns = [*_stamps(times), *q.T, *dq.T]
         self._add_run(
             schema.TOPIC_JOINTS, times, serialise_rows(_joint_states, _joints_setter, columns)
         )
 
     def _cubes(self, raw: np.ndarray, times: list[int]) -> None:
-        """The block and the goal as cubes in their own ``/tf`` frames (so a viewer moves them
+        """Every shape as a cube (or sphere) in its own ``/tf`` frame (so a viewer moves it
         with ``/tf``): one update at the episode's first step, and one at every step where a
         size changes (a size intervention)."""
         update = SceneUpdate()
         cubes = []
-        for name in (BLOCK_LINK, GOAL_LINK):
-            entity = update.entities.add(id=name, frame_id=name)
-            cube = entity.cubes.add()
+        for s in self.shapes:
+            entity = update.entities.add(id=s.name, frame_id=s.name)
+            cube = entity.cubes.add() if s.geometry == "box" else entity.spheres.add()
             cube.pose.orientation.w = 1.0  # at the frame's origin, along its axes
-            cube.color.r, cube.color.g, cube.color.b, cube.color.a = COLORS[name]
-            cubes.append((entity, cube, raw[:, _SIZE[name]]))
-        sizes = np.concatenate([c[2] for c in cubes], axis=1)  # (N+1, 6)
+            cube.color.r, cube.color.g, cube.color.b, cube.color.a = s.color
+            cubes.append((entity, cube, s.sizes(raw)))
+        sizes = np.concatenate([c[2] for c in cubes], axis=1)  # (N+1, 3 per shape)
         changed = np.flatnonzero(np.any(sizes[1:] != sizes[:-1], axis=1)) + 1
         for i in [0, *changed.tolist()]:
             t = times[i]

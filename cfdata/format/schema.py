@@ -99,6 +99,7 @@ _MESSAGES: dict[str, list[tuple[str, str, bool]]] = {
         ("accepted", "bool", False),
         ("requested", "double", True),
         ("observation", "float", True),  # step scope: the observation it produced
+        ("object", "string", False),  # the object of a block or goal target; empty: the default
     ],
     "TripletLink": [
         ("index", "uint32", False),

@@ -105,7 +105,9 @@ class RecordingWriter:
             topic=schema.TOPIC_ROBOT_DESCRIPTION, message_encoding="cdr", schema_id=sid
         )
         self._w.add_metadata(schema.RECORDING_METADATA, header.to_metadata())
-        self._scene = SceneChannels(self._add, self._add_raw, self._add_run, header.robot_urdf)
+        self._scene = SceneChannels(
+            self._add, self._add_raw, self._add_run, header.robot_urdf, header.layout
+        )
         #: log times start at the recorded start time (the header's ``start_time_ns``)
         self._clock_ns = header.start_time_ns or 0
         self.counts = {"episodes": 0, "triplets": 0, "steps": 0, "interventions": 0}

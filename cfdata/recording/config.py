@@ -10,7 +10,7 @@ from typing import TYPE_CHECKING
 from cfdata.base.errors import ConfigError
 from cfdata.base.options import option
 from cfdata.data.targets import Space, Target, parse_targets
-from cfdata.data.tasks import TASK_NAMES, task_spec
+from cfdata.data.tasks import TASK_NAMES, TASKS, task_spec
 from cfdata.datasets.remote import SCHEMES, is_uri
 from cfdata.recording import modes
 from cfdata.sim.ranges import ConfounderRange, ranges_option
@@ -137,8 +137,12 @@ class RecordConfig:
 
     def __post_init__(self) -> None:
         mode = self.recording_mode
-        if self.confounders is None:
-            object.__setattr__(self, "confounders", mode.default_confounders)
+        spec = TASKS.get(self.task)
+        if self.confounders is None:  # the mode's, those the task has an object for
+            defaults = mode.default_confounders
+            if spec is not None:
+                defaults = tuple(t for t in defaults if spec.has_object_for(t))
+            object.__setattr__(self, "confounders", defaults)
         if self.intervene is None:
             object.__setattr__(self, "intervene", DEFAULT_INTERVENTION)
         elif self.intervene == NO_INTERVENTION and mode.needs_do_intervention:
@@ -160,7 +164,18 @@ class RecordConfig:
         return None if self.intervene == NO_INTERVENTION else Target(self.intervene)
 
     def validate(self) -> RecordConfig:
-        task_spec(self.task)
+        spec = task_spec(self.task)
+        wanted = {
+            "--confounders": self.confounders,
+            "--intervene": () if self.do_target is None else (self.do_target,),
+            f"--factual {self.factual.value}": self.factual.start_targets,
+        }
+        for option_name, targets in wanted.items():
+            missing = [t.value for t in targets if not spec.has_object_for(t)]
+            if missing:
+                raise ConfigError(
+                    f"{option_name}: task {self.task} has no object for {', '.join(missing)}"
+                )
         for name in ("count", "workers", "episode_steps", "paper_epoch", "max_attempts"):
             if getattr(self, name) < 1:
                 raise ConfigError(f"--{name.replace('_', '-')} must be at least 1")

@@ -39,7 +39,19 @@ class ItemGenerator:
 
     # -- what the modes build with ------------------------------------------------------------
     def confounders(self) -> list[Intervention]:
-        return [self.env.sample(t, self.cfg.space) for t in self.cfg.confounders]
+        """Each confounder drawn for every object it can name (stacking2: each block's mass)."""
+        env = self.env
+        return [
+            env.sample(t, self.cfg.space, obj=obj)
+            for t in self.cfg.confounders
+            for obj in env.objects(t)
+        ]
+
+    def one_object(self, target: Target) -> str | None:
+        """The object a do-intervention on ``target`` changes: drawn with the item's generator
+        where the task has several (stacking2's two blocks), else the one (None)."""
+        objects = self.env.objects(target)
+        return objects[0] if len(objects) == 1 else str(self.env.rng.choice(objects))
 
     def retry(self, attempt, what: str):
         """``attempt()`` until CausalWorld accepts it (each try draws anew), at most
@@ -55,22 +67,29 @@ class ItemGenerator:
         """Reset with ``fixed`` latched plus fresh samples of ``targets``, resampling refusals."""
 
         def attempt() -> np.ndarray:
-            drawn = [self.env.sample(t, self.cfg.intervene_space) for t in targets]
+            space = self.cfg.intervene_space
+            drawn = [self.env.sample(t, space, obj=o) for t in targets for o in self.env.objects(t)]
             return self.env.reset(options={"interventions": [*fixed, *drawn]})[0]
 
         return self.retry(attempt, ", ".join(targets))
 
     def latch_sampled(self, target: Target) -> np.ndarray:
+        """Latch a draw of ``target`` (on :meth:`one_object`), resampling refusals."""
+        env = self.env
+        space = self.cfg.intervene_space
         return self.retry(
-            lambda: self.env.latch(self.env.sample(target, self.cfg.intervene_space)), target
+            lambda: env.latch(env.sample(target, space, obj=self.one_object(target))), target
         )
 
     def intervene_sampled(self, target: Target, step: int) -> np.ndarray:
+        env = self.env
         space = self.cfg.intervene_space
-        return self.retry(
-            lambda: self.env.intervene(self.env.sample(target, space, scope=Scope.STEP, step=step)),
-            target,
-        )
+
+        def attempt() -> np.ndarray:
+            obj = self.one_object(target)
+            return env.intervene(env.sample(target, space, scope=Scope.STEP, step=step, obj=obj))
+
+        return self.retry(attempt, target)
 
     def episode(
         self,
@@ -102,4 +121,4 @@ class ItemGenerator:
         )
 
     def confounder_values(self, ivs: list[Intervention]) -> dict[str, tuple[float, ...]]:
-        return {iv.target.value: iv.value for iv in ivs}
+        return {iv.label: iv.value for iv in ivs}

@@ -13,7 +13,6 @@ from collections.abc import Callable
 from pathlib import Path
 
 from cfdata.data.interventions import Space
-from cfdata.data.layout import LAYOUT
 from cfdata.data.urdf import trifinger_urdf
 from cfdata.datasets.remote import upload
 from cfdata.format.codec import to_json
@@ -65,8 +64,8 @@ def header(cfg: RecordConfig, env: CausalWorldEnv, shard: int) -> RecordingHeade
         first_item=items.start,
         item_count=len(items),
         versions=_versions(),
-        observation_layout=LAYOUT.to_json(),
-        observation_names=tuple(LAYOUT.names()),
+        observation_layout=env.layout.to_json(),
+        observation_names=tuple(env.layout.names()),
         observation_low=tuple(low.tolist()),
         observation_high=tuple(high.tolist()),
         observation_normalised=tuple(normalised.tolist()),

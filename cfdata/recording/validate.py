@@ -10,8 +10,8 @@ import numpy as np
 from mcap.reader import make_reader
 
 from cfdata.base.errors import ConfigError, InterventionError, RecordingError
-from cfdata.data.interventions import Target, current_value
-from cfdata.data.layout import LAYOUT
+from cfdata.data.interventions import TOWERS, Intervention, Target, current_value
+from cfdata.data.layout import ObservationLayout
 from cfdata.datasets.manifest import shard_problems
 from cfdata.datasets.sources import expand_sources
 from cfdata.format import schema
@@ -27,13 +27,23 @@ _SIZE_VARIABLES = (
     "tool_block.size",
     "tool_block.cartesian_position",
 )
-#: Observation variables a do-intervention on each target may change in C.
-INTERVENED_VARIABLES = {
-    Target.GOAL_POSE: ("goal_block.cartesian_position", "goal_block.orientation"),
-    Target.BLOCK_POSE: ("tool_block.cartesian_position", "tool_block.orientation"),
-    Target.GOAL_SIZE: _SIZE_VARIABLES,
-    Target.BLOCK_SIZE: _SIZE_VARIABLES,
-}
+#: The fields of its object a pose do-intervention may change in C.
+_POSE_FIELDS = ("cartesian_position", "orientation")
+
+
+def intervened_variables(iv: Intervention, layout: ObservationLayout) -> tuple[str, ...]:
+    """Observation variables the do-intervention ``iv`` may change in C: its object's pose
+    (each goal block's for stacking2's goal tower), or for a size pushing's coupled block and
+    goal sizes and positions."""
+    if iv.target in (Target.GOAL_SIZE, Target.BLOCK_SIZE):
+        return _SIZE_VARIABLES
+    if iv.target not in (Target.GOAL_POSE, Target.BLOCK_POSE):
+        return ()
+    name = iv.object_name
+    prefixes = [b.prefix for b in layout.of_kind("goal")] if name in TOWERS else [name]
+    return tuple(
+        f"{p}.{f}" for p in prefixes for f in _POSE_FIELDS if f in layout.block(p).field_names()
+    )
 
 
 @dataclass
@@ -60,10 +70,10 @@ class Report:
         return "\n".join([line + ")", *(f"  - {p}" for p in self.problems)])
 
 
-def _free_dims(target: Target) -> np.ndarray:
-    mask = np.zeros(LAYOUT.dim, bool)
-    for var in INTERVENED_VARIABLES.get(target, ()):
-        mask[LAYOUT.slice(var)] = True
+def _free_dims(iv: Intervention, layout: ObservationLayout) -> np.ndarray:
+    mask = np.zeros(layout.dim, bool)
+    for var in intervened_variables(iv, layout):
+        mask[layout.slice(var)] = True
     return mask
 
 
@@ -71,7 +81,7 @@ def _check_episodes(rec: Recording, report: Report) -> None:
     n = 0
     for ep in rec.episodes():
         n += 1
-        if ep.observations.shape != (len(ep) + 1, LAYOUT.dim):
+        if ep.observations.shape != (len(ep) + 1, rec.layout.dim):
             report.problems.append(f"episode {ep.episode}: observations {ep.observations.shape}")
         if not np.all(np.isfinite(ep.observations)):
             report.problems.append(f"episode {ep.episode}: non-finite observations")
@@ -95,7 +105,7 @@ def _check_triplets(rec: Recording, report: Report) -> None:
         if len(t.d) != len(t.ab) - 1:
             report.problems.append(f"triplet {t.index}: |D| = {len(t.d)} but |AB| = {len(t.ab)}")
         if rec.mode in modes.names() and modes.get(rec.mode).same_start:
-            free = _free_dims(t.intervention.intervention.target)
+            free = _free_dims(t.intervention.intervention, rec.layout)
             diff = np.abs(t.ab[0] - t.c)[~free].max()
             if diff > 0:
                 report.problems.append(
@@ -105,8 +115,11 @@ def _check_triplets(rec: Recording, report: Report) -> None:
 
 
 def _simulated(name: str, state: dict) -> tuple[float, ...] | None:
+    """The value of a confounder label (``block_mass``, ``tool_block_2.block_mass``) in a
+    recorded simulator state."""
+    obj, _, target = name.rpartition(".")
     try:
-        return current_value(Target(name), state)
+        return current_value(Target(target), state, obj or None)
     except (KeyError, ValueError, TypeError, InterventionError):
         return None
 

@@ -10,7 +10,7 @@ from __future__ import annotations
 import json
 from typing import Any
 
-from cfdata.data.layout import ACTIONS, LAYOUT, N_JOINTS, WORLD_FRAME
+from cfdata.data.layout import ACTIONS, N_JOINTS, WORLD_FRAME
 from cfdata.data.tasks import SKIP_FRAME, task_spec
 from cfdata.format.header import RecordingHeader
 from cfdata.format.reader import Recording
@@ -38,7 +38,7 @@ def descriptive_header(task: str) -> dict[str, Any]:
     """The header fields a card reads (written into every new recording), by field name."""
 
     return {
-        "observation_units": LAYOUT.units(),
+        "observation_units": task_spec(task).layout.units(),
         "world_frame": WORLD_FRAME,
         "actions": ACTIONS,
         "reward": {
@@ -58,6 +58,7 @@ def card(rec: Recording) -> str:
     reward = h.reward or fallback["reward"]
     config = h.config
     normalised = h.observation_normalised
+    layout = rec.layout
     lines = [
         f"# {rec.path.name}: CausalWorld {rec.task}, {rec.mode} recording",
         "",
@@ -81,14 +82,14 @@ def card(rec: Recording) -> str:
         "",
         "## Observations",
         "",
-        f"{LAYOUT.dim} float32 values per step, in this order. World frame: "
+        f"{layout.dim} float32 values per step, in this order. World frame: "
         f"{h.world_frame or WORLD_FRAME}. Quaternions are x, y, z, w (pybullet's order).",
         "",
         "| variable | values | unit | normalised |",
         "|---|---|---|---|",
     ]
-    for v in LAYOUT.variables:
-        sl = LAYOUT.slice(v)
+    for v in layout.variables:
+        sl = layout.slice(v)
         norm = "yes" if normalised and all(normalised[sl]) else "no"
         lines.append(f"| `{v}` | {sl.start}-{sl.stop - 1} | {units.get(v, '')} | {norm} |")
     lines += [

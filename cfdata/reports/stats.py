@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from cfdata.base.errors import ConfigError
 from cfdata.data.layout import JOINT_NAMES, LAYOUT
 
 #: The quantiles given, as LeRobot names them (q01 ... q99).
@@ -44,8 +45,12 @@ def field_stats(values: np.ndarray) -> dict:
 def dataset_stats(recordings) -> dict:
     """``observation`` and ``action`` statistics over every complete episode of
     ``recordings``, with the names of their values and the episode count."""
+    recordings = list(recordings)
+    layout = recordings[0].layout if recordings else LAYOUT
+    if any(r.layout != layout for r in recordings):
+        raise ConfigError("these recordings have different observation layouts (tasks)")
     episodes = [e for r in recordings for e in r.episodes()]
-    dim = LAYOUT.dim
+    dim = layout.dim
     obs = np.concatenate([e.observations for e in episodes]) if episodes else np.zeros((0, dim))
     actions = (
         np.concatenate([e.actions for e in episodes])
@@ -54,6 +59,6 @@ def dataset_stats(recordings) -> dict:
     )
     return {
         "episodes": len(episodes),
-        "observation": {"names": list(LAYOUT.names()), **field_stats(obs)},
+        "observation": {"names": list(layout.names()), **field_stats(obs)},
         "action": {"names": [f"{j} target" for j in JOINT_NAMES], **field_stats(actions)},
     }

@@ -1,4 +1,4 @@
-"""A gymnasium environment over CausalWorld pushing and picking.
+"""A gymnasium environment over the CausalWorld tasks of :mod:`cfdata.data.tasks`.
 
 It adds what the raw simulator lacks: the 5-tuple step API with the time limit reported as
 truncation, float32 observations, fast resets, typed interventions with validation, a seeded
@@ -17,7 +17,6 @@ import numpy as np
 from cfdata.base.errors import InterventionError
 from cfdata.data import interventions as ivs
 from cfdata.data.interventions import Intervention, InterventionEvent, Scope, Space
-from cfdata.data.layout import LAYOUT
 from cfdata.data.tasks import task_spec
 from cfdata.sim.ranges import ConfounderRange, range_space
 from cfdata.sim.world import FAST_RESET_PERIOD, WorldSpec
@@ -42,13 +41,16 @@ class CausalWorldEnv(gym.Env):
     """CausalWorld ``task`` with structured observations and joint-position actions.
 
     Args:
-        task: ``"pushing"`` or ``"picking"``.
+        task: one of :data:`cfdata.data.tasks.TASK_NAMES`.
         space: intervention space used for validation and sampling (A, B or AB).
         seed: seed of the environment's own generator (``self.rng``).
         fast_reset: skip URDF reloading on reset (bit-identical trajectories).
         ranges: explicit confounder ranges (``Space.RANGE``), beyond spaces A and B.
 
-    Observations are float32 of shape ``(LAYOUT.dim,)``; actions are float32 in [-1, 1]^9.
+    Observations are float32 of shape ``(layout.dim,)`` (the task's layout, ``self.layout``);
+    actions are float32 in [-1, 1]^9. An intervention on a block or goal names its object where
+    the task has several (stacking2's ``tool_block_2``); without one it is the task's first
+    (:meth:`resolve`).
     ``reset(options={"interventions": [...]})`` starts from the task's default state with those
     start-scope interventions latched; a plain ``reset()`` restarts the latched start.
     """
@@ -72,9 +74,10 @@ class CausalWorldEnv(gym.Env):
         self.space = Space(space)
         self._cw = WorldSpec(task).build(self.space, 0 if seed is None else int(seed), fast_reset)
         self._task = self._cw.get_task()
-        if self._cw.observation_space.shape != (LAYOUT.dim,):
+        self.layout = self.spec_.layout
+        if self._cw.observation_space.shape != (self.layout.dim,):
             raise RuntimeError(f"unexpected observation shape {self._cw.observation_space.shape}")
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (LAYOUT.dim,), np.float32)
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self.layout.dim,), np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, self._cw.action_space.shape, np.float32)
         self.max_episode_steps = self._cw._max_episode_length + 1
         self.dt = float(self._cw.dt)
@@ -138,11 +141,42 @@ class CausalWorldEnv(gym.Env):
         0.25 ms a read, mostly pybullet's visual-shape queries for the finger colours)."""
         return self._cw._stage.get_current_variable_values()
 
-    def sample(self, target: ivs.Target, space: Space | None = None, **kw: Any) -> Intervention:
-        """Sample an intervention on ``target`` from ``space`` with ``self.rng``; a target with
-        an explicit range is always drawn from it."""
+    def objects(self, target: ivs.Target) -> tuple[str | None, ...]:
+        """The objects ``target`` can name in this task, in the layout's order: (None,) for a
+        friction and where the task's one object is the target's default (pushing's
+        ``tool_block``), else their names (stacking2's ``tool_block_1``, ``tool_block_2``)."""
+        if target not in ivs.OBJECT_TARGETS:
+            return (None,)
+        if ivs.OBJECT_KIND[target] == "goal" and self.spec_.goal_object is not None:
+            return (self.spec_.goal_object,)
+        names = tuple(b.prefix for b in self.layout.of_kind(ivs.OBJECT_KIND[target]))
+        if names == (ivs.object_of(target),):
+            return (None,)
+        if not names:
+            raise InterventionError(f"{target}: task {self.task_name} has no such object")
+        return names
+
+    def resolve(self, iv: Intervention) -> Intervention:
+        """``iv`` with its object named where the task has no object of the default name."""
+        if iv.obj is not None or iv.target not in ivs.OBJECT_TARGETS:
+            return iv
+        first = self.objects(iv.target)[0]
+        return iv if first is None else dataclasses.replace(iv, obj=first)
+
+    def sample(
+        self,
+        target: ivs.Target,
+        space: Space | None = None,
+        obj: str | None = None,
+        **kw: Any,
+    ) -> Intervention:
+        """Sample an intervention on ``target`` (on object ``obj``, the task's first without
+        one) from ``space`` with ``self.rng``; a target with an explicit range is always drawn
+        from it."""
         sp = Space.RANGE if target in self.ranges else Space(space or self.space)
-        return ivs.sample(target, self.space_dict(sp), self.rng, sp=sp, **kw)
+        if obj is None:
+            obj = self.objects(target)[0]
+        return ivs.sample(target, self.space_dict(sp), self.rng, sp=sp, obj=obj, **kw)
 
     def latch(self, iv: Intervention) -> np.ndarray:
         """Latch a start-scope intervention into the episode start (this resets the episode)."""
@@ -161,24 +195,29 @@ class CausalWorldEnv(gym.Env):
         ``set_starting_state``, check included, grouped by
         :func:`cfdata.data.interventions.latch_groups`.
         """
+        items = [self.resolve(iv) for iv in items]
         for iv in items:
             if iv.scope is not Scope.START:
                 raise InterventionError(f"latch() takes start-scope interventions, got {iv.scope}")
             ivs.check_in_space(iv, self.space_dict(iv.space))
         events: dict[int, InterventionEvent] = {}
         obs = None
-        fast = [i for i, iv in enumerate(items) if iv.target in UNCHECKED and self.unchecked]
+        fast = [
+            i
+            for i, iv in enumerate(items)
+            if iv.target in UNCHECKED and self.unchecked and iv.obj not in ivs.TOWERS
+        ]
         checked = [i for i in range(len(items)) if i not in fast]
         if fast:
             variables = self._stage_variables()
-            before = {i: ivs.current_value(items[i].target, variables) for i in fast}
+            before = {i: ivs.current_value(items[i].target, variables, items[i].obj) for i in fast}
             obs = self._latch_unchecked([items[i] for i in fast])
             self._read_back(items, {i: (before[i], True) for i in fast}, events)
             self._refuse_unapplied(items, fast, events)
         for group in ivs.latch_groups([items[i] for i in checked]):
             group = [checked[g] for g in group]
             variables = self._stage_variables()
-            before = [ivs.current_value(items[i].target, variables) for i in group]
+            before = [ivs.current_value(items[i].target, variables, items[i].obj) for i in group]
             ok = True
             for d in ivs.merged_calls([items[i] for i in group]):
                 success, obs = self._cw.set_starting_state(d, check_bounds=False)
@@ -199,7 +238,7 @@ class CausalWorldEnv(gym.Env):
         if all(events[i].accepted for i in group):
             return
         self.events.extend(events[i] for i in sorted(events))
-        refused = ", ".join(f"{items[i].target}={list(items[i].value)}" for i in group)
+        refused = ", ".join(f"{items[i].label}={list(items[i].value)}" for i in group)
         raise InterventionError(f"CausalWorld refused {refused} (infeasible or not applied)")
 
     def _read_back(
@@ -214,9 +253,9 @@ class CausalWorldEnv(gym.Env):
         variables = self._stage_variables()
         for i, (before, ok) in done.items():
             iv = items[i]
-            after = ivs.current_value(iv.target, variables)
+            after = ivs.current_value(iv.target, variables, iv.obj)
             if iv.target in _READ_BACK:
-                after = self.physical_value(iv.target)  # what pybullet holds
+                after = self.physical_value(iv.target, iv.obj)  # what pybullet holds
             read_back = iv.target not in _READ_BACK or np.allclose(
                 after, iv.value, rtol=0, atol=1e-9
             )
@@ -252,8 +291,9 @@ class CausalWorldEnv(gym.Env):
         """Apply a step-scope intervention to the current world; returns the new observation."""
         if iv.scope is not Scope.STEP:
             raise InterventionError(f"intervene() takes step-scope interventions, got {iv.scope}")
+        iv = self.resolve(iv)
         ivs.check_in_space(iv, self.space_dict(iv.space))
-        before = ivs.current_value(iv.target, self._stage_variables())
+        before = ivs.current_value(iv.target, self._stage_variables(), iv.obj)
         ok = True
         obs = None
         for d in ivs.to_causal_world(iv):
@@ -267,22 +307,24 @@ class CausalWorldEnv(gym.Env):
         event = dataclasses.replace(events[0], episode_step=self.step_index, observation=seen)
         self.events.append(event)
         if not event.accepted:
-            raise InterventionError(
-                f"CausalWorld refused {iv.target}={list(iv.value)} (infeasible)"
-            )
+            raise InterventionError(f"CausalWorld refused {iv.label}={list(iv.value)} (infeasible)")
         return np.asarray(obs, dtype=np.float32)
 
-    def physical_value(self, target: ivs.Target) -> tuple[float, ...]:
-        """What pybullet itself holds for a read-back target (:func:`pybullet_value`)."""
-        return pybullet_value(self._cw, target)
+    def physical_value(self, target: ivs.Target, obj: str | None = None) -> tuple[float, ...]:
+        """What pybullet itself holds for a read-back target (:func:`pybullet_value`) on object
+        ``obj`` (the task's first without one)."""
+        obj = self.objects(target)[0] if obj is None else obj
+        return pybullet_value(self._cw, target, obj)
 
-    def applied_value(self, target: ivs.Target) -> tuple[float, ...]:
-        """The present value of ``target``: from pybullet for the read-back targets (and
-        refused where CausalWorld's stored copy differs from it), else from CausalWorld."""
-        stored = ivs.current_value(target, self._stage_variables())
+    def applied_value(self, target: ivs.Target, obj: str | None = None) -> tuple[float, ...]:
+        """The present value of ``target`` (on object ``obj``): from pybullet for the read-back
+        targets (and refused where CausalWorld's stored copy differs from it), else from
+        CausalWorld."""
+        obj = self.objects(target)[0] if obj is None else obj
+        stored = ivs.current_value(target, self._stage_variables(), obj)
         if target not in _READ_BACK:
             return stored
-        held = self.physical_value(target)
+        held = self.physical_value(target, obj)
         if not np.allclose(held, stored, rtol=0, atol=1e-9):
             raise InterventionError(
                 f"CausalWorld stores {target}={list(stored)} but pybullet holds {list(held)}"
@@ -317,11 +359,12 @@ class CausalWorldEnv(gym.Env):
         return low, high, ~raw
 
 
-def pybullet_value(world, target: ivs.Target) -> tuple[float, ...]:
-    """What pybullet itself holds for a read-back target (block mass, floor or stage friction)
-    in the CausalWorld environment ``world`` (or a gym wrapper of it, such as the evaluation
-    pipeline's), in every physics client it keeps, not CausalWorld's stored copy (its state
-    variables report the block mass it stored). Clients that disagree raise."""
+def pybullet_value(world, target: ivs.Target, obj: str | None = None) -> tuple[float, ...]:
+    """What pybullet itself holds for a read-back target (a block's mass, floor or stage
+    friction; ``obj`` names the block where the task has several) in the CausalWorld
+    environment ``world`` (or a gym wrapper of it, such as the evaluation pipeline's), in every
+    physics client it keeps, not CausalWorld's stored copy (its state variables report the
+    block mass it stored). Clients that disagree raise."""
     # pybullet: imported where used, not at start-up
     import pybullet
     from causal_world.configs.world_constants import WorldConstants
@@ -330,7 +373,7 @@ def pybullet_value(world, target: ivs.Target) -> tuple[float, ...]:
         raise ValueError(f"{target} is not read back from pybullet")
     stage = world.unwrapped._stage
     if target is ivs.Target.BLOCK_MASS:
-        block = stage.get_rigid_objects()["tool_block"]
+        block = stage.get_rigid_objects()[ivs.object_of(target, obj)]
         pairs = zip(block._block_ids, block._pybullet_client_ids, strict=True)
         values = {pybullet.getDynamicsInfo(b, -1, physicsClientId=c)[0] for b, c in pairs}
     else:
@@ -343,9 +386,11 @@ def pybullet_value(world, target: ivs.Target) -> tuple[float, ...]:
     return (float(values.pop()),)
 
 
-def present_value(world, target: ivs.Target) -> tuple[float, ...]:
-    """The value of ``target`` the simulation of ``world`` (as :func:`pybullet_value`) holds
-    now: pybullet's own for block mass and the frictions, CausalWorld's for the rest."""
+def present_value(world, target: ivs.Target, obj: str | None = None) -> tuple[float, ...]:
+    """The value of ``target`` (on object ``obj``) the simulation of ``world`` (as
+    :func:`pybullet_value`) holds now: pybullet's own for block mass and the frictions,
+    CausalWorld's for the rest."""
     if target in _READ_BACK:
-        return pybullet_value(world, target)
-    return ivs.current_value(target, world.unwrapped._stage.get_current_variable_values())
+        return pybullet_value(world, target, obj)
+    variables = world.unwrapped._stage.get_current_variable_values()
+    return ivs.current_value(target, variables, obj)

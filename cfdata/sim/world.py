@@ -77,10 +77,10 @@ def benchmark(task: str) -> dict:
     """CausalWorld's benchmark of ``task``: its evaluation protocols P0-P11."""
     causal_world()
     # causal_world: importable only once causal_world() has set gym up
-    from causal_world.benchmark import PICKING_BENCHMARK, PUSHING_BENCHMARK
+    from causal_world import benchmark as benchmarks
 
     task_spec(task)
-    return {"pushing": PUSHING_BENCHMARK, "picking": PICKING_BENCHMARK}[task]
+    return getattr(benchmarks, f"{task.upper()}_BENCHMARK")
 
 
 def import_gym_quietly() -> None:

@@ -44,7 +44,7 @@ class Counterfactual(RecordingMode):
             counterfactual_episode=cf_ep.episode,
             c_index=0,
             d_length=len(cf.observations) - 1,
-            intervention_target=cfg.intervene.value,
+            intervention_target=env.events[do_event].intervention.label,
             confounders=values,
             intervention_event=do_event,
         )

@@ -180,7 +180,7 @@ def test_a_value_pybullet_does_not_hold_after_a_latch_is_refused(env, monkeypatc
     """Both latching paths: the read-back must equal the request."""
     monkeypatch.setattr(CausalWorldEnv, "unchecked", unchecked)
     real = env.physical_value
-    monkeypatch.setattr(env, "physical_value", lambda t: (real(t)[0] + 0.01,))
+    monkeypatch.setattr(env, "physical_value", lambda t, obj=None: (real(t, obj)[0] + 0.01,))
     mass = Intervention(Target.BLOCK_MASS, (0.03,), Scope.START)
     with pytest.raises(InterventionError, match="not applied"):
         env.reset(options={"interventions": [mass]})

@@ -7,7 +7,7 @@ from cfdata.data.interventions import Target, current_value
 from cfdata.data.layout import LAYOUT
 from cfdata.format.reader import open_recording
 from cfdata.recording.config import Factual
-from cfdata.recording.validate import INTERVENED_VARIABLES, validate
+from cfdata.recording.validate import intervened_variables, validate
 from tests.helpers import TINY, make
 
 
@@ -16,7 +16,7 @@ def test_triplet_shapes_and_start_state_shared_except_intervened_dims(cf_file):
     assert len(triplets) == TINY["count"]
     T = TINY["horizon"]
     free = np.zeros(LAYOUT.dim, bool)
-    for var in INTERVENED_VARIABLES[triplets[0].intervention.intervention.target]:
+    for var in intervened_variables(triplets[0].intervention.intervention, LAYOUT):
         free[LAYOUT.slice(var)] = True
     for t in triplets:
         assert t.ab.shape == (T, 56) and t.c.shape == (56,) and t.d.shape == (T - 1, 56)
