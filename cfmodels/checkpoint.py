@@ -18,7 +18,7 @@ import torch
 from cfdata.base.arrays import load_npy
 from cfdata.base.atomic import replacing
 from cfdata.base.silence import no_warnings_from
-from cfdata.data.layout import LAYOUT
+from cfdata.data.layout import ObservationLayout
 from cfmodels.config import FitConfig
 from cfmodels.errors import CheckpointError
 from cfmodels.model import CFModel
@@ -42,7 +42,7 @@ def model_record(model: CFModel, cfg: FitConfig, task: str, horizon: int) -> dic
         "format": FORMAT,
         "version": VERSION,
         "config": json.dumps(cfg.to_json()),
-        "layout": json.dumps(LAYOUT.to_json()),
+        "layout": json.dumps(model.layout.to_json()),
         "task": task,
         "horizon": horizon,
         "model": model.state_dict(),
@@ -90,19 +90,14 @@ def load_model(folder: str | Path, device: str = "cpu") -> LoadedModel:
         raise CheckpointError(f"{folder}: no such model folder")
     obj = read(path)
     try:
-        layout = json.loads(obj["layout"])
-        if layout != LAYOUT.to_json():
-            raise CheckpointError(
-                f"{path}: trained on another observation layout ({layout.get('dim')} dims) "
-                f"than this toolkit's ({LAYOUT.dim})"
-            )
+        layout = ObservationLayout.from_json(json.loads(obj["layout"]))
         cfg = FitConfig.from_json(json.loads(obj["config"]))
         bad = [
             k for k, v in obj["model"].items() if v.is_floating_point() and not v.isfinite().all()
         ]
         if bad:
             raise CheckpointError(f"{path}: non-finite weights ({', '.join(bad[:3])})")
-        model = CFModel(cfg.model, _stats(obj["model"]))
+        model = CFModel(cfg.model, _stats(obj["model"]), layout)
         model.load_state_dict(obj["model"])
         task = str(obj["task"])
         horizon = int(obj["horizon"])
@@ -129,9 +124,18 @@ def load_array(path: Path, ndim: int = 1) -> np.ndarray:
     return array
 
 
+def layout_of(record: str) -> ObservationLayout:
+    """The layout of a JSON layout record (a recording's or a model's); one-line error."""
+    try:
+        return ObservationLayout.from_json(json.loads(record))
+    except (ValueError, TypeError, KeyError) as exc:
+        raise CheckpointError(f"an observation layout that cannot be read ({exc})") from None
+
+
 def check_layout(loaded: LoadedModel, data_layout: str) -> None:
-    """Refuse recordings whose observation layout (JSON) differs from the model's."""
-    if json.loads(data_layout) != json.loads(loaded.layout):
+    """Refuse recordings whose observation layout (JSON) differs from the model's (a record
+    written before layouts named their blocks reads as pushing's)."""
+    if layout_of(data_layout) != layout_of(loaded.layout):
         raise CheckpointError("the recordings have another observation layout than the model")
 
 

@@ -14,6 +14,7 @@ import typer
 
 import cfmodels.install  # noqa: F401  (its needs in the install hints)
 from cfdata import shell
+from cfdata.data.tasks import TASK_NAMES
 from cfmodels.config import PRESETS, FitConfig
 from cfmodels.viz_config import VizConfig
 
@@ -146,16 +147,24 @@ def viz(
 
 
 @app.command()
-def layout(as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False) -> None:
-    """The observation layout the CF model's tokenizer reads (variables and index ranges)."""
-    from cfdata.data.layout import LAYOUT
+def layout(
+    task: Annotated[str, typer.Option(help=f"the task ({', '.join(TASK_NAMES)})")] = "pushing",
+    as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False,
+) -> None:
+    """A task's observation layout the CF model's tokenizer reads (variables, index ranges and
+    the object token each belongs to)."""
+    from cfdata.data.tasks import task_spec
 
+    with shell.guard():
+        lay = task_spec(task).layout
     if as_json:
-        typer.echo(json.dumps(LAYOUT.to_json()))
+        typer.echo(json.dumps(lay.to_json()))
         return
-    for var in LAYOUT.variables:
-        s = LAYOUT.slice(var)
-        typer.echo(f"{s.start:3d}-{s.stop - 1:3d}  {var}")
+    owners = {f"{b.prefix}.{f.name}": b.owner for b in lay.blocks for f in b.fields}
+    for var in lay.variables:
+        s = lay.slice(var)
+        owner = "every token" if owners[var] is None else f"token {owners[var]}"
+        typer.echo(f"{s.start:3d}-{s.stop - 1:3d}  {var}  ({owner})")
 
 
 def main() -> None:

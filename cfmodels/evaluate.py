@@ -21,6 +21,21 @@ def flat_u(model: CFModel, ab: np.ndarray) -> np.ndarray:
     return u.reshape(len(u), -1)
 
 
+def object_probes(
+    model: CFModel, train: TripletSet, lt: dict, test: TripletSet, lv: dict
+) -> dict[str, dict[str, float]]:
+    """Ridge probes of every confounder from each object's own U (N, H), fitted on ``train`` and
+    scored on ``test``, by the object's block (stacking2's ``tool_block_1``): an object's U
+    should hold its own mass better than the other's."""
+    u_train = predict.infer_u(model, train.ab)  # (N, K, H)
+    u_test = predict.infer_u(model, test.ab)
+    blocks = [b.prefix for b in model.layout.of_kind("object")]
+    return {
+        name: probes.probe(u_train[:, k], lt, u_test[:, k], lv)
+        for k, name in enumerate(blocks[: model.objects])
+    }
+
+
 def probe_cv(x: np.ndarray, labels: dict[str, np.ndarray], folds: int = 5) -> dict[str, float]:
     """Ridge R^2 per label from out-of-fold predictions (for sets without a training split)."""
     fold = np.arange(len(x)) % folds
@@ -67,7 +82,14 @@ def probe_figures(
     if not lt:
         return {}
     width = initial.objects * initial.cfg.hidden
+    per_object = {}
+    if trained.objects > 1:
+        per_object = {
+            "u_object_probe_r2": object_probes(trained, train, lt, test, lv),
+            "u_object_probe_r2_random_init": object_probes(initial, train, lt, test, lv),
+        }
     return {
+        **per_object,
         "u_probe_r2": probes.probe(flat_u(trained, train.ab), lt, flat_u(trained, test.ab), lv),
         "u_probe_r2_random_init": probes.probe(
             flat_u(initial, train.ab), lt, flat_u(initial, test.ab), lv

@@ -67,7 +67,7 @@ def build(cfg: FitConfig, train: dataset.TripletSet) -> tuple[CFModel, Objective
     """The model and objective at their seeded initialisation."""
     stats = Normaliser.fit(train.ab, train.c, train.d, scale=cfg.model.normalise)
     torch.manual_seed(cfg.seed)
-    model = CFModel(cfg.model, stats)
+    model = CFModel(cfg.model, stats, checkpoint.layout_of(train.layout))
     return model, Objective(model, cfg.loss)
 
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from cfdata.data.layout import LAYOUT
 from cfmodels import predict
 from cfmodels.dataset import TripletSet
 from cfmodels.model import CFModel
@@ -33,7 +32,7 @@ def prediction_metrics(model: CFModel, data: TripletSet, seed: int) -> dict:
     moving = moving_dims(data.d)
     stats = Normaliser.fit(data.ab, data.c, data.d)
     z = lambda x: (x - stats.mean) / stats.std  # noqa: E731
-    names = LAYOUT.names()
+    names = model.layout.names()
     per_dim = np.square(pred.astype(np.float64) - data.d).mean(axis=(0, 1))
     per_dim_copy = np.square(copy_c.astype(np.float64) - data.d).mean(axis=(0, 1))
     return {

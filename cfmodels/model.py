@@ -42,6 +42,7 @@ class CFModel(nn.Module):
     ) -> None:
         super().__init__()
         self.cfg = cfg
+        self.layout = layout
         self.tok = Tokenizer(layout)
         h = cfg.hidden
         dt = self.tok.token_dim

@@ -6,7 +6,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cfdata.data.layout import LAYOUT
+from cfdata.data.layout import LAYOUT, ObservationLayout
+from cfdata.data.shapes import shapes, tracked
 
 
 def plot_history(history: list[dict], path: Path) -> None:
@@ -41,10 +42,12 @@ def plot_trajectories(
     factual: np.ndarray,
     indices: list[int],
     path: Path,
+    layout: ObservationLayout = LAYOUT,
     panels: int = 6,
 ) -> None:
-    """Top view of the block's path per triplet: AB (grey), true C->D (green), predicted
-    (orange), and the goal. Inputs (N, T, D) in physical units; the first ``panels`` triplets."""
+    """Top view of each object's path per triplet (each fingertip's in reaching): AB (grey),
+    true C->D (green), predicted (orange), and the goals. Inputs (N, T, D) in physical units;
+    the first ``panels`` triplets."""
     # matplotlib, PIL: imported where used, not at start-up
     import matplotlib
 
@@ -52,8 +55,8 @@ def plot_trajectories(
     # matplotlib, PIL: imported where used, not at start-up
     import matplotlib.pyplot as plt
 
-    pos = LAYOUT.slice("tool_block.cartesian_position")
-    goal = LAYOUT.slice("goal_block.cartesian_position")
+    paths = [s for _, s in tracked(layout)]
+    goals = [s.position for s in shapes(layout) if s.kind == "goal"]
     n = min(len(truth), panels)
     cols = min(n, 3)
     rows = -(-n // cols)
@@ -67,11 +70,13 @@ def plot_trajectories(
             (truth[k], "tab:green", "D (true)", "-"),
             (prediction[k], "tab:orange", "D (predicted)", "-"),
         ):
-            xy = arr[:, pos] * 100
-            ax.plot(xy[:, 0], xy[:, 1], style, color=colour, label=label)
-            ax.plot(xy[-1, 0], xy[-1, 1], "o", color=colour, ms=4)
-        g = truth[k, 0, goal] * 100
-        ax.plot(g[0], g[1], "x", color="tab:green", ms=8, label="goal (C)")
+            for i, pos in enumerate(paths):
+                xy = arr[:, pos] * 100
+                ax.plot(xy[:, 0], xy[:, 1], style, color=colour, label=None if i else label)
+                ax.plot(xy[-1, 0], xy[-1, 1], "o", color=colour, ms=4)
+        for i, goal in enumerate(goals):
+            g = truth[k, 0, goal] * 100
+            ax.plot(g[0], g[1], "x", color="tab:green", ms=8, label=None if i else "goal (C)")
         ax.set_title(f"triplet {indices[k]}", fontsize=9)
         ax.set_xlabel("x (cm)")
         ax.set_ylabel("y (cm)")

@@ -1,8 +1,10 @@
 """The structured-observation tokenizer: flat observations to one token per object.
 
 A token is CoPhy's node: the robot block, then that object's features, then its goal's features
-(28 + 17 + 11 = 56 for pushing and picking, K = 1 object). The index map is built from the named
-layout in :mod:`cfdata.data.layout`, never from hard-coded offsets.
+(28 + 17 + 11 = 56 for pushing, picking and each of stacking2's K = 2 blocks), then what every
+token carries (pick_and_place's obstacle: 67 values, K = 1; reaching: the robot and its three
+fingertip goals, 37). The index map is built from the named layout's blocks and their owners
+(:mod:`cfdata.data.task_layouts`), never from hard-coded offsets.
 """
 
 from __future__ import annotations
@@ -14,23 +16,26 @@ from cfdata.data.layout import LAYOUT, ObservationLayout
 
 
 def token_index(layout: ObservationLayout = LAYOUT) -> torch.Tensor:
-    """(K, Dt) long: the flat indices gathered into each object's token."""
-    starts: dict[str, list[int]] = {}
+    """(K, Dt) long: the flat indices gathered into each object's token: the blocks object k
+    owns and the blocks every token carries (the robot, a fixed obstacle), in flat order.
+
+    Example:
+        >>> from cfdata.data.task_layouts import layout_for
+        >>> from cfmodels.tokenizer import token_index
+        >>> index = token_index(layout_for("stacking2"))
+        >>> index.shape, index[1, 28].item(), index[1, 45].item()
+        (torch.Size([2, 56]), 45, 73)
+    """
+    rows: list[list[int]] = [[] for _ in range(layout.objects)]
     offset = 0
     for block in layout.blocks:
-        starts.setdefault(block.prefix, []).append(offset)
+        span = range(offset, offset + block.width)
+        for k, row in enumerate(rows):
+            if block.owner is None or block.owner == k:
+                row.extend(span)
         offset += block.width
-    widths = {b.prefix: b.width for b in layout.blocks}
-    robot, *rest = dict.fromkeys(b.prefix for b in layout.blocks)
-    objects = starts[rest[0]]
-    goals = starts[rest[1]]
-    rows = []
-    for obj, goal in zip(objects, goals, strict=True):
-        rows.append(
-            [*range(starts[robot][0], starts[robot][0] + widths[robot])]
-            + [*range(obj, obj + widths[rest[0]])]
-            + [*range(goal, goal + widths[rest[1]])]
-        )
+    if len({len(r) for r in rows}) != 1:
+        raise ValueError(f"the objects' tokens differ in width: {[len(r) for r in rows]}")
     return torch.tensor(rows, dtype=torch.long)
 
 

@@ -17,7 +17,7 @@ import numpy as np
 
 from cfdata.base.errors import ConfigError
 from cfdata.base.outputs import check_file
-from cfdata.data.layout import LAYOUT
+from cfdata.data.shapes import tracked
 from cfdata.format.denormalise import Denormaliser
 from cfdata.format.reader import open_complete
 from cfdata.viz import blueprint, rrd, scene
@@ -26,7 +26,6 @@ from cfmodels.errors import DatasetError
 from cfmodels.plot import plot_trajectories
 from cfmodels.viz_config import VizConfig
 
-_BLOCK_POS = LAYOUT.slice("tool_block.cartesian_position")
 #: The two per-step error plots: z-unit MSE over the predicted dims, block distance in metres.
 ERROR_PLOTS = ("error/z", "error/block_m")
 
@@ -81,7 +80,9 @@ def predictions(
     u = predict.infer_u(model, ab)
     pred = predict.rollout(model, c, u, d.shape[1])
     dims = (
-        model.moving.cpu().numpy() if loaded.config.model.moving_only else np.ones(LAYOUT.dim, bool)
+        model.moving.cpu().numpy()
+        if loaded.config.model.moving_only
+        else np.ones(model.layout.dim, bool)
     )
     std = model.std.cpu().numpy()
     err = (((pred - d) / std)[..., dims] ** 2).mean(axis=-1)
@@ -129,27 +130,29 @@ def viz(cfg: VizConfig) -> VizResult:
     denorm = Denormaliser.from_header(recording.header)
     dt = rrd.step_period(recording)
     starts, gaps = scene.place([p.truth.shape[1]] * len(p.indices))
+    lay = recording.layout
     tracks = [
-        scene.Track.from_windows(name, color, starts, [denorm(w) for w in windows])
+        scene.Track.from_windows(name, color, starts, [denorm(w) for w in windows], lay)
         for name, color, windows in (
             ("truth", scene.TRUTH, p.truth),
             ("prediction", scene.PREDICTION, p.prediction),
             ("factual", scene.FACTUAL, p.factual),
         )
     ]
-    plots = [v.replace(".", "/") for v, _ in scene.series_groups(p.dims)] + list(ERROR_PLOTS)
+    plots = [v.replace(".", "/") for v, _ in scene.series_groups(p.dims, lay)]
+    plots += list(ERROR_PLOTS)
     window = p.truth.shape[1] + 1
     rid = rrd.recording_id("viz", str(model_dir), str(path), p.indices)
 
     def layout(rrb):
-        return blueprint.blueprint(rrb, [("/world", "counterfactual")], plots, window)
+        return blueprint.blueprint(rrb, [("/world", "counterfactual")], plots, window, lay)
 
     with rrd.rrd_stream(out, rid, layout, force) as (rr, rec):
         _log(rr, rec, p, tracks, starts, gaps, dt)
     if png is not None:
         n = len(starts)
-        truth, prediction, factual = (t.raw.reshape(n, -1, LAYOUT.dim) for t in tracks)
-        plot_trajectories(truth, prediction, factual, p.indices, png)
+        truth, prediction, factual = (t.raw.reshape(n, -1, lay.dim) for t in tracks)
+        plot_trajectories(truth, prediction, factual, p.indices, png, lay)
     return VizResult(Path(out), png, len(p.indices), float(p.error_z.mean()), p.units)
 
 
@@ -169,10 +172,13 @@ def _log(rr, rec, p, tracks: list, starts, gaps, dt: float) -> None:
     scene.log_scalar(
         rr, rec, z, steps, p.error_z.ravel(), dt, f"MSE of the predicted dims ({p.units})"
     )
-    dist = np.linalg.norm(
-        (prediction.raw - truth.raw)[:, _BLOCK_POS].reshape(len(starts), -1, 3)[:, 1:], axis=-1
-    )
-    scene.log_scalar(rr, rec, metres, steps, dist.ravel(), dt, "block position error (m)")
+    things = tracked(truth.layout)
+    gap = prediction.raw - truth.raw
+    dist = np.mean([np.linalg.norm(gap[:, s], axis=-1) for _, s in things], axis=0)
+    dist = dist.reshape(len(starts), -1)[:, 1:]
+    what = "block" if things[0][0] == "tool_block" else ", ".join(n for n, _ in things)
+    mean = " (mean)" if len(things) > 1 else ""
+    scene.log_scalar(rr, rec, metres, steps, dist.ravel(), dt, f"{what} position error{mean} (m)")
     scene.clear_plots(rr, rec, gaps, dt)
     scene.log_events(rr, rec, "/events", starts, p.labels, dt)
     key = [(t.name, t.color) for t in tracks] + [("errors", scene.ERROR)]

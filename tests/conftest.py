@@ -69,6 +69,12 @@ def picking_file(rec_dir) -> Path:
 
 
 @pytest.fixture(scope="session")
+def stacking2_file(rec_dir) -> Path:
+    """12 counterfactual stacking2 triplets (K = 2 blocks), T = 6: enough to split and fit on."""
+    return _recording(rec_dir, "stacking2", count=12, horizon=6, seed=3, task="stacking2")
+
+
+@pytest.fixture(scope="session")
 def cf_model(fit_file, shared_dir) -> Path:
     """A pushing CF model folder."""
     out = shared_dir / "cf-model-pushing"

@@ -189,7 +189,8 @@ class ObservationLayout:
         """The layout of :meth:`to_json`; a record without blocks (written before they were
         stored: pushing and picking only) is :data:`LAYOUT` when its variables are LAYOUT's."""
         if "blocks" not in record:
-            if record.get("variables") == LAYOUT.to_json()["variables"]:
+            old = LAYOUT.to_json()
+            if record == {"variables": old["variables"], "dim": old["dim"]}:
                 return LAYOUT
             raise ValueError("the layout record has no blocks and is not pushing's layout")
         blocks = tuple(

@@ -88,3 +88,20 @@ def shapes(layout: ObservationLayout) -> tuple[Shape, ...]:
             )
         )
     return tuple(out)
+
+
+def tracked(layout: ObservationLayout) -> tuple[tuple[str, slice], ...]:
+    """What a prediction of ``layout``'s observations is judged and drawn by: each movable
+    object's position (name, (3,) slice), or, in a task with none (reaching), each fingertip's.
+
+    Example:
+        >>> from cfdata.data.shapes import tracked
+        >>> from cfdata.data.task_layouts import layout_for
+        >>> [name for name, _ in tracked(layout_for("reaching"))]
+        ['tip 0', 'tip 1', 'tip 2']
+    """
+    objects = [(s.name, s.position) for s in shapes(layout) if s.kind == "object"]
+    if objects:
+        return tuple(objects)
+    tips = layout.slice("robot.end_effector_positions")
+    return tuple((f"tip {k}", slice(tips.start + 3 * k, tips.start + 3 * k + 3)) for k in range(3))

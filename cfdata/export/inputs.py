@@ -22,7 +22,8 @@ NORMALISATION = (
 
 def open_all(files: list[Path], allow_incomplete: bool) -> tuple[list[Recording], list[str]]:
     """The recordings of ``files`` and the names of those whose writer did not finish (refused
-    unless ``allow_incomplete``)."""
+    unless ``allow_incomplete``); recordings of different observation layouts (tasks) are
+    refused."""
 
     recordings = [open_recording(f) for f in expand(files)]
     missing = [r.path.name for r in recordings if not r.complete]
@@ -30,6 +31,12 @@ def open_all(files: list[Path], allow_incomplete: bool) -> tuple[list[Recording]
         raise ConfigError(
             f"{missing[0]} is incomplete (its writer did not finish): recover it with "
             "`cfdata recover`, or pass --allow-incomplete to export its complete episodes"
+        )
+    if len({r.layout for r in recordings}) > 1:
+        tasks = sorted({r.task for r in recordings})
+        raise ConfigError(
+            f"the recordings have different observation layouts ({', '.join(tasks)}): "
+            "export each task apart"
         )
     return recordings, missing
 

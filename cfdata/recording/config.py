@@ -143,9 +143,13 @@ class RecordConfig:
             if spec is not None:
                 defaults = tuple(t for t in defaults if spec.has_object_for(t))
             object.__setattr__(self, "confounders", defaults)
+        else:  # targets given by their names
+            object.__setattr__(self, "confounders", tuple(parse_targets(list(self.confounders))))
         if self.intervene is None:
             object.__setattr__(self, "intervene", DEFAULT_INTERVENTION)
-        elif self.intervene == NO_INTERVENTION and mode.needs_do_intervention:
+        elif self.intervene != NO_INTERVENTION:  # a target given by its name
+            object.__setattr__(self, "intervene", parse_intervention(str(self.intervene)))
+        if self.intervene == NO_INTERVENTION and mode.needs_do_intervention:
             without = ", ".join(n for n in modes.names() if not modes.get(n).needs_do_intervention)
             raise ConfigError(
                 f"--intervene none: a {mode.name} triplet needs a do-intervention "

@@ -17,6 +17,7 @@ import numpy as np
 from cfdata.base.errors import InterventionError
 from cfdata.data import interventions as ivs
 from cfdata.data.interventions import Intervention, InterventionEvent, Scope, Space
+from cfdata.data.targets import OBJECT_KIND
 from cfdata.data.tasks import task_spec
 from cfdata.sim.ranges import ConfounderRange, range_space
 from cfdata.sim.world import FAST_RESET_PERIOD, WorldSpec
@@ -147,9 +148,9 @@ class CausalWorldEnv(gym.Env):
         ``tool_block``), else their names (stacking2's ``tool_block_1``, ``tool_block_2``)."""
         if target not in ivs.OBJECT_TARGETS:
             return (None,)
-        if ivs.OBJECT_KIND[target] == "goal" and self.spec_.goal_object is not None:
+        if OBJECT_KIND[target] == "goal" and self.spec_.goal_object is not None:
             return (self.spec_.goal_object,)
-        names = tuple(b.prefix for b in self.layout.of_kind(ivs.OBJECT_KIND[target]))
+        names = tuple(b.prefix for b in self.layout.of_kind(OBJECT_KIND[target]))
         if names == (ivs.object_of(target),):
             return (None,)
         if not names:

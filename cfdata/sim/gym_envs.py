@@ -1,5 +1,7 @@
-"""The toolkit's environments in gymnasium's registry: ``causalcf/Pushing-v0`` and
-``causalcf/Picking-v0``, :class:`cfdata.sim.env.CausalWorldEnv` (built through cfdata's world spec).
+"""The toolkit's environments in gymnasium's registry, one per task: ``causalcf/Reaching-v0``,
+``causalcf/Pushing-v0``, ``causalcf/Picking-v0``, ``causalcf/PickAndPlace-v0`` and
+``causalcf/Stacking2-v0``, :class:`cfdata.sim.env.CausalWorldEnv` (built through cfdata's world
+spec).
 
 ``gym.make("cfdata.sim.gym_envs:causalcf/Pushing-v0")`` imports this module, which registers them; a
 Minari export names its environment by the same spec, so ``recover_environment()`` rebuilds it.
@@ -9,8 +11,13 @@ from __future__ import annotations
 
 import gymnasium as gym
 
+from cfdata.data.tasks import TASK_NAMES
+
 #: task -> environment id.
-IDS = {"pushing": "causalcf/Pushing-v0", "picking": "causalcf/Picking-v0"}
+IDS = {
+    task: "causalcf/" + "".join(part.capitalize() for part in task.split("_")) + "-v0"
+    for task in TASK_NAMES
+}
 ENTRY_POINT = "cfdata.sim.env:CausalWorldEnv"
 
 

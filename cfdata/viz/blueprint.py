@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from cfdata.data.layout import LAYOUT
+from cfdata.data.layout import LAYOUT, ObservationLayout
 from cfdata.viz.scene import KEY_ORIGIN
 
 ROBOT_NAME = "trifingeredu"  # the URDF's robot name: its meshes lie under ROOT/<name>
@@ -13,7 +13,13 @@ LOOK_AT = (0.0, 0.0, 0.12)
 FIRST_TAB = ("end_effector_positions", "cartesian_position")
 
 
-def blueprint(rrb, scenes: list[tuple[str, str]], plots: list[str], window: int):
+def blueprint(
+    rrb,
+    scenes: list[tuple[str, str]],
+    plots: list[str],
+    window: int,
+    layout: ObservationLayout = LAYOUT,
+):
     """``scenes``: (root entity, title) of each 3D view, side by side. ``plots``: the series
     roots under ``/plots``, e.g. ``tool_block/cartesian_position`` or ``error/z``: variables
     are grouped in one tab set per layout block, anything else gets a view of its own. The
@@ -50,7 +56,7 @@ def blueprint(rrb, scenes: list[tuple[str, str]], plots: list[str], window: int)
             plot_legend=rrb.PlotLegend(visible=False),
         )
 
-    blocks = [b.prefix for b in LAYOUT.blocks]
+    blocks = [b.prefix for b in layout.blocks]
     right = []
     for block in blocks:
         mine = [p for p in plots if p.split("/")[0] == block]

@@ -8,9 +8,12 @@ Entity layout under a scene root ``R`` (``/world`` for one scene):
 
 - ``R/trifingeredu/...``: the TriFinger URDF's meshes; ``R/robot/joints/<joint>``: the joint
   transforms from ``robot.joint_positions``
-- ``P/block``, ``P/goal``: boxes; ``P/tips``: fingertip points, where ``P`` is the track's path
-  (``R`` itself, or ``R/<track>`` when a scene shows several tracks)
-- ``P/trail/block``, ``P/trail/tips``: each window's trajectories as line strips
+- ``P/block``, ``P/goal``: boxes (pushing's, picking's); in the other tasks one entity per
+  shape by its block (``P/tool_block_1``, ``P/goal_60``, ``P/obstacle``; reaching's goals as
+  spheres, :mod:`cfdata.data.shapes`); ``P/tips``: fingertip points, where ``P`` is the track's
+  path (``R`` itself, or ``R/<track>`` when a scene shows several tracks)
+- ``P/trail/block`` (each object's: ``P/trail/tool_block_1``), ``P/trail/tips``: each window's
+  trajectories as line strips
 - ``/plots/<block>/<field>/<track>``: the moving dims of each variable as time series
 """
 
@@ -22,7 +25,8 @@ from importlib.resources import files
 
 import numpy as np
 
-from cfdata.data.layout import JOINT_NAMES, LAYOUT, N_JOINTS
+from cfdata.data.layout import JOINT_NAMES, LAYOUT, N_JOINTS, ObservationLayout
+from cfdata.data.shapes import Shape, shapes
 from cfdata.data.urdf import FLOOR_HEIGHT
 
 #: Colours (RGBA) of the tracks, the same in the 3D view and the plots.
@@ -46,14 +50,15 @@ COLOR_NAMES = {
 URDF_JOINTS = JOINT_NAMES
 assert len(URDF_JOINTS) == N_JOINTS
 
-_BLOCK_POS = LAYOUT.slice("tool_block.cartesian_position")
-_BLOCK_ROT = LAYOUT.slice("tool_block.orientation")
-_BLOCK_SIZE = LAYOUT.slice("tool_block.size")
-_GOAL_POS = LAYOUT.slice("goal_block.cartesian_position")
-_GOAL_ROT = LAYOUT.slice("goal_block.orientation")
-_GOAL_SIZE = LAYOUT.slice("goal_block.size")
-_TIPS = LAYOUT.slice("robot.end_effector_positions")
+_TIPS = LAYOUT.slice("robot.end_effector_positions")  # the robot's block: the same in every task
 _JOINTS = LAYOUT.slice("robot.joint_positions")
+#: The entity names of pushing's (and picking's) block and goal; other shapes keep theirs.
+ENTITY = {"tool_block": "block", "goal_block": "goal"}
+
+
+def entity(shape: Shape) -> str:
+    """A shape's entity name under a track (``block``, ``goal``, ``tool_block_2``)."""
+    return ENTITY.get(shape.name, shape.name)
 
 
 @dataclass(frozen=True)
@@ -61,7 +66,8 @@ class Track:
     """One version of the scene on the timelines.
 
     ``steps`` (M,) int64 global ``step`` of each row; ``raw`` (M, D) float64 observations in
-    physical units; ``windows`` (S, 2) the row range ``[start, stop)`` of each window.
+    physical units; ``windows`` (S, 2) the row range ``[start, stop)`` of each window;
+    ``layout``: the observations' (the recording's).
     """
 
     name: str
@@ -69,10 +75,16 @@ class Track:
     steps: np.ndarray
     raw: np.ndarray
     windows: np.ndarray
+    layout: ObservationLayout = LAYOUT
 
     @classmethod
     def from_windows(
-        cls, name: str, color: tuple, starts: list[int], raws: list[np.ndarray]
+        cls,
+        name: str,
+        color: tuple,
+        starts: list[int],
+        raws: list[np.ndarray],
+        layout: ObservationLayout = LAYOUT,
     ) -> Track:
         """Windows ``raws[i]`` (L_i, D) placed from global step ``starts[i]`` on."""
         lengths = np.array([len(r) for r in raws], dtype=np.int64)
@@ -81,7 +93,8 @@ class Track:
             [s + np.arange(n, dtype=np.int64) for s, n in zip(starts, lengths, strict=True)]
         )
         raw = np.concatenate(raws).astype(np.float64)
-        return cls(name, color, steps, raw, np.stack([stops - lengths, stops], axis=1))
+        windows = np.stack([stops - lengths, stops], axis=1)
+        return cls(name, color, steps, raw, windows, layout)
 
 
 def place(lengths: list[int]) -> tuple[list[int], np.ndarray]:
@@ -156,27 +169,32 @@ def log_robot(rr, rec, root: str, track: Track, dt: float) -> None:
         )
 
 
-def _log_boxes(rr, rec, path: str, track: Track, index: list, fill, pos, rot, size) -> None:
-    """Boxes at ``path`` from the ``pos``, ``rot`` (quaternion) and ``size`` slices of a track."""
-    rec.log(path, rr.Boxes3D.from_fields(colors=[track.color], fill_mode=fill), static=True)
+def _log_shape(rr, rec, path: str, track: Track, index: list, fill, shape: Shape) -> None:
+    """One shape at ``path``, posed and sized by the track: a box, or a sphere (an
+    ellipsoid)."""
     raw = track.raw
+    kind = rr.Boxes3D if shape.geometry == "box" else rr.Ellipsoids3D
+    rec.log(path, kind.from_fields(colors=[track.color], fill_mode=fill), static=True)
     rec.send_columns(
         path,
         indexes=index,
-        columns=rr.Boxes3D.columns(
-            centers=raw[:, pos], quaternions=raw[:, rot], half_sizes=raw[:, size] / 2
+        columns=kind.columns(
+            centers=shape.positions(raw),
+            quaternions=shape.rotations(raw),
+            half_sizes=shape.sizes(raw) / 2,
         ),
     )
 
 
 def log_bodies(rr, rec, path: str, track: Track, dt: float, solid: bool = True) -> None:
-    """Block (solid, or wireframe) and goal (wireframe) boxes and fingertip points under
-    ``path``."""
+    """Every shape of the track's layout under ``path``: objects solid (or wireframe), goals
+    and obstacles wireframe; and the fingertip points."""
     index = time_columns(rr, track.steps, dt)
     wire = rr.components.FillMode.MajorWireframe
     block = rr.components.FillMode.Solid if solid else wire
-    _log_boxes(rr, rec, f"{path}/block", track, index, block, _BLOCK_POS, _BLOCK_ROT, _BLOCK_SIZE)
-    _log_boxes(rr, rec, f"{path}/goal", track, index, wire, _GOAL_POS, _GOAL_ROT, _GOAL_SIZE)
+    for shape in shapes(track.layout):
+        fill = block if shape.kind == "object" else wire
+        _log_shape(rr, rec, f"{path}/{entity(shape)}", track, index, fill, shape)
     rec.log(
         f"{path}/tips", rr.Points3D.from_fields(colors=[track.color], radii=[0.008]), static=True
     )
@@ -190,20 +208,23 @@ def log_bodies(rr, rec, path: str, track: Track, dt: float, solid: bool = True) 
 
 
 def log_trails(rr, rec, path: str, track: Track, dt: float) -> None:
-    """Each window's block and fingertip trajectories under ``path/trail``, shown from the
-    window's first step."""
+    """Each window's object (each block's) and fingertip trajectories under ``path/trail``,
+    shown from the window's first step."""
     raw = track.raw
     w = track.windows
     index = time_columns(rr, track.steps[w[:, 0]], dt)
     path = f"{path}/trail"
-    for name in ("block", "tips"):
+    objects = [s for s in shapes(track.layout) if s.kind == "object"]
+    for name in [*(entity(s) for s in objects), "tips"]:
         rec.log(
             f"{path}/{name}",
             rr.LineStrips3D.from_fields(colors=[track.color], radii=[0.002]),
             static=True,
         )
-    block = [raw[a:b, _BLOCK_POS] for a, b in w]
-    rec.send_columns(f"{path}/block", indexes=index, columns=rr.LineStrips3D.columns(strips=block))
+    for s in objects:
+        strips = [raw[a:b, s.position] for a, b in w]
+        columns = rr.LineStrips3D.columns(strips=strips)
+        rec.send_columns(f"{path}/{entity(s)}", indexes=index, columns=columns)
     tips = [raw[a:b, _TIPS].reshape(b - a, 3, 3)[:, k] for a, b in w for k in range(3)]
     rec.send_columns(
         f"{path}/tips",
@@ -212,8 +233,11 @@ def log_trails(rr, rec, path: str, track: Track, dt: float) -> None:
     )
 
 
-def series_groups(dims: np.ndarray) -> list[tuple[str, np.ndarray]]:
-    """``(variable, indices)`` of every variable with at least one of ``dims`` (D,) bool set.
+def series_groups(
+    dims: np.ndarray, layout: ObservationLayout = LAYOUT
+) -> list[tuple[str, np.ndarray]]:
+    """``(variable, indices)`` of every variable of ``layout`` with at least one of ``dims``
+    (D,) bool set.
 
     Example:
         >>> import numpy as np
@@ -224,8 +248,8 @@ def series_groups(dims: np.ndarray) -> list[tuple[str, np.ndarray]]:
         [('tool_block.cartesian_position', array([33, 34]))]
     """
     out = []
-    for var in LAYOUT.variables:
-        s = LAYOUT.slice(var)
+    for var in layout.variables:
+        s = layout.slice(var)
         idx = np.arange(s.start, s.stop)[dims[s]]
         if len(idx):
             out.append((var, idx))
@@ -246,8 +270,8 @@ def series_path(variable: str, track: str) -> str:
 def log_series(rr, rec, track: Track, dims: np.ndarray, dt: float) -> None:
     """The ``dims`` (D,) bool of ``track`` as time series, one entity per variable."""
     index = time_columns(rr, track.steps, dt)
-    names = LAYOUT.names()
-    for var, idx in series_groups(dims):
+    names = track.layout.names()
+    for var, idx in series_groups(dims, track.layout):
         path = series_path(var, track.name)
         labels = [f"{names[i]} {track.name}" for i in idx]
         rec.log(path, rr.SeriesLines(colors=[track.color] * len(idx), names=labels), static=True)

@@ -87,17 +87,19 @@ def view(cfg: ViewConfig) -> ViewResult:
         picked = rrd.pick(len(items), triplets, limit, "episode", path, seed)
         scenes, starts, gaps, events = _episode_scenes([items[i] for i in picked])
     dims = changing_dims([w for ws in scenes.values() for w in ws])
-    plots = [var.replace(".", "/") for var, _ in scene.series_groups(dims)]
+    lay = recording.layout
+    plots = [var.replace(".", "/") for var, _ in scene.series_groups(dims, lay)]
     window = int(max(np.diff(starts, append=gaps[-1] + 1)))
     roots = [(f"/{name}", name) for name in scenes]
 
     def layout(rrb):
-        return blueprint.blueprint(rrb, roots, plots, window)
+        return blueprint.blueprint(rrb, roots, plots, window, lay)
 
     rid = rrd.recording_id("view", str(path), picked)
     with rrd.rrd_stream(out, rid, layout, force) as (rr, rec):
         for name, raws in scenes.items():
-            track = scene.Track.from_windows(name, COLORS[name], starts, [denorm(w) for w in raws])
+            windows = [denorm(w) for w in raws]
+            track = scene.Track.from_windows(name, COLORS[name], starts, windows, lay)
             root = f"/{name}"
             scene.log_robot(rr, rec, root, track, dt)
             scene.log_bodies(rr, rec, root, track, dt)

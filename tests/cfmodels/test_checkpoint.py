@@ -53,10 +53,17 @@ def test_corrupt_missing_and_foreign_checkpoints_are_refused(model_dir, tmp_path
         checkpoint.load_model(other)
 
 
-def test_a_checkpoint_of_another_layout_is_refused(model_dir, tmp_path):
+def test_a_checkpoint_whose_layout_is_damaged_or_not_its_weights_is_refused(model_dir, tmp_path):
+    from cfdata.data.task_layouts import layout_for
+
     obj = checkpoint.read(model_dir / checkpoint.MODEL_FILE)
     layout = LAYOUT.to_json()
     obj["layout"] = json.dumps({**layout, "dim": 73})
     torch.save(obj, tmp_path / "model.pt")
-    with pytest.raises(CheckpointError, match="another observation layout"):
+    with pytest.raises(CheckpointError, match="does not match the model"):
+        checkpoint.load_model(tmp_path)
+    # a layout that reads but is not the one the weights were trained on (84 values, not 56)
+    obj["layout"] = json.dumps(layout_for("stacking2").to_json())
+    torch.save(obj, tmp_path / "model.pt")
+    with pytest.raises(CheckpointError, match="does not match the model"):
         checkpoint.load_model(tmp_path)

@@ -80,7 +80,7 @@ def test_the_figure_is_written_beside_the_rrd(viz_out):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
 
 
-def test_bad_input_gives_one_line(cf_model, fit_file, plain_file, viz_out, tmp_path):
+def test_bad_input_gives_one_line(stacking2_file, cf_model, fit_file, plain_file, viz_out, tmp_path):
     out = tmp_path / "v.rrd"
     assert "no triplets" in one_line_error(
         invoke("cfmodels", "viz", plain_file, "--model", cf_model, "--out", out)
@@ -96,8 +96,11 @@ def test_bad_input_gives_one_line(cf_model, fit_file, plain_file, viz_out, tmp_p
     obj = torch.load(cf_model / "model.pt", weights_only=True)
     obj["layout"] = json.dumps({**LAYOUT.to_json(), "dim": 73})
     torch.save(obj, other / "model.pt")
-    assert "another observation layout" in one_line_error(
+    assert "does not match the model" in one_line_error(
         invoke("cfmodels", "viz", fit_file, "--model", other, "--out", out)
+    )
+    assert "another observation layout" in one_line_error(
+        invoke("cfmodels", "viz", stacking2_file, "--model", cf_model, "--out", out)
     )
     assert "no such model" in one_line_error(
         invoke("cfmodels", "viz", fit_file, "--model", tmp_path / "none", "--out", out)

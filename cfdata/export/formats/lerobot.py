@@ -56,7 +56,7 @@ from cfdata.base.atomic import PARTIAL_TAG, fresh, swap_folder
 from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
 from cfdata.base.outputs import check_replaceable, mark_written
-from cfdata.data.layout import JOINT_NAMES, LAYOUT
+from cfdata.data.layout import JOINT_NAMES, LAYOUT, ObservationLayout
 from cfdata.data.records import Episode, Role
 from cfdata.export.inputs import PRIVILEGED, open_all, torn_note
 from cfdata.format.reader import Recording
@@ -87,14 +87,15 @@ class ExportResult:
     missing: list[str]
 
 
-def features(action_dim: int) -> dict:
-    """``info.json``'s features: dtype, shape and names of each column of the data files."""
+def features(action_dim: int, layout: ObservationLayout = LAYOUT) -> dict:
+    """``info.json``'s features: dtype, shape and names of each column of the data files
+    (observations of ``layout``)."""
     scalar = {"shape": [1], "names": None}
     return {
         "observation.state": {
             "dtype": "float32",
-            "shape": [LAYOUT.dim],
-            "names": list(LAYOUT.names()),
+            "shape": [layout.dim],
+            "names": list(layout.names()),
         },
         "action": {
             "dtype": "float32",
@@ -251,7 +252,14 @@ def _write_data(columns: dict[str, np.ndarray], frames: _Frames, root: Path) -> 
             ep["data/chunk_index"], ep["data/file_index"] = chunk, file
 
 
-def _write_meta(frames: _Frames, columns: dict, root: Path, fps: float, action_dim: int) -> None:
+def _write_meta(
+    frames: _Frames,
+    columns: dict,
+    root: Path,
+    fps: float,
+    action_dim: int,
+    layout: ObservationLayout = LAYOUT,
+) -> None:
     meta = root / "meta"
     (meta / "episodes/chunk-000").mkdir(parents=True)
     for row in frames.episodes:
@@ -271,7 +279,7 @@ def _write_meta(frames: _Frames, columns: dict, root: Path, fps: float, action_d
         "splits": {"train": f"0:{len(frames.episodes)}"},
         "data_path": DATA_PATH,
         "video_path": None,
-        "features": features(action_dim),
+        "features": features(action_dim, layout),
     }
     jsonfile.write(meta / "info.json", info)
     stats = {}
@@ -336,7 +344,7 @@ def export(files: list[Path], out: Path, force: bool = False, allow_incomplete: 
         partial = fresh(out, PARTIAL_TAG, folder=True)
         try:
             _write_data(columns, frames, partial)
-            _write_meta(frames, columns, partial, fps, action_dim)
+            _write_meta(frames, columns, partial, fps, action_dim, recordings[0].layout)
             (partial / "README.md").write_text("\n".join(card(r) for r in recordings))
             mark_written(partial, "cfdata export")
             swap_folder(partial, out)

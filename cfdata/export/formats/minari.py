@@ -113,11 +113,11 @@ def _described_env(task: str, observation_space, action_space):
     return Described()
 
 
-def spaces(action_dim: int):
+def spaces(action_dim: int, dim: int = LAYOUT.dim):
     # gymnasium: imported where used, not at start-up
     import gymnasium as gym
 
-    observation = gym.spaces.Box(-np.inf, np.inf, (LAYOUT.dim,), np.float32)
+    observation = gym.spaces.Box(-np.inf, np.inf, (dim,), np.float32)
     action = gym.spaces.Box(ACTION_LOW, ACTION_HIGH, (action_dim,), np.float32)
     return observation, action
 
@@ -155,7 +155,8 @@ def _create(partial: Path, dataset_id: str, recordings, episodes, confounders) -
     # gymnasium, minari: imported where used, not at start-up
     import minari
 
-    observation_space, action_space = spaces(recordings[0].header.action_dim or N_JOINTS)
+    first = recordings[0]
+    observation_space, action_space = spaces(first.header.action_dim or N_JOINTS, first.layout.dim)
     with _datasets_path(partial), warnings.catch_warnings():
         # no evaluation env of its own: the recording's is the one to evaluate in
         warnings.filterwarnings("ignore", category=UserWarning, module="minari")

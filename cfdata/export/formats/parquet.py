@@ -6,7 +6,7 @@ polars, pandas, Spark).
 - ``steps.parquet``: one row per observation of every episode (an episode of N actions has N + 1
   rows). ``observation`` is the recorded vector (D,) as the agent saw it (CausalWorld's
   normalisation to [-1, 1]); ``obs.<variable>`` are the same values in physical units, one
-  column per variable of the layout (:data:`cfdata.data.layout.LAYOUT`). ``action``,
+  column per variable of the recording's layout (:mod:`cfdata.data.task_layouts`). ``action``,
   ``reward`` and ``fractional_success`` belong to the action taken at that row and are null on
   an episode's last row. ``terminated`` is always false (CausalWorld episodes end on time only);
   ``truncated`` is true on the row of an episode's last action; ``is_last`` marks its last row.
@@ -55,6 +55,7 @@ from cfdata.data.layout import (
     LAYOUT,
     N_JOINTS,
     WORLD_FRAME,
+    ObservationLayout,
 )
 from cfdata.data.records import Episode
 from cfdata.export.inputs import NORMALISATION, PRIVILEGED, open_all, torn_note
@@ -105,8 +106,14 @@ def _per_action(values: np.ndarray, lengths: np.ndarray, dtype) -> pa.Array:
     return pa.FixedSizeListArray.from_arrays(flat, values.shape[1], mask=pa.array(last))
 
 
-def step_table(name: str, episodes: list[Episode], denorm: Denormaliser, confounders: list[str]):
-    """The ``steps`` rows of one recording's episodes."""
+def step_table(
+    name: str,
+    episodes: list[Episode],
+    denorm: Denormaliser,
+    confounders: list[str],
+    layout: ObservationLayout = LAYOUT,
+):
+    """The ``steps`` rows of one recording's episodes (observations of ``layout``)."""
     lengths = np.array([len(e) for e in episodes], np.int64)
     rows = lengths + 1
     per_row = lambda f: np.repeat(np.array([f(e) for e in episodes]), rows)  # noqa: E731
@@ -137,8 +144,8 @@ def step_table(name: str, episodes: list[Episode], denorm: Denormaliser, confoun
         "is_last": pa.array(is_last),
     }
     raw = denorm(obs)
-    for variable in LAYOUT.variables:
-        values = raw[:, LAYOUT.slice(variable)]
+    for variable in layout.variables:
+        values = raw[:, layout.slice(variable)]
         col = pa.array(values[:, 0]) if values.shape[1] == 1 else _fixed(values, pa.float64())
         columns[f"obs.{variable}"] = col
     for c in confounders:
@@ -234,12 +241,13 @@ def intervention_table(name: str, episodes: Iterable[Episode]) -> pa.Table:
     return pa.table({k: pa.array(v, type=types.get(k)) for k, v in rows.items()})
 
 
-def spaces(action_dim: int) -> dict:
-    """The observation and action spaces of the exported data (gymnasium Box bounds)."""
+def spaces(action_dim: int, dim: int = LAYOUT.dim) -> dict:
+    """The observation (``dim`` values) and action spaces of the exported data (gymnasium Box
+    bounds)."""
     return {
         "observation": {
             "type": "Box",
-            "shape": [LAYOUT.dim],
+            "shape": [dim],
             "dtype": "float32",
             "low": None,
             "high": None,
@@ -259,19 +267,20 @@ def spaces(action_dim: int) -> dict:
 def describe(recordings: list[Recording]) -> dict:
     """``dataset.json``: what a reader of the tables needs to know."""
     first = recordings[0]
+    lay = first.layout
     return {
         "export_version": EXPORT_VERSION,
-        "spaces": spaces(first.header.action_dim or N_JOINTS),
+        "spaces": spaces(first.header.action_dim or N_JOINTS, lay.dim),
         "layout": {
             "variables": [
                 {
                     "name": v,
-                    "slice": [LAYOUT.slice(v).start, LAYOUT.slice(v).stop],
-                    "unit": LAYOUT.units()[v],
+                    "slice": [lay.slice(v).start, lay.slice(v).stop],
+                    "unit": lay.units()[v],
                 }
-                for v in LAYOUT.variables
+                for v in lay.variables
             ],
-            "dim": LAYOUT.dim,
+            "dim": lay.dim,
             "world_frame": WORLD_FRAME,
         },
         "normalisation": NORMALISATION,
@@ -316,7 +325,9 @@ def _write(recordings: list[Recording], confounders: list[str], partial: Path):
         if not episodes:
             continue
         tables["steps"].append(
-            step_table(name, episodes, Denormaliser.from_header(rec.header), confounders)
+            step_table(
+                name, episodes, Denormaliser.from_header(rec.header), confounders, rec.layout
+            )
         )
         by_id = {e.episode: e for e in episodes}
         tables["triplets"].append(triplet_table(name, rec, by_id, confounders))
