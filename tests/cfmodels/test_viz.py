@@ -80,7 +80,9 @@ def test_the_figure_is_written_beside_the_rrd(viz_out):
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 10_000
 
 
-def test_bad_input_gives_one_line(stacking2_file, cf_model, fit_file, plain_file, viz_out, tmp_path):
+def test_bad_input_gives_one_line(
+    stacking2_file, cf_model, fit_file, plain_file, viz_out, tmp_path
+):
     out = tmp_path / "v.rrd"
     assert "no triplets" in one_line_error(
         invoke("cfmodels", "viz", plain_file, "--model", cf_model, "--out", out)
