@@ -1,0 +1,40 @@
+"""``cfdata view`` of the other tasks: every shape of the layout in the 3D scene, posed by the
+recording (reaching's fingertip goals as spheres, stacking2's two blocks and their trails)."""
+
+import numpy as np
+
+from cfdata.data.shapes import shapes
+from cfdata.format.denormalise import Denormaliser
+from cfdata.format.reader import open_recording
+from tests import rrd
+from tests.cli import invoke
+from tests.helpers import make
+
+
+def _view(path, tmp_path):
+    out = tmp_path / "v.rrd"
+    r = invoke("cfdata", "view", path, "--out", out)
+    assert r.exit_code == 0, r.output
+    return rrd.recording(out)
+
+
+def test_reachings_goals_are_spheres_at_the_recorded_positions(tmp_path):
+    path = make(tmp_path, "reach", task="reaching", count=2, horizon=4)
+    store = _view(path, tmp_path)
+    rec = open_recording(path)
+    denorm = Denormaliser.from_header(rec.header)
+    first = denorm(next(rec.triplets()).ab)  # the factual window of the first triplet
+    for s in shapes(rec.layout):
+        _, centers = rrd.column(store, f"/factual/{s.name}", "Ellipsoids3D:centers")
+        np.testing.assert_allclose(centers.iloc[0][0], s.positions(first)[0], atol=1e-6)
+        _, half = rrd.column(store, f"/factual/{s.name}", "Ellipsoids3D:half_sizes")
+        np.testing.assert_allclose(half.iloc[0][0], [0.015] * 3, atol=1e-7)
+
+
+def test_stacking2s_blocks_each_have_a_box_and_a_trail(stacking2_file, tmp_path):
+    store = _view(stacking2_file, tmp_path)
+    for block in ("tool_block_1", "tool_block_2"):
+        _, centers = rrd.column(store, f"/counterfactual/{block}", "Boxes3D:centers")
+        assert len(centers) > 0
+        _, strips = rrd.column(store, f"/counterfactual/trail/{block}", "LineStrips3D:strips")
+        assert len(strips) > 0
