@@ -20,7 +20,7 @@ def _scene(path):
     tf, scene, urdf = [], [], None
     with open(path, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
-        for _, channel, message in reader.iter_messages(topics=[schema.TOPIC_ROBOT_DESCRIPTION]):
+        for _, _, message in reader.iter_messages(topics=[schema.TOPIC_ROBOT_DESCRIPTION]):
             urdf = message.data
         f.seek(0)
         topics = [schema.TOPIC_TF, schema.TOPIC_SCENE]
