@@ -1,4 +1,4 @@
-"""Recording benchmarks (run by hand: python benchmarks/bench_record.py [--quick]).
+"""Recording benchmarks (run by hand: python benchmarks/bench_record.py [--quick] [--task T]).
 
 1. Recording overhead: `record` of plain episodes against bare stepping of the same
    environment with the same actor and the same reset interventions, each side building its
@@ -34,6 +34,7 @@ from common import (  # noqa: E402
     stepping_floor,
 )
 
+from cfdata.data.tasks import TASK_NAMES  # noqa: E402
 from cfdata.format.reader import open_recording  # noqa: E402
 from cfdata.recording.config import RecordConfig  # noqa: E402
 from cfdata.recording.recorder import record  # noqa: E402
@@ -47,6 +48,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
     ap.add_argument("--only", choices=["plain", "triplets", "parallel"], help="one part")
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (fastest of each)")
+    ap.add_argument("--task", default="pushing", choices=TASK_NAMES, help="the task recorded")
     args = ap.parse_args()
     episodes, triplets, parallel = (2, 20, 40) if args.quick else (6, 100, 400)
     torch.set_num_threads(1)
@@ -54,26 +56,29 @@ def main() -> None:
 
     threadpool_limits(1, user_api="blas")  # as in every recording worker: both sides alike
     tmp = Path(tempfile.mkdtemp(prefix="cfdata-bench-"))
-    env, actor = CausalWorldEnv(seed=0), PretrainedActor("pushing")
-    out: dict[str, float] = {}
+    task = args.task
+    env, actor = CausalWorldEnv(task, seed=0), PretrainedActor(task)
+    out: dict = {"task": task}
 
     if args.only in (None, "plain"):
         plain_overhead(env, actor, episodes, tmp, out, args.rounds)
     if args.only in (None, "triplets"):
         triplet_costs(env, actor, triplets, tmp, out, args.rounds)
     if args.only in (None, "parallel"):
-        parallel_speedup(parallel, tmp, out)
-    print(json.dumps({k: round(v, 3) for k, v in out.items()}, indent=2))
+        parallel_speedup(parallel, tmp, out, task)
+    rounded = {k: v if isinstance(v, str) else round(v, 3) for k, v in out.items()}
+    print(json.dumps(rounded, indent=2))
 
 
 def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict, rounds: int) -> None:
     """Both sides build their environment and step the same episodes (``record`` makes its
     own; so does a user's loop); ``own_env=False`` times the bare loop on a ready one, as
     before (the environment's construction, 50-90 ms, then counts against the recorder)."""
-    plain = plain_config(episodes, tmp / "plain.mcap")
+    task = env.task_name
+    plain = plain_config(episodes, tmp / "plain.mcap", task)
 
     own, ready, rec = interleaved_best_of(
-        lambda: bare_plain(None, actor, episodes),
+        lambda: bare_plain(None, actor, episodes, task),
         lambda: bare_plain(env, actor, episodes),
         lambda: record_shard(plain, 0, lambda n: None),
         repeats=rounds,
@@ -86,7 +91,7 @@ def plain_overhead(env, actor, episodes: int, tmp: Path, out: dict, rounds: int)
 
 
 def triplet_costs(env, actor, triplets: int, tmp: Path, out: dict, rounds: int) -> None:
-    cf = RecordConfig(count=triplets, out=tmp / "cf.mcap")
+    cf = RecordConfig(task=env.task_name, count=triplets, out=tmp / "cf.mcap")
     record_shard(cf, 0, lambda n: None)  # the recording the floor steps through
     bare, rec, floor = interleaved_best_of(
         lambda: [bare_triplet(seeded(env), actor, 30) for _ in range(triplets)],
@@ -108,9 +113,9 @@ def triplet_costs(env, actor, triplets: int, tmp: Path, out: dict, rounds: int) 
     out.update({f"profile_{k}_ms_per_triplet": 1000 * v / triplets for k, v in parts.items()})
 
 
-def parallel_speedup(parallel: int, tmp: Path, out: dict) -> None:
-    one = RecordConfig(count=parallel, out=tmp / "p1.mcap")
-    two = RecordConfig(count=parallel, workers=2, out=tmp / "p2.mcap")
+def parallel_speedup(parallel: int, tmp: Path, out: dict, task: str = "pushing") -> None:
+    one = RecordConfig(task=task, count=parallel, out=tmp / "p1.mcap")
+    two = RecordConfig(task=task, count=parallel, workers=2, out=tmp / "p2.mcap")
     t1 = best_of(lambda: record(one, force=True), 1)
     t2 = best_of(lambda: record(two, force=True), 1)
     out["triplets_per_s_1_worker"] = parallel / t1

@@ -55,34 +55,52 @@ def bare_episode(env: CausalWorldEnv, actor: Policy, steps: int, interventions=(
 PLAIN_STEPS = 834
 
 
-def plain_config(episodes: int, out: Path) -> RecordConfig:
-    """The plain recording the overhead benchmarks time: ``episodes`` episodes, a goal drawn at
-    each reset, no confounders."""
+def plain_config(episodes: int, out: Path, task: str = "pushing") -> RecordConfig:
+    """The plain recording the overhead benchmarks time: ``episodes`` episodes of ``task``, a
+    goal drawn at each reset (each goal of the task's), no confounders."""
     # The goal is named although it is plain mode's default: the timed work stays what
     # :func:`bare_plain` does (a goal latched at every reset, on both sides) whatever the default.
     return RecordConfig(
-        mode="plain", count=episodes, out=out, confounders=(), intervene=Target.GOAL_POSE
+        task=task,
+        mode="plain",
+        count=episodes,
+        out=out,
+        confounders=(),
+        intervene=Target.GOAL_POSE,
     )
 
 
-def bare_plain(env: CausalWorldEnv | None, actor: Policy, episodes: int) -> None:
+def draws(env: CausalWorldEnv, targets: tuple[Target, ...]) -> list:
+    """A draw of each target for every object it names in ``env``'s task (as the recorder
+    draws confounders and factual starts), targets the task has no object for left out."""
+    return [
+        env.sample(t, obj=o) for t in targets if env.spec_.has_object_for(t) for o in env.objects(t)
+    ]
+
+
+def bare_plain(
+    env: CausalWorldEnv | None, actor: Policy, episodes: int, task: str = "pushing"
+) -> None:
     """The same episodes as :func:`plain_config`'s, stepped with nothing kept; ``env=None``
-    builds (and closes) the environment, as ``record`` does."""
-    world = CausalWorldEnv(seed=0) if env is None else env
+    builds (and closes) the environment of ``task``, as ``record`` does."""
+    world = CausalWorldEnv(task, seed=0) if env is None else env
     try:
         for _ in range(episodes):
-            bare_episode(seeded(world), actor, PLAIN_STEPS, [world.sample(Target.GOAL_POSE)])
+            world = seeded(world)
+            bare_episode(world, actor, PLAIN_STEPS, draws(world, (Target.GOAL_POSE,)))
     finally:
         if env is None:
             world.close()
 
 
 def bare_triplet(env: CausalWorldEnv, actor: Policy, horizon: int) -> None:
-    """The same simulator work as one default counterfactual triplet, with nothing kept."""
-    conf = [env.sample(Target.BLOCK_MASS), env.sample(Target.FLOOR_FRICTION)]
-    bare_episode(env, actor, horizon - 1, [*conf, env.sample(Target.GOAL_POSE)])
+    """The same simulator work as one default counterfactual triplet, with nothing kept: each
+    block's mass and the floor friction latched with a goal (each of the task's goals), then
+    C with a new goal."""
+    start = draws(env, (Target.BLOCK_MASS, Target.FLOOR_FRICTION, Target.GOAL_POSE))
+    bare_episode(env, actor, horizon - 1, start)
     snap = env.snapshot_start()
-    obs = env.latch(env.sample(Target.GOAL_POSE))
+    obs = env.latch(env.sample(Target.GOAL_POSE, obj=env.objects(Target.GOAL_POSE)[0]))
     for _ in range(horizon - 1):
         obs, *_ = env.step(actor.act(obs))
     env.restore_start(snap)

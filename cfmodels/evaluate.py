@@ -70,6 +70,12 @@ def evaluate(model: CFModel, data: TripletSet, seed: int) -> dict:
     labels = data.labels()
     if labels and len(data) >= 10:
         out["u_probe_r2_cv"] = probe_cv(flat_u(model, data.ab), labels)
+        if model.objects > 1:  # each object's own U (N, H), by its block
+            u = predict.infer_u(model, data.ab)
+            blocks = [b.prefix for b in model.layout.of_kind("object")]
+            out["u_object_probe_r2_cv"] = {
+                name: probe_cv(u[:, k], labels) for k, name in enumerate(blocks[: model.objects])
+            }
     return out
 
 

@@ -41,6 +41,8 @@ class CFModel(nn.Module):
         self, cfg: ModelConfig, stats: Normaliser, layout: ObservationLayout = LAYOUT
     ) -> None:
         super().__init__()
+        if len(stats.mean) != layout.dim:
+            raise ValueError(f"statistics of {len(stats.mean)} values for a layout of {layout.dim}")
         self.cfg = cfg
         self.layout = layout
         self.tok = Tokenizer(layout)

@@ -46,7 +46,7 @@ def summary_lines(m: dict) -> list[str]:
     ):
         if key in m:
             lines.append(f"{key}: " + ", ".join(f"{k} {_f(v)}" for k, v in m[key].items()))
-    for key in ("u_object_probe_r2", "u_object_probe_r2_random_init"):
+    for key in ("u_object_probe_r2", "u_object_probe_r2_random_init", "u_object_probe_r2_cv"):
         for block, r2 in m.get(key, {}).items():
             lines.append(
                 f"{key} from {block}'s U: " + ", ".join(f"{k} {_f(v)}" for k, v in r2.items())

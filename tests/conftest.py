@@ -82,6 +82,13 @@ def cf_model(fit_file, shared_dir) -> Path:
 
 
 @pytest.fixture(scope="session")
+def stacking2_cf_model(stacking2_file, shared_dir) -> Path:
+    """A stacking2 CF model folder (K = 2 blocks)."""
+    out = shared_dir / "cf-model-stacking2"
+    return once(out, lambda: fit_model([stacking2_file], out))
+
+
+@pytest.fixture(scope="session")
 def picking_cf_model(picking_file, shared_dir) -> Path:
     out = shared_dir / "cf-model-picking"
     return once(out, lambda: fit_model([picking_file], out))

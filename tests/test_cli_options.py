@@ -93,9 +93,9 @@ def test_cftrain_options(args, expected, tmp_path):
     [
         ("cfmodels", ["fit", "x.mcap", "--preset", "huge"], "is not one of 'paper', 'default'"),
         ("cfmodels", ["fit", "x.mcap", "--device", "tpu"], "is not one of 'auto', 'cpu', 'cuda'"),
-        ("cfdata", ["record", "--task", "walking"], "is not one of 'pushing', 'picking'"),
-        ("cftrain", ["eval", "--task", "walking"], "is not one of 'pushing', 'picking'"),
-        ("cftrain", ["sac", "--task", "stacking"], "is not one of 'pushing', 'picking'"),
+        ("cfdata", ["record", "--task", "walking"], "is not one of 'reaching', 'pushing'"),
+        ("cftrain", ["eval", "--task", "walking"], "is not one of 'reaching', 'pushing'"),
+        ("cftrain", ["sac", "--task", "stacking"], "is not one of 'reaching', 'pushing'"),
         ("cftrain", ["report", "r", "--metric", "best"], "is not one of"),
         ("cfdata", ["record", "--intervene", "goal_pose,block_pose"], "is not one of 'default'"),
         ("cftrain", ["sac", "--rep-mode", "constnat"], "is not one of 'default', 'constant'"),

@@ -20,8 +20,9 @@ from cftrain.common.episode_reps import EpisodeRep
 
 class NewGoalEveryReset(gym.Wrapper):
     """A new goal drawn from ``space`` with the environment's own generator at every reset (the
-    reference's "goal intervention every reset"), latched into the episode's start beside the
-    interventions an outer wrapper passes in ``options``."""
+    reference's "goal intervention every reset"; every goal of a task with several: reaching's
+    three fingertip goals), latched into the episode's start beside the interventions an outer
+    wrapper passes in ``options``."""
 
     def __init__(self, env: gym.Env, space: Space = Space.A) -> None:
         super().__init__(env)
@@ -30,9 +31,12 @@ class NewGoalEveryReset(gym.Wrapper):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is not None:  # seed the generator before drawing from it
             self.unwrapped.rng = np.random.default_rng(seed)
-        goal = self.unwrapped.sample(Target.GOAL_POSE, self.space)
+        env = self.unwrapped
+        goals = [
+            env.sample(Target.GOAL_POSE, self.space, obj=o) for o in env.objects(Target.GOAL_POSE)
+        ]
         given = list((options or {}).get("interventions", []))
-        return self.env.reset(options={**(options or {}), "interventions": [*given, goal]})
+        return self.env.reset(options={**(options or {}), "interventions": [*given, *goals]})
 
 
 class LatchedConfounders(gym.Wrapper):
@@ -53,14 +57,19 @@ class LatchedConfounders(gym.Wrapper):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         if seed is not None:
             self.unwrapped.rng = np.random.default_rng(seed)
-        for _ in range(1000):
-            drawn = [self.unwrapped.sample(r.target, Space.RANGE) for r in self.ranges]
-            self.values = {iv.target.value: iv.value for iv in drawn}
+        env = self.unwrapped
+        for _ in range(1000):  # each object's where the task has several (stacking2's blocks)
+            drawn = [
+                env.sample(r.target, Space.RANGE, obj=o)
+                for r in self.ranges
+                for o in env.objects(r.target)
+            ]
+            self.values = {iv.label: iv.value for iv in drawn}
             if self.exclude is None or not self.exclude(self.values):
                 break
         given = list((options or {}).get("interventions", []))
         obs, info = self.env.reset(options={**(options or {}), "interventions": [*drawn, *given]})
-        applied = {r.target.value: self.unwrapped.applied_value(r.target) for r in self.ranges}
+        applied = {iv.label: env.applied_value(iv.target, iv.obj) for iv in drawn}
         return obs, {**info, "confounders": applied}
 
 
@@ -68,8 +77,9 @@ class ResidualAction(gym.Wrapper):
     """A residual policy over a base actor: the agent's action r in [-1, 1]^9 becomes the
     action :class:`cftrain.common.agent.Residual` of ``form`` sends (``torque``: r moves the
     torque the controller asks for by ``alpha r`` times the cap; ``target``:
-    ``clip(base(o) + alpha * r, -1, 1)``), with ``o`` the observation's first ``LAYOUT.dim``
-    values (the raw observation, whatever representation an inner wrapper appended).
+    ``clip(base(o) + alpha * r, -1, 1)``), with ``o`` the observation's first ``layout.dim``
+    values (the raw observation of the task, whatever representation an inner wrapper
+    appended).
 
     With r = 0 the episode is the base actor's (exactly, in the ``target`` form; in the
     ``torque`` form its torque on each step's first sub-step): the warm start that lets SAC
@@ -80,6 +90,7 @@ class ResidualAction(gym.Wrapper):
     def __init__(self, env: gym.Env, base: Policy, alpha: float, form: str = "target") -> None:
         super().__init__(env)
         self.residual = Residual(base, float(alpha), form)
+        self.dim = getattr(env.unwrapped, "layout", LAYOUT).dim
         self._obs: np.ndarray | None = None
 
     def reset(self, **kwargs):
@@ -93,7 +104,7 @@ class ResidualAction(gym.Wrapper):
         return out
 
     def combine(self, obs: np.ndarray, action: np.ndarray) -> np.ndarray:
-        raw = np.asarray(obs[: LAYOUT.dim], np.float32)
+        raw = np.asarray(obs[: self.dim], np.float32)
         return self.residual.combine(raw, np.asarray(action, np.float32))
 
 

@@ -16,7 +16,7 @@ import numpy as np
 
 from cfdata.base import jsonfile
 from cfdata.base.errors import CfdataError, ConfigError
-from cfdata.data.layout import LAYOUT
+from cfdata.data.tasks import task_spec
 from cfdata.recording.config import EPISODE_STEPS
 from cfdata.recording.seeds import item_seed
 from cfdata.sim.actors import PretrainedActor
@@ -116,14 +116,15 @@ def evaluate_policy(policy: Policy, cfg: EvalConfig) -> dict:
     return {name: evaluate_protocol(policy, cfg, name) for name in cfg.protocols}
 
 
-def _agent(checkpoint: Path, width: int, trust_pickle: bool = False):
+def _agent(checkpoint: Path, width: int, task: str, trust_pickle: bool = False):
 
     # nothing unpickled unless trust_pickle
     model = load_agent(checkpoint / "sac.zip", trust_pickle=trust_pickle, device="cpu")
-    if model.observation_space.shape[0] != LAYOUT.dim + width:
+    dim = task_spec(task).layout.dim
+    if model.observation_space.shape[0] != dim + width:
         raise ConfigError(
             f"{checkpoint}: the agent reads {model.observation_space.shape[0]} values, the "
-            f"observation and representation give {LAYOUT.dim + width}"
+            f"{task} observation and representation give {dim + width}"
         )
     return model
 
@@ -155,7 +156,7 @@ def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: b
         constant = load_array(checkpoint / "rep.npy").astype(np.float32)
     pool = arm.pool(run_of(checkpoint), cfg, rep)
     parts = arm.agent_parts(cfg, rep, seed, pool, constant)
-    model = _agent(checkpoint, parts.width, trust_pickle)
+    model = _agent(checkpoint, parts.width, cfg.task, trust_pickle)
     agent = AgentPolicy(model, parts.constant, episode_rep=parts.episode_rep, residual=residual)
     return agent, rep
 

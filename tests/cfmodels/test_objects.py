@@ -17,7 +17,6 @@ from cfmodels.network import InteractionNetwork
 from cfmodels.normaliser import Normaliser
 from tests import rrd
 from tests.cli import invoke
-from tests.helpers import fit_model
 
 STACKING = layout_for("stacking2")
 T, N = 6, 4
@@ -106,16 +105,8 @@ def test_one_object_fast_paths_give_the_general_forms_result(task):
     torch.testing.assert_close(pred, want, atol=1e-5, rtol=1e-5)
 
 
-@pytest.fixture(scope="module")
-def stacking_model(stacking2_file, shared_dir):
-    from tests.helpers import once
-
-    out = shared_dir / "cf-model-stacking2"
-    return once(out, lambda: fit_model([stacking2_file], out))
-
-
-def test_a_stacking2_fit_probes_each_blocks_u_for_each_mass(stacking_model):
-    metrics = json.loads((stacking_model / "metrics.json").read_text())
+def test_a_stacking2_fit_probes_each_blocks_u_for_each_mass(stacking2_cf_model):
+    metrics = json.loads((stacking2_cf_model / "metrics.json").read_text())
     labels = {"tool_block_1.block_mass", "tool_block_2.block_mass", "floor_friction"}
     for key in ("u_object_probe_r2", "u_object_probe_r2_random_init"):
         assert set(metrics[key]) == {"tool_block_1", "tool_block_2"}
@@ -126,10 +117,10 @@ def test_a_stacking2_fit_probes_each_blocks_u_for_each_mass(stacking_model):
 
 
 def test_viz_shows_both_blocks_predicted_against_the_truth(
-    stacking_model, stacking2_file, tmp_path
+    stacking2_cf_model, stacking2_file, tmp_path
 ):
     out = tmp_path / "s.rrd"
-    r = invoke("cfmodels", "viz", stacking2_file, "--model", stacking_model, "--out", out)
+    r = invoke("cfmodels", "viz", stacking2_file, "--model", stacking2_cf_model, "--out", out)
     assert r.exit_code == 0, r.output
     store = rrd.recording(out)
     rec = open_recording(stacking2_file)

@@ -19,7 +19,7 @@ def test_tasks_reports_the_papers_reward_weights():
 FAST = ["--steps", "60", "--learning-starts", "30", "--batch-size", "8", "--checkpoint-every", "30"]
 
 
-def test_sac_trains_and_refuses_bad_input(cf_model, picking_cf_model, tmp_path):
+def test_sac_trains_and_refuses_bad_input(cf_model, picking_cf_model, stacking2_cf_model, tmp_path):
     run = tmp_path / "run"
     r = CliRunner().invoke(app, ["sac", "--out", str(run), *FAST])
     assert r.exit_code == 0, r.output
@@ -46,8 +46,11 @@ def test_sac_trains_and_refuses_bad_input(cf_model, picking_cf_model, tmp_path):
     obj = torch.load(cf_model / "model.pt", weights_only=True)
     obj["layout"] = json.dumps({"variables": [], "dim": 73})
     torch.save(obj, wrong / "model.pt")
-    assert "another observation layout" in fails(
+    assert "does not match the model" in fails(
         "--variant", "cf-intervene", "--cf-model", str(wrong)
+    )
+    assert "another observation layout" in fails(
+        "--variant", "transfer", "--cf-model", str(stacking2_cf_model)
     )
     assert not (tmp_path / "bad").exists()
     r = CliRunner().invoke(app, ["sac", "--variant", "sideways"])
