@@ -5,6 +5,10 @@ once) against a batch-1, one-time-step-at-a-time loop of the same modules (the r
 way), both on recorded default triplets (T = 30), one CPU thread, timed in interleaved rounds
 (the best of each; the batch-1 loop over 32 triplets a round). Target: at least 20x. Also the
 cost of loading the triplets: decoding the MCAP file against the memory-mapped cache.
+
+``--objects``: instead, the default preset's training triplets per second on stacking2 (K = 2
+blocks: two tokens, the interaction network over every pair, no fused one-object rollout)
+against pushing (K = 1), the same number of recorded triplets each, in interleaved rounds.
 """
 
 from __future__ import annotations
@@ -67,10 +71,14 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--batch", type=int, default=64)
     ap.add_argument("--rounds", type=int, default=5, help="interleaved rounds (best of each)")
+    ap.add_argument("--objects", action="store_true", help="stacking2 (K = 2) against pushing")
     args = ap.parse_args()
     torch.set_num_threads(1)
     tmp = Path(tempfile.mkdtemp(prefix="cfmodels-bench-"))
     n = 128 if args.quick else 512
+    if args.objects:
+        objects(tmp, n, args)
+        return
     path = record(RecordConfig(count=n, workers=2, seed=0, out=tmp / "cf.mcap"))
     t = time.perf_counter()
     dataset.load(path, tmp / "cache")
@@ -104,6 +112,28 @@ def main() -> None:
             indent=2,
         )
     )
+
+
+def objects(tmp: Path, n: int, args) -> None:
+    """Default-preset training triplets/s, stacking2 (K = 2) against pushing (K = 1)."""
+    sets = {}
+    for task in ("pushing", "stacking2"):
+        cfg = RecordConfig(task=task, count=n, workers=2, seed=0, out=tmp / f"{task}.mcap")
+        sets[task] = dataset.load(record(cfg), tmp / "cache")
+    default = preset("default")
+    one, two = interleaved_best_rate(
+        lambda: vectorised(default, sets["pushing"], args.batch),
+        lambda: vectorised(default, sets["stacking2"], args.batch),
+        rounds=args.rounds,
+    )
+    out = {
+        "triplets": n,
+        "horizon": sets["pushing"].horizon,
+        f"k1_pushing_batch{args.batch}_triplets_per_s": round(one, 1),
+        f"k2_stacking2_batch{args.batch}_triplets_per_s": round(two, 1),
+        "k2_over_k1": round(two / one, 3),
+    }
+    print(json.dumps(out, indent=2))
 
 
 if __name__ == "__main__":
