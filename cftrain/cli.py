@@ -31,20 +31,30 @@ def _root(version: Annotated[bool, shell.version_option("cftrain")] = False) -> 
 
 @app.command()
 def tasks(as_json: Annotated[bool, typer.Option("--json", help="print JSON")] = False) -> None:
-    """The supported tasks with the paper's dense reward weights and frame skip."""
+    """The supported tasks: dense reward weights (and where they come from), frame skip,
+    observation width, objects and pretrained actor."""
     from cfdata.data.tasks import SKIP_FRAME, TASKS
 
     rows = {
-        name: {"dense_reward_weights": list(t.dense_reward_weights), "skip_frame": SKIP_FRAME}
+        name: {
+            "dense_reward_weights": list(t.dense_reward_weights),
+            "weights_from": t.weights_from,
+            "skip_frame": SKIP_FRAME,
+            "observation_dim": t.layout.dim,
+            "objects": t.layout.objects,
+            "pretrained_actor": t.pretrained_actor,
+        }
         for name, t in TASKS.items()
     }
     if as_json:
         typer.echo(json.dumps(rows))
         return
-    for name, row in rows.items():
-        weights = row["dense_reward_weights"]
-        skip = row["skip_frame"]
-        typer.echo(f"{name}: dense reward weights {weights}, skip_frame {skip}")
+    for name, r in rows.items():
+        typer.echo(
+            f"{name}: dense reward weights {r['dense_reward_weights']} ({r['weights_from']}), "
+            f"skip_frame {r['skip_frame']}, {r['observation_dim']} observation values, "
+            f"{r['objects']} object token(s), actor {r['pretrained_actor']}"
+        )
 
 
 @app.command()

@@ -24,6 +24,8 @@ class TaskSpec:
     #: The object a goal intervention moves, where it is not the layout's goals: stacking2's
     #: ``goal_tower`` (both goal blocks, one on the other; CausalWorld has no pose of each).
     goal_object: str | None = None
+    #: Where the dense reward weights come from.
+    weights_from: str = "CausalWorld's default"
 
     @property
     def layout(self) -> ObservationLayout:
@@ -42,9 +44,14 @@ class TaskSpec:
 
 TASKS = {
     "reaching": TaskSpec("reaching", (100000.0, 0.0, 0.0, 0.0), "reaching_ppo_curr1.zip"),
-    "pushing": TaskSpec("pushing", (750.0, 250.0, 0.0), "pushing_ppo_curr1.zip"),
+    "pushing": TaskSpec(
+        "pushing", (750.0, 250.0, 0.0), "pushing_ppo_curr1.zip", weights_from="the paper's"
+    ),
     "picking": TaskSpec(
-        "picking", (250.0, 0.0, 125.0, 0.0, 750.0, 0.0, 0.0, 0.005), "picking_ppo_curr1.zip"
+        "picking",
+        (250.0, 0.0, 125.0, 0.0, 750.0, 0.0, 0.0, 0.005),
+        "picking_ppo_curr1.zip",
+        weights_from="the paper's",
     ),
     "pick_and_place": TaskSpec(
         "pick_and_place", (750.0, 50.0, 250.0, 0.0, 0.005), "pick_and_place_ppo_curr0.zip"
