@@ -11,6 +11,8 @@ from typing import TYPE_CHECKING
 
 _EXPORTS = {
     "LAYOUT": "cfdata.data.layout",
+    "ObservationLayout": "cfdata.data.layout",
+    "layout_for": "cfdata.data.task_layouts",
     "CfdataError": "cfdata.base.errors",
     "RecordingError": "cfdata.base.errors",
     "Intervention": "cfdata.data.interventions",
@@ -38,6 +40,7 @@ __all__ = [
     "Intervention",
     "InterventionEvent",
     "LAYOUT",
+    "ObservationLayout",
     "Policy",
     "RecordConfig",
     "Recording",
@@ -49,6 +52,7 @@ __all__ = [
     "Triplet",
     "TripletLink",
     "WorldSpec",
+    "layout_for",
     "open_dataset",
     "open_recording",
     "record",
@@ -57,8 +61,9 @@ __all__ = [
 if TYPE_CHECKING:
     from cfdata.base.errors import CfdataError, RecordingError
     from cfdata.data.interventions import Intervention, InterventionEvent, Scope, Space, Target
-    from cfdata.data.layout import LAYOUT
+    from cfdata.data.layout import LAYOUT, ObservationLayout
     from cfdata.data.records import Episode, Role, Triplet, TripletLink
+    from cfdata.data.task_layouts import layout_for
     from cfdata.datasets.dataset import Dataset
     from cfdata.datasets.sources import open_dataset
     from cfdata.format.reader import Recording, open_recording

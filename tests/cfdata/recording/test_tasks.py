@@ -90,3 +90,18 @@ def test_a_stacking2_do_intervention_changes_one_blocks_mass_in_c(tmp_path):
         np.testing.assert_array_equal(t.ab[0], t.c)  # mass is not observed: one start
         done.add(iv.obj)
     assert done == {"tool_block_1", "tool_block_2"}  # the block is drawn per triplet
+
+
+@pytest.mark.parametrize("task", ["stacking2", "pick_and_place"])
+def test_a_block_pose_do_intervention_moves_that_block_only(task, tmp_path):
+    path = make(tmp_path, f"{task}-pose", task=task, count=3, horizon=4, intervene="block_pose")
+    rec = open_recording(path)
+    assert validate(rec).ok  # A and C differ only on the moved block's pose
+    lay = rec.layout
+    for t in rec.triplets():
+        moved = t.intervention.intervention.object_name
+        pos = lay.slice(f"{moved}.cartesian_position")
+        assert np.abs(t.ab[0, pos] - t.c[pos]).max() > 1e-3
+        for other in (b.prefix for b in lay.of_kind("object") if b.prefix != moved):
+            kept = lay.slice(f"{other}.cartesian_position")
+            np.testing.assert_array_equal(t.ab[0, kept], t.c[kept])
