@@ -118,7 +118,7 @@ def _decode(path: Path, key: str) -> pa.Table:
         "task": rec.task,
         "mode": rec.mode,
         "factual": str(config.get("factual", "")),
-        "layout": json.dumps(rec.header.observation_layout),
+        "layout": json.dumps(rec.layout.to_json()),  # a record without blocks: pushing's
         "horizon": str(t),
         "source": str(path),
     }

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import json
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from cfdata.base.errors import RecordingNotFoundError
+from cfdata.data.layout import ObservationLayout
 from cfdata.datasets import sources
 from cfmodels import cache
 from cfmodels.errors import DatasetError
@@ -86,12 +88,22 @@ def _joined(parts: list[cache.TripletArrays], key: str) -> str:
     return "+".join(dict.fromkeys(p.meta[key] for p in parts))
 
 
+def _layout_record(meta: dict[str, str]) -> str:
+    """A cached recording's layout record in today's form (its blocks named)."""
+    try:
+        return json.dumps(ObservationLayout.from_json(json.loads(meta["layout"])).to_json())
+    except (ValueError, TypeError, KeyError) as exc:
+        raise DatasetError(f"{meta.get('source')}: its observation layout ({exc})") from None
+
+
 def load(
     patterns: list[str | Path], cache_dir: Path | None = None, allow_incomplete: bool = False
 ) -> TripletSet:
     """Every triplet of the matching recordings, through the columnar cache (recordings whose
     writer did not finish only with ``allow_incomplete``)."""
     parts = [cache.load(f, cache_dir, allow_incomplete) for f in expand(patterns)]
+    for p in parts:  # entries cached before layouts named their blocks hold pushing's as it was
+        p.meta["layout"] = _layout_record(p.meta)
     task = _same(parts, "task", "tasks")
     layout = _same(parts, "layout", "observation layouts")
     _same(parts, "horizon", "horizons (--horizon)")

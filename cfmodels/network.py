@@ -64,6 +64,12 @@ class InteractionNetwork(nn.Module):
             h = F.linear(x, self._pair_weight(), self.edge[0].bias)
             messages = self.edge[1:](h)  # the mean over one sender is that sender
             return self.node(torch.cat([x, messages], dim=-1))
+        return self.pairwise(x)
+
+    def pairwise(self, x: torch.Tensor) -> torch.Tensor:
+        """The general form, for any K: every ordered pair through the edge MLP, the mean over
+        senders. x (..., K, d_in) -> (..., K, hidden)."""
+        k = x.shape[-2]
         senders = x.unsqueeze(-3).expand(*x.shape[:-2], k, k, x.shape[-1])  # [..., i, j] = x_j
         receivers = x.unsqueeze(-2).expand_as(senders)  # [..., i, j] = x_i
         messages = self.edge(torch.cat([senders, receivers], dim=-1)).mean(dim=-2)

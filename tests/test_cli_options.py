@@ -8,6 +8,9 @@ from cfmodels.cli import app as cfmodels_app
 from cftrain.cli import app as cftrain_app
 from tests.cli import one_line_error
 
+#: What a --task error names: every task.
+FIVE_TASKS = "is not one of 'reaching', 'pushing', 'picking', 'pick_and_place', 'stacking2'"
+
 
 @pytest.mark.parametrize(
     "args,expected",
@@ -93,9 +96,9 @@ def test_cftrain_options(args, expected, tmp_path):
     [
         ("cfmodels", ["fit", "x.mcap", "--preset", "huge"], "is not one of 'paper', 'default'"),
         ("cfmodels", ["fit", "x.mcap", "--device", "tpu"], "is not one of 'auto', 'cpu', 'cuda'"),
-        ("cfdata", ["record", "--task", "walking"], "is not one of 'reaching', 'pushing'"),
-        ("cftrain", ["eval", "--task", "walking"], "is not one of 'reaching', 'pushing'"),
-        ("cftrain", ["sac", "--task", "stacking"], "is not one of 'reaching', 'pushing'"),
+        ("cfdata", ["record", "--task", "walking"], FIVE_TASKS),
+        ("cftrain", ["eval", "--task", "walking"], FIVE_TASKS),
+        ("cftrain", ["sac", "--task", "stacking"], FIVE_TASKS),
         ("cftrain", ["report", "r", "--metric", "best"], "is not one of"),
         ("cfdata", ["record", "--intervene", "goal_pose,block_pose"], "is not one of 'default'"),
         ("cftrain", ["sac", "--rep-mode", "constnat"], "is not one of 'default', 'constant'"),
@@ -126,3 +129,24 @@ def test_version(tool):
 
     r = subprocess.run([sys.executable, "-m", tool, "--version"], capture_output=True, text=True)
     assert r.returncode == 0 and r.stdout.strip() == f"{tool} {version('causalcf')}"
+
+
+def test_every_task_option_offers_the_five_tasks():
+    import typer
+
+    from cfdata.data.tasks import TASK_NAMES
+
+    found = []
+    for app in (cfdata_app, cfmodels_app, cftrain_app):
+        group = typer.main.get_command(app)
+        for name, command in group.commands.items():
+            for param in command.params:
+                if param.name != "task":
+                    continue
+                found.append(name)
+                choices = getattr(param.type, "choices", None)
+                if choices is not None:
+                    assert tuple(choices) == TASK_NAMES, name
+                else:  # a free string, checked by the command: its help names them
+                    assert all(t in param.help for t in TASK_NAMES), name
+    assert {"record", "sac", "eval", "layout"} <= set(found)

@@ -45,3 +45,8 @@ class OutputError(CfdataError):
 class ViewerError(CfdataError):
     """The Rerun viewer ``--serve`` runs did not start, or stopped while serving (its last
     message says why)."""
+
+
+class TargetNotInSpaceError(InterventionError, ConfigError):
+    """The task's intervention spaces have no bounds for a target (stacking2's block sizes):
+    no draw can succeed, so it is never retried."""

@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from cfdata.base.errors import InterventionError
+from cfdata.base.errors import InterventionError, TargetNotInSpaceError
 from cfdata.data.targets import (
     DEFAULT_OBJECT,
     OBJECT_TARGETS,
@@ -148,7 +148,9 @@ def bounds(target: Target, space: dict, obj: str | None = None) -> tuple[np.ndar
         lo, hi = np.minimum(lo, hi), np.maximum(lo, hi)
     except KeyError:
         on = "" if obj is None else f" of {obj}"
-        raise InterventionError(f"{target}{on} cannot be intervened on in this task") from None
+        raise TargetNotInSpaceError(
+            f"{target}{on} cannot be intervened on in this task (its spaces do not vary it)"
+        ) from None
     return np.atleast_1d(lo), np.atleast_1d(hi)
 
 

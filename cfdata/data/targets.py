@@ -37,6 +37,20 @@ OBJECT_TARGETS = frozenset(DEFAULT_OBJECT)
 OBJECT_KIND = {t: ("goal" if t.value.startswith("goal") else "object") for t in DEFAULT_OBJECT}
 
 
+def labelled(values: dict[str, tuple[float, ...]], target: Target) -> list[tuple[float, ...]]:
+    """The values of ``target`` among values keyed by intervention label, in their order: one
+    for ``block_mass`` in pushing, each block's (``tool_block_1.block_mass``, ...) in stacking2.
+
+    Example:
+        >>> from cfdata.data.targets import labelled
+        >>> from cfdata.data.targets import Target
+        >>> labelled({"tool_block_1.block_mass": (0.02,), "floor_friction": (0.4,),
+        ...           "tool_block_2.block_mass": (0.03,)}, Target.BLOCK_MASS)
+        [(0.02,), (0.03,)]
+    """
+    return [v for k, v in values.items() if k.rpartition(".")[2] == target.value]
+
+
 class Scope(StrEnum):
     """``start``: latched into the episode start. ``step``: applied at step ``t`` mid-episode."""
 

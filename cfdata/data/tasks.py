@@ -1,9 +1,9 @@
 """The CausalWorld tasks this toolkit supports and their settings.
 
 Every CausalWorld task that ships a pretrained actor (``causal_world/assets/baseline_actors``).
-Dense reward weights: the paper's for pushing (its third term, the block's orientation, off) and
-picking; CausalWorld's own defaults for reaching, pick_and_place and stacking2, which the paper
-does not train on.
+Dense reward weights: the paper's code's for pushing (CausalWorld's default with its third term
+off) and picking (CausalWorld's default); CausalWorld's own defaults for reaching,
+pick_and_place and stacking2, which the paper does not train on.
 """
 
 from __future__ import annotations
@@ -45,13 +45,13 @@ class TaskSpec:
 TASKS = {
     "reaching": TaskSpec("reaching", (100000.0, 0.0, 0.0, 0.0), "reaching_ppo_curr1.zip"),
     "pushing": TaskSpec(
-        "pushing", (750.0, 250.0, 0.0), "pushing_ppo_curr1.zip", weights_from="the paper's"
+        "pushing", (750.0, 250.0, 0.0), "pushing_ppo_curr1.zip", weights_from="the paper's code"
     ),
     "picking": TaskSpec(
         "picking",
         (250.0, 0.0, 125.0, 0.0, 750.0, 0.0, 0.0, 0.005),
         "picking_ppo_curr1.zip",
-        weights_from="the paper's",
+        weights_from="the paper's code: CausalWorld's default",
     ),
     "pick_and_place": TaskSpec(
         "pick_and_place", (750.0, 50.0, 250.0, 0.0, 0.005), "pick_and_place_ppo_curr0.zip"

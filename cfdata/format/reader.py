@@ -235,9 +235,7 @@ class Recording:
     def summary(self) -> dict:
         """Counts and identity of the recording (what ``cfdata info --json`` prints)."""
         episodes = list(self.episodes())
-        per_target = Counter(
-            e.intervention.target.value for ep in episodes for e in ep.interventions
-        )
+        per_target = Counter(e.intervention.label for ep in episodes for e in ep.interventions)
         return {
             "path": str(self.path),
             "schema_version": self.header.schema_version,

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from cfdata.base.errors import InterventionError
-from cfdata.data.interventions import Intervention, Scope, Target
+from cfdata.base.errors import InterventionError, TargetNotInSpaceError
+from cfdata.data.interventions import Intervention, Scope, Space, Target, bounds
 from cfdata.data.records import Episode, Role
 from cfdata.recording import modes
 from cfdata.recording.config import RecordConfig
@@ -37,6 +37,19 @@ class ItemGenerator:
             self.actor.rng = np.random.default_rng(item_seed(self.cfg.seed, index, 1))
         return modes.get(self.cfg.mode).item(self, index, seed)
 
+    def check_targets(self) -> None:
+        """Every target the recording draws has bounds in the task's spaces for each of its
+        objects (:class:`~cfdata.base.errors.TargetNotInSpaceError` otherwise: stacking2's
+        spaces do not vary block sizes), checked before anything is recorded."""
+        cfg, env = self.cfg, self.env
+        drawn = {t: cfg.space for t in cfg.confounders}
+        for t in (*cfg.factual.start_targets, *([cfg.do_target] if cfg.do_target else [])):
+            drawn[t] = cfg.intervene_space
+        for target, space in drawn.items():
+            sp = Space.RANGE if target in env.ranges else space
+            for obj in env.objects(target):
+                bounds(target, env.space_dict(sp), obj)
+
     # -- what the modes build with ------------------------------------------------------------
     def confounders(self) -> list[Intervention]:
         """Each confounder drawn for every object it can name (stacking2: each block's mass)."""
@@ -59,6 +72,8 @@ class ItemGenerator:
         for _ in range(self.cfg.max_attempts):
             try:
                 return attempt()
+            except TargetNotInSpaceError:
+                raise  # no draw can succeed
             except InterventionError:
                 continue
         raise InterventionError(f"no feasible {what} in {self.cfg.max_attempts} draws")

@@ -106,6 +106,7 @@ def _record_shard(
     if torch is not None:
         torch.set_num_threads(1)
     gen = ItemGenerator(cfg, env, actor)
+    gen.check_targets()  # before any file is made
     path = shard_paths(cfg)[shard]
     low, high, normalised = env.observation_bounds()
     with RecordingWriter(path, header(cfg, env, shard), Denormaliser(low, high, normalised)) as w:

@@ -111,7 +111,31 @@ def _check_triplets(rec: Recording, report: Report) -> None:
                 report.problems.append(
                     f"triplet {t.index}: A and C differ by {diff:.3g} outside the intervened dims"
                 )
+            report.problems.extend(f"triplet {t.index}: {p}" for p in _do_problems(rec, t))
     report.checked["triplets"] = n
+
+
+def _do_problems(rec: Recording, t) -> list[str]:
+    """A same-start triplet's do-intervention as C's recorded simulator state holds it: its
+    value there, and for a block's mass (never observed) every other block's mass as in A."""
+    event = t.intervention
+    iv = event.intervention
+    a = rec.episode(t.factual_episode).initial_state
+    c = rec.episode(t.counterfactual_episode).initial_state
+    out = []
+    held = _simulated(iv.label, c)
+    if held is not None and not np.allclose(held, event.value_after, rtol=0, atol=1e-6):
+        out.append(
+            f"the do-intervention {iv.label} is {held} in C's start, recorded {event.value_after}"
+        )
+    if iv.target is Target.BLOCK_MASS:
+        for block in rec.layout.of_kind("object"):
+            if block.prefix == iv.object_name:
+                continue
+            name = f"{block.prefix}.{Target.BLOCK_MASS.value}"
+            if _simulated(name, a) != _simulated(name, c):
+                out.append(f"{name} differs between A and C; the do-intervention is on {iv.obj}")
+    return out
 
 
 def _simulated(name: str, state: dict) -> tuple[float, ...] | None:

@@ -158,11 +158,22 @@ class CausalWorldEnv(gym.Env):
         return names
 
     def resolve(self, iv: Intervention) -> Intervention:
-        """``iv`` with its object named where the task has no object of the default name."""
-        if iv.obj is not None or iv.target not in ivs.OBJECT_TARGETS:
+        """``iv`` with its object named where the task has no object of the default name (and
+        the default name left out where it is the task's one object); an object the task does
+        not have raises."""
+        if iv.target not in ivs.OBJECT_TARGETS:
             return iv
-        first = self.objects(iv.target)[0]
-        return iv if first is None else dataclasses.replace(iv, obj=first)
+        objects = self.objects(iv.target)
+        if iv.obj is None:
+            return iv if objects[0] is None else dataclasses.replace(iv, obj=objects[0])
+        if objects == (None,) and iv.obj == ivs.object_of(iv.target):
+            return dataclasses.replace(iv, obj=None)
+        if iv.obj not in objects:
+            known = [ivs.object_of(iv.target, o) for o in objects]
+            raise InterventionError(
+                f"{iv.label}: task {self.task_name} has no {iv.obj}; its objects: {known}"
+            )
+        return iv
 
     def sample(
         self,
@@ -328,7 +339,8 @@ class CausalWorldEnv(gym.Env):
         held = self.physical_value(target, obj)
         if not np.allclose(held, stored, rtol=0, atol=1e-9):
             raise InterventionError(
-                f"CausalWorld stores {target}={list(stored)} but pybullet holds {list(held)}"
+                f"CausalWorld stores {target}{'' if obj is None else ' of ' + obj}={list(stored)} "
+                f"but pybullet holds {list(held)}"
             )
         return held
 

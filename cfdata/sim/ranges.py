@@ -104,11 +104,14 @@ def ranges_option(help: str):
 
 
 def range_space(base: dict, ranges: Iterable[ConfounderRange]) -> dict:
-    """A CausalWorld-style space dict: ``base`` with the ranged targets' bounds replaced."""
+    """A CausalWorld-style space dict: ``base`` with the ranged targets' bounds replaced (a
+    block mass range for every tool block: stacking2's two)."""
     out = copy.deepcopy(base)
+    blocks = [k for k in base if k.startswith("tool_block")] or ["tool_block"]
     for r in ranges:
         if r.target is Target.BLOCK_MASS:
-            out.setdefault("tool_block", {})["mass"] = [r.low, r.high]
+            for name in blocks:
+                out.setdefault(name, {})["mass"] = [r.low, r.high]
         else:
             out[r.target.value] = [r.low, r.high]
     return out

@@ -102,9 +102,10 @@ def pick(
 
 
 def describe(ev: InterventionEvent) -> str:
-    """``do(goal_pose = 0.05, 0.02, 0.03)`` (with ``refused`` when it was)."""
+    """``do(goal_pose = 0.05, 0.02, 0.03)`` (with ``refused`` when it was); the object named
+    where the task has several (``do(tool_block_2.block_mass = 0.03)``)."""
     iv = ev.intervention
-    text = f"do({iv.target.value} = {', '.join(f'{v:.4g}' for v in iv.value)})"
+    text = f"do({iv.label} = {', '.join(f'{v:.4g}' for v in iv.value)})"
     return text if ev.accepted else text + " refused"
 
 

@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 
 from cfdata.base.errors import ConfigError
 from cfdata.base.options import DEVICES, option
+from cfdata.data.targets import labelled
 from cfdata.data.tasks import TASK_NAMES, task_spec
 from cfdata.sim.ranges import ConfounderRange, parse_ranges, ranges_option
 from cftrain.common import representations
@@ -234,9 +235,10 @@ class TrainConfig:
         )
 
     def excluded(self, values: dict[str, tuple[float, ...]]) -> bool:
-        """True for confounder values inside the held-out corner (never trained on)."""
+        """True for confounder values inside the held-out corner (never trained on): every
+        value of each cornered target inside it (each block's mass in stacking2)."""
         return bool(self.heldout_corner) and all(
-            r.contains(values[r.target.value][0]) for r in self.heldout_corner
+            r.contains(v[0]) for r in self.heldout_corner for v in labelled(values, r.target)
         )
 
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 from cfdata.base.errors import ConfigError
 from cfdata.base.options import option
+from cfdata.data.targets import labelled
 from cfdata.sim.ranges import ConfounderRange, parse_ranges
 
 
@@ -21,8 +22,9 @@ class ConfounderProtocol:
     exclude: tuple[ConfounderRange, ...] = ()
 
     def excluded(self, values: dict[str, tuple[float, ...]]) -> bool:
+        """Every value of each excluded target inside its range (each block's, stacking2)."""
         return bool(self.exclude) and all(
-            r.contains(values[r.target.value][0]) for r in self.exclude
+            r.contains(v[0]) for r in self.exclude for v in labelled(values, r.target)
         )
 
     @classmethod

@@ -81,20 +81,25 @@ def test_the_network_is_the_mean_over_every_sender_self_included():
     torch.testing.assert_close(net(x), torch.stack(want, 1))
 
 
+@pytest.mark.parametrize("cfg", [PAPER, DEFAULT], ids=["paper", "default"])
 @pytest.mark.parametrize("task", ["pushing", "reaching", "pick_and_place"])
-def test_one_object_fast_paths_give_the_general_forms_result(task):
+def test_one_object_fast_paths_give_the_general_forms_result(task, cfg):
     """K = 1: the identity tokenizer, the one-pair matmul, U's share computed once and the
-    fused rollout give what the general gather and the step-by-step loop give."""
+    fused rollout give what the general gather, the pairwise network over every sender and the
+    step-by-step loop give."""
     layout = layout_for(task)
     windows = _windows(layout)
-    fast = _model(DEFAULT, layout, windows)
+    fast = _model(cfg, layout, windows)
     assert fast.tok.identity and fast.objects == 1
-    general = _model(DEFAULT, layout, windows)
+    general = _model(cfg, layout, windows)
     general.tok.identity = False
+    for net in general.modules():
+        if isinstance(net, InteractionNetwork):
+            net.forward = net.pairwise  # not the one-pair matmul
     ab, c, _ = (torch.as_tensor(a) for a in windows)
     with torch.no_grad():
         want_u = general.encode(ab)
-        x, h = general.normalise(c), c.new_zeros(N, DEFAULT.model.hidden)
+        x, h = general.normalise(c), c.new_zeros(N, cfg.model.hidden)
         steps = []
         for _ in range(T - 1):
             x, h = general.step(x, want_u, h)  # the pairwise network, U's share each step
@@ -119,19 +124,53 @@ def test_a_stacking2_fit_probes_each_blocks_u_for_each_mass(stacking2_cf_model):
 def test_viz_shows_both_blocks_predicted_against_the_truth(
     stacking2_cf_model, stacking2_file, tmp_path
 ):
+    from cfmodels import checkpoint, predict
+
     out = tmp_path / "s.rrd"
     r = invoke("cfmodels", "viz", stacking2_file, "--model", stacking2_cf_model, "--out", out)
     assert r.exit_code == 0, r.output
     store = rrd.recording(out)
     rec = open_recording(stacking2_file)
     denorm = Denormaliser.from_header(rec.header)
-    first = next(rec.triplets())
-    for block in ("tool_block_1", "tool_block_2"):
+    ts = list(rec.triplets())  # 12, all shown (the limit is 20), in order
+    model = checkpoint.load_model(stacking2_cf_model).model
+    c = np.stack([t.c for t in ts])
+    pred = predict.rollout(model, c, predict.infer_u(model, np.stack([t.ab for t in ts])), T - 1)
+    truth = np.concatenate([denorm(np.concatenate([t.c[None], t.d])) for t in ts])
+    rows = [np.concatenate([ci[None], p]) for ci, p in zip(c, pred, strict=True)]
+    predicted = np.concatenate([denorm(r) for r in rows])
+    for block in ("tool_block_1", "tool_block_2", "goal_block_1", "goal_block_2"):
         pos = STACKING.slice(f"{block}.cartesian_position")
-        _, truth = rrd.column(store, f"/world/truth/{block}", "Boxes3D:centers")
-        np.testing.assert_allclose(truth.iloc[0][0], denorm(first.c[None])[0, pos], atol=1e-6)
-        _, predicted = rrd.column(store, f"/world/prediction/{block}", "Boxes3D:centers")
-        assert len(predicted) == len(truth)
-    for goal in ("goal_block_1", "goal_block_2"):
-        _, size = rrd.column(store, f"/world/truth/{goal}", "Boxes3D:half_sizes")
-        assert len(size)
+        for track, want in (("truth", truth), ("prediction", predicted)):
+            _, centers = rrd.column(store, f"/world/{track}/{block}", "Boxes3D:centers")
+            got = np.stack([row[0] for row in centers])
+            np.testing.assert_allclose(got, want[:, pos], atol=1e-5)
+    moved = STACKING.slice("tool_block_1.cartesian_position")
+    assert not np.allclose(truth[:, moved], predicted[:, moved])  # the model is not the truth
+
+
+def test_each_blocks_probe_reads_that_blocks_own_u(monkeypatch):
+    """U built so that block k's U holds block k's mass only: each block's probe finds its own
+    mass and not the other's (the probes index U by the block's token)."""
+    from types import SimpleNamespace
+
+    from cfmodels import evaluate
+
+    rng = np.random.default_rng(0)
+    n = 200
+    masses = rng.uniform(0.015, 0.045, size=(2, n))
+    u = rng.normal(size=(n, 2, 8)) * 0.001
+    u[:, 0, 0] += masses[0]
+    u[:, 1, 3] += masses[1]
+    monkeypatch.setattr(evaluate.predict, "infer_u", lambda model, ab: u[ab[:, 0, 0].astype(int)])
+    ab = np.arange(n, dtype=np.float32)[:, None, None] * np.ones((1, 2, 1), np.float32)
+    labels = {"tool_block_1.block_mass": masses[0], "tool_block_2.block_mass": masses[1]}
+    train, test = (SimpleNamespace(ab=ab[s]) for s in (slice(0, 150), slice(150, n)))
+    lt = {k: v[:150] for k, v in labels.items()}
+    lv = {k: v[150:] for k, v in labels.items()}
+    model = SimpleNamespace(objects=2, layout=STACKING)
+    r2 = evaluate.object_probes(model, train, lt, test, lv)
+    assert r2["tool_block_1"]["tool_block_1.block_mass"] > 0.9
+    assert r2["tool_block_1"]["tool_block_2.block_mass"] < 0.2
+    assert r2["tool_block_2"]["tool_block_2.block_mass"] > 0.9
+    assert r2["tool_block_2"]["tool_block_1.block_mass"] < 0.2

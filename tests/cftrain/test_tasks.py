@@ -2,6 +2,7 @@
 representation of 2 H values), its evaluation on a protocol, and each task's reward weights as
 CausalWorld builds them."""
 
+import inspect
 import json
 
 import numpy as np
@@ -20,9 +21,14 @@ def test_each_task_is_built_with_its_dense_reward_weights(task):
     world = WorldSpec(task).build()
     try:
         built = np.asarray(world.get_task()._task_params["dense_reward_weights"], float)
+        generator = type(world.get_task())
     finally:
         world.close()
     np.testing.assert_array_equal(built, task_spec(task).dense_reward_weights)
+    # the weights said to be CausalWorld's are its task generator's own default
+    default = inspect.signature(generator.__init__).parameters["dense_reward_weights"].default
+    same = np.array_equal(np.asarray(default, float), task_spec(task).dense_reward_weights)
+    assert same == ("CausalWorld's default" in task_spec(task).weights_from)
 
 
 def test_tasks_lists_the_five_tasks_with_their_observations():

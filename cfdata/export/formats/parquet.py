@@ -210,6 +210,7 @@ def intervention_table(name: str, episodes: Iterable[Episode]) -> pa.Table:
             "event",
             "episode_step",
             "target",
+            "object",
             "scope",
             "space",
             "value",
@@ -227,6 +228,7 @@ def intervention_table(name: str, episodes: Iterable[Episode]) -> pa.Table:
                 "event": k,
                 "episode_step": ev.episode_step,
                 "target": iv.target.value,
+                "object": iv.obj,
                 "scope": iv.scope.value,
                 "space": iv.space.value,
                 "value": list(iv.value),
@@ -237,7 +239,7 @@ def intervention_table(name: str, episodes: Iterable[Episode]) -> pa.Table:
             for key, v in values.items():
                 rows[key].append(v)
     lists = pa.list_(pa.float64())
-    types = {"value": lists, "value_before": lists, "value_after": lists}
+    types = {"value": lists, "value_before": lists, "value_after": lists, "object": pa.string()}
     return pa.table({k: pa.array(v, type=types.get(k)) for k, v in rows.items()})
 
 

@@ -6,6 +6,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from cfdata.base.errors import ConfigError
+from cfdata.data.targets import Target, labelled
+from cfdata.data.tasks import task_spec
 from cfdata.sim.ranges import ConfounderRange
 from cftrain.common.episode_reps import Encoder
 from cftrain.common.representations.base import Representation
@@ -21,9 +24,11 @@ class OracleRep:
 
     privileged = True
 
-    def __init__(self, ranges: tuple[ConfounderRange, ...]) -> None:
+    def __init__(self, ranges: tuple[ConfounderRange, ...], objects: int = 1) -> None:
         self.ranges = ranges
-        self.width = len(ranges)
+        #: values per range: a block mass range has one per block (stacking2: 2)
+        self.counts = [objects if r.target is Target.BLOCK_MASS else 1 for r in ranges]
+        self.width = sum(self.counts)
         self.current = np.zeros(self.width, np.float32)
         self.clipped = 0
 
@@ -32,7 +37,13 @@ class OracleRep:
 
     def reset(self, obs: np.ndarray, info: dict) -> np.ndarray:
         values = info["confounders"]
-        raw = np.array([r.normalise(values[r.target.value][0]) for r in self.ranges])
+        raw = []
+        for r, n in zip(self.ranges, self.counts, strict=True):
+            got = labelled(values, r.target)
+            if len(got) != n:
+                raise ConfigError(f"the oracle reads {n} values of {r.target}, got {len(got)}")
+            raw += [r.normalise(v[0]) for v in got]
+        raw = np.array(raw)
         self.current = np.clip(raw, -1.0, 1.0).astype(np.float32)
         self.clipped += bool((np.abs(raw) > 1.0 + 1e-9).any())
         return self.current
@@ -48,7 +59,7 @@ class Oracle(Representation):
     needs_confounder_range = True
 
     def episode_rep(self, cfg, rep, seed, pool) -> OracleRep:
-        return OracleRep(cfg.confounder_range)
+        return OracleRep(cfg.confounder_range, task_spec(cfg.task).layout.objects)
 
 
 ARM = Oracle()

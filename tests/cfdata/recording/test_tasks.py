@@ -105,3 +105,42 @@ def test_a_block_pose_do_intervention_moves_that_block_only(task, tmp_path):
         for other in (b.prefix for b in lay.of_kind("object") if b.prefix != moved):
             kept = lay.slice(f"{other}.cartesian_position")
             np.testing.assert_array_equal(t.ab[0, kept], t.c[kept])
+
+
+def test_validate_finds_a_mass_do_intervention_that_c_does_not_hold(tmp_path):
+    import copy
+    from dataclasses import replace
+
+    from cfdata.recording.validate import _do_problems
+
+    path = make(
+        tmp_path,
+        "tamper",
+        task="stacking2",
+        count=1,
+        horizon=4,
+        intervene="block_mass",
+        confounders=(Target.FLOOR_FRICTION,),
+    )
+    rec = open_recording(path)
+    t = next(rec.triplets())
+    assert _do_problems(rec, t) == []
+    done = t.intervention.intervention.obj
+    other = {"tool_block_1": "tool_block_2", "tool_block_2": "tool_block_1"}[done]
+    c = rec.episode(t.counterfactual_episode)
+
+    class Tampered:
+        layout = rec.layout
+
+        def __init__(self, block):
+            self.state = copy.deepcopy(c.initial_state)
+            self.state[block]["mass"] += 0.01
+
+        def episode(self, i):
+            ep = rec.episode(i)
+            return replace(ep, initial_state=self.state) if i == c.episode else ep
+
+    (problem,) = _do_problems(Tampered(other), t)
+    assert f"{other}.block_mass differs between A and C" in problem
+    (problem,) = _do_problems(Tampered(done), t)
+    assert f"{done}.block_mass is" in problem and "in C's start" in problem

@@ -27,7 +27,8 @@ def test_each_task_steps_with_its_pretrained_actor(task):
         assert obs.shape == (task_spec(task).layout.dim,) and obs.dtype == np.float32
         r = rollout(env, PretrainedActor(task), obs, 5)
         assert r.observations.shape == (6, env.layout.dim)
-        assert np.abs(np.diff(r.observations, axis=0)).max() > 0  # the robot moved
+        q = env.layout.slice("robot.joint_positions")
+        assert np.abs(r.observations[-1, q] - r.observations[0, q]).max() > 1e-3  # it moved
     finally:
         env.close()
 
@@ -56,6 +57,7 @@ def test_an_intervention_without_an_object_is_on_the_tasks_first(stacking):
 
 def test_stacking2s_goal_is_its_tower_and_moves_both_goal_blocks(stacking):
     lay = stacking.layout
+    before, _ = stacking.reset(options={"interventions": []})
     tower = Intervention(Target.GOAL_POSE, (0.08, 1.0, 0.065, 0.3))
     obs, _ = stacking.reset(options={"interventions": [tower]})
     (event,) = stacking.events
@@ -66,7 +68,9 @@ def test_stacking2s_goal_is_its_tower_and_moves_both_goal_blocks(stacking):
     high = np.asarray(variables["goal_block_2"]["cylindrical_position"])
     assert np.allclose(low[:2], [0.08, 1.0], atol=1e-6) and np.allclose(high[:2], low[:2])
     assert np.isclose(low[2], 0.065 / 2) and np.isclose(high[2], 0.065 * 3 / 2)
-    assert obs[lay.slice("goal_block_2.cartesian_position")][2] != 0  # the observation moved too
+    for goal in ("goal_block_1", "goal_block_2"):  # both goals moved in the observation too
+        s = lay.slice(f"{goal}.cartesian_position")
+        assert np.abs(obs[s] - before[s]).max() > 1e-3
 
 
 def test_a_pose_on_one_block_moves_that_block_only(stacking):
