@@ -33,8 +33,17 @@ def test_reachings_goals_are_spheres_at_the_recorded_positions(tmp_path):
 
 def test_stacking2s_blocks_each_have_a_box_and_a_trail(stacking2_file, tmp_path):
     store = _view(stacking2_file, tmp_path)
-    for block in ("tool_block_1", "tool_block_2"):
-        _, centers = rrd.column(store, f"/counterfactual/{block}", "Boxes3D:centers")
-        assert len(centers) > 0
-        _, strips = rrd.column(store, f"/counterfactual/trail/{block}", "LineStrips3D:strips")
-        assert len(strips) > 0
+    rec = open_recording(stacking2_file)
+    denorm = Denormaliser.from_header(rec.header)
+    windows = [denorm(np.concatenate([t.c[None], t.d])) for t in rec.triplets()]  # all 12
+    for s in shapes(rec.layout):
+        _, centers = rrd.column(store, f"/counterfactual/{s.name}", "Boxes3D:centers")
+        got = np.stack([row[0] for row in centers])
+        np.testing.assert_allclose(got, np.concatenate(windows)[:, s.position], atol=1e-6)
+        if s.kind != "object":
+            continue
+        _, strips = rrd.column(store, f"/counterfactual/trail/{s.name}", "LineStrips3D:strips")
+        np.testing.assert_allclose(
+            np.stack(strips.iloc[0][0]), windows[0][:, s.position], atol=1e-6
+        )
+        assert len(strips) == len(windows)  # one trail a window
