@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # The CF model on stacking2 and pick_and_place, as docs/cf-model.md reports it: a training
 # recording (seed 1) and a fresh one (seed 2) per task, the default and paper presets fitted on
-# the first (one thread each, two fits at a time) and evaluated on the second. Resumable: a
+# the first (one thread each, two fits at a time) and evaluated on the second; the default
+# preset again at fit seeds 1 and 2 (split, initialisation and batch order). Resumable: a
 # step whose output exists is skipped. Usage: scripts/cf_tasks.sh [OUT] (default runs/tasks).
 set -euo pipefail
 out=${1:-runs/tasks}
@@ -15,9 +16,10 @@ for task in stacking2 pick_and_place; do
       --out "$out/$task-seed$seed.mcap"
   done
 done
-fit() {  # task preset
-  local dir="$out/fit-$1-$2"
-  [ -e "$dir/metrics.json" ] || cfmodels fit "$out/$1-seed1"-*.mcap --preset "$2" --seed 0 \
+fit() {  # task preset [fit seed]
+  local seed=${3:-0}
+  local dir="$out/fit-$1-$2$([ "$seed" = 0 ] || echo "-seed$seed")"
+  [ -e "$dir/metrics.json" ] || cfmodels fit "$out/$1-seed1"-*.mcap --preset "$2" --seed "$seed" \
     --out "$dir" $([ -d "$dir" ] && echo --resume) > "$dir.log" 2>&1
   [ -e "$dir/eval-seed2.json" ] || cfmodels eval --model "$dir" "$out/$1-seed2"-*.mcap --json \
     > "$dir/eval-seed2.json"
@@ -25,5 +27,10 @@ fit() {  # task preset
 for preset in default paper; do
   fit stacking2 "$preset" &
   fit pick_and_place "$preset" &
+  wait
+done
+for task in stacking2 pick_and_place; do  # the default preset at two more fit seeds
+  fit "$task" default 1 &
+  fit "$task" default 2 &
   wait
 done
