@@ -21,6 +21,7 @@ MODES = {
         "intervene": Target.GOAL_POSE,
         "episode_steps": 20,
     },
+    "stacking2-plain": {"mode": "plain", "task": "stacking2", "episode_steps": 20},
 }
 
 
@@ -63,3 +64,33 @@ def test_canonical_triplets_latch_without_a_single_feasibility_check(tmp_path, m
     monkeypatch.setattr(CausalWorldEnv, "unchecked", False)
     record(RecordConfig(**{**cfg.__dict__, "out": tmp_path / "d.mcap"}).validate())
     assert len(calls) >= 3 * 3  # the reference path: at least three checked latches a triplet
+
+
+@pytest.mark.parametrize("factual", [Factual.SAMPLED, Factual.SAMPLED_ALL])
+def test_stacking2_latched_unchecked_steps_as_set_starting_state_does(
+    factual, tmp_path, monkeypatch
+):
+    """Each block's mass below the check, stacking2's goal tower (a task-level variable) through
+    CausalWorld's checked call in both: the same observations, actions and rewards bit for bit;
+    the recorded simulator states and intervention values agree to 1e-12 (the tower's stored
+    quaternion takes one more save and restore, before the masses, on the checked path: its last
+    digit can differ)."""
+    import numpy as np
+
+    from cfdata.format.reader import open_recording
+
+    cfg = RecordConfig(
+        task="stacking2", count=3, horizon=8, seed=11, start_time=1.8e9, factual=factual
+    ).validate()
+    got = {}
+    for unchecked in (True, False):
+        monkeypatch.setattr(CausalWorldEnv, "unchecked", unchecked)
+        (path,) = record(RecordConfig(**{**cfg.__dict__, "out": tmp_path / f"{unchecked}.mcap"}))
+        got[unchecked] = list(open_recording(path).episodes())
+    for a, b in zip(got[True], got[False], strict=True):
+        for field in ("observations", "actions", "rewards"):
+            np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
+        assert a.confounders == b.confounders
+        for x, y in zip(a.interventions, b.interventions, strict=True):
+            assert x.intervention == y.intervention and x.accepted == y.accepted
+            np.testing.assert_allclose(x.value_after, y.value_after, rtol=0, atol=1e-12)
