@@ -37,7 +37,13 @@ class ConfounderProtocol:
         if not re.fullmatch(r"[A-Za-z0-9_.-]+", name) or name.startswith("."):
             raise ConfigError(f"protocol name {name!r}: use letters, digits, '-', '_' and '.'")
         ranges, _, exclude = rest.partition("!")
-        return cls(name, parse_ranges(ranges), parse_ranges(exclude))
+        drawn, excluded = parse_ranges(ranges), parse_ranges(exclude)
+        outside = [str(r) for r in excluded if r.target not in {d.target for d in drawn}]
+        if outside:
+            raise ConfigError(
+                f"protocol {name}: an excluded range of no drawn confounder: {outside}"
+            )
+        return cls(name, drawn, excluded)
 
     def to_json(self) -> dict:
         return {"ranges": [str(r) for r in self.ranges], "exclude": [str(r) for r in self.exclude]}

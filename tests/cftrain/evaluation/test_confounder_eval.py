@@ -119,3 +119,18 @@ def test_the_evaluation_shows_no_input_outside_what_training_showed():
     evaluate_confounders(longer, (protocol,), 1, steps=80)
     assert trained[0] - 1e-6 <= min(matched.times) and max(matched.times) <= trained[1] + 1e-6
     assert min(longer.times) < trained[0] - 0.01  # a longer episode leaves the trained range
+
+
+def test_a_protocol_excluding_a_confounder_it_does_not_draw_is_refused():
+    import pytest
+
+    from cfdata.base.errors import ConfigError
+
+    drawn = ConfounderProtocol.parse("in@block_mass=0.015:0.4!block_mass=0.3:0.4")
+    assert drawn.excluded({"block_mass": (0.35,)}) and not drawn.excluded({"block_mass": (0.2,)})
+    # stacking2's labels: excluded only when every block's mass is inside
+    both = {"tool_block_1.block_mass": (0.35,), "tool_block_2.block_mass": (0.31,)}
+    assert drawn.excluded(both)
+    assert not drawn.excluded({**both, "tool_block_2.block_mass": (0.2,)})
+    with pytest.raises(ConfigError, match="no drawn confounder"):
+        ConfounderProtocol.parse("in@block_mass=0.015:0.4!floor_friction=0.3:0.4")
