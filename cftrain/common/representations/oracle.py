@@ -16,7 +16,8 @@ from cftrain.common.representations.base import Representation
 
 class OracleRep:
     """The episode's true confounder values (``info["confounders"]``), normalised over the
-    training ``ranges`` and clipped to [-1, 1]: (len(ranges),). PRIVILEGED.
+    training ``ranges`` and clipped to [-1, 1]: one value per range, a block mass range one per
+    block (stacking2: 2), (width,). PRIVILEGED.
 
     A value outside the training ranges is shown as the nearest end of its range, never as an
     input the agent never saw; ``clipped`` counts the episodes where that happened.
