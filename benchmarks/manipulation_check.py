@@ -4,8 +4,9 @@ run by ``benchmarks/voi_map.py --import-episodes``), on the pretrained actor's s
     python benchmarks/manipulation_check.py --tasks pushing    # about 3 min on one core
 
 Per cell, the pretrained actor is rolled out on the map's seeded episodes (its own states, the
-horizon of the map); on those states every knob value of every part without changed fractions is
-compared with the actor (``cftrain.common.manipulation.changed_fractions``: a strike knob counts the
+horizon of the map) once per knob value of every part without changed fractions, and at every
+step the knob's torques are probed on the actor's state over every sub-step
+(``cftrain.common.manipulation.TorqueWatch`` with ``on="reference"``: a strike knob counts the
 steps from the episode's start). Each part gets ``changed`` (value -> per-episode fractions) and
 ``changed_on``; a part that has them is skipped, so a killed run resumes. The actor's scores on
 these rollouts are checked against the part's reference scores (the same episodes, so the same
@@ -35,23 +36,25 @@ sys.path.insert(0, str(Path(__file__).parent))
 ON = "the pretrained actor's states"
 
 
-def actor_states(task: str, protocol, seeds: list[int], horizon: int) -> tuple[list, list]:
-    """The pretrained actor's observations (T, D) and scores on each seeded episode."""
+def on_actor_states(task: str, protocol, seeds: list[int], horizon: int, policies: dict):
+    """The pretrained actor's scores on each seeded episode, and each policy's changed fractions
+    against it on the actor's own states (name -> per-episode fractions)."""
     from cfdata.sim.actors import PretrainedActor
-    from cfdata.sim.rollout import rollout
-    from cftrain.evaluation.confounder_eval import EpisodeWorld
+    from cftrain.common.manipulation import TorqueWatch
+    from cftrain.evaluation.confounder_eval import EpisodeWorld, run_episode
 
     world, actor = EpisodeWorld(protocol, task), PretrainedActor(task)
-    states, scores = [], []
+    scores, changed = [], {}
     try:
-        for s in seeds:
-            obs, _ = world.reset(s)
-            r = rollout(world.env.unwrapped, actor, obs, horizon)
-            states.append(r.observations[: len(r.actions)])
-            scores.append(float(np.mean(r.fractional_success)))
+        scores = [run_episode(world, actor, s, steps=horizon)["full_integrated"] for s in seeds]
+        for name, policy in policies.items():
+            watch = TorqueWatch(policy, actor, on="reference")
+            for s in seeds:
+                run_episode(world, watch, s, steps=horizon)
+            changed[name] = watch.fractions()
     finally:
         world.close()
-    return states, scores
+    return scores, changed
 
 
 def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) -> list[str]:
@@ -61,7 +64,6 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
     from cfdata.sim.actors import PretrainedActor
     from cftrain.common.agent import RandomResidual
     from cftrain.common.knobs import KnobActor
-    from cftrain.common.manipulation import changed_fractions
 
     s = SETTINGS[task]
     protocol = s.grid.protocols()[index]
@@ -71,33 +73,35 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
     if not todo and len(have) == len(RESIDUAL_FORMS):
         return []
     seeds = episode_seeds(args.seed, index, episodes(task, args.episodes, False))
-    states, scores = actor_states(world_task(task), protocol, seeds, s.horizon)
+    base = PretrainedActor(world_task(task))
+    knobs = {
+        (kind, f"{kind}={v:g}"): KnobActor(base, kind, v)
+        for kind in todo
+        for v in s.knobs[kind]
+        if not is_actor(kind, v)
+    }
+    earlier = _read(agents).get("changed") or {}
+    randoms = [
+        RandomResidual(base, RESIDUAL_ALPHA[form], seed=index, form=form) for form in RESIDUAL_FORMS
+    ]
+    new_randoms = {r.name: r for r in randoms if r.name not in earlier}
+    policies = {name: k for (_, name), k in knobs.items()} | new_randoms
+    scores, changed = on_actor_states(world_task(task), protocol, seeds, s.horizon, policies)
     reference = _read(part_path(folder, task, protocol.name, "reference"))
     # an imported reference holds its scores to 4 decimals
     if "scores" in reference and not np.allclose(
         reference["scores"]["pretrained"], scores, atol=5e-5
     ):
         raise SystemExit(f"{task}/{protocol.name}: the actor's rollouts differ from the reference")
-    base = PretrainedActor(world_task(task))
     for kind in todo:
         path = part_path(folder, task, protocol.name, kind)
         part = _read(path)
-        part["changed"] = {
-            f"{kind}={v:g}": changed_fractions(KnobActor(base, kind, v), base, states)
-            for v in s.knobs[kind]
-            if not is_actor(kind, v)
-        }
+        part["changed"] = {name: changed[name] for (k, name) in knobs if k == kind}
         part["changed_on"] = ON
         jsonfile.write(path, part)
-    earlier = _read(agents).get("changed") or {}
-    randoms = [
-        RandomResidual(base, RESIDUAL_ALPHA[form], seed=index, form=form) for form in RESIDUAL_FORMS
-    ]
-    if any(r.name not in earlier for r in randoms):  # each residual form, with a random agent
-        changed = {
-            r.name: earlier.get(r.name) or changed_fractions(r, base, states) for r in randoms
-        }
-        jsonfile.write(agents, {"changed": changed, "changed_on": ON, "seeds": seeds})
+    if new_randoms:  # each residual form, with a random agent
+        merged = {r.name: earlier.get(r.name) or changed[r.name] for r in randoms}
+        jsonfile.write(agents, {"changed": merged, "changed_on": ON, "seeds": seeds})
         todo.append("agents")
     return todo
 

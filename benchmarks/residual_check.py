@@ -9,7 +9,9 @@ horizons and seeded episodes), the pretrained actor and each residual form with 
 (``cftrain.common.agent.Residual``, r = 0 on every step) are scored on the same episodes. The
 ``target`` form at r = 0 sends the actor's own action (its scores equal the actor's); the
 ``torque`` form holds the actor's joint error to two saturation errors, which leaves its torque on
-the step's first sub-step as it was but can lower it on the step's later sub-steps. Writes
+the step's first sub-step as it was but can lower it on the step's later sub-steps (the
+manipulation check, exact over every sub-step, measures it); the ``substep`` form at r = 0 is the
+actor bit for bit (tested). Writes
 ``OUT/residual-check.json``: per task the paired difference zero-torque-residual minus actor (mean,
 95% interval over episodes, the share of episodes whose scores differ by more than 1e-4) and the
 torque form's changed fraction at r = 0 on its own states.
@@ -49,6 +51,10 @@ class _Zero:
     def reference(self):
         return self.residual.base
 
+    @property
+    def hook(self):
+        return self.residual.hook
+
     def act(self, obs: np.ndarray) -> np.ndarray:
         return self.residual.combine(obs, np.zeros(9, np.float32))
 
@@ -59,7 +65,7 @@ def check_task(task: str, episodes: int, seed: int) -> dict:
     from cfdata.sim.actors import PretrainedActor
     from cftrain.analysis.stats import summary
     from cftrain.common.agent import Residual
-    from cftrain.common.manipulation import TorqueWatch, check
+    from cftrain.common.manipulation import TorqueWatch
     from cftrain.evaluation.confounder_eval import EpisodeWorld, run_episode
 
     s = SETTINGS[task]
@@ -83,7 +89,7 @@ def check_task(task: str, episodes: int, seed: int) -> dict:
         "difference": float(diff.mean()),
         "ci95": stats["ci95"],
         "differ_share": float(np.mean(np.abs(diff) > 1e-4)),
-        **{k: v for k, v in check(zero.fractions()).items() if k != "changed_per_episode"},
+        **{k: v for k, v in zero.summary().items() if not k.endswith("_per_episode")},
     }
 
 
@@ -114,7 +120,7 @@ def trained(args: argparse.Namespace) -> dict:
         [e["full_integrated"] for e in jsonfile.read(actor_path)["in-range"]["episodes"]]
     )
     out["actor"] = float(actor.mean())
-    for form in ("torque", "target"):
+    for form in ("substep", "torque", "target"):
         run = args.out / f"{form}-s0"
         if not (run / f"checkpoints/step-{steps:09d}/sac.zip").is_file():
             resume = ["--resume"] if (run / "config.json").is_file() else []

@@ -71,6 +71,10 @@ VIOLATIONS = {
     "the base install (data, format, datasets, reports, Parquet export, shell, base) imports no "
     "simulator": ("cfdata/reports/card.py", "import pybullet"),
     "cfmodels imports no simulator, SB3 or Ray": ("cfmodels/config.py", "import stable_baselines3"),
+    "the simulator behind one door: causal_world and pybullet only in cfdata.sim": (
+        "cftrain/common/knobs.py",
+        "import pybullet",
+    ),
     "torch never in cfdata": ("cfdata/recording/items.py", "import torch"),
     "typer only in the command-line modules": ("cfdata/sim/env.py", "import typer"),
     "rerun only in the viz modules": ("cftrain/training/sac.py", "import rerun"),
@@ -94,6 +98,45 @@ def test_breaking_any_contract_fails(tmp_path):
     assert f"0 kept, {len(VIOLATIONS)} broken" in out, out
     for name in VIOLATIONS:
         assert f"{name} BROKEN" in out, name
+
+
+def _simulator_private_names() -> set[str]:
+    """Every ``self._name`` the installed causal_world assigns: its objects' private members."""
+    import causal_world
+
+    names = set()
+    for path in Path(causal_world.__file__).parent.rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if (
+                isinstance(node, ast.Attribute)
+                and isinstance(node.ctx, ast.Store)
+                and isinstance(node.value, ast.Name)
+                and node.value.id == "self"
+                and node.attr.startswith("_")
+                and not node.attr.startswith("__")
+            ):
+                names.add(node.attr)
+    return names
+
+
+def test_no_private_member_of_the_simulator_is_used_outside_cfdata_sim():
+    """Outside ``cfdata/sim`` no attribute of another object (not ``self``) is one of the
+    private members CausalWorld's objects keep: the rest goes through the adapter's accessors."""
+    private = _simulator_private_names()
+    assert {"_robot", "_stage", "_task", "_max_motor_torque"} <= private
+    bad = []
+    for package in PACKAGES:
+        for path in sorted((ROOT / package).rglob("*.py")):
+            if path.is_relative_to(ROOT / "cfdata" / "sim"):
+                continue
+            for node in ast.walk(ast.parse(path.read_text())):
+                if (
+                    isinstance(node, ast.Attribute)
+                    and node.attr in private
+                    and not (isinstance(node.value, ast.Name) and node.value.id in ("self", "cls"))
+                ):
+                    bad.append(f"{path.relative_to(ROOT)}:{node.lineno} .{node.attr}")
+    assert not bad, bad
 
 
 def test_no_private_module_is_imported_from_another_package():

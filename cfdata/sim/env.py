@@ -19,6 +19,8 @@ from cfdata.data import interventions as ivs
 from cfdata.data.interventions import Intervention, InterventionEvent, Scope, Space
 from cfdata.data.targets import OBJECT_KIND
 from cfdata.data.tasks import task_spec
+from cfdata.sim import control
+from cfdata.sim.control import Controller, TorqueCheck, TorqueHook, WorldView
 from cfdata.sim.ranges import ConfounderRange, range_space
 from cfdata.sim.world import FAST_RESET_PERIOD, WorldSpec
 
@@ -54,6 +56,12 @@ class CausalWorldEnv(gym.Env):
     (:meth:`resolve`).
     ``reset(options={"interventions": [...]})`` starts from the task's default state with those
     start-scope interventions latched; a plain ``reset()`` restarts the latched start.
+
+    ``torque_hook`` (a :class:`cfdata.sim.control.TorqueHook`, None by default) is asked at every
+    simulation sub-step of :meth:`step` for the torque the controller asks of the motors;
+    ``torque_check`` (a :class:`cfdata.sim.control.TorqueCheck`) is handed, at every step, the
+    torques sent and those of its pending action probed on the same state. ``last_torques`` holds
+    the torques (S, 9) the last step sent where either was set.
     """
 
     metadata = {"render_modes": []}
@@ -85,6 +93,9 @@ class CausalWorldEnv(gym.Env):
         self.rng = np.random.default_rng(seed)
         self.events: list[InterventionEvent] = []
         self.step_index = 0
+        self.torque_hook: TorqueHook | None = None
+        self.torque_check: TorqueCheck | None = None
+        self.last_torques: np.ndarray | None = None
 
     # -- gymnasium API ---------------------------------------------------------------------
     def reset(
@@ -112,7 +123,9 @@ class CausalWorldEnv(gym.Env):
         return self._cw.reset().astype(np.float32)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict]:
-        obs, reward, done, info = self._cw.step(np.asarray(action, dtype=np.float64))
+        (obs, reward, done, info), self.last_torques = control.step(
+            self._cw, np.asarray(action, dtype=np.float64), self.torque_hook, self.torque_check
+        )
         self.step_index += 1
         truncated = self.step_index >= self.max_episode_steps
         terminated = bool(done) and not truncated
@@ -352,6 +365,61 @@ class CausalWorldEnv(gym.Env):
     def restore_start(self, snapshot: dict) -> None:
         """Make ``snapshot`` the latched start again; the next ``reset()`` starts from it."""
         self._task._current_starting_state = copy.deepcopy(snapshot)
+
+    # -- the robot and the scene, for what acts on them ----------------------------------------
+    def controller(self) -> Controller:
+        """CausalWorld's joint controller constants for this world's robot."""
+        return Controller.of(self._cw)
+
+    def view(self) -> WorldView:
+        """The fingertips' Jacobians and positions and the objects' positions, as they stand."""
+        return WorldView(self._cw)
+
+    def observation_bound(self, key: str) -> tuple[np.ndarray, np.ndarray]:
+        """CausalWorld's raw (low, high) bounds of observation ``key`` (a robot key such as
+        ``end_effector_positions`` or a stage key such as ``tool_block_cartesian_position``)."""
+        robot = self._cw._robot._robot_observations
+        stage = self._cw._stage._stage_observations
+        for part in (robot, stage):
+            if key in part._lower_bounds:
+                low = np.asarray(part._lower_bounds[key], np.float64)
+                return low, np.asarray(part._upper_bounds[key], np.float64)
+        raise KeyError(f"no observation {key!r} in task {self.task_name}")
+
+    def observe(self) -> np.ndarray:
+        """The structured observation of the world as it stands (D,) float32."""
+        return np.asarray(self._task.filter_structured_observations(), np.float32)
+
+    def raise_fingers(self) -> np.ndarray:
+        """The fingers moved to CausalWorld's raised pose, at rest; returns the observation."""
+        robot = self._cw._robot
+        robot.reset_state(joint_positions=robot.get_joint_positions_raised())
+        return self.observe()
+
+    def set_object_velocity(self, velocity, name: str = "tool_block") -> float:
+        """PRIVILEGED (no actuator: the simulator's state set directly): object ``name``'s linear
+        velocity set to ``velocity`` (3,) m/s in every physics client, its angular velocity to
+        zero; returns the speed pybullet then holds (clients that disagree raise)."""
+        # pybullet: imported where used, not at start-up
+        import pybullet
+
+        block = self._cw._stage.get_rigid_objects()[name]
+        v = [float(x) for x in velocity]
+        held = set()
+        for body, client in zip(block._block_ids, block._pybullet_client_ids, strict=True):
+            pybullet.resetBaseVelocity(body, v, [0.0, 0.0, 0.0], physicsClientId=client)
+            now = pybullet.getBaseVelocity(body, physicsClientId=client)[0]
+            held.add(round(float(np.linalg.norm(now)), 9))
+        if len(held) != 1:
+            raise RuntimeError(f"pybullet's clients hold different speeds of {name}: {held}")
+        return held.pop()
+
+    def object_bound(self, name: str, variable: str) -> tuple[np.ndarray, np.ndarray]:
+        """CausalWorld's (low, high) bounds of ``variable`` of object ``name`` (for example
+        ``linear_velocity``)."""
+        obj = self._cw._stage.get_rigid_objects()[name]
+        key = f"{name}_{variable}"
+        return np.asarray(obj._lower_bounds[key]), np.asarray(obj._upper_bounds[key])
 
     # -- metadata ----------------------------------------------------------------------------
     def world_params(self) -> dict:

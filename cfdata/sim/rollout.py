@@ -8,7 +8,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cfdata.sim.env import CausalWorldEnv
-from cfdata.sim.policy import Policy, start_episode
+from cfdata.sim.policy import Policy, check_of, hook_of, start_episode
 
 
 @dataclass
@@ -43,10 +43,19 @@ def rollout(
     """Step ``actor`` for ``steps`` steps from ``first_obs`` (stops early at the time limit).
 
     ``start``: ``first_obs`` starts an episode, so an episodic policy is told (it may probe the
-    episode and restart it from the same latched start; see :mod:`cfdata.sim.policy`).
+    episode and restart it from the same latched start; see :mod:`cfdata.sim.policy`). The
+    actor's sub-step hook and check (:func:`cfdata.sim.policy.hook_of`) act in every step it
+    takes, read after each ``act``, and are removed from ``env`` when it returns.
     """
     if start:
         first_obs = start_episode(actor, first_obs, lambda a: env.step(a)[0], env.restart)
+    try:
+        return _steps(env, actor, first_obs, steps)
+    finally:
+        env.torque_hook = env.torque_check = None
+
+
+def _steps(env: CausalWorldEnv, actor: Policy, first_obs: np.ndarray, steps: int) -> Rollout:
     dim = first_obs.shape[0]
     adim = env.action_space.shape[0]
     obs = np.empty((steps + 1, dim), np.float32)
@@ -57,6 +66,7 @@ def rollout(
     n = 0
     for n in range(steps):
         actions[n] = actor.act(obs[n])
+        env.torque_hook, env.torque_check = hook_of(actor), check_of(actor)
         o, r, terminated, truncated, info = env.step(actions[n])
         obs[n + 1], rewards[n], fs[n] = o, r, info["fractional_success"]
         if terminated or truncated:

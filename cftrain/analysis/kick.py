@@ -9,10 +9,12 @@ the two), so the best ``v`` is about ``sqrt(2 mu g D)``: it moves with friction,
 friction is worth something. The VoI map's code and statistics (:mod:`cftrain.analysis.voi`) must
 find that value here; if they do not, the instrument is wrong.
 
-**Privileged**: the kick sets the block's velocity in the simulator directly (pybullet's
-``resetBaseVelocity`` in every physics client CausalWorld keeps), no actuator involved, at most
-CausalWorld's own bound on the block's linear velocity (``tool_block_linear_velocity``); the
-fingers are placed by CausalWorld's ``reset_state``.
+**Privileged**: the kick sets the block's velocity in the simulator directly
+(:meth:`cfdata.sim.env.CausalWorldEnv.set_object_velocity`, in every physics client CausalWorld
+keeps), no actuator involved, at most CausalWorld's own bound on the block's linear velocity
+(``tool_block_linear_velocity``); the fingers are placed in CausalWorld's raised pose
+(:meth:`cfdata.sim.env.CausalWorldEnv.raise_fingers`). The episode is then the shared rollout
+(:func:`cfdata.sim.rollout.rollout`) of the do-nothing floor.
 
 Each episode is scored as the map scores one (full-integrated fractional success over the
 horizon). The manipulation check of a kick is the block's speed read back from pybullet right
@@ -27,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cfdata.data.interventions import Intervention, Space, Target
+from cfdata.sim.rollout import rollout
 from cftrain.analysis.voi import cross_validated, knob_voi, shuffled_cells
 from cftrain.common.knobs import HoldStill
 from cftrain.common.manipulation import TOLERANCE
@@ -72,42 +75,24 @@ class KickWorld:
             Intervention(Target.GOAL_POSE, (self.distance, theta, _HEIGHT, 0.0), space=Space.AB),
         ]
         _, info = self.env.reset(seed=seed, options={"interventions": poses})
-        cw = self.base._cw
-        cw._robot.reset_state(joint_positions=cw._robot.get_joint_positions_raised())
-        obs = np.asarray(cw._task.filter_structured_observations(), np.float32)
+        obs = self.base.raise_fingers()
         return obs, {**info, "direction": float(theta)}
-
-    def _block(self):
-        return self.base._cw._stage.get_rigid_objects()["tool_block"]
 
     def speed_bound(self) -> float:
         """CausalWorld's bound on each component of the block's linear velocity (m/s)."""
-        return float(np.min(self._block()._upper_bounds["tool_block_linear_velocity"]))
+        return float(np.min(self.base.object_bound("tool_block", "linear_velocity")[1]))
 
     def kick(self, speed: float, direction: float) -> float:
-        """Set the block's velocity to ``speed`` along ``direction`` in every physics client;
-        returns the speed pybullet then holds (m/s)."""
-        # pybullet: imported where used, not at start-up
-        import pybullet
-
+        """Set the block's velocity to ``speed`` along ``direction`` (PRIVILEGED); returns the
+        speed pybullet then holds (m/s)."""
         if not 0 <= speed <= self.speed_bound():
             raise ValueError(f"a kick of {speed} m/s is outside 0:{self.speed_bound()}")
-        block = self._block()
         v = [speed * np.cos(direction), speed * np.sin(direction), 0.0]
-        held = set()
-        for body, client in zip(block._block_ids, block._pybullet_client_ids, strict=True):
-            pybullet.resetBaseVelocity(body, v, [0.0, 0.0, 0.0], physicsClientId=client)
-            now = pybullet.getBaseVelocity(body, physicsClientId=client)[0]
-            held.add(round(float(np.linalg.norm(now)), 9))
-        if len(held) != 1:
-            raise RuntimeError(f"pybullet's clients hold different block speeds: {held}")
-        return held.pop()
+        return self.base.set_object_velocity(v, "tool_block")
 
     def position(self) -> np.ndarray:
         """The block's (x, y) in the world frame, m."""
-        return np.asarray(
-            self.base._cw._stage.get_object_state("tool_block", "cartesian_position")
-        )[:2]
+        return self.base.view().object_position("tool_block")[:2]
 
     def close(self) -> None:
         self.env.close()
@@ -120,13 +105,7 @@ def run_kick(world: KickWorld, speed: float, seed: int, steps: int) -> dict:
     start = world.position()
     theta = info["direction"]
     held = world.kick(speed, theta)
-    hold = HoldStill()
-    fs = []
-    for _ in range(steps):
-        obs, _, terminated, truncated, step = world.base.step(hold.act(obs))
-        fs.append(step["fractional_success"])
-        if terminated or truncated:
-            break
+    fs = rollout(world.base, HoldStill(), obs, steps).fractional_success
     moved = world.position() - start
     return {
         "full_integrated": float(np.mean(fs)),

@@ -301,7 +301,7 @@ def score_cell(
     for name, actor in actors.items():
         if isinstance(actor, KnobActor):
             if actor.needs_robot:
-                actor.attach(world.env.unwrapped._cw._robot)
+                actor.attach(world.env.unwrapped)
             actors[name] = TorqueWatch(actor, actor.base)
     out: dict = {name: [] for name in actors}
     confounders = []

@@ -14,10 +14,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from cfdata.sim.control import TorqueHook, controller
 from cfdata.sim.policy import Policy, Step
 from cfdata.sim.rollout import window
+from cftrain.common.adjustments import ResidualTorque
 from cftrain.common.episode_reps import EpisodeRep
-from cftrain.common.manipulation import controller
 from cftrain.common.residual_forms import RESIDUAL_FORMS, TORQUE_MARGIN
 
 #: ``encoder(window (T, D)) -> U (R,)``.
@@ -40,14 +41,20 @@ class EpisodeEncoder:
 
 @dataclass(frozen=True)
 class Residual:
-    """The residual warm start over ``base``, in one of two forms:
+    """The residual warm start over ``base``, in one of three forms:
 
+    - ``substep`` (the default): the base's own action is sent and ``hook``
+      (:class:`cftrain.common.adjustments.ResidualTorque`) adds ``alpha r`` caps to the
+      controller's clipped torque at every simulation sub-step: at r = 0 the episode is the
+      base's bit for bit; where the base saturates a joint, r of the other sign lowers its torque
+      at once (no margin, no dead zone).
     - ``target``: ``clip(base(o) + alpha r, -1, 1)``, the joint targets moved. The pretrained
       actors command targets far beyond the controller's saturation error, so this moves almost
       no torque (``benchmarks/manipulation_check.py``: about 1% of joint-steps at alpha 0.3).
-    - ``torque``: r acts on the torque, before the controller's clip: the base's joint error
+    - ``torque`` (the earlier form): r acts on the torque once a step, through the joint
+      target: the base's joint error
       held to :data:`TORQUE_MARGIN` saturation errors, then ``alpha r`` saturation errors added
-      (:meth:`cftrain.common.manipulation.Controller.capped`), so the controller asks
+      (:meth:`cfdata.sim.control.Controller.capped`), so the controller asks
       ``clip(tau_base, +-2 cap) + alpha r cap`` of the motors, clipped to the cap. Where the
       actor saturates, r in [-1, 1] at alpha 3 spans the whole range of torque; at r = 0 the
       torque is the actor's on the step's first sub-step, and on its others while no joint moves
@@ -65,10 +72,21 @@ class Residual:
             raise ValueError(f"unknown residual form {self.form!r}; known: {RESIDUAL_FORMS}")
         if self.form == "torque" and self.control is None:
             object.__setattr__(self, "control", controller())
+        hook = ResidualTorque(self.alpha) if self.form == "substep" else None
+        object.__setattr__(self, "_hook", hook)
+
+    @property
+    def hook(self) -> TorqueHook | None:
+        """The ``substep`` form's hook, holding the last r (None in the other forms)."""
+        return self._hook
 
     def combine(self, obs: np.ndarray, action: np.ndarray) -> np.ndarray:
-        """obs (D,), the agent's action r (9,) -> the action sent (9,) float32."""
+        """obs (D,), the agent's action r (9,) -> the action sent (9,) float32 (in the
+        ``substep`` form the base's, r handed to :attr:`hook`)."""
         a = self.base.act(obs)
+        if self.form == "substep":
+            self._hook.r = np.clip(np.asarray(action, np.float64), -1.0, 1.0)
+            return a
         if self.form == "torque":
             return self.control.capped(a, obs, TORQUE_MARGIN, self.alpha * np.asarray(action))
         return np.clip(a + self.alpha * action, -1.0, 1.0).astype(np.float32)
@@ -94,6 +112,10 @@ class RandomResidual:
     @property
     def reference(self) -> Policy:
         return self.base
+
+    @property
+    def hook(self) -> TorqueHook | None:
+        return self.residual.hook
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         return self.residual.combine(obs, self.rng.uniform(-1, 1, 9).astype(np.float32))
@@ -149,6 +171,11 @@ class AgentPolicy:
         """The unadjusted actor a residual agent acts on (None otherwise): what the
         manipulation check compares its applied torque with (:mod:`cftrain.common.manipulation`)."""
         return self.residual.base if self.residual else None
+
+    @property
+    def hook(self) -> TorqueHook | None:
+        """A ``substep`` residual's hook (None otherwise): the rollout installs it."""
+        return self.residual.hook if self.residual else None
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         obs = np.asarray(obs, dtype=np.float32)

@@ -126,13 +126,15 @@ class TrainConfig:
     )
     residual_alpha: float | None = option(
         None,
-        "alpha, the scale of the residual (default: 3 for --residual-form torque, 0.3 for target)",
+        "alpha, the scale of the residual (default: 1 for --residual-form substep, 3 for torque, "
+        "0.3 for target)",
     )
     residual_form: str = option(
-        "torque",
-        "how the residual acts: torque (on the torque the controller asks, before its clip: the "
-        "form with authority) or target (clip(pretrained(o) + alpha r): moves joint targets the "
-        "saturated controller mostly ignores)",
+        "substep",
+        "how the residual acts: substep (alpha r caps added to the controller's clipped torque at "
+        "every simulation sub-step), torque (the earlier once-a-step form: through the joint "
+        "target, on the step's first sub-step) or target (clip(pretrained(o) + alpha r): moves "
+        "joint targets the saturated controller mostly ignores)",
         choices=RESIDUAL_FORMS,
     )
     episode_steps: int = option(834, "steps per training episode (834: CausalWorld's 10 s)")

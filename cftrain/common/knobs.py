@@ -1,49 +1,48 @@
 """Knobs: one-number adjustments of the pretrained actor, and the do-nothing floor.
 
 A knob turns the actor's action ``pi(o)`` (target joint positions, normalised to [-1, 1]) and the
-current joint positions ``q`` (normalised the same way) into another action:
+current joint positions ``q`` (normalised the same way) into another action, or acts on the
+torque at every simulation sub-step through a hook (:mod:`cftrain.common.adjustments`,
+:mod:`cfdata.sim.control`):
 
 - ``gain g``: ``q + g (pi(o) - q)`` on every step: the joint targets moved nearer (g < 1) or
   farther (g > 1);
 - ``strike g``: the same, on the first :data:`STRIKE_STEPS` steps of the episode only, the
   actor's own action after;
 - ``scale s``: ``s pi(o)``: the joint targets scaled about the middle of their ranges;
-- ``effort e``: the joint error capped so that the controller's torque is at most ``e`` times
-  its cap: ``q + kv qdot / kp + clip(target - q - kv qdot / kp, +-e delta_sat)`` in radians,
-  ``delta_sat = cap / kp`` the error at which the proportional torque saturates (at rest this is
-  ``q + clip(target - q, +-e delta_sat)``; the velocity term keeps the cap at ``e`` times the
-  torque whatever the joint's speed). The gains and the cap are CausalWorld's own
-  (:class:`cftrain.common.manipulation.Controller`);
+- ``effort e``: the torque capped at ``e`` times the motors' cap on every sub-step,
+  ``clip(pd, +-e cap)`` (:class:`cftrain.common.adjustments.EffortCap`);
 - ``effort_strike e``: the effort cap on the first :data:`STRIKE_STEPS` steps only;
 - ``approach e``: the effort cap until the first contact (the block has moved
   :data:`CONTACT_M` from where it stood at the episode's first step), the actor's own action
   after: the speed the fingers reach the block with;
 - ``delay d``: the robot held still (:class:`HoldStill`) for the first ``d`` steps, the actor
   after: a timing offset (the episode's horizon stays the same);
-- ``squeeze s``: while a fingertip is within :data:`SQUEEZE_REACH` of the block's centre
-  (the actor's own action otherwise), each tip in reach pushes
-  towards it with ``s`` newtons on top of what the actor asks: ``J_i^T (s n_i)`` added to the
-  torque (``J_i`` the tip's Jacobian, :mod:`cftrain.common.kinematics`; ``n_i`` the unit vector
-  from the tip to the block's centre, both from the observation), the actor's joint error held
-  to one saturation error (:data:`SQUEEZE_MARGIN`) so that the extra torque is not lost behind
-  a far target (:meth:`cftrain.common.manipulation.Controller.capped`). Where the actor
-  saturates a joint, only the part of the force against its torque reaches the motor. It needs
-  the episode's robot (:meth:`KnobActor.attach`);
+- ``squeeze s``: a pure fingertip force: on every sub-step, each fingertip within
+  :data:`SQUEEZE_REACH` of the block's centre pushes towards it with ``s`` newtons on top of
+  the actor's clipped torque, ``J_i^T (s n_i)`` (``J_i`` the tip's Jacobian at the sub-step's
+  joint positions, ``n_i`` the unit vector from the tip to the block's centre, both from the
+  simulator as the sub-step starts). Where the actor saturates a joint, only the part of the
+  force against its torque reaches the motor;
 - ``lift k``: a lift-rate cap. While the block is lifted (:data:`LIFTED_M` above where it stood
-  at the episode's first step), each fingertip rising faster than :data:`LIFT_FREE` is held back
-  with ``k`` newtons per m/s of the excess (``J_i^T F_i``, ``F_i = -k (v_i - LIFT_FREE) z``, the
-  tip's speed ``v_i = J_i qdot``), through the same margin as the squeeze; the actor's own
-  action otherwise. It needs the episode's robot.
+  at the episode's first sub-step), each fingertip rising faster than :data:`LIFT_FREE` is held
+  back with ``k`` newtons per m/s of the excess (``F_i = -k (v_i - LIFT_FREE) z``, the tip's
+  speed ``v_i = J_i qdot``), on every sub-step.
+
+The earlier form of the torque knobs (``form="step"``) acted on the joint target once a step,
+which CausalWorld holds for the step's 3 sub-steps: the effort cap computed from the first
+sub-step's state, the squeeze and the lift cap through a joint error held to one saturation
+error (:data:`SQUEEZE_MARGIN`, :meth:`cfdata.sim.control.Controller.capped`); it stays for the
+results measured with it and needs the episode's world (:meth:`KnobActor.attach`).
 
 The pretrained actor commands targets at the edge of their range (most of its action components
 are at +-1, joint errors of 1.5-2 rad against a saturation error of 0.036 rad), so ``gain``,
 ``strike`` and ``scale`` mostly move targets that stay far away and leave the applied torque as
-it was (:mod:`cftrain.common.manipulation` measures it); ``effort`` acts below the clip.
+it was (:mod:`cftrain.common.manipulation` measures it); the torque knobs act below the clip.
 
-Value 1 of every knob but ``delay``, ``squeeze`` and ``lift`` is the pretrained actor itself
-(for ``effort``: the cap at the full torque equals the actor's torque on each step's first
-sub-step, and is not applied); ``delay 0``, ``squeeze 0`` and ``lift 0`` are the actor
-(:func:`identity`).
+Value 1 of every knob but ``delay``, ``squeeze`` and ``lift`` is the pretrained actor itself;
+``delay 0``, ``squeeze 0`` and ``lift 0`` are the actor (:func:`identity`): at that value every
+sub-step hook asks the controller's own clipped torque, which is the actor bit for bit (tested).
 :class:`HoldStill` commands the current joint positions: the score of doing nothing (the floor
 every table carries).
 """
@@ -56,9 +55,9 @@ from functools import lru_cache
 import numpy as np
 
 from cfdata.data.layout import LAYOUT
+from cfdata.sim.control import Controller, TorqueHook, WorldView, controller
 from cfdata.sim.policy import Policy
-from cftrain.common.kinematics import Kinematics
-from cftrain.common.manipulation import controller
+from cftrain.common.adjustments import EffortCap, FingertipForce, RiseCap, towards_block
 
 _Q = LAYOUT.slice("robot.joint_positions")
 _BLOCK = LAYOUT.slice("tool_block.cartesian_position")
@@ -70,8 +69,8 @@ STRIKE_STEPS = 30
 CONTACT_M = 0.002
 #: The ``squeeze`` knob pushes with the fingertips within this distance (m) of the block's centre.
 SQUEEZE_REACH = 0.08
-#: The ``squeeze`` knob holds the actor's joint error to this many saturation errors: one, so
-#: that a force of a fraction of the cap against a saturated joint lowers its torque at once.
+#: The earlier form of ``squeeze`` and ``lift`` held the actor's joint error to this many
+#: saturation errors, so that a force against a saturated joint lowered its torque at once.
 SQUEEZE_MARGIN = 1.0
 #: The ``lift`` knob acts while the block is this far (m) above its first height.
 LIFTED_M = 0.01
@@ -83,12 +82,16 @@ KINDS = (
 )
 #: Knobs that cap the effort (their value a share of the torque, in (0, 1]).
 EFFORT = ("effort", "effort_strike", "approach")
-#: Knobs that act through the controller's constants.
+#: Knobs that act on the torque (through a sub-step hook, or the controller's constants in the
+#: earlier form).
 CONTROLLED = (*EFFORT, "squeeze", "lift")
-#: Knobs that need the episode's robot (its Jacobians).
+#: Knobs that push with the fingertips (their Jacobians).
 KINEMATIC = ("squeeze", "lift")
 #: Knobs whose value 0, not 1, is the actor.
 ZERO_IS_ACTOR = ("delay", "squeeze", "lift")
+#: ``substep``: the torque knobs act at every simulation sub-step (the default); ``step``: their
+#: earlier form, once a step through the joint target.
+FORMS = ("substep", "step")
 
 
 def identity(kind: str) -> float:
@@ -111,10 +114,7 @@ def block_bounds() -> tuple[np.ndarray, np.ndarray]:
 
     env = CausalWorldEnv("pushing", seed=0)
     try:
-        bounds = env._cw._stage._stage_observations
-        key = "tool_block_cartesian_position"
-        low = np.asarray(bounds._lower_bounds[key], np.float64)
-        return low, np.asarray(bounds._upper_bounds[key], np.float64)
+        return env.observation_bound("tool_block_cartesian_position")
     finally:
         env.close()
 
@@ -132,29 +132,35 @@ def block_position(obs: np.ndarray) -> np.ndarray:
 
 
 def effort_capped(action: np.ndarray, obs: np.ndarray, e: float, control) -> np.ndarray:
-    """``action`` (9,) with its joint error capped to ``e`` times the saturation error, the
-    velocity feedback allowed for (see the module's docstring); normalised, float32."""
+    """The earlier form of the effort cap: ``action`` (9,) with its joint error capped to ``e``
+    times the saturation error on the step's first sub-step; normalised, float32."""
     return control.capped(action, obs, e)
 
 
 @dataclass
 class KnobActor:
-    """``base`` adjusted by knob ``kind`` at ``value``; ``begin`` restarts its step count. The
-    effort knobs use ``control`` (default: CausalWorld's, read once per process)."""
+    """``base`` adjusted by knob ``kind`` at ``value``, in ``form`` (:data:`FORMS`); ``begin``
+    restarts its step count. A torque knob's :attr:`hook` acts at every sub-step of the world
+    it steps in (the rollout installs it); the earlier form uses ``control`` (default:
+    CausalWorld's, read once per process)."""
 
     base: Policy
     kind: str
     value: float
+    form: str = "substep"
     t: int = 0
-    control: object = field(default=None, repr=False)
+    control: Controller | None = field(default=None, repr=False)
     start: np.ndarray | None = field(default=None, repr=False)  # the block's first position
     touched: bool = False  # approach: the block has moved (the knob acts no more)
-    kinematics: Kinematics | None = field(default=None, repr=False)  # squeeze, lift: the robot's
-    near: bool = False  # squeeze, lift: the knob added a force on the last step
+    view: WorldView | None = field(default=None, repr=False)  # the earlier squeeze, lift
+    tips_bounds: tuple[np.ndarray, np.ndarray] | None = field(default=None, repr=False)
+    near: bool = False  # the earlier squeeze, lift: the knob added a force on the last step
 
     def __post_init__(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"unknown knob {self.kind!r}; known: {', '.join(KINDS)}")
+        if self.form not in FORMS:
+            raise ValueError(f"unknown knob form {self.form!r}; known: {', '.join(FORMS)}")
         if self.kind in EFFORT and not 0 < self.value <= 1:
             raise ValueError(f"an effort cap is in (0, 1], got {self.value}")
         if self.kind == "delay" and (self.value < 0 or self.value != int(self.value)):
@@ -163,12 +169,23 @@ class KnobActor:
             raise ValueError(f"{self.kind} is >= 0 (N, or N per m/s), got {self.value}")
         if self.kind in CONTROLLED and self.control is None:
             self.control = controller()
-        self.name = f"{self.kind}={self.value:g}"
+        self.hook: TorqueHook | None = self._new_hook()
+        suffix = "" if self.form == "substep" else "@step"
+        self.name = f"{self.kind}{suffix}={self.value:g}"
+
+    def _new_hook(self) -> TorqueHook | None:
+        if self.form != "substep" or self.kind not in CONTROLLED:
+            return None
+        if self.kind in EFFORT:
+            return EffortCap(self.value)
+        if self.kind == "squeeze":
+            return FingertipForce(towards_block(self.value, SQUEEZE_REACH))
+        return FingertipForce(RiseCap(self.value, LIFTED_M, LIFT_FREE))
 
     @property
     def acting(self) -> bool:
         """Whether the knob acted on the last step (a strike on its first steps only, a delay on
-        its held steps, the approach cap until contact)."""
+        its held steps, the approach cap until contact, a fingertip force where it pushed)."""
         if self.kind.endswith("strike"):
             return self.t <= STRIKE_STEPS
         if self.kind == "delay":
@@ -176,25 +193,30 @@ class KnobActor:
         if self.kind == "approach":
             return not self.touched
         if self.kind in KINEMATIC:
-            return self.near
+            return self.hook.acted if self.hook is not None else self.near
         return True
 
     @property
     def needs_robot(self) -> bool:
-        """Whether the knob needs the episode's robot (:meth:`attach`) to act."""
-        return self.kind in KINEMATIC and not is_actor(self.kind, self.value)
+        """Whether the knob needs the episode's world (:meth:`attach`) to act: the earlier form
+        of ``squeeze`` and ``lift`` (the sub-step form reads the world from the sub-step)."""
+        return (
+            self.form == "step" and self.kind in KINEMATIC and not is_actor(self.kind, self.value)
+        )
 
-    def attach(self, robot) -> None:
-        """The episode's CausalWorld robot (``env._cw._robot``), whose Jacobians ``squeeze``
-        and ``lift`` use; other knobs need none."""
+    def attach(self, env) -> None:
+        """The episode's world (a :class:`cfdata.sim.env.CausalWorldEnv`), whose Jacobians the
+        earlier ``squeeze`` and ``lift`` use; other knobs need none."""
         if self.kind in KINEMATIC:
-            self.kinematics = Kinematics.of(robot)
+            self.view = env.view()
+            self.tips_bounds = env.observation_bound("end_effector_positions")
 
     def begin(self, obs: np.ndarray, info: dict) -> None:
         self.t = 0
         self.start = None
         self.touched = False
         self.near = False
+        self.hook = self._new_hook()
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         """obs (D,) -> action (9,) float32."""
@@ -202,10 +224,12 @@ class KnobActor:
         self.t += 1
         if self.kind == "scale":
             return np.clip(self.value * a, -1.0, 1.0).astype(np.float32)
-        if self.kind.endswith("strike") and self.t > STRIKE_STEPS:
-            return a
         if self.kind == "delay":
             return HoldStill().act(obs) if self.t <= self.value else a
+        if self.hook is not None:
+            return self._set_hook(a, obs)
+        if self.kind.endswith("strike") and self.t > STRIKE_STEPS:
+            return a
         if self.kind == "approach" and self._contact(obs):
             return a
         if self.kind == "squeeze":
@@ -217,13 +241,28 @@ class KnobActor:
         q = obs[_Q]
         return np.clip(q + self.value * (a - q), -1.0, 1.0).astype(np.float32)
 
+    def _set_hook(self, a: np.ndarray, obs: np.ndarray) -> np.ndarray:
+        """The actor's own action, the hook told whether it acts on this step."""
+        hook = self.hook
+        if self.kind.endswith("strike"):
+            hook.active = self.t <= STRIKE_STEPS
+        elif self.kind == "approach":
+            hook.active = not self._contact(obs)
+        if isinstance(hook, FingertipForce):
+            hook.acted = False
+        return a
+
+    def _tips(self, obs: np.ndarray) -> np.ndarray:
+        lo, hi = self.tips_bounds
+        return (lo + (np.asarray(obs[_TIPS], np.float64) + 1.0) / 2.0 * (hi - lo)).reshape(3, 3)
+
     def _squeeze(self, a: np.ndarray, obs: np.ndarray) -> np.ndarray:
-        """The actor's action with ``J_i^T (s n_i)`` added to its torque for the tips in reach."""
-        if self.kinematics is None:
-            raise RuntimeError("squeeze needs the episode's robot: KnobActor.attach(robot)")
+        """The earlier squeeze: the actor's action with ``J_i^T (s n_i)`` added to its torque on
+        the step's first sub-step, its error held to one saturation error."""
+        if self.view is None:
+            raise RuntimeError("the step-form squeeze needs the episode's world: attach(env)")
         c = self.control
-        tips = self.kinematics.tips(obs[_TIPS])  # (3, 3)
-        to_block = block_position(obs) - tips
+        to_block = block_position(obs) - self._tips(obs)
         dist = np.linalg.norm(to_block, axis=1)
         reach = dist < SQUEEZE_REACH
         self.near = bool(reach.any())
@@ -231,14 +270,14 @@ class KnobActor:
             return a
         force = self.value * to_block / np.maximum(dist, 1e-9)[:, None] * reach[:, None]
         q, _ = c.state(obs)
-        tau = np.einsum("fkj,fk->j", self.kinematics.jacobians(q), force)  # (9,)
+        tau = np.einsum("fkj,fk->j", self.view.jacobians(q), force)  # (9,)
         return c.capped(a, obs, SQUEEZE_MARGIN, tau / c.cap)
 
     def _lift(self, a: np.ndarray, obs: np.ndarray) -> np.ndarray:
-        """The actor's action with the tips' rise above :data:`LIFT_FREE` held back, while the
-        block is lifted."""
-        if self.kinematics is None:
-            raise RuntimeError("lift needs the episode's robot: KnobActor.attach(robot)")
+        """The earlier lift cap: the actor's action with the tips' rise above
+        :data:`LIFT_FREE` held back on the step's first sub-step, while the block is lifted."""
+        if self.view is None:
+            raise RuntimeError("the step-form lift needs the episode's world: attach(env)")
         c = self.control
         height = block_position(obs)[2]
         if self.start is None:
@@ -247,7 +286,7 @@ class KnobActor:
         if height - self.start[0] < LIFTED_M:
             return a
         q, qdot = c.state(obs)
-        jac = self.kinematics.jacobians(q)  # (3, 3, 9)
+        jac = self.view.jacobians(q)  # (3, 3, 9)
         excess = np.maximum(jac[:, 2, :] @ qdot - LIFT_FREE, 0.0)  # (3,) m/s upward
         if not excess.any():
             return a

@@ -2,11 +2,10 @@
 probe-privileged``, and the arms that begin each episode: online, shuffled, oracle).
 
 The pipeline gives no hook to probe and restart inside its episodes, so the probe runs in a twin
-CausalWorld: every protocol is wrapped so that the interventions it hands the pipeline at an
-episode's start are kept; at the start of each episode the twin resets to the same default
-start, applies the same interventions, and the pretrained actor probes it for T-1 steps. The
-pipeline's own episode is untouched. Both extension points are the pipeline's own: protocol
-objects, and ``run_episode`` in a subclass.
+CausalWorld: every protocol keeps the interventions it hands the pipeline at an episode's start
+(:func:`cfdata.sim.pipeline.keeping_protocol`); at the start of each episode the twin resets to
+the same default start, applies the same interventions, and the pretrained actor probes it for
+T-1 steps. The pipeline's own episode is untouched (:func:`cfdata.sim.pipeline.episode_pipeline`).
 """
 
 from __future__ import annotations
@@ -16,41 +15,9 @@ import numpy as np
 from cfdata.data.interventions import Space, Target
 from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.env import present_value
-from cfdata.sim.world import WorldSpec, evaluation_module
+from cfdata.sim.pipeline import episode_pipeline
+from cfdata.sim.world import WorldSpec
 from cftrain.common.agent import EpisodeEncoder
-
-
-def _base():
-    evaluation = evaluation_module()
-    # causal_world: importable only once causal_world() has set gym up
-    from causal_world.evaluation.protocols.protocol import ProtocolBase
-
-    return evaluation.EvaluationPipeline, ProtocolBase
-
-
-def keeping_protocol(inner):
-    """``inner`` (a benchmark protocol) that remembers its start-of-episode interventions."""
-    _, protocol_base = _base()
-
-    class KeepingProtocol(protocol_base):
-        def __init__(self) -> None:
-            super().__init__(inner.get_name())
-            self.inner = inner
-            self.last: dict | None = None
-
-        def init_protocol(self, env, tracker, fraction=1):
-            self.inner.init_protocol(env=env, tracker=tracker, fraction=fraction)
-
-        def get_num_episodes(self):
-            return self.inner.get_num_episodes()
-
-        def get_intervention(self, episode, timestep):
-            interventions = self.inner.get_intervention(episode=episode, timestep=timestep)
-            if timestep == 0:
-                self.last = interventions
-            return interventions
-
-    return KeepingProtocol()
 
 
 class EpisodeProbe:
@@ -74,25 +41,6 @@ class EpisodeProbe:
 
     def _step(self, action: np.ndarray) -> np.ndarray:
         return self.twin.step(action.astype(np.float64))[0]
-
-
-def episode_pipeline(on_start, **kwargs):
-    """An EvaluationPipeline whose episodes start with ``on_start(first_obs, env)``: ``env`` is
-    the pipeline's evaluation environment, whose ``protocol.last`` holds the interventions its
-    protocol handed the episode. The pipeline's own episode is otherwise untouched."""
-    pipeline_base, _ = _base()
-
-    class EpisodePipeline(pipeline_base):
-        def run_episode(self, policy_fn):
-            obs = self.evaluation_env.reset()
-            on_start(obs, self.evaluation_env)
-            done = False
-            while not done:
-                obs, _, done, _ = self.evaluation_env.step(policy_fn(obs))
-            return self.data_recorder.get_current_episode()
-
-    kwargs["evaluation_protocols"] = [keeping_protocol(p) for p in kwargs["evaluation_protocols"]]
-    return EpisodePipeline(**kwargs)
 
 
 def probing_pipeline(probe: EpisodeProbe, on_start, **kwargs):

@@ -74,20 +74,21 @@ class LatchedConfounders(gym.Wrapper):
 
 
 class ResidualAction(gym.Wrapper):
-    """A residual policy over a base actor: the agent's action r in [-1, 1]^9 becomes the
-    action :class:`cftrain.common.agent.Residual` of ``form`` sends (``torque``: r moves the
-    torque the controller asks for by ``alpha r`` times the cap; ``target``:
-    ``clip(base(o) + alpha * r, -1, 1)``), with ``o`` the observation's first ``layout.dim``
-    values (the raw observation of the task, whatever representation an inner wrapper
-    appended).
+    """A residual policy over a base actor: the agent's action r in [-1, 1]^9 acts as
+    :class:`cftrain.common.agent.Residual` of ``form`` says (``substep``: ``alpha r`` caps added
+    to the controller's clipped torque at every sub-step of this step, through the hook the
+    wrapper installs in the world for the step alone; ``torque``: the earlier once-a-step form;
+    ``target``: ``clip(base(o) + alpha * r, -1, 1)``), with ``o`` the observation's first
+    ``layout.dim`` values (the raw observation of the task, whatever representation an inner
+    wrapper appended).
 
-    With r = 0 the episode is the base actor's (exactly, in the ``target`` form; in the
-    ``torque`` form its torque on each step's first sub-step): the warm start that lets SAC
-    learn within a CPU budget (the agent's mean action starts at zero,
+    With r = 0 the episode is the base actor's (bit for bit in the ``substep`` and ``target``
+    forms; in the earlier ``torque`` form its torque on each step's first sub-step only): the
+    warm start that lets SAC learn within a CPU budget (the agent's mean action starts at zero,
     :func:`cftrain.training.sac.new_sac`).
     """
 
-    def __init__(self, env: gym.Env, base: Policy, alpha: float, form: str = "target") -> None:
+    def __init__(self, env: gym.Env, base: Policy, alpha: float, form: str = "substep") -> None:
         super().__init__(env)
         self.residual = Residual(base, float(alpha), form)
         self.dim = getattr(env.unwrapped, "layout", LAYOUT).dim
@@ -99,7 +100,13 @@ class ResidualAction(gym.Wrapper):
         return obs, info
 
     def step(self, action: np.ndarray):
-        out = self.env.step(self.combine(self._obs, action))
+        sent = self.combine(self._obs, action)
+        world = self.env.unwrapped
+        world.torque_hook = self.residual.hook
+        try:
+            out = self.env.step(sent)
+        finally:
+            world.torque_hook = None
         self._obs = out[0]
         return out
 

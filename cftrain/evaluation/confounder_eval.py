@@ -26,7 +26,7 @@ from cfdata.sim.env import CausalWorldEnv
 from cfdata.sim.policy import Policy
 from cfdata.sim.ranges import ConfounderRange
 from cfdata.sim.rollout import rollout
-from cftrain.common.manipulation import CHECK_KEYS, TorqueWatch, check
+from cftrain.common.manipulation import CHECK_KEYS, TorqueWatch
 from cftrain.common.wrappers import LatchedConfounders, NewGoalEveryReset
 from cftrain.evaluation.evaluate import checkpoint_of, label_of, run_agent
 from cftrain.evaluation.protocol_log import ProtocolLog
@@ -85,8 +85,8 @@ def evaluate_protocol(
 ) -> dict:
     """One protocol: its ranges and every episode's confounders and scores over ``steps``.
     With a ``reference`` (the unadjusted actor), each episode's ``changed`` fraction and the
-    protocol's ``changed_fraction`` and ``inert`` (:mod:`cftrain.common.manipulation`, on the
-    agent's own states)."""
+    protocol's ``changed_fraction``, ``torque_change`` and ``inert``
+    (:mod:`cftrain.common.manipulation`, on the agent's own states, over every sub-step)."""
     world = EpisodeWorld(protocol, task)
     watch = TorqueWatch(agent, reference) if reference is not None else None
     rows = []
@@ -94,12 +94,13 @@ def evaluate_protocol(
         rows.append(run_episode(world, watch or agent, s, steps))
         if watch is not None:
             rows[-1]["changed"] = round(watch.fractions()[-1], 4)
+            rows[-1]["torque_change"] = round(watch.magnitudes()[-1], 5)
         if progress:
             progress(1)
     world.close()
     out = {**protocol.to_json(), "episodes": rows}
     if watch is not None:
-        out.update({k: v for k, v in check(watch.fractions()).items() if k in CHECK_KEYS})
+        out.update({k: v for k, v in watch.summary().items() if k in CHECK_KEYS})
     return out
 
 

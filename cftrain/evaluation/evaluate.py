@@ -20,9 +20,10 @@ from cfdata.data.tasks import task_spec
 from cfdata.recording.config import EPISODE_STEPS
 from cfdata.recording.seeds import item_seed
 from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.pipeline import episode_pipeline
 from cfdata.sim.policy import Policy
 from cfdata.sim.sb3file import load_agent
-from cfdata.sim.world import WorldSpec, benchmark, evaluation_module
+from cfdata.sim.world import WorldSpec, benchmark
 from cftrain.common.agent import AgentPolicy, Residual
 from cftrain.common.config import (
     DEFAULT_EPISODES,
@@ -31,7 +32,7 @@ from cftrain.common.config import (
     EvalConfig,
     TrainConfig,
 )
-from cftrain.common.manipulation import CHECK_KEYS, check, controller
+from cftrain.common.manipulation import CHECK_KEYS, TorqueWatch
 from cftrain.common.runfolder import RunFolder
 from cftrain.evaluation.ray_eval import run_protocols
 
@@ -66,34 +67,29 @@ def evaluate_protocol(
     progress=None,
     reference: Policy | None = None,
 ) -> dict:
-    """Run ``policy`` (obs (56,) -> action (9,)) through a pipeline of one protocol
-    (``make_pipeline(**kwargs)``, CausalWorld's own by default); returns
-    ``{metric: {"mean", "std"}}`` for the three fractional-success metrics and the number of
-    episodes. ``progress(1)`` after each episode (every 834 steps of the pipeline's). With a
-    ``reference`` (the unadjusted actor), also the manipulation check
-    (:mod:`cftrain.common.manipulation`): ``changed_fraction``, the median over episodes of the
-    share of joint-steps whose torque differs from the reference's on the same state, and
-    ``inert``. The pipeline's episodes are told apart by their length (834 steps each: it
-    stops an episode only at the task's time limit), as ``progress`` counts them."""
-    make_pipeline = make_pipeline or evaluation_module().EvaluationPipeline
-    pipeline = make_pipeline(**pipeline_kwargs(cfg, protocol))
+    """Run ``policy`` (obs (D,) -> action (9,), its sub-step hook in every step) through a
+    pipeline of one protocol (``make_pipeline(adjusted=..., **kwargs)``,
+    :func:`cfdata.sim.pipeline.episode_pipeline` by default); returns ``{metric: {"mean",
+    "std"}}`` for the three fractional-success metrics and the number of episodes.
+    ``progress(1)`` after each episode (every 834 steps of the pipeline's). With a ``reference``
+    (the unadjusted actor), also the manipulation check (:mod:`cftrain.common.manipulation`, on
+    the policy's own states, over every sub-step): ``changed_fraction``, ``torque_change`` and
+    ``inert``. The pipeline's episodes are told apart by their length (834 steps each: it stops
+    an episode only at the task's time limit), as ``progress`` counts them."""
+    make_pipeline = make_pipeline or episode_pipeline
+    watch = TorqueWatch(policy, reference) if reference is not None else None
+    acting = watch or policy
+    pipeline = make_pipeline(adjusted=acting, **pipeline_kwargs(cfg, protocol))
     np.random.seed(protocol_seed(cfg.seed, protocol))  # the protocols sample from global numpy
-    act = policy.act
     steps = [0]
-    control = controller() if reference is not None else None
-    changed: list[list[float]] = []
 
     def step(obs):
         steps[0] += 1
         if progress and steps[0] % EPISODE_STEPS == 0 and steps[0] // EPISODE_STEPS <= cfg.episodes:
             progress(1)
-        obs = np.asarray(obs, np.float32)
-        action = act(obs)
-        if control is not None:
-            if (steps[0] - 1) % EPISODE_STEPS == 0:
-                changed.append([])
-            changed[-1].append(float(control.changed(obs, action, reference.act(obs)).mean()))
-        return action
+        if watch is not None and (steps[0] - 1) % EPISODE_STEPS == 0:
+            watch.split()
+        return acting.act(np.asarray(obs, np.float32))
 
     raw = pipeline.evaluate_policy(step, fraction=cfg.episodes / DEFAULT_EPISODES)
     unreported = cfg.episodes - min(cfg.episodes, steps[0] // EPISODE_STEPS)
@@ -105,9 +101,9 @@ def evaluate_protocol(
         for m, short in METRICS.items()
     }
     out["episodes"] = cfg.episodes
-    if control is not None:
-        fractions = [float(np.mean(e)) for e in changed[: cfg.episodes]]
-        out.update({k: v for k, v in check(fractions).items() if k in CHECK_KEYS})
+    if watch is not None:
+        watch.records = watch.records[: cfg.episodes]
+        out.update({k: v for k, v in watch.summary().items() if k in CHECK_KEYS})
     return out
 
 
@@ -186,7 +182,9 @@ def label_of(cfg: TrainConfig) -> str:
     if cfg.rep_mode != cfg.variant.default_rep_mode:
         label += f" {cfg.rep_mode}"
     if cfg.residual:
-        label += " residual" if cfg.residual_form == "target" else " torque-residual"
+        label += {"target": " residual", "torque": " torque-residual"}.get(
+            cfg.residual_form, f" {cfg.residual_form}-residual"
+        )
     return label + (" (privileged)" if cfg.arm.privileged else "")
 
 

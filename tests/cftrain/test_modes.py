@@ -11,7 +11,6 @@ from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.ranges import parse_ranges
 from cftrain.common.config import EvalConfig, TrainConfig, Variant
 from cftrain.common.envs import make_env
-from cftrain.common.manipulation import Controller
 from cftrain.common.wrappers import ResidualAction
 from cftrain.evaluation.output import run_eval as evaluate
 from cftrain.training.sac import new_sac, train
@@ -20,31 +19,39 @@ from tests.helpers import tiny
 WIDE = parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")
 
 
-@pytest.mark.parametrize("form", ["target", "torque"])
+@pytest.mark.parametrize("form", ["substep", "target", "torque"])
 def test_the_residual_agent_starts_at_the_pretrained_actors_actions(form):
-    """At r = 0 the target form sends the actor's action; the torque form the action whose
-    torque on the step's first sub-step is the actor's."""
+    """At r = 0 the sub-step form sends the actor's action and asks the controller's clipped
+    torque at every sub-step (the actor's episode bit for bit); the target form sends the actor's
+    action; the earlier torque form the action whose torque on the step's first sub-step is the
+    actor's."""
     cfg = tiny(Variant.INTERVENE, residual=True, confounder_range=WIDE, residual_form=form)
     cfg = cfg.validate()
-    assert cfg.residual_alpha == {"target": 0.3, "torque": 3.0}[form]
+    assert cfg.residual_alpha == {"substep": 1.0, "target": 0.3, "torque": 3.0}[form]
     env, _ = make_env(cfg)
     model = new_sac(cfg, env, "cpu")
     residual = env
     while not isinstance(residual, ResidualAction):
         residual = residual.env
     actor = PretrainedActor("pushing")
-    control = Controller.of(env.unwrapped._cw._robot)
+    control = env.unwrapped.controller()
     obs, _ = env.reset(seed=0)
     for _ in range(5):
         r = model.predict(obs, deterministic=True)[0]
         assert np.all(r == 0.0)
         raw = obs[: LAYOUT.dim]
         sent, own = residual.combine(obs, r), actor.act(raw)
-        if form == "target":
+        if form != "torque":
             np.testing.assert_array_equal(sent, own)
         else:
-            assert not control.changed(raw, sent, own).any()
+            q, qdot = control.state(raw)
+            np.testing.assert_allclose(
+                control.torque(sent, q, qdot), control.torque(own, q, qdot), atol=1e-5
+            )
         obs, *_ = env.step(r)
+        assert (env.unwrapped.torque_hook is None) and (
+            form != "substep" or env.unwrapped.last_torques is not None
+        )
     env.close()
 
 
@@ -53,7 +60,7 @@ def test_a_run_written_before_the_residual_form_was_stored_is_read_as_the_target
     old = cfg.to_json()
     del old["residual_form"]
     assert TrainConfig.from_json(old) == cfg
-    assert TrainConfig.from_json(tiny(Variant.INTERVENE).to_json()).residual_form == "torque"
+    assert TrainConfig.from_json(tiny(Variant.INTERVENE).to_json()).residual_form == "substep"
 
 
 @pytest.mark.slow
@@ -79,7 +86,7 @@ def test_every_mode_trains_and_evaluates_as_it_trained(variant, mode, width, cf_
     scores = json.loads((result.out / "scores.json").read_text())
     assert 0.0 <= scores["protocols"]["P0"]["full_integrated"]["mean"] <= 1.0
     assert 0.0 <= scores["protocols"]["P0"]["changed_fraction"] <= 1.0
-    assert scores["label"].split(" (")[0].endswith("torque-residual")
+    assert scores["label"].split(" (")[0].endswith("substep-residual")
     assert ("(privileged)" in scores["label"]) == cfg.arm.privileged
     from cftrain.common.sb3 import SAC
 
@@ -96,7 +103,8 @@ def test_every_mode_trains_and_evaluates_as_it_trained(variant, mode, width, cf_
         (dict(heldout_corner=WIDE[:1]), "without --confounder-range"),
         (dict(residual_alpha=0.0), "--residual-alpha"),
         (dict(residual_alpha=3.0, residual_form="target"), "--residual-alpha <= 2"),
-        (dict(residual_alpha=5.0), "--residual-alpha <= 4"),
+        (dict(residual_alpha=5.0, residual_form="torque"), "--residual-alpha <= 4"),
+        (dict(residual_alpha=2.5), "--residual-alpha <= 2"),
         (dict(episode_steps=0), "--episode-steps"),
     ],
 )

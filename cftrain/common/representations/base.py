@@ -125,7 +125,8 @@ class Representation:
         ``needs_confounder_range`` uses it)."""
         if agent.episode_rep is None:
             return None
-        from cftrain.common.probing import episode_pipeline, true_confounders  # CausalWorld
+        from cfdata.sim.pipeline import episode_pipeline  # CausalWorld
+        from cftrain.common.probing import true_confounders
 
         names = [r.target.value for r in cfg.confounder_range]
 

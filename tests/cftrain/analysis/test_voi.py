@@ -160,7 +160,7 @@ def test_a_kick_slides_the_block_as_its_friction_says_and_its_best_speed_moves_w
             with pytest.raises(ValueError, match="outside"):
                 world.kick(world.speed_bound() + 0.1, 0.0)
             rows = {v: [run_kick(world, v, s, steps=80) for s in (1, 2)] for v in (slow, fast)}
-            assert not world.base._cw._robot.is_in_contact_with_block(world._block())
+            assert not world.base.view().touching("tool_block")
         finally:
             world.close()
         for v, runs in rows.items():

@@ -4,9 +4,10 @@ import numpy as np
 
 from cfdata.data.interventions import Space
 from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.pipeline import keeping_protocol
 from cfdata.sim.rollout import window
 from cfdata.sim.world import WorldSpec, benchmark
-from cftrain.common.probing import EpisodeProbe, keeping_protocol
+from cftrain.common.probing import EpisodeProbe
 
 GOAL = {"goal_block": {"cylindrical_position": np.array([0.08, 1.0, 0.0325])}}
 
