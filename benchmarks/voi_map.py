@@ -190,10 +190,12 @@ def _read_parts(out: Path, task: str, args: argparse.Namespace) -> tuple[list, d
 
 
 def _changed(cells: list[dict], kind: str, values: list[float]) -> np.ndarray | None:
-    """(C, K, E) changed fractions of one knob's parts (NaN for the value that is the actor)."""
+    """(C, K, E) changed fractions of one knob's parts (NaN for the value that is the actor; E
+    the episodes the check ran, the first of each cell's)."""
     if any("changed" not in c for c in cells):
         return None
-    e = len(cells[0]["seeds"])
+    measured = [len(x) for c in cells for x in c["changed"].values()]
+    e = max(measured) if measured else len(cells[0]["seeds"])
     nan = [float("nan")] * e
     return np.array(
         [

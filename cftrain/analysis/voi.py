@@ -41,7 +41,7 @@ import numpy as np
 from cfdata.sim.actors import PretrainedActor
 from cfdata.sim.ranges import ConfounderRange
 from cftrain.common.knobs import HoldStill, KnobActor, is_actor
-from cftrain.common.manipulation import INERT, TorqueWatch
+from cftrain.common.manipulation import CHECK_EPISODES, INERT, TorqueWatch
 from cftrain.evaluation.protocols import ConfounderProtocol
 
 #: The bar a knob's VoI must clear to count as value.
@@ -290,20 +290,20 @@ def score_cell(
     reference: bool = True,
 ) -> dict:
     """Every actor of :func:`cell_actors` on the same seeded episodes of one cell: name ->
-    full-integrated fractional success over ``horizon`` steps (E,); for every knob value, each
-    episode's changed fraction against the actor on its own states (``changed``,
-    :class:`cftrain.common.manipulation.TorqueWatch`); the confounders."""
+    full-integrated fractional success over ``horizon`` steps (E,); for every knob value, the
+    changed fraction against the actor on its own states of each of the first
+    :data:`cftrain.common.manipulation.CHECK_EPISODES` episodes, in a pass of its own
+    (``changed``, :class:`cftrain.common.manipulation.TorqueWatch`); the confounders."""
     # gymnasium: imported where used, not at start-up
     from cftrain.evaluation.confounder_eval import EpisodeWorld, run_episode
 
     world = EpisodeWorld(protocol, task)
     actors = cell_actors(task, knobs, reference)
-    for name, actor in actors.items():
-        if isinstance(actor, KnobActor):
-            if actor.needs_robot:
-                actor.attach(world.env.unwrapped)
-            actors[name] = TorqueWatch(actor, actor.base)
+    for actor in actors.values():
+        if isinstance(actor, KnobActor) and actor.needs_robot:
+            actor.attach(world.env.unwrapped)
     out: dict = {name: [] for name in actors}
+    changed: dict = {}
     confounders = []
     try:
         for s in seeds:
@@ -311,9 +311,14 @@ def score_cell(
                 row = run_episode(world, actor, s, steps=horizon)
                 out[name].append(row["full_integrated"])
             confounders.append(row["confounders"])
+        for name, actor in actors.items():  # the check's own pass, on the first episodes
+            if isinstance(actor, KnobActor):
+                watch = TorqueWatch(actor, actor.base)
+                for s in seeds[:CHECK_EPISODES]:
+                    run_episode(world, watch, s, steps=horizon)
+                changed[name] = watch.fractions()
     finally:
         world.close()
-    changed = {n: a.fractions() for n, a in actors.items() if isinstance(a, TorqueWatch)}
     return {"scores": out, "changed": changed, "confounders": confounders, "seeds": list(seeds)}
 
 

@@ -137,6 +137,24 @@ class TrainConfig:
         "joint targets the saturated controller mostly ignores)",
         choices=RESIDUAL_FORMS,
     )
+    residual_log_std: float | None = option(
+        -3.0,
+        "a residual run's initial log std of r before tanh: its exploration noise starts near "
+        "e^x of full scale (None in runs made before it was stored: SB3's own, about 1)",
+    )
+    residual_warmup: int | None = option(
+        5000,
+        "a residual run's first steps, in which only the critic learns, on the actor's own "
+        "transitions (r = 0 plus that noise; SB3's uniform-random first steps and "
+        "--learning-starts are not used; None in runs made before it was stored)",
+    )
+    score_every: int = option(
+        0,
+        "every N steps (and before the first update), the deterministic policy scored on "
+        "--score-episodes fixed episodes of the training distribution, with the manipulation "
+        "check and the std of r: RUN/scores.csv and TensorBoard (0: never)",
+    )
+    score_episodes: int = option(5, "episodes of each periodic score (--score-every)")
     episode_steps: int = option(834, "steps per training episode (834: CausalWorld's 10 s)")
     iter_start: int = option(1_500_000, "causalcf-iter: steps before the first refit")
     iter_every: int = option(500_000, "causalcf-iter: steps between refits")
@@ -191,6 +209,12 @@ class TrainConfig:
             )
         if self.seed < 0 or self.threads < 1:
             raise ConfigError("--seed must be 0 or more and --threads at least 1")
+        if (self.residual_warmup or 0) < 0 or self.score_every < 0 or self.score_episodes < 1:
+            raise ConfigError(
+                "need --residual-warmup >= 0, --score-every >= 0 and --score-episodes >= 1"
+            )
+        if self.residual_log_std is not None and not -20 <= self.residual_log_std <= 2:
+            raise ConfigError("--residual-log-std must be in [-20, 2] (SB3's clamp of log std)")
         self.sac.validate()
         if self.steps < 1 or self.checkpoint_every < 1:
             raise ConfigError("steps and checkpoint interval must be at least 1")
@@ -220,9 +244,12 @@ class TrainConfig:
     def from_json(cls, data: dict) -> TrainConfig:
         """The config a run folder's ``config.json`` holds (older runs: the defaults of the
         fields they lack, but the residual form ``target``, the only one before the form was
-        stored; a ``rep_mode`` of None: the variant's default)."""
+        stored, and no residual noise or warm-up of their own, SB3's; a ``rep_mode`` of None:
+        the variant's default)."""
         data = dict(data)
         data.setdefault("residual_form", "target")
+        data.setdefault("residual_log_std", None)
+        data.setdefault("residual_warmup", None)
         sac = dict(data.pop("sac"))
         sac["net_arch"] = tuple(sac["net_arch"])
         known = {f.name for f in fields(cls)}

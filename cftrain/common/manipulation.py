@@ -23,6 +23,12 @@ everywhere (changed fraction about 1, torque change 0.01) from full authority.
 The check's floor, the same action probed beside itself: no difference on pushing, and on picking
 0.08% of joint-sub-steps changed and a torque change of 3e-5, all on the later sub-steps of a
 step (pybullet's restore of the contact solver's warm start; the first sub-step is exact).
+
+A checked episode is not the unchecked one bit for bit (that restore, again), so scores never
+come from a checked pass: every evaluation scores its episodes unchecked and runs the check on
+the first :data:`CHECK_EPISODES` of them in a pass of its own, so that an adjustment at its
+neutral value scores exactly as the actor on the same episodes. A probe costs about 2.8 ms (a
+pybullet ``saveState``), five plain steps.
 """
 
 from __future__ import annotations
@@ -40,6 +46,8 @@ TOLERANCE = 0.01
 INERT = 0.25
 #: Who drives the episode a watch checks: the adjusted policy, or the reference actor.
 ON = ("own", "reference")
+#: Episodes of each protocol or cell the check's own pass runs (the first ones of its seeds).
+CHECK_EPISODES = 3
 
 
 def reference_of(policy) -> Policy | None:

@@ -4,6 +4,7 @@
 
     RUN/config.json                 the TrainConfig
     RUN/monitor.csv                 one row per episode (return, length, time, fractional success)
+    RUN/scores.csv                  the deterministic policy's periodic scores (--score-every)
     RUN/tensorboard/SAC_1/          SB3's scalars (--tensorboard); a resume appends to it
     RUN/curve.png                   mean fractional success over 100 episodes against steps
     RUN/checkpoints/step-000100000/ sac.zip, rep.npy (the representation active then),
@@ -27,6 +28,7 @@ from cfdata.base.errors import ConfigError
 from cfdata.base.outputs import move_aside
 
 MONITOR = "monitor.csv"
+SCORES = "scores.csv"
 
 
 @dataclass(frozen=True)
@@ -40,6 +42,10 @@ class RunFolder:
     @property
     def monitor(self) -> Path:
         return self.root / MONITOR
+
+    @property
+    def scores(self) -> Path:
+        return self.root / SCORES
 
     @property
     def tensorboard(self) -> Path:
@@ -126,8 +132,20 @@ class RunFolder:
             kept.append(line)
         atomic.write_text(self.monitor, "".join(head + kept))
 
+    def truncate_scores(self, step: int) -> None:
+        """Drop the periodic scores taken after checkpoint ``step`` (a killed run wrote them)."""
+        if not self.scores.is_file():
+            return
+        lines = self.scores.read_text().splitlines(keepends=True)
+        kept = [x for x in lines[1:] if int(next(csv.reader([x]))[0]) <= step]
+        atomic.write_text(self.scores, "".join(lines[:1] + kept))
+
+
+#: Config fields a resumed run may change: how far it goes, where it runs, what it logs.
+_FREE = ("steps", "device", "tensorboard", "score_every", "score_episodes")
+
 
 def fixed_fields(config: dict) -> dict:
     """The config fields a resumed run must share with the original (all but steps and where
     it runs or logs)."""
-    return {k: v for k, v in config.items() if k not in ("steps", "device", "tensorboard")}
+    return {k: v for k, v in config.items() if k not in _FREE}

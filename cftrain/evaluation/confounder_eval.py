@@ -11,67 +11,21 @@ the time feature among them, outside the ranges it trained on).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
-
-import numpy as np
 
 from cfdata.base.errors import ConfigError
 from cfdata.base.lock import output_lock
-from cfdata.data.interventions import Space
 from cfdata.recording.config import EPISODE_STEPS
-from cfdata.recording.seeds import item_seed
 from cfdata.sim.actors import PretrainedActor
-from cfdata.sim.env import CausalWorldEnv
 from cfdata.sim.policy import Policy
 from cfdata.sim.ranges import ConfounderRange
-from cfdata.sim.rollout import rollout
-from cftrain.common.manipulation import CHECK_KEYS, TorqueWatch
-from cftrain.common.wrappers import LatchedConfounders, NewGoalEveryReset
+from cftrain.common.episodes import EpisodeWorld, episode_seeds, run_episode
+from cftrain.common.manipulation import CHECK_EPISODES, CHECK_KEYS, TorqueWatch
 from cftrain.evaluation.evaluate import checkpoint_of, label_of, run_agent
 from cftrain.evaluation.protocol_log import ProtocolLog
 from cftrain.evaluation.protocols import ConfounderEvalConfig, ConfounderProtocol
 
-
-@dataclass
-class EpisodeWorld:
-    """The world of a protocol: a goal from space A and the protocol's confounders per
-    episode, seeded per episode."""
-
-    protocol: ConfounderProtocol
-    task: str = "pushing"
-
-    def __post_init__(self) -> None:
-        base = CausalWorldEnv(self.task, space=Space.A, seed=0, ranges=self.protocol.ranges)
-        self.env = LatchedConfounders(
-            NewGoalEveryReset(base, Space.A), self.protocol.ranges, self.protocol.excluded
-        )
-
-    def reset(self, seed: int):
-        return self.env.reset(seed=seed)
-
-    def close(self) -> None:
-        self.env.close()
-
-
-def episode_seeds(seed: int, protocol_index: int, episodes: int) -> list[int]:
-    return [item_seed(seed, k, protocol_index, 7) for k in range(episodes)]
-
-
-def run_episode(world: EpisodeWorld, agent: Policy, seed: int, steps: int = EPISODE_STEPS) -> dict:
-    """One seeded episode; the agent is told where it starts (``begin``, with the true values
-    for an oracle; ``start_episode`` for a privileged probe)."""
-    obs, info = world.reset(seed)
-    probe = getattr(agent, "episodes", None) is not None
-    if not probe and hasattr(agent, "begin"):
-        agent.begin(obs, info)
-    r = rollout(world.env.unwrapped, agent, obs, steps, start=probe)
-    return {
-        "seed": seed,
-        "confounders": {k: v[0] for k, v in info["confounders"].items()},
-        "full_integrated": float(np.mean(r.fractional_success)),
-        "last": float(r.fractional_success[-1]),
-    }
+__all__ = ["EpisodeWorld", "episode_seeds", "evaluate_confounders", "evaluate_run", "run_episode"]
 
 
 def evaluate_protocol(
@@ -84,20 +38,24 @@ def evaluate_protocol(
     reference: Policy | None = None,
 ) -> dict:
     """One protocol: its ranges and every episode's confounders and scores over ``steps``.
-    With a ``reference`` (the unadjusted actor), each episode's ``changed`` fraction and the
-    protocol's ``changed_fraction``, ``torque_change`` and ``inert``
-    (:mod:`cftrain.common.manipulation`, on the agent's own states, over every sub-step)."""
+    With a ``reference`` (the unadjusted actor), the manipulation check in a pass of its own on
+    the first :data:`cftrain.common.manipulation.CHECK_EPISODES` episodes (over every sub-step,
+    on the agent's own states): each of them gets ``changed`` and ``torque_change``, the
+    protocol ``changed_fraction``, ``torque_change`` and ``inert``."""
     world = EpisodeWorld(protocol, task)
-    watch = TorqueWatch(agent, reference) if reference is not None else None
     rows = []
-    for s in seeds:
-        rows.append(run_episode(world, watch or agent, s, steps))
-        if watch is not None:
-            rows[-1]["changed"] = round(watch.fractions()[-1], 4)
-            rows[-1]["torque_change"] = round(watch.magnitudes()[-1], 5)
-        if progress:
-            progress(1)
-    world.close()
+    try:
+        for s in seeds:
+            rows.append(run_episode(world, agent, s, steps))
+            if progress:
+                progress(1)
+        watch = None if reference is None else TorqueWatch(agent, reference)
+        for row in rows[:CHECK_EPISODES] if watch is not None else ():
+            run_episode(world, watch, row["seed"], steps)
+            row["changed"] = round(watch.fractions()[-1], 4)
+            row["torque_change"] = round(watch.magnitudes()[-1], 5)
+    finally:
+        world.close()
     out = {**protocol.to_json(), "episodes": rows}
     if watch is not None:
         out.update({k: v for k, v in watch.summary().items() if k in CHECK_KEYS})

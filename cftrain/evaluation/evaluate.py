@@ -24,7 +24,7 @@ from cfdata.sim.pipeline import episode_pipeline
 from cfdata.sim.policy import Policy
 from cfdata.sim.sb3file import load_agent
 from cfdata.sim.world import WorldSpec, benchmark
-from cftrain.common.agent import AgentPolicy, Residual
+from cftrain.common.build import build_agent
 from cftrain.common.config import (
     DEFAULT_EPISODES,
     METRICS,
@@ -32,7 +32,7 @@ from cftrain.common.config import (
     EvalConfig,
     TrainConfig,
 )
-from cftrain.common.manipulation import CHECK_KEYS, TorqueWatch
+from cftrain.common.manipulation import CHECK_EPISODES, CHECK_KEYS, TorqueWatch
 from cftrain.common.runfolder import RunFolder
 from cftrain.evaluation.ray_eval import run_protocols
 
@@ -73,38 +73,47 @@ def evaluate_protocol(
     "std"}}`` for the three fractional-success metrics and the number of episodes.
     ``progress(1)`` after each episode (every 834 steps of the pipeline's). With a ``reference``
     (the unadjusted actor), also the manipulation check (:mod:`cftrain.common.manipulation`, on
-    the policy's own states, over every sub-step): ``changed_fraction``, ``torque_change`` and
-    ``inert``. The pipeline's episodes are told apart by their length (834 steps each: it stops
-    an episode only at the task's time limit), as ``progress`` counts them."""
+    the policy's own states, over every sub-step), in a pass of its own over the protocol's
+    first :data:`cftrain.common.manipulation.CHECK_EPISODES` episodes: ``changed_fraction``,
+    ``torque_change`` and ``inert``. The pipeline's episodes are told apart by their length
+    (834 steps each: it stops an episode only at the task's time limit)."""
     make_pipeline = make_pipeline or episode_pipeline
-    watch = TorqueWatch(policy, reference) if reference is not None else None
-    acting = watch or policy
-    pipeline = make_pipeline(adjusted=acting, **pipeline_kwargs(cfg, protocol))
-    np.random.seed(protocol_seed(cfg.seed, protocol))  # the protocols sample from global numpy
-    steps = [0]
-
-    def step(obs):
-        steps[0] += 1
-        if progress and steps[0] % EPISODE_STEPS == 0 and steps[0] // EPISODE_STEPS <= cfg.episodes:
-            progress(1)
-        if watch is not None and (steps[0] - 1) % EPISODE_STEPS == 0:
-            watch.split()
-        return acting.act(np.asarray(obs, np.float32))
-
-    raw = pipeline.evaluate_policy(step, fraction=cfg.episodes / DEFAULT_EPISODES)
-    unreported = cfg.episodes - min(cfg.episodes, steps[0] // EPISODE_STEPS)
-    if progress and unreported:  # episodes the step count did not see end
-        progress(unreported)
+    raw = _run_pipeline(policy, cfg, protocol, make_pipeline, cfg.episodes, progress)
     scores = raw[protocol]
     out: dict = {
         short: {"mean": float(scores[f"mean_{m}"]), "std": float(scores[f"std_{m}"])}
         for m, short in METRICS.items()
     }
     out["episodes"] = cfg.episodes
-    if watch is not None:
-        watch.records = watch.records[: cfg.episodes]
+    if reference is not None:
+        watch = TorqueWatch(policy, reference)
+        _run_pipeline(watch, cfg, protocol, make_pipeline, min(CHECK_EPISODES, cfg.episodes))
+        watch.records = watch.records[:CHECK_EPISODES]
         out.update({k: v for k, v in watch.summary().items() if k in CHECK_KEYS})
     return out
+
+
+def _run_pipeline(policy, cfg: EvalConfig, protocol: str, make_pipeline, episodes, progress=None):
+    """``episodes`` of one protocol through a pipeline, the protocol's own seed set first (its
+    episodes are the same whatever their number); a watch's record split per episode."""
+    pipeline = make_pipeline(adjusted=policy, **pipeline_kwargs(cfg, protocol))
+    np.random.seed(protocol_seed(cfg.seed, protocol))  # the protocols sample from global numpy
+    steps = [0]
+    split = getattr(policy, "split", None)
+
+    def step(obs):
+        steps[0] += 1
+        if progress and steps[0] % EPISODE_STEPS == 0 and steps[0] // EPISODE_STEPS <= episodes:
+            progress(1)
+        if split is not None and (steps[0] - 1) % EPISODE_STEPS == 0:
+            split()
+        return policy.act(np.asarray(obs, np.float32))
+
+    raw = pipeline.evaluate_policy(step, fraction=episodes / DEFAULT_EPISODES)
+    unreported = episodes - min(episodes, steps[0] // EPISODE_STEPS)
+    if progress and unreported:  # episodes the step count did not see end
+        progress(unreported)
+    return raw
 
 
 def evaluate_policy(policy: Policy, cfg: EvalConfig) -> dict:
@@ -140,21 +149,15 @@ def run_agent(cfg: TrainConfig, checkpoint: Path, seed: int = 0, trust_pickle: b
 
         cf_dir = checkpoint / "cf" if (checkpoint / "cf").is_dir() else Path(cfg.cf_model)
         rep = CausalRepresentation.load(cf_dir)
-    residual = (
-        Residual(PretrainedActor(cfg.task), cfg.residual_alpha, cfg.residual_form)
-        if cfg.residual
-        else None
-    )
     constant = rep.constant if rep is not None else None
     if (checkpoint / "rep.npy").is_file():  # the vector active at the checkpoint
         from cfmodels.checkpoint import load_array  # torch, kept off the CLI's start-up
 
         constant = load_array(checkpoint / "rep.npy").astype(np.float32)
     pool = arm.pool(run_of(checkpoint), cfg, rep)
-    parts = arm.agent_parts(cfg, rep, seed, pool, constant)
-    model = _agent(checkpoint, parts.width, cfg.task, trust_pickle)
-    agent = AgentPolicy(model, parts.constant, episode_rep=parts.episode_rep, residual=residual)
-    return agent, rep
+    width = arm.agent_parts(cfg, rep, seed, pool, constant).width
+    model = _agent(checkpoint, width, cfg.task, trust_pickle)
+    return build_agent(cfg, model, rep, pool, constant, seed), rep
 
 
 def run_protocol(

@@ -106,3 +106,39 @@ class Iteration(BaseCallback):
         if self.start <= n < self.end and (n - self.start) % self.every == 0:
             self.refit(self.model, n)
         return True
+
+
+class CriticWarmup(BaseCallback):
+    """Only the critic learns until step ``until``: every gradient of the actor's parameters is
+    zeroed (torch's own tensor hooks), so Adam, whose moments then stay at zero, leaves the
+    policy exactly where it started while the critic learns its value from the transitions it
+    collects (a residual run's: the pretrained actor's, with r = 0 plus the small noise)."""
+
+    def __init__(self, until: int) -> None:
+        super().__init__()
+        self.until = until
+        self._handles: list = []
+
+    @property
+    def frozen(self) -> bool:
+        return bool(self._handles)
+
+    def _on_training_start(self) -> None:
+        if self.num_timesteps < self.until:
+            self._handles = [
+                p.register_hook(lambda g: g.new_zeros(g.shape))
+                for p in self.model.actor.parameters()
+            ]
+
+    def _on_step(self) -> bool:
+        if self._handles and self.num_timesteps >= self.until:
+            self.release()
+        return True
+
+    def _on_training_end(self) -> None:
+        self.release()
+
+    def release(self) -> None:
+        for handle in self._handles:
+            handle.remove()
+        self._handles = []

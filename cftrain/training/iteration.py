@@ -17,8 +17,7 @@ import numpy as np
 import cfdata
 import cfmodels
 from cfdata.base import jsonfile
-from cfdata.sim.actors import PretrainedActor
-from cftrain.common.agent import AgentPolicy, Residual
+from cftrain.common.build import build_agent
 from cftrain.common.config import TrainConfig
 from cftrain.common.runfolder import RunFolder
 
@@ -102,19 +101,8 @@ class Refit:
         cfg = self.cfg
         arm = cfg.arm
         pool = arm.pool(self.run.root, cfg, rep)
-        parts = arm.agent_parts(cfg, rep, cfg.seed * 1000 + k, pool, self.state.rep)
-        residual = (
-            Residual(PretrainedActor(cfg.task), cfg.residual_alpha, cfg.residual_form)
-            if cfg.residual
-            else None
-        )
-        agent = AgentPolicy(
-            model,
-            parts.constant,
-            arm.recording_encoder(cfg, rep),
-            episode_rep=parts.episode_rep,
-            residual=residual,
-        )
+        probe = arm.recording_encoder(cfg, rep)
+        agent = build_agent(cfg, model, rep, pool, self.state.rep, cfg.seed * 1000 + k, probe)
         path = self.run.iterations / f"iter-{k:03d}.mcap"
         rec = cfdata.RecordConfig(
             task=cfg.task,

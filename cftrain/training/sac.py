@@ -19,10 +19,18 @@ from cftrain.common.config import TrainConfig, Variant
 from cftrain.common.envs import make_env
 from cftrain.common.runfolder import RunFolder
 from cftrain.common.sb3 import SAC, CallbackList, Logger, configure_logger
-from cftrain.training.callbacks import REPLAY_FILE, Checkpoints, Iteration, Progress, ProgressReport
+from cftrain.training.callbacks import (
+    REPLAY_FILE,
+    Checkpoints,
+    CriticWarmup,
+    Iteration,
+    Progress,
+    ProgressReport,
+)
 from cftrain.training.curve import plot_curve
 from cftrain.training.iteration import IterationState, Refit
 from cftrain.training.representation import load_representation
+from cftrain.training.scoring import PolicyScores
 
 
 @dataclass
@@ -33,13 +41,18 @@ class TrainResult:
 
 
 def new_sac(cfg: TrainConfig, env, device) -> SAC:
+    """SAC with the run's settings. A residual run starts as the actor: its mean action zero and,
+    with ``residual_log_std``, its noise small; with ``residual_warmup`` it takes no uniform-random
+    first steps (``learning_starts`` 0: from its first step it acts, r near 0, and the critic
+    learns, :class:`cftrain.training.callbacks.CriticWarmup`)."""
     s = cfg.sac
+    warm = cfg.residual and cfg.residual_warmup is not None
     model = SAC(
         "MlpPolicy",
         env,
         learning_rate=s.learning_rate,
         buffer_size=s.buffer_size,
-        learning_starts=s.learning_starts,
+        learning_starts=0 if warm else s.learning_starts,
         batch_size=s.batch_size,
         tau=s.tau,
         gamma=s.gamma,
@@ -53,15 +66,26 @@ def new_sac(cfg: TrainConfig, env, device) -> SAC:
     )
     if cfg.residual:
         zero_mean_actions(model)
+        if cfg.residual_log_std is not None:
+            small_noise(model, cfg.residual_log_std)
     return model
 
 
 def zero_mean_actions(model: SAC) -> None:
     """The actor's mean action starts at zero (its last layer's weights and bias zeroed), so a
-    residual agent starts exactly at the base actor's level; the exploration noise is SAC's."""
+    residual agent starts exactly at the base actor's level."""
     with torch.no_grad():
         model.actor.mu.weight.zero_()
         model.actor.mu.bias.zero_()
+
+
+def small_noise(model: SAC, log_std: float) -> None:
+    """The actor's log std head starts at ``log_std`` everywhere (weights zeroed, bias set):
+    exploration noise of about ``e^log_std`` of full scale before tanh (SB3's own starts near
+    e^0, a near-random residual)."""
+    with torch.no_grad():
+        model.actor.log_std.weight.zero_()
+        model.actor.log_std.bias.fill_(log_std)
 
 
 def train(
@@ -94,6 +118,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     run.prepare(cfg.to_json(), resume, force)
     if latest is not None:
         run.truncate_monitor(latest[0])
+        run.truncate_scores(latest[0])
     pool = cfg.arm.pool(run.root, cfg, rep, build=True)  # fixed when the run starts, kept
     env, wrapper = make_env(cfg, rep, run.monitor, append=latest is not None, pool=pool)
     if wrapper is not None and state.rep is not None and hasattr(wrapper, "set_representation"):
@@ -106,7 +131,9 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     if latest is not None:  # the episode in progress and everything random, as they were
         replayable.restore(model, latest[1], cfg.steps)
     checkpoints = Checkpoints(run, cfg.checkpoint_every, state, cfg.save_replay_buffer)
-    _learn(model, cfg, _callbacks(cfg, run, state, wrapper, checkpoints, progress), latest is None)
+    scores = PolicyScores(cfg, run, rep, pool, state) if cfg.score_every else None
+    callbacks = _callbacks(cfg, run, state, wrapper, checkpoints, progress, scores)
+    _learn(model, cfg, callbacks, latest is None)
     if run.latest() is None or run.latest()[0] != model.num_timesteps:
         checkpoints.save()
     env.close()
@@ -136,9 +163,14 @@ def _set_logger(model: SAC, cfg: TrainConfig, run: RunFolder, fresh: bool) -> No
     model.set_logger(logger)
 
 
-def _callbacks(cfg, run, state, wrapper, checkpoints, progress) -> list:
-    """The iteration refits (causalcf-iter), the checkpoints, then the progress report."""
+def _callbacks(cfg, run, state, wrapper, checkpoints, progress, scores=None) -> list:
+    """The critic's warm-up (a residual run), the iteration refits (causalcf-iter), the periodic
+    scores, the checkpoints, then the progress report."""
     callbacks = []
+    if cfg.residual and cfg.residual_warmup:
+        callbacks.append(CriticWarmup(cfg.residual_warmup))
+    if scores is not None:
+        callbacks.append(scores)
     if cfg.variant is Variant.CAUSALCF_ITER:
         refit = Refit(cfg, run, state, wrapper)
         callbacks.append(Iteration(cfg.iter_start, cfg.iter_every, cfg.steps, refit))

@@ -43,7 +43,7 @@ def test_scores_hold_every_metric_for_the_protocols(evaluated):
     for s in scores["protocols"].values():
         assert set(s) == {
             *("full_integrated", "last", "last_integrated", "episodes"),
-            *("changed_fraction", "inert"),
+            *("changed_fraction", "torque_change", "inert"),
         }
         assert 0.0 <= s["full_integrated"]["mean"] <= 1.0
         # a SAC agent of 40 steps against the pretrained actor: it acts otherwise

@@ -1,0 +1,106 @@
+"""A residual SAC that starts as the pretrained actor and stays near it while the critic warms
+up: before any update its deterministic policy scores exactly as the actor on the same episodes;
+its noise starts small; during the warm-up the actor does not move and the critic does; its
+periodic scores are written, and a resume drops the rows taken after its checkpoint."""
+
+import csv
+
+import numpy as np
+import pytest
+import torch
+
+from cfdata.sim.actors import PretrainedActor
+from cfdata.sim.ranges import parse_ranges
+from cftrain.common.config import Variant
+from cftrain.common.envs import make_env
+from cftrain.common.episodes import EpisodeWorld, episode_seeds, run_episode
+from cftrain.training.sac import new_sac, train
+from cftrain.training.scoring import SCORE_PROTOCOL, score_policy
+from tests.helpers import tiny
+
+RANGES = parse_ranges("block_mass=0.015:0.4,floor_friction=0.3:1.2")
+
+
+def _cfg(**kw):
+    base = dict(residual=True, confounder_range=RANGES, episode_steps=60, score_episodes=2)
+    return tiny(Variant.INTERVENE, **{**base, **kw}).validate()
+
+
+class _Ranges:
+    ranges, excluded = RANGES, None
+
+
+def test_before_any_update_the_residual_policy_scores_exactly_as_the_actor():
+    cfg = _cfg()
+    env, _ = make_env(cfg)
+    try:
+        model = new_sac(cfg, env, "cpu")
+        row = score_policy(cfg, model, None, None, None)
+    finally:
+        env.close()
+    world, actor = EpisodeWorld(_Ranges(), "pushing"), PretrainedActor("pushing")
+    try:
+        seeds = episode_seeds(cfg.seed, SCORE_PROTOCOL, cfg.score_episodes)
+        own = [run_episode(world, actor, s, steps=60)["full_integrated"] for s in seeds]
+    finally:
+        world.close()
+    assert row["score"] == np.mean(own)
+    assert row["changed_fraction"] == 0.0 and row["torque_change"] == 0.0
+
+
+def test_the_residuals_noise_starts_small_and_its_mean_at_zero():
+    cfg = _cfg()
+    env, _ = make_env(cfg)
+    try:
+        model = new_sac(cfg, env, "cpu")
+        obs = torch.as_tensor(np.random.default_rng(0).normal(size=(64, 56)), dtype=torch.float32)
+        mean, log_std, _ = model.actor.get_action_dist_params(obs)
+        assert torch.all(mean == 0) and torch.allclose(log_std, torch.tensor(-3.0))
+        r = np.stack([model.predict(o.numpy(), deterministic=False)[0] for o in obs])
+        assert np.abs(r).max() < 0.3 and 0.02 < r.std() < 0.08
+        assert model.learning_starts == 0  # no uniform-random first steps
+        old = new_sac(_cfg(residual_log_std=None, residual_warmup=None), env, "cpu")
+        assert old.learning_starts == cfg.sac.learning_starts
+        _, old_log_std, _ = old.actor.get_action_dist_params(obs)
+        assert old_log_std.abs().max() < 1.5  # SB3's own head, about e^0
+    finally:
+        env.close()
+
+
+def _actor_critic(run) -> tuple[dict, dict]:
+    from cfdata.sim.sb3file import load_agent
+
+    model = load_agent(run / "checkpoints/step-000000150/sac.zip", device="cpu")
+    return model.actor.state_dict(), model.critic.state_dict()
+
+
+@pytest.mark.parametrize("warmup", [1000, 50])
+def test_during_the_warm_up_only_the_critic_learns(warmup, tmp_path):
+    cfg = _cfg(residual_warmup=warmup)
+    env, _ = make_env(cfg)
+    start = new_sac(cfg, env, "cpu")
+    actor0 = {k: v.clone() for k, v in start.actor.state_dict().items()}
+    critic0 = {k: v.clone() for k, v in start.critic.state_dict().items()}
+    env.close()
+    train(cfg, tmp_path / "run")
+    actor, critic = _actor_critic(tmp_path / "run")
+    moved = [k for k in actor if not torch.equal(actor[k], actor0[k])]
+    assert any(not torch.equal(critic[k], critic0[k]) for k in critic)
+    assert (moved == []) == (warmup > cfg.steps)
+
+
+def test_periodic_scores_are_written_and_a_resume_drops_the_later_rows(tmp_path):
+    run = tmp_path / "run"
+    cfg = _cfg(score_every=50, steps=100)
+    train(cfg, run)
+    with open(run / "scores.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [int(r["step"]) for r in rows] == [0, 50, 100]
+    assert float(rows[0]["changed_fraction"]) == 0.0
+    assert 0.03 < float(rows[1]["noise_std"]) < 0.07  # e^-3, the critic warming up
+    with open(run / "scores.csv", "a") as f:
+        f.write("120,0.5,0,0,0.05\n")  # a row a killed run wrote after its checkpoint
+    train(_cfg(score_every=50, steps=150), run, resume=True)
+    with open(run / "scores.csv") as f:
+        steps = [int(r["step"]) for r in csv.DictReader(f)]
+    assert steps == [0, 50, 100, 150]
