@@ -64,6 +64,11 @@ def adjustments(task: str) -> dict:
     return out
 
 
+def _first(episode: list) -> float:
+    """The changed fraction of an episode's first sub-steps alone."""
+    return float(np.mean(np.array(episode)[:, 0] > 0.01)) if episode else 0.0
+
+
 def measure(task: str, episodes: int, steps: int, seed: int) -> dict:
     from cfdata.sim.actors import PretrainedActor
     from cfdata.sim.ranges import parse_ranges
@@ -82,7 +87,7 @@ def measure(task: str, episodes: int, steps: int, seed: int) -> dict:
                 watch = TorqueWatch(policy, PretrainedActor(task), on=on)
                 for s in seeds:
                     run_episode(world, watch, s, steps=steps)
-                first = [float(np.mean(np.array(e)[:, 0] > 0.01)) if e else 0.0 for e in watch.records]
+                first = [_first(e) for e in watch.records]
                 summary = watch.summary()
                 out.setdefault(name, {})[on] = {
                     "changed_fraction": round(summary["changed_fraction"], 4),
