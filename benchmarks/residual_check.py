@@ -143,8 +143,8 @@ def trained(args: argparse.Namespace) -> dict:
             "ci95": [float(diff.mean() - half), float(diff.mean() + half)],
             "changed_fraction": entry["changed_fraction"],
             "changed_range": [
-                min(e["changed"] for e in entry["episodes"]),
-                max(e["changed"] for e in entry["episodes"]),
+                min(e["changed"] for e in entry["episodes"] if "changed" in e),
+                max(e["changed"] for e in entry["episodes"] if "changed" in e),
             ],
             "inert": entry["inert"],
         }
