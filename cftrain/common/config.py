@@ -56,7 +56,14 @@ class SACConfig:
 
     gamma: float = option(0.95, "discount")
     tau: float = option(1e-3, "target network update rate")
-    ent_coef: float = option(1e-3, "fixed entropy coefficient (not learned), as in the reference")
+    ent_coef: float = option(
+        1e-3, "entropy coefficient: fixed, as in the reference, or the start of a learned one"
+    )
+    target_entropy: float | None = option(
+        None,
+        "learn the entropy coefficient, from --ent-coef, towards this entropy of the policy "
+        "(None: --ent-coef fixed)",
+    )
     learning_rate: float = option(1e-4, "learning rate")
     buffer_size: int = option(1_000_000, "replay buffer size")
     learning_starts: int = option(1000, "steps before learning starts")
@@ -72,6 +79,9 @@ class SACConfig:
             "--tau must be in (0, 1]": 0 < self.tau <= 1,
             "--ent-coef must be finite and 0 or more": math.isfinite(self.ent_coef)
             and self.ent_coef >= 0,
+            "--target-entropy needs a finite target and --ent-coef above 0": self.target_entropy
+            is None
+            or (math.isfinite(self.target_entropy) and self.ent_coef > 0),
             "--learning-rate must be finite and positive": math.isfinite(self.learning_rate)
             and self.learning_rate > 0,
             "--batch-size must be at least 1": self.batch_size >= 1,

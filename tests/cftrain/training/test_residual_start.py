@@ -104,3 +104,22 @@ def test_periodic_scores_are_written_and_a_resume_drops_the_later_rows(tmp_path)
     with open(run / "scores.csv") as f:
         steps = [int(r["step"]) for r in csv.DictReader(f)]
     assert steps == [0, 50, 100, 150]
+
+
+def test_a_target_entropy_learns_the_coefficient_from_its_start():
+    from dataclasses import replace
+
+    from cfdata.base.errors import ConfigError
+
+    cfg = _cfg()
+    sac = replace(cfg.sac, ent_coef=1e-5, target_entropy=-14.0)
+    env, _ = make_env(cfg)
+    try:
+        model = new_sac(replace(cfg, sac=sac), env, "cpu")
+        assert model.target_entropy == -14.0 and model.ent_coef_optimizer is not None
+        assert float(model.log_ent_coef.detach().exp()) == pytest.approx(1e-5)
+        assert new_sac(cfg, env, "cpu").ent_coef_optimizer is None  # fixed, as the reference
+    finally:
+        env.close()
+    with pytest.raises(ConfigError, match="target-entropy"):
+        replace(cfg, sac=replace(sac, ent_coef=0.0)).validate()
