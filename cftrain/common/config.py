@@ -158,6 +158,11 @@ class TrainConfig:
         "transitions (r = 0 plus that noise; SB3's uniform-random first steps and "
         "--learning-starts are not used; None in runs made before it was stored)",
     )
+    residual_anchor: float = option(
+        0.0,
+        "a residual run's policy held near the actor: its loss gains this times the batch mean "
+        "of ||mu(s)||^2, mu its mean r before tanh (0: not held)",
+    )
     score_every: int = option(
         0,
         "every N steps (and before the first update), the deterministic policy scored on "
@@ -223,6 +228,8 @@ class TrainConfig:
             raise ConfigError(
                 "need --residual-warmup >= 0, --score-every >= 0 and --score-episodes >= 1"
             )
+        if not (math.isfinite(self.residual_anchor) and self.residual_anchor >= 0):
+            raise ConfigError("--residual-anchor must be finite and 0 or more")
         if self.residual_log_std is not None and not -20 <= self.residual_log_std <= 2:
             raise ConfigError("--residual-log-std must be in [-20, 2] (SB3's clamp of log std)")
         self.sac.validate()

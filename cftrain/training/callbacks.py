@@ -142,3 +142,34 @@ class CriticWarmup(BaseCallback):
         for handle in self._handles:
             handle.remove()
         self._handles = []
+
+
+class AnchorToActor(BaseCallback):
+    """A residual run's policy held near the actor: the actor's loss gains ``weight`` times the
+    batch mean of ``||mu(s)||^2``, ``mu`` its mean action before tanh (r = 0 is the pretrained
+    actor). Added through torch's own hooks: each forward of the policy's mean layer that
+    builds a graph (the actor's loss; never the critic's targets or acting) adds
+    ``2 weight mu / B`` to that output's gradient, the gradient of the term."""
+
+    def __init__(self, weight: float) -> None:
+        super().__init__()
+        self.weight = weight
+        self._handle = None
+
+    def _on_training_start(self) -> None:
+        weight = self.weight
+
+        def forward(module, inputs, out):
+            if out.requires_grad:
+                held = out.detach()
+                out.register_hook(lambda g: g + (2.0 * weight / held.shape[0]) * held)
+
+        self._handle = self.model.actor.mu.register_forward_hook(forward)
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_training_end(self) -> None:
+        if self._handle is not None:
+            self._handle.remove()
+            self._handle = None

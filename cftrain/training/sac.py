@@ -21,6 +21,7 @@ from cftrain.common.runfolder import RunFolder
 from cftrain.common.sb3 import SAC, CallbackList, Logger, configure_logger
 from cftrain.training.callbacks import (
     REPLAY_FILE,
+    AnchorToActor,
     Checkpoints,
     CriticWarmup,
     Iteration,
@@ -170,6 +171,8 @@ def _callbacks(cfg, run, state, wrapper, checkpoints, progress, scores=None) -> 
     callbacks = []
     if cfg.residual and cfg.residual_warmup:
         callbacks.append(CriticWarmup(cfg.residual_warmup))
+    if cfg.residual and cfg.residual_anchor:
+        callbacks.append(AnchorToActor(cfg.residual_anchor))
     if scores is not None:
         callbacks.append(scores)
     if cfg.variant is Variant.CAUSALCF_ITER:

@@ -123,3 +123,41 @@ def test_a_target_entropy_learns_the_coefficient_from_its_start():
         env.close()
     with pytest.raises(ConfigError, match="target-entropy"):
         replace(cfg, sac=replace(sac, ent_coef=0.0)).validate()
+
+
+def test_the_anchor_adds_the_gradient_of_its_term_to_the_actors_loss():
+    """With the anchor's hook the gradient of any actor loss is that of the loss plus
+    ``weight * mean ||mu||^2``, computed by hand; acting and no-grad forwards are untouched."""
+    from cftrain.training.callbacks import AnchorToActor
+
+    cfg = _cfg()
+    env, _ = make_env(cfg)
+    try:
+        model = new_sac(cfg, env, "cpu")
+        with torch.no_grad():  # a mean away from zero, so that the term has a gradient
+            model.actor.mu.bias.fill_(0.3)
+        obs = torch.as_tensor(np.random.default_rng(1).normal(size=(8, 56)), dtype=torch.float32)
+
+        def grads(extra: float) -> torch.Tensor:
+            model.actor.zero_grad()
+            torch.manual_seed(0)  # the same sampled actions every time
+            actions, _ = model.actor.action_log_prob(obs)
+            loss = actions.sum()
+            if extra:  # the term by hand, on a forward of its own
+                features = model.actor.extract_features(obs, model.actor.features_extractor)
+                mu = model.actor.mu(model.actor.latent_pi(features))
+                loss = loss + extra * (mu**2).sum(dim=1).mean()
+            loss.backward()
+            return model.actor.mu.weight.grad.clone()
+
+        plain = grads(0.0)
+        anchor = AnchorToActor(0.5)
+        anchor.init_callback(model)
+        anchor.on_training_start(locals(), globals())
+        hooked = grads(0.0)
+        anchor.on_training_end()  # the hook removed: the term by hand instead
+        by_hand = grads(0.5)
+        assert not torch.allclose(plain, hooked)
+        torch.testing.assert_close(hooked, by_hand)
+    finally:
+        env.close()
