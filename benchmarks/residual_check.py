@@ -65,7 +65,7 @@ def check_task(task: str, episodes: int, seed: int) -> dict:
     from cfdata.sim.actors import PretrainedActor
     from cftrain.analysis.stats import summary
     from cftrain.common.agent import Residual
-    from cftrain.common.manipulation import TorqueWatch
+    from cftrain.common.manipulation import CHECK_EPISODES, TorqueWatch
     from cftrain.evaluation.confounder_eval import EpisodeWorld, run_episode
 
     s = SETTINGS[task]
@@ -75,9 +75,12 @@ def check_task(task: str, episodes: int, seed: int) -> dict:
     for index, protocol in enumerate(s.grid.protocols()):
         world = EpisodeWorld(protocol, task)
         try:
-            for e in episode_seeds(seed, index, episodes):
+            seeds = episode_seeds(seed, index, episodes)
+            for e in seeds:  # scores from unchecked episodes
                 actor.append(run_episode(world, base, e, steps=s.horizon)["full_integrated"])
-                torque.append(run_episode(world, zero, e, steps=s.horizon)["full_integrated"])
+                torque.append(run_episode(world, zero.policy, e, s.horizon)["full_integrated"])
+            for e in seeds[:CHECK_EPISODES]:  # the check in a pass of its own
+                run_episode(world, zero, e, steps=s.horizon)
         finally:
             world.close()
     diff = np.array(torque) - np.array(actor)

@@ -1,7 +1,7 @@
 """The manipulation check over every simulation sub-step, for the knobs and the residual forms in
 their sub-step and earlier once-a-step forms, against what the first sub-step alone shows.
 
-    python benchmarks/substep_check.py                      # pushing and picking, about 6 min
+    python benchmarks/substep_check.py                      # pushing and picking, about 4 min
     python benchmarks/substep_check.py --episodes 2 --steps 100 --tasks pushing   # a minute
 
 On seeded episodes of each task (mass 0.015-0.4 kg and friction 0.3-1.2 drawn per episode, a

@@ -177,9 +177,9 @@ class WorldView:
 
     @cached_property
     def _client(self) -> int:
-        robot = self._world._robot
-        client = robot._pybullet_client_w_o_goal_id
-        return robot._pybullet_client_full_id if client is None else client
+        robot = self._world._robot  # the client CausalWorld reads the robot's state from
+        client = robot._pybullet_client_full_id
+        return robot._pybullet_client_w_o_goal_id if client is None else client
 
     def tips(self) -> np.ndarray:
         """(3, 3) the fingertips' positions in metres (CausalWorld's end-effector positions)."""

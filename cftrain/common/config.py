@@ -66,7 +66,9 @@ class SACConfig:
     )
     learning_rate: float = option(1e-4, "learning rate")
     buffer_size: int = option(1_000_000, "replay buffer size")
-    learning_starts: int = option(1000, "steps before learning starts")
+    learning_starts: int = option(
+        1000, "steps of uniform-random actions before learning starts (not in a residual run)"
+    )
     batch_size: int = option(256, "SAC batch size")
     net_arch: tuple[int, ...] = option((256, 256), "hidden layers of actor and critics")
     train_freq: int = option(1, "steps between updates")
@@ -240,6 +242,15 @@ class TrainConfig:
                 f"--checkpoint-every {self.checkpoint_every} must be a multiple of --train-freq "
                 f"{self.sac.train_freq}: a checkpoint falls where SB3 trains, so that a resume "
                 "continues exactly"
+            )
+        if (
+            self.variant is Variant.CAUSALCF_ITER
+            and self.residual
+            and self.residual_form == "substep"
+        ):
+            raise ConfigError(
+                "causalcf-iter records its agent's actions, and the substep residual acts below "
+                "them: use --residual-form torque or target with it"
             )
         if self.variant.uses_representation and self.cf_model is None:
             raise ConfigError(f"variant {self.variant.value} needs --cf-model DIR")

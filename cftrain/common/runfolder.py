@@ -18,13 +18,14 @@
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import json
 from dataclasses import dataclass
 from pathlib import Path
 
 from cfdata.base import atomic
-from cfdata.base.errors import ConfigError
+from cfdata.base.errors import CfdataError, ConfigError
 from cfdata.base.outputs import move_aside
 
 MONITOR = "monitor.csv"
@@ -133,7 +134,8 @@ class RunFolder:
         atomic.write_text(self.monitor, "".join(head + kept))
 
     def truncate_scores(self, step: int) -> None:
-        """Drop the periodic scores taken after checkpoint ``step`` (a killed run wrote them)."""
+        """Drop the periodic scores taken after checkpoint ``step`` (a killed run wrote them;
+        -1: every row, for a run that starts afresh)."""
         if not self.scores.is_file():
             return
         lines = self.scores.read_text().splitlines(keepends=True)
@@ -147,5 +149,10 @@ _FREE = ("steps", "device", "tensorboard", "score_every", "score_episodes")
 
 def fixed_fields(config: dict) -> dict:
     """The config fields a resumed run must share with the original (all but steps and where
-    it runs or logs)."""
+    it runs or logs), read as :meth:`cftrain.common.config.TrainConfig.from_json` reads them (a
+    run written before a field was stored has that field's value for such runs)."""
+    from cftrain.common.config import TrainConfig  # the config's own reading of older runs
+
+    with contextlib.suppress(CfdataError, KeyError, TypeError, ValueError):
+        config = TrainConfig.from_json(config).to_json()  # else: compared as it is
     return {k: v for k, v in config.items() if k not in _FREE}

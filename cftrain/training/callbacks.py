@@ -109,10 +109,14 @@ class Iteration(BaseCallback):
 
 
 class CriticWarmup(BaseCallback):
-    """Only the critic learns until step ``until``: every gradient of the actor's parameters is
-    zeroed (torch's own tensor hooks), so Adam, whose moments then stay at zero, leaves the
-    policy exactly where it started while the critic learns its value from the transitions it
-    collects (a residual run's: the pretrained actor's, with r = 0 plus the small noise)."""
+    """Only the critic learns until step ``until``: every gradient of the actor's parameters
+    (and of a learned entropy coefficient) is zeroed through torch's own tensor hooks, so Adam,
+    whose moments then stay at zero, leaves them exactly where they started while the critic
+    learns its value from the transitions it collects (a residual run's: the pretrained
+    actor's, with r = 0 plus the small noise). At the release both optimizers' states are
+    cleared: the actor then starts as with a fresh Adam (its step count 0), not with the bias
+    correction of the thousands of empty steps the warm-up counted. :meth:`hold` installs the
+    hooks (before a resumed run's pending update as well as at training start)."""
 
     def __init__(self, until: int) -> None:
         super().__init__()
@@ -123,16 +127,28 @@ class CriticWarmup(BaseCallback):
     def frozen(self) -> bool:
         return bool(self._handles)
 
+    def _frozen_params(self, model) -> list:
+        params = list(model.actor.parameters())
+        if getattr(model, "ent_coef_optimizer", None) is not None:
+            params.append(model.log_ent_coef)
+        return params
+
+    def hold(self, model) -> None:
+        """The hooks, while ``model`` is still within the warm-up (once)."""
+        if self._handles or model.num_timesteps >= self.until:
+            return
+        zero = lambda g: g.new_zeros(g.shape)  # noqa: E731
+        self._handles = [p.register_hook(zero) for p in self._frozen_params(model)]
+
     def _on_training_start(self) -> None:
-        if self.num_timesteps < self.until:
-            self._handles = [
-                p.register_hook(lambda g: g.new_zeros(g.shape))
-                for p in self.model.actor.parameters()
-            ]
+        self.hold(self.model)
 
     def _on_step(self) -> bool:
         if self._handles and self.num_timesteps >= self.until:
             self.release()
+            self.model.actor.optimizer.state.clear()
+            if getattr(self.model, "ent_coef_optimizer", None) is not None:
+                self.model.ent_coef_optimizer.state.clear()
         return True
 
     def _on_training_end(self) -> None:
@@ -156,7 +172,11 @@ class AnchorToActor(BaseCallback):
         self.weight = weight
         self._handle = None
 
-    def _on_training_start(self) -> None:
+    def hold(self, model) -> None:
+        """The hook on ``model``'s mean layer (once; before a resumed run's pending update as
+        well as at training start)."""
+        if self._handle is not None:
+            return
         weight = self.weight
 
         def forward(module, inputs, out):
@@ -164,7 +184,10 @@ class AnchorToActor(BaseCallback):
                 held = out.detach()
                 out.register_hook(lambda g: g + (2.0 * weight / held.shape[0]) * held)
 
-        self._handle = self.model.actor.mu.register_forward_hook(forward)
+        self._handle = model.actor.mu.register_forward_hook(forward)
+
+    def _on_training_start(self) -> None:
+        self.hold(self.model)
 
     def _on_step(self) -> bool:
         return True

@@ -120,7 +120,7 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     run.prepare(cfg.to_json(), resume, force)
     if latest is not None:
         run.truncate_monitor(latest[0])
-        run.truncate_scores(latest[0])
+    run.truncate_scores(latest[0] if latest is not None else -1)  # a fresh start keeps none
     pool = cfg.arm.pool(run.root, cfg, rep, build=True)  # fixed when the run starts, kept
     env, wrapper = make_env(cfg, rep, run.monitor, append=latest is not None, pool=pool)
     if wrapper is not None and state.rep is not None and hasattr(wrapper, "set_representation"):
@@ -130,11 +130,14 @@ def _train(cfg: TrainConfig, out: Path, resume: bool, force: bool, progress) -> 
     else:
         set_env(model, env)
     _set_logger(model, cfg, run, fresh=latest is None)
-    if latest is not None:  # the episode in progress and everything random, as they were
-        replayable.restore(model, latest[1], cfg.steps)
     checkpoints = Checkpoints(run, cfg.checkpoint_every, state, cfg.save_replay_buffer)
     scores = PolicyScores(cfg, run, rep, pool, state) if cfg.score_every else None
     callbacks = _callbacks(cfg, run, state, wrapper, checkpoints, progress, scores)
+    if latest is not None:  # the episode in progress and everything random, as they were
+        for held in callbacks:  # a pending update under the warm-up and the anchor too
+            if isinstance(held, CriticWarmup | AnchorToActor):
+                held.hold(model)
+        replayable.restore(model, latest[1], cfg.steps)
     _learn(model, cfg, callbacks, latest is None)
     if run.latest() is None or run.latest()[0] != model.num_timesteps:
         checkpoints.save()

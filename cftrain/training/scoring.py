@@ -99,7 +99,11 @@ class PolicyScores(BaseCallback):
 
     def score(self) -> None:
         row = {"step": self.num_timesteps}
-        row |= score_policy(self.cfg, self.model, self.rep, self.pool, self.state.rep)
+        kept = np.random.get_state()  # building a CausalWorld seeds numpy's global generator
+        try:
+            row |= score_policy(self.cfg, self.model, self.rep, self.pool, self.state.rep)
+        finally:
+            np.random.set_state(kept)
         for key in COLUMNS[1:]:
             self.logger.record(f"scores/{key}", row[key])
         fresh = not self.run.scores.is_file()

@@ -122,8 +122,23 @@ def test_a_probe_restores_the_world_and_sees_the_same_torques_for_the_same_actio
         check = SameAction()
         env.torque_check = check
         obs, _ = env.reset(seed=1)
+        import pybullet
+
+        client = raw_world(env)._robot._pybullet_client_full_id
+
+        def pose():  # what pybullet itself holds: every body's pose and velocity
+            return [
+                (
+                    *pybullet.getBasePositionAndOrientation(b, physicsClientId=client),
+                    *pybullet.getBaseVelocity(b, physicsClientId=client),
+                )
+                for b in range(pybullet.getNumBodies(physicsClientId=client))
+            ]
+
+        held = pose()
         before = raw_world(env)._robot.get_latest_full_state()["positions"].copy()
         sent = probe_torques(raw_world(env), actor.act(obs), None)
+        assert pose() == held
         np.testing.assert_array_equal(
             raw_world(env)._robot.get_latest_full_state()["positions"], before
         )

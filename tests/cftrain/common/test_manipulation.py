@@ -83,14 +83,19 @@ def test_a_saturating_action_leaves_gain_inert_and_the_effort_cap_acts(env):
 
 
 def test_the_neutral_adjustments_change_no_torque_on_any_sub_step(env):
+    """The neutral effort caps on every step's every sub-step (the neutral squeeze and lift act on
+    no step, so their check has nothing to compare: their episodes are the actor's bit for bit,
+    tests/cftrain/common/test_knobs.py)."""
     actor = PretrainedActor  # the actor of the task, a fresh one per watch
-    for kind, v in [("effort", 1.0), ("squeeze", 0.0), ("lift", 0.0), ("approach", 1.0)]:
+    for kind, v in [("effort", 1.0), ("approach", 1.0)]:
         watch = _watched(env, lambda o: actor("pushing"), kind, v, steps=60)
+        assert len(watch.records[0]) > 0, kind
         assert watch.fractions() == [0.0] and watch.magnitudes() == [0.0], kind
     obs, _ = env.reset(seed=0)
     base = PretrainedActor("pushing")
     zero = TorqueWatch(_Zero(Residual(base, 1.0, "substep")), base)
     rollout(env, zero, obs, 60)
+    assert len(zero.records[0]) == 60
     assert zero.fractions() == [0.0] and zero.magnitudes() == [0.0]
 
 

@@ -67,26 +67,40 @@ def test_the_residuals_noise_starts_small_and_its_mean_at_zero():
         env.close()
 
 
-def _actor_critic(run) -> tuple[dict, dict]:
+def _agent_at(run, step: int):
     from cfdata.sim.sb3file import load_agent
 
-    model = load_agent(run / "checkpoints/step-000000150/sac.zip", device="cpu")
-    return model.actor.state_dict(), model.critic.state_dict()
+    return load_agent(run / f"checkpoints/step-{step:09d}/sac.zip", device="cpu")
 
 
-@pytest.mark.parametrize("warmup", [1000, 50])
-def test_during_the_warm_up_only_the_critic_learns(warmup, tmp_path):
-    cfg = _cfg(residual_warmup=warmup)
+def test_during_the_warm_up_only_the_critic_learns_and_a_resume_inside_it_keeps_that(tmp_path):
+    """A warm-up longer than the run: the actor's weights at the end (trained 100 steps, then
+    resumed to 150, inside the warm-up) are its first ones exactly; the critic's are not."""
+    cfg = _cfg(residual_warmup=1000)
     env, _ = make_env(cfg)
     start = new_sac(cfg, env, "cpu")
     actor0 = {k: v.clone() for k, v in start.actor.state_dict().items()}
     critic0 = {k: v.clone() for k, v in start.critic.state_dict().items()}
     env.close()
-    train(cfg, tmp_path / "run")
-    actor, critic = _actor_critic(tmp_path / "run")
-    moved = [k for k in actor if not torch.equal(actor[k], actor0[k])]
+    run = tmp_path / "run"
+    train(_cfg(residual_warmup=1000, steps=100), run)
+    train(cfg, run, resume=True)
+    model = _agent_at(run, 150)
+    actor, critic = model.actor.state_dict(), model.critic.state_dict()
+    assert all(torch.equal(actor[k], actor0[k]) for k in actor)
     assert any(not torch.equal(critic[k], critic0[k]) for k in critic)
-    assert (moved == []) == (warmup > cfg.steps)
+
+
+def test_after_the_warm_up_the_actor_learns_with_a_fresh_adam(tmp_path):
+    """Released at step 50 of 150: the actor has moved, and its Adam counts only the updates
+    since the release (not the warm-up's empty ones)."""
+    cfg = _cfg(residual_warmup=50)
+    train(cfg, tmp_path / "run")
+    model = _agent_at(tmp_path / "run", 150)
+    steps = {int(s["step"]) for s in model.actor.optimizer.state.values()}
+    assert steps and max(steps) <= 101, steps
+    zero = new_sac(cfg, make_env(cfg)[0], "cpu").actor.state_dict()
+    assert any(not torch.equal(v, zero[k]) for k, v in model.actor.state_dict().items())
 
 
 def test_periodic_scores_are_written_and_a_resume_drops_the_later_rows(tmp_path):
@@ -104,6 +118,35 @@ def test_periodic_scores_are_written_and_a_resume_drops_the_later_rows(tmp_path)
     with open(run / "scores.csv") as f:
         steps = [int(r["step"]) for r in csv.DictReader(f)]
     assert steps == [0, 50, 100, 150]
+
+
+def test_a_run_started_afresh_keeps_no_earlier_scores(tmp_path):
+    from cftrain.common.runfolder import RunFolder
+
+    run = RunFolder(tmp_path)
+    run.scores.write_text("step,score,changed_fraction,torque_change,noise_std\n0,0.5,0,0,0\n")
+    run.truncate_scores(-1)
+    assert run.scores.read_text() == "step,score,changed_fraction,torque_change,noise_std\n"
+
+
+def test_a_run_made_before_the_residuals_start_was_stored_resumes_as_it_was():
+    """An older config (no noise, warm-up, anchor or target entropy stored) reads as SB3's own
+    start and compares equal to its reading, so that it resumes; causalcf-iter refuses the
+    sub-step residual (its recordings hold actions, which that form acts below)."""
+    from cfdata.base.errors import ConfigError
+    from cftrain.common.config import TrainConfig
+    from cftrain.common.runfolder import fixed_fields
+
+    old = _cfg(residual_form="torque").to_json()
+    for key in ("residual_log_std", "residual_warmup", "residual_anchor"):
+        del old[key]
+    del old["sac"]["target_entropy"]
+    read = TrainConfig.from_json(old)
+    assert read.residual_log_std is None and read.residual_warmup is None
+    assert read.residual_anchor == 0.0 and read.sac.target_entropy is None
+    assert fixed_fields(old) == fixed_fields(read.to_json())
+    with pytest.raises(ConfigError, match="causalcf-iter"):
+        tiny(Variant.CAUSALCF_ITER, "m", residual=True).validate()
 
 
 def test_a_target_entropy_learns_the_coefficient_from_its_start():
