@@ -101,12 +101,16 @@ def test_breaking_any_contract_fails(tmp_path):
 
 
 def _simulator_private_names() -> set[str]:
-    """Every ``self._name`` the installed causal_world assigns: its objects' private members."""
+    """Every ``self._name`` the installed causal_world assigns and every ``_method`` it defines:
+    its objects' private members."""
     import causal_world
 
     names = set()
     for path in Path(causal_world.__file__).parent.rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef) and node.name.startswith("_"):
+                if not node.name.startswith("__"):
+                    names.add(node.name)
             if (
                 isinstance(node, ast.Attribute)
                 and isinstance(node.ctx, ast.Store)
@@ -120,12 +124,13 @@ def _simulator_private_names() -> set[str]:
 
 
 def test_no_private_member_of_the_simulator_is_used_outside_cfdata_sim():
-    """Outside ``cfdata/sim`` no attribute of another object (not ``self``) is one of the
-    private members CausalWorld's objects keep: the rest goes through the adapter's accessors."""
+    """Outside ``cfdata/sim`` (the packages, the benchmarks and the scripts) no attribute of
+    another object (not ``self``) is one of the private members CausalWorld's objects keep:
+    the rest goes through the adapter's accessors."""
     private = _simulator_private_names()
-    assert {"_robot", "_stage", "_task", "_max_motor_torque"} <= private
+    assert {"_robot", "_stage", "_task", "_max_motor_torque", "_safety_torque_check"} <= private
     bad = []
-    for package in PACKAGES:
+    for package in (*PACKAGES, "benchmarks", "scripts"):
         for path in sorted((ROOT / package).rglob("*.py")):
             if path.is_relative_to(ROOT / "cfdata" / "sim"):
                 continue
