@@ -13,6 +13,12 @@ share of joint-sub-steps whose torque differs by more than 1% of the cap), ``tor
 median of mean |dtau| / cap), and ``first_substep`` (the changed fraction on each step's first
 sub-step alone: what a check of the first sub-step saw). Writes ``OUT/substep-check.json``; a task
 already in it is skipped, so a killed run resumes.
+
+    python benchmarks/substep_check.py --probe-cost         # seconds: what one probe costs
+
+``--probe-cost``: the median over 5 interleaved rounds of 200 of a plain pushing step and of one
+probe of the check (``cfdata.sim.control.probe_torques``: a pybullet ``saveState``, the step's 3
+sub-steps, the restore), in ms, with their ratio.
 """
 
 from __future__ import annotations
@@ -100,6 +106,35 @@ def measure(task: str, episodes: int, steps: int, seed: int) -> dict:
     return {"episodes": episodes, "steps": steps, "seeds": seeds, "ranges": RANGES, **out}
 
 
+def probe_cost(rounds: int = 5, n: int = 200) -> dict:
+    from cfdata.sim.actors import PretrainedActor
+    from cfdata.sim.control import probe_torques, raw_world
+    from cfdata.sim.env import CausalWorldEnv
+
+    env, actor = CausalWorldEnv("pushing", seed=0), PretrainedActor("pushing")
+    obs, _ = env.reset(seed=1)
+    step, probe = [], []
+    try:
+        for _ in range(rounds):
+            t = time.perf_counter()
+            for _ in range(n):
+                obs = env.step(actor.act(obs))[0]
+            step.append((time.perf_counter() - t) / n * 1e3)
+            t = time.perf_counter()
+            for _ in range(n):
+                probe_torques(raw_world(env), actor.act(obs), None)
+            probe.append((time.perf_counter() - t) / n * 1e3)
+    finally:
+        env.close()
+    ratio = [p / s for p, s in zip(probe, step, strict=True)]
+    return {
+        "step_ms": round(float(np.median(step)), 3),
+        "probe_ms": round(float(np.median(probe)), 3),
+        "ratio": round(float(np.median(ratio)), 2),
+        "ratio_range": [round(min(ratio), 2), round(max(ratio), 2)],
+    }
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--tasks", nargs="+", default=["pushing", "picking"])
@@ -107,7 +142,11 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=300)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("runs/substep-check"))
+    ap.add_argument("--probe-cost", action="store_true", help="time one probe against a step")
     args = ap.parse_args()
+    if args.probe_cost:
+        print(probe_cost())
+        return
     path = args.out / "substep-check.json"
     found = jsonfile.read(path) if path.is_file() else {}
     t0 = time.perf_counter()

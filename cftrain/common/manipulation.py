@@ -27,8 +27,9 @@ step (pybullet's restore of the contact solver's warm start; the first sub-step 
 A checked episode is not the unchecked one bit for bit (that restore, again), so scores never
 come from a checked pass: every evaluation scores its episodes unchecked and runs the check on
 the first :data:`CHECK_EPISODES` of them in a pass of its own, so that an adjustment at its
-neutral value scores exactly as the actor on the same episodes. A probe costs about 2.8 ms (a
-pybullet ``saveState``), five plain steps.
+neutral value scores exactly as the actor on the same episodes. A probe (a pybullet
+``saveState``, the step's sub-steps, the restore) costs about four plain steps
+(``python benchmarks/substep_check.py --probe-cost``: 4.0, 2.8-7.8 over 5 rounds).
 """
 
 from __future__ import annotations
