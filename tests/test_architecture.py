@@ -108,9 +108,9 @@ def _simulator_private_names() -> set[str]:
     names = set()
     for path in Path(causal_world.__file__).parent.rglob("*.py"):
         for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.FunctionDef) and node.name.startswith("_"):
-                if not node.name.startswith("__"):
-                    names.add(node.name)
+            private_def = isinstance(node, ast.FunctionDef) and node.name.startswith("_")
+            if private_def and not node.name.startswith("__"):
+                names.add(node.name)
             if (
                 isinstance(node, ast.Attribute)
                 and isinstance(node.ctx, ast.Store)
