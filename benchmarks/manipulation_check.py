@@ -69,7 +69,7 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
     protocol = s.grid.protocols()[index]
     todo = [k for k in s.knobs if "changed" not in _read(part_path(folder, task, protocol.name, k))]
     agents = part_path(folder, task, protocol.name, "agents")
-    have = _read(agents).get("changed") or {}
+    have = _current(_read(agents))
     if not todo and len(have) == len(RESIDUAL_FORMS):
         return []
     seeds = episode_seeds(args.seed, index, episodes(task, args.episodes, False))
@@ -80,7 +80,7 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
         for v in s.knobs[kind]
         if not is_actor(kind, v)
     }
-    earlier = _read(agents).get("changed") or {}
+    earlier = _current(_read(agents))
     randoms = [
         RandomResidual(base, RESIDUAL_ALPHA[form], seed=index, form=form) for form in RESIDUAL_FORMS
     ]
@@ -101,9 +101,17 @@ def check_cell(task: str, index: int, folder: Path, args: argparse.Namespace) ->
         jsonfile.write(path, part)
     if new_randoms:  # each residual form, with a random agent
         merged = {r.name: earlier.get(r.name) or changed[r.name] for r in randoms}
-        jsonfile.write(agents, {"changed": merged, "changed_on": ON, "seeds": seeds})
+        jsonfile.write(
+            agents, {"changed": merged, "changed_on": ON, "seeds": seeds, "check": "substep"}
+        )
         todo.append("agents")
     return todo
+
+
+def _current(agents: dict) -> dict:
+    """The random residuals' fractions of an agents file made by the check over every sub-step
+    (an earlier file's, of the first sub-step alone, are measured again)."""
+    return (agents.get("changed") or {}) if agents.get("check") == "substep" else {}
 
 
 def _read(path: Path) -> dict:

@@ -139,7 +139,7 @@ def _part_job(task: str, index: int, part: str, args: dict, path: str) -> str:
             out = score_cell(world, protocol, seeds, {}, s.horizon)
         else:
             out = score_cell(world, protocol, seeds, {part: s.knobs[part]}, s.horizon, False)
-    out.update(cell=protocol.name, horizon=s.horizon, changed_on="own states")
+    out.update(cell=protocol.name, horizon=s.horizon, changed_on="own states", check=CHECK)
     out["seconds"] = time.perf_counter() - t0
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     jsonfile.write(Path(path), out)
@@ -150,6 +150,19 @@ def part_path(out: Path, task: str, cell: str, part: str) -> Path:
     return out / "cells" / task / cell / f"{part}.json"
 
 
+#: What a part's knobs and check are: the torque knobs at every sub-step, the check over every
+#: sub-step. A knob part without it holds the earlier once-a-step knobs and first-sub-step check.
+CHECK = "substep"
+
+
+def stale(path: Path, part: str) -> bool:
+    """Whether an existing knob part was made by the earlier knobs and check (its figures do not
+    mix with this code's under the same names)."""
+    from cftrain.common.knobs import CONTROLLED
+
+    return part in CONTROLLED and jsonfile.read(path).get("check") != CHECK
+
+
 def run_parts(args: argparse.Namespace, out: Path) -> None:
     """Every missing part, ``args.workers`` at a time, with progress lines."""
     jobs = []
@@ -157,6 +170,11 @@ def run_parts(args: argparse.Namespace, out: Path) -> None:
         for index, protocol in enumerate(setting(task, args.quick).grid.protocols()):
             for part in parts(task, args.knobs):
                 path = part_path(out, task, protocol.name, part)
+                if path.is_file() and stale(path, part):
+                    raise SystemExit(
+                        f"{path}: made by the earlier once-a-step knobs and check; use another "
+                        "--out (or remove it) to map the knobs as they act now"
+                    )
                 if not path.is_file():
                     jobs.append((task, index, part, str(path)))
     cells = sum(len(setting(t, args.quick).grid.protocols()) for t in args.tasks)
