@@ -216,24 +216,11 @@ class TrainConfig:
         ranged = {r.target for r in self.confounder_range}
         if any(r.target not in ranged for r in self.heldout_corner):
             raise ConfigError("--heldout-corner names a confounder without --confounder-range")
-        if self.residual_form not in RESIDUAL_FORMS:
-            raise ConfigError(f"--residual-form is one of {', '.join(RESIDUAL_FORMS)}")
-        most = RESIDUAL_ALPHA_MAX[self.residual_form]
-        if not 0 < self.residual_alpha <= most or not 1 <= self.episode_steps <= 834:
-            raise ConfigError(
-                f"need 0 < --residual-alpha <= {most:g} (--residual-form {self.residual_form}) "
-                "and 1 <= --episode-steps <= 834"
-            )
+        self._validate_residual()
         if self.seed < 0 or self.threads < 1:
             raise ConfigError("--seed must be 0 or more and --threads at least 1")
-        if (self.residual_warmup or 0) < 0 or self.score_every < 0 or self.score_episodes < 1:
-            raise ConfigError(
-                "need --residual-warmup >= 0, --score-every >= 0 and --score-episodes >= 1"
-            )
-        if not (math.isfinite(self.residual_anchor) and self.residual_anchor >= 0):
-            raise ConfigError("--residual-anchor must be finite and 0 or more")
-        if self.residual_log_std is not None and not -20 <= self.residual_log_std <= 2:
-            raise ConfigError("--residual-log-std must be in [-20, 2] (SB3's clamp of log std)")
+        if self.score_every < 0 or self.score_episodes < 1:
+            raise ConfigError("need --score-every >= 0 and --score-episodes >= 1")
         self.sac.validate()
         if self.steps < 1 or self.checkpoint_every < 1:
             raise ConfigError("steps and checkpoint interval must be at least 1")
@@ -243,6 +230,30 @@ class TrainConfig:
                 f"{self.sac.train_freq}: a checkpoint falls where SB3 trains, so that a resume "
                 "continues exactly"
             )
+        if self.variant.uses_representation and self.cf_model is None:
+            raise ConfigError(f"variant {self.variant.value} needs --cf-model DIR")
+        if not self.variant.uses_representation and self.cf_model is not None:
+            raise ConfigError(f"variant {self.variant.value} takes no --cf-model")
+        if self.iter_every < 1 or self.iter_start < 0 or self.iter_triplets < 2:
+            raise ConfigError("need --iter-every >= 1, --iter-start >= 0, --iter-triplets >= 2")
+        return self
+
+    def _validate_residual(self) -> None:
+        """The residual's form, scale, noise, warm-up and anchor (and the episode length)."""
+        if self.residual_form not in RESIDUAL_FORMS:
+            raise ConfigError(f"--residual-form is one of {', '.join(RESIDUAL_FORMS)}")
+        most = RESIDUAL_ALPHA_MAX[self.residual_form]
+        if not 0 < self.residual_alpha <= most or not 1 <= self.episode_steps <= 834:
+            raise ConfigError(
+                f"need 0 < --residual-alpha <= {most:g} (--residual-form {self.residual_form}) "
+                "and 1 <= --episode-steps <= 834"
+            )
+        if (self.residual_warmup or 0) < 0:
+            raise ConfigError("--residual-warmup must be 0 or more")
+        if not (math.isfinite(self.residual_anchor) and self.residual_anchor >= 0):
+            raise ConfigError("--residual-anchor must be finite and 0 or more")
+        if self.residual_log_std is not None and not -20 <= self.residual_log_std <= 2:
+            raise ConfigError("--residual-log-std must be in [-20, 2] (SB3's clamp of log std)")
         if (
             self.variant is Variant.CAUSALCF_ITER
             and self.residual
@@ -252,13 +263,6 @@ class TrainConfig:
                 "causalcf-iter records its agent's actions, and the substep residual acts below "
                 "them: use --residual-form torque or target with it"
             )
-        if self.variant.uses_representation and self.cf_model is None:
-            raise ConfigError(f"variant {self.variant.value} needs --cf-model DIR")
-        if not self.variant.uses_representation and self.cf_model is not None:
-            raise ConfigError(f"variant {self.variant.value} takes no --cf-model")
-        if self.iter_every < 1 or self.iter_start < 0 or self.iter_triplets < 2:
-            raise ConfigError("need --iter-every >= 1, --iter-start >= 0, --iter-triplets >= 2")
-        return self
 
     def to_json(self) -> dict:
         data = asdict(self)
