@@ -104,8 +104,9 @@ def summary(task: str, files: list[Path], args: argparse.Namespace) -> dict:
     }
 
 
-def curve(task: str, args: argparse.Namespace, actor: float) -> Path:
-    """Each seed's periodic scores against steps, with the actor's level."""
+def curve(task: str, args: argparse.Namespace) -> Path:
+    """Each seed's periodic scores against steps, less its first row (the actor on that run's
+    score episodes, before any update): the gain on the fixed episodes as training goes."""
     import csv
 
     import matplotlib
@@ -119,9 +120,15 @@ def curve(task: str, args: argparse.Namespace, actor: float) -> Path:
         if path.is_file():
             with open(path) as f:
                 rows = list(csv.DictReader(f))
-            ax.plot([int(r["step"]) for r in rows], [float(r["score"]) for r in rows], label=seed)
-    ax.axhline(actor, color="k", ls="--", lw=1, label="actor (evaluation episodes)")
-    ax.set(xlabel="steps", ylabel="score (deterministic policy)", title=f"residual SAC, {task}")
+            first = float(rows[0]["score"])
+            gain = [float(r["score"]) - first for r in rows]
+            ax.plot([int(r["step"]) for r in rows], gain, marker=".", label=f"seed {seed}")
+    ax.axhline(0.0, color="k", ls="--", lw=1, label="the actor")
+    ax.set(
+        xlabel="steps",
+        ylabel="minus the actor (5 fixed episodes)",
+        title=f"residual SAC, {task}: the deterministic policy",
+    )
     ax.legend(fontsize=7)
     fig.tight_layout()
     out = args.out / f"learned-{task}.png"
@@ -150,7 +157,7 @@ def main() -> None:
     learned = jsonfile.read(path) if path.is_file() else {}
     for task in args.tasks:
         learned[task] = summary(task, [files[task, s] for s in args.seeds], args)
-        curve(task, args, learned[task]["actor"])
+        curve(task, args)
         print(learned[task], flush=True)
     jsonfile.write(path, learned)
 
