@@ -302,6 +302,8 @@ def step(
     world = raw_world(env)
     pending = check.pending() if check is not None else None
     probed = probe_torques(world, *pending) if pending is not None else None
+    if world._disabled_actions:  # CausalWorld's own switch: no action reaches the robot
+        raise RuntimeError("this world's actions are disabled; a hooked step would apply one")
     sent = step_robot(world, np.asarray(action, np.float64), hook)
     world._disabled_actions = True
     try:
