@@ -40,7 +40,7 @@ from cftrain.evaluation.confounder_eval import episode_seeds
 sys.path.insert(0, str(Path(__file__).parent))
 
 
-class _Zero:
+class ZeroResidual:
     """A residual agent whose action is 0 on every step, as a policy."""
 
     def __init__(self, residual) -> None:
@@ -70,7 +70,7 @@ def check_task(task: str, episodes: int, seed: int) -> dict:
 
     s = SETTINGS[task]
     base = PretrainedActor(task)
-    zero = TorqueWatch(_Zero(Residual(base, 3.0, "torque")), base)
+    zero = TorqueWatch(ZeroResidual(Residual(base, 3.0, "torque")), base)
     actor, torque = [], []
     for index, protocol in enumerate(s.grid.protocols()):
         world = EpisodeWorld(protocol, task)

@@ -24,6 +24,7 @@ sub-steps, the restore), in ms, with their ratio.
 from __future__ import annotations
 
 import argparse
+import sys
 import time
 from pathlib import Path
 
@@ -31,26 +32,15 @@ import numpy as np
 
 from cfdata.base import jsonfile
 
+sys.path.insert(0, str(Path(__file__).parent))
+
 RANGES = "block_mass=0.015:0.4,floor_friction=0.3:1.2"
-
-
-class _Zero:
-    """A residual agent whose r is 0 on every step."""
-
-    def __init__(self, residual) -> None:
-        self.residual = residual
-        self.name = f"zero-residual ({residual.form})"
-
-    @property
-    def hook(self):
-        return self.residual.hook
-
-    def act(self, obs: np.ndarray) -> np.ndarray:
-        return self.residual.combine(obs, np.zeros(9, np.float32))
 
 
 def adjustments(task: str) -> dict:
     """name -> a fresh policy of every adjustment measured, over ``task``'s pretrained actor."""
+    from residual_check import ZeroResidual
+
     from cfdata.sim.actors import PretrainedActor
     from cftrain.common.agent import RandomResidual, Residual
     from cftrain.common.knobs import KnobActor
@@ -61,8 +51,8 @@ def adjustments(task: str) -> dict:
         "effort@step=0.75": KnobActor(base, "effort", 0.75, form="step"),
         "random-residual=1 (substep)": RandomResidual(base, 1.0, form="substep"),
         "random-residual=3 (torque)": RandomResidual(base, 3.0, form="torque"),
-        "zero-residual (substep)": _Zero(Residual(base, 1.0, "substep")),
-        "zero-residual (torque)": _Zero(Residual(base, 3.0, "torque")),
+        "zero-residual (substep)": ZeroResidual(Residual(base, 1.0, "substep")),
+        "zero-residual (torque)": ZeroResidual(Residual(base, 3.0, "torque")),
     }
     if task == "picking":
         out["squeeze=1"] = KnobActor(base, "squeeze", 1.0)
